@@ -1,0 +1,6 @@
+"""The FMUs' algorithms and slave classes.
+
+Every module under this package uses relative imports only, so that
+``build_fmus.py`` can vendor each FMU's code under a package name unique to the
+FMU and its source content (see ``../shared/DESIGN.md``, "Packaging").
+"""

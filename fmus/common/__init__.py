@@ -1,0 +1,1 @@
+"""Code shared by several FMUs: angle wrapping, the reduced-order model, ports, the FMI base."""

@@ -1,0 +1,241 @@
+"""The FMI face shared by every slave: variables with units, guarded calls, full state.
+
+A slave class derives from :class:`SlaveBase`, declares its variables with
+:meth:`SlaveBase.add_parameter`, :meth:`add_input`, :meth:`add_output`, and
+implements :meth:`initialize` (called at exitInitializationMode, after the
+parameters are set) and :meth:`step` (called once per doStep).
+
+Why the guards: pythonfmu turns any Python exception into ``fmi2Fatal`` and
+destroys the Python instance, after which libcosim segfaults at teardown. So no
+exception leaves an FMI call here. A bad input or parameter is logged with the
+variable's name and value (status Error) and the next ``doStep`` returns
+``False``, which pythonfmu reports as ``fmi2Discard``; the last good value is kept.
+"""
+
+import math
+import pickle
+import traceback
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Causality, Fmi2Variability, Fmi2Status
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+__all__ = ["SlaveBase", "UNIT_DEFINITIONS", "DEFAULT_STEP_SIZE"]
+
+DEFAULT_STEP_SIZE = 0.2  # [s] the thesis's sampling period T
+
+# name -> (SI exponents, factor to SI); FMI 2.0 BaseUnit attributes.
+UNIT_DEFINITIONS = {
+    "ft": ({"m": 1}, 0.3048),
+    "ft/s": ({"m": 1, "s": -1}, 0.3048),
+    "lbf": ({"kg": 1, "m": 1, "s": -2}, 4.4482216152605),
+    "deg": ({"rad": 1}, math.pi / 180.0),
+    "deg/s": ({"rad": 1, "s": -1}, math.pi / 180.0),
+    "s": ({"s": 1}, 1.0),
+    "1/s": ({"s": -1}, 1.0),
+    "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, 1.0),
+    "slug": ({"kg": 1}, 14.593902937),
+    "slug.ft2": ({"kg": 1, "m": 2}, 1.3558179483),
+    "ft.lbf": ({"kg": 1, "m": 2, "s": -2}, 1.3558179483),
+}
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+# Keys of __dict__ that are pythonfmu's plumbing, not model state.
+_NOT_STATE = frozenset({"vars", "log_queue", "_meta"})
+
+
+class SlaveBase(Fmi2Slave):
+    """Base of every seasquirt slave: see the module docstring."""
+
+    author = "seasquirt-fmi developers"
+    license = "MIT"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        # Per-variable metadata the modelDescription needs and pythonfmu lacks.
+        self._meta = {}
+        self._pending_error = None
+        self._failed = None
+        self.step_count = 0
+
+    # -- declaring variables -------------------------------------------------
+    def _declare(self, name, start, unit, description, type_, causality,
+                 variability, bounds, choices):
+        if type_ == "Real" and unit and unit not in UNIT_DEFINITIONS:
+            raise KeyError(f"unit {unit!r} of {name!r} is not in UNIT_DEFINITIONS")
+        setattr(self, name, start)
+        self._meta[name] = dict(unit=unit, type=type_, bounds=bounds,
+                                choices=choices, causality=causality)
+        kind = _TYPES[type_]
+        setter = None
+        if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
+            setter = (lambda value, name=name: self._checked_set(name, value))
+        text = f"{description} [{unit}]" if unit else description
+        self.register_variable(kind(name, causality=causality, variability=variability,
+                                    description=text, setter=setter))
+
+    def add_parameter(self, name, start, unit="", description="", type_="Real",
+                      bounds=None, choices=None, tunable=False):
+        """A parameter; ``bounds`` = (low, high) inclusive, either may be None."""
+        self._declare(name, start, unit, description, type_, Fmi2Causality.parameter,
+                      Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
+                      bounds, choices)
+
+    def add_input(self, name, start, unit="", description="", type_="Real", bounds=None):
+        variability = Fmi2Variability.discrete if type_ != "Real" else self.input_variability
+        self._declare(name, start, unit, description, type_, Fmi2Causality.input,
+                      variability, bounds, None)
+
+    def add_output(self, name, start, unit="", description="", type_="Real"):
+        variability = Fmi2Variability.discrete if type_ != "Real" else self.output_variability
+        self._declare(name, start, unit, description, type_, Fmi2Causality.output,
+                      variability, None, None)
+
+    def add_ports(self, ports, direction, bounds=None):
+        """Register a table of :class:`ports.Port` as inputs or outputs."""
+        bounds = bounds or {}
+        for port in ports:
+            start = {"Real": 0.0, "Boolean": False, "Integer": 0}[port.type]
+            if direction == "input":
+                self.add_input(port.name, start, port.unit, port.description, port.type,
+                               bounds.get(port.name))
+            else:
+                self.add_output(port.name, start, port.unit, port.description, port.type)
+
+    # Discrete-time FMUs (estimator, controllers, mission) keep these; the plant
+    # overrides them with "continuous".
+    input_variability = Fmi2Variability.discrete
+    output_variability = Fmi2Variability.discrete
+
+    # -- checked setters -----------------------------------------------------
+    def _checked_set(self, name, value):
+        meta = self._meta[name]
+        problem = None
+        if meta["type"] == "Real":
+            if not math.isfinite(value):
+                problem = "is not finite"
+            elif meta["bounds"] is not None:
+                low, high = meta["bounds"]
+                if (low is not None and value < low) or (high is not None and value > high):
+                    problem = f"is outside [{low}, {high}]"
+        elif meta["type"] == "String" and meta["choices"] is not None:
+            if value not in meta["choices"]:
+                problem = f"is not one of {sorted(meta['choices'])}"
+        if problem is None:
+            setattr(self, name, value)
+            return
+        message = f"{meta['causality'].name} {name} = {value!r} {problem}; keeping {getattr(self, name)!r}"
+        self.log(message, Fmi2Status.error)
+        self._pending_error = message
+
+    # -- guarded FMI calls ---------------------------------------------------
+    def initialize(self):
+        """Build the algorithm objects from the parameters. Raise ValueError on bad ones."""
+
+    def step(self, current_time, step_size):
+        """Advance one communication step."""
+        raise NotImplementedError
+
+    def exit_initialization_mode(self):
+        try:
+            if self._pending_error is not None:
+                raise ValueError(self._pending_error)
+            self.initialize()
+        except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
+            self._failed = f"initialization failed: {error}"
+            self.log(self._failed, Fmi2Status.error)
+            self.log(traceback.format_exc(), Fmi2Status.error, "logStatusError")
+
+    def do_step(self, current_time, step_size):
+        if self._failed is not None:
+            self.log(f"{self.instance_name}: {self._failed}", Fmi2Status.error)
+            return False
+        if self._pending_error is not None:
+            self.log(f"{self.instance_name}: step at t = {current_time} discarded: "
+                     f"{self._pending_error}", Fmi2Status.error)
+            self._pending_error = None
+            return False
+        try:
+            self.step(current_time, step_size)
+        except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
+            self.log(f"{self.instance_name}: step at t = {current_time} failed: {error!r}\n"
+                     f"{traceback.format_exc()}", Fmi2Status.error)
+            return False
+        self.step_count += 1
+        return True
+
+    def terminate(self):
+        try:
+            self.finish()
+        except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
+            self.log(f"{self.instance_name}: terminate failed: {error!r}", Fmi2Status.error)
+
+    def finish(self):
+        """Called at terminate: write files, release resources."""
+
+    # -- state: everything, pickled ----------------------------------------------
+    def _get_fmu_state(self):
+        try:
+            state = {k: v for k, v in self.__dict__.items() if k not in _NOT_STATE}
+            return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as error:  # noqa: BLE001
+            self.log(f"{self.instance_name}: cannot save state: {error!r}", Fmi2Status.error)
+            return b""
+
+    def _set_fmu_state(self, state):
+        try:
+            self.__dict__.update(pickle.loads(state))
+        except Exception as error:  # noqa: BLE001
+            self._pending_error = f"cannot restore state: {error!r}"
+            self.log(self._pending_error, Fmi2Status.error)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return state
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        return bytes(state)
+
+    # -- modelDescription.xml: what pythonfmu leaves out -----------------------
+    default_step_size = DEFAULT_STEP_SIZE
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        units_used = sorted({m["unit"] for m in self._meta.values() if m["unit"]})
+        if units_used:
+            unit_defs = Element("UnitDefinitions")
+            for unit in units_used:
+                exponents, factor = UNIT_DEFINITIONS[unit]
+                node = SubElement(unit_defs, "Unit", name=unit)
+                attrib = {k: str(v) for k, v in exponents.items()}
+                if factor != 1.0:
+                    attrib["factor"] = repr(factor)
+                SubElement(node, "BaseUnit", attrib)
+            position = list(root).index(root.find("CoSimulation")) + 1
+            root.insert(position, unit_defs)
+        for variable in root.find("ModelVariables"):
+            meta = self._meta.get(variable.get("name"))
+            real = variable.find("Real")
+            if meta is not None and real is not None and meta["unit"]:
+                real.set("unit", meta["unit"])
+        old_experiment = root.find("DefaultExperiment")
+        if old_experiment is not None:
+            root.remove(old_experiment)
+        experiment = Element("DefaultExperiment", startTime="0.0",
+                             stepSize=repr(self.default_step_size))
+        root.insert(list(root).index(root.find("ModelVariables")), experiment)
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        indices = [i + 1 for i, v in enumerate(self.vars.values())
+                   if v.causality == Fmi2Causality.output]
+        if indices:
+            outputs = SubElement(structure, "Outputs")
+            initial = SubElement(structure, "InitialUnknowns")
+            for index in indices:
+                SubElement(outputs, "Unknown", index=str(index), dependencies="")
+                SubElement(initial, "Unknown", index=str(index), dependencies="")
+        return root

@@ -1,0 +1,67 @@
+"""The reduced-order discrete-time depth and heading model, eqs. 2.2.2 and 6.2.1.
+
+.. math::
+
+    d(N+1) = d(N) + T w(N) + b_1 (u(N) + c)
+
+    w(N+1) = a_1 w(N) + a_2 w(N) |w(N)| + b_2 (u(N) + c)
+
+For depth, ``d`` is depth [ft], ``w`` depth rate [ft/s] and ``u`` the vertical
+thrust T_v [lbf]; for heading, ``d`` is yaw [deg], ``w`` yaw rate [deg/s] and
+``u`` the differential thrust T_p - T_s [lbf] (the thesis's hb1 ... hc).
+"""
+
+from dataclasses import dataclass, astuple
+import math
+
+__all__ = [
+    "ReducedParameters",
+    "DEPTH_IDENTIFIED",
+    "HEADING_NOMINAL",
+    "reduced_step",
+    "PARAMETER_NAMES",
+]
+
+PARAMETER_NAMES = ("b1", "a1", "a2", "b2", "c")
+
+
+@dataclass(frozen=True)
+class ReducedParameters:
+    """Parameters of eq. 2.2.2 in the order of z (eq. 4.1.3): b1, a1, a2, b2, c."""
+
+    b1: float  # [ft/lbf] or [deg/lbf]: position response to thrust within one step
+    a1: float  # [-]: rate pole, in (0, 1) for a stable vehicle
+    a2: float  # [s/ft] or [s/deg]: quadratic drag on the rate
+    b2: float  # [ft/s/lbf] or [deg/s/lbf]: rate response to thrust
+    c: float  # [lbf]: thrust bias (W - B for depth, thruster mismatch for heading)
+
+    def as_tuple(self) -> tuple:
+        return astuple(self)
+
+    def validate(self, where: str = "parameters") -> None:
+        """Raise ValueError naming the first non-finite parameter."""
+        for name, value in zip(PARAMETER_NAMES, astuple(self)):
+            if not math.isfinite(value):
+                raise ValueError(f"{where}: {name} = {value!r} is not finite")
+
+
+# Identified from in-water data with the EKF (Sections 3.2 and 4.1).
+DEPTH_IDENTIFIED = ReducedParameters(b1=0.002, a1=0.9, a2=-0.2, b2=0.02, c=-0.5)
+
+# The thesis gives no heading values. These follow from Table A2.1 at u = 2 ft/s:
+# yaw inertia I_zz - N_r' = 2.68 slug ft^2, lever Y_T = 0.56 ft, so one lbf of
+# T_p - T_s gives 0.209 rad/s^2 = 12.0 deg/s^2; over T = 0.2 s: hb2 = 2.4 deg/s/lbf,
+# hb1 = 12.0 * T^2 / 2 = 0.24 deg/lbf; linear damping N_ur u = -0.64 ft lbf s gives
+# ha1 = exp(-0.64 / 2.68 * 0.2) = 0.95; N_r|r| = -5.6 gives
+# ha2 = -5.6 / 2.68 * (pi / 180) * 0.2 = -0.0073 s/deg.
+HEADING_NOMINAL = ReducedParameters(b1=0.24, a1=0.95, a2=-0.0073, b2=2.4, c=0.0)
+
+
+def reduced_step(position: float, rate: float, control: float,
+                 parameters: ReducedParameters, sample_time: float) -> tuple:
+    """One step of eq. 2.2.2 (or 6.2.1): returns (position, rate) at N+1."""
+    forcing = control + parameters.c
+    next_position = position + sample_time * rate + parameters.b1 * forcing
+    next_rate = (parameters.a1 * rate + parameters.a2 * rate * abs(rate)
+                 + parameters.b2 * forcing)
+    return next_position, next_rate
