@@ -1,0 +1,403 @@
+"""The co-simulation master: Gauss-Seidel at T = 0.2 s, or Jacobi as third-party hosts run.
+
+Timing contract (../shared/DESIGN.md). At each communication point
+``t_n = t0 + n h`` (from the integer counter, never accumulated) the master, in
+the scenario's ``order``, for each component: sets its inputs from the current
+values of the outputs they are connected to, calls ``doStep(t_n, h)``, reads its
+outputs. In Gauss-Seidel mode a component therefore sees the outputs its
+predecessors produced in this same step; in Jacobi mode every component reads a
+snapshot taken at the start of the step, so every connection is one
+communication step late (what libcosim and fmpy's SSP runner do).
+
+Data movement per step and component: one batched ``fmi2Set<Type>`` per input
+type and one ``fmi2Get<Type>`` per output type, on preallocated buffers that are
+slices of one array per type, so connecting inputs is one ``numpy.take``.
+
+Recording: row n holds every recorded output valid at ``t_n``. A discrete FMU's
+outputs after ``doStep(t_n)`` are its sample-n values; a continuous FMU's (the
+plant's) outputs after ``doStep(t_n)`` belong to ``t_n + h``, so they are
+recorded before its step.
+"""
+
+from __future__ import annotations
+
+import difflib
+from ctypes import POINTER, c_double, c_int, c_uint
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2True)
+from fmpy import calloc, free
+
+from .scenario import Scenario, ScenarioError, component_seed
+
+__all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
+
+STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+_TYPES = ("Real", "Integer", "Boolean")
+_CTYPES = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
+_NUMPY = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
+
+
+class SimulationError(RuntimeError):
+    """An FMU returned an error status; the message carries its logged reasons."""
+
+
+@dataclass
+class LogRecord:
+    instance: str
+    status: int
+    category: str
+    message: str
+
+    def __str__(self):
+        return f"[{STATUS_NAMES[self.status]}] {self.instance}: {self.message}"
+
+
+def default_fmu_dir() -> Path:
+    """build/fmus of the source tree this package runs from."""
+    return Path(__file__).resolve().parents[1] / "build" / "fmus"
+
+
+def resolve_fmu(reference: str, fmu_dir: Path | None = None) -> Path:
+    """A model name in the FMU directory, or a path to an .fmu file."""
+    path = Path(reference)
+    if path.suffix == ".fmu":
+        if not path.exists():
+            raise ScenarioError(f"FMU file {reference!r} does not exist")
+        return path
+    fmu_dir = Path(fmu_dir or default_fmu_dir())
+    candidate = fmu_dir / f"{reference}.fmu"
+    if not candidate.exists():
+        known = sorted(p.stem for p in fmu_dir.glob("*.fmu") if not p.name.startswith("."))
+        close = difflib.get_close_matches(reference, known, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else f"; built: {known}"
+        raise ScenarioError(f"unknown FMU {reference!r} in {fmu_dir}{hint} "
+                            "(run `python build_fmus.py` to build the FMUs)")
+    return candidate
+
+
+@dataclass
+class _Port:
+    name: str
+    type: str
+    value_reference: int
+    unit: str
+    causality: str
+    variability: str
+    start: object
+
+
+@dataclass
+class _Instance:
+    """One FMU instance with its batched input and output buffers."""
+
+    name: str
+    path: Path
+    fmu: FMU2Slave
+    ports: dict  # name -> _Port
+    continuous: bool
+    inputs: dict = field(default_factory=dict)  # type -> (vr array, value ndarray, src idx)
+    outputs: dict = field(default_factory=dict)  # type -> (vr array, slice of global)
+
+
+_EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir): one extraction per file
+
+
+def _load(path: Path):
+    key = str(path.resolve())
+    if key not in _EXTRACTED:
+        description = read_model_description(key)
+        _EXTRACTED[key] = (description, extract(key))
+    return _EXTRACTED[key]
+
+
+class Master:
+    """Load a scenario's FMUs, connect them and step them.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The system and experiment.
+    fmu_dir : Path, optional
+        Where model names are looked up (default: build/fmus of the source tree).
+    echo_log : bool
+        Print FMU log messages of status WARNING or worse as they arrive.
+    """
+
+    def __init__(self, scenario: Scenario, fmu_dir: Path | None = None, echo_log: bool = False):
+        self.scenario = scenario
+        self.experiment = scenario.experiment
+        self.log: list = []
+        self._echo_log = echo_log
+        self._callbacks = self._make_callbacks()
+        self.instances: dict = {}
+        self._terminated = False
+        try:
+            for name in scenario.order:
+                component = scenario.components[name]
+                self.instances[name] = self._instantiate(component, fmu_dir)
+            self._wire()
+        except BaseException:
+            self.close()
+            raise
+
+    # -- set-up --------------------------------------------------------------
+    def _make_callbacks(self):
+        def logger(_env, instance_name, status, category, message):
+            record = LogRecord(instance_name.decode("utf-8", "replace") if instance_name else "?",
+                               int(status),
+                               category.decode("utf-8", "replace") if category else "",
+                               message.decode("utf-8", "replace") if message else "")
+            self.log.append(record)
+            if self._echo_log and record.status >= 1:
+                print(record, flush=True)
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        return callbacks
+
+    def _instantiate(self, component, fmu_dir) -> _Instance:
+        path = resolve_fmu(component.fmu, fmu_dir)
+        description, unzip_dir = _load(path)
+        ports = {}
+        for v in description.modelVariables:
+            ports[v.name] = _Port(v.name, v.type, v.valueReference, v.unit or "",
+                                  v.causality, v.variability, v.start)
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
+                        modelIdentifier=description.coSimulation.modelIdentifier,
+                        instanceName=component.name)
+        fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        continuous = any(p.causality == "output" and p.variability == "continuous"
+                         for p in ports.values())
+        instance = _Instance(component.name, path, fmu, ports, continuous)
+        parameters = dict(component.parameters)
+        if "seed" in ports and "seed" not in parameters:
+            parameters["seed"] = component_seed(self.experiment.seed, component.name)
+        if "sample_time" in ports and "sample_time" not in parameters:
+            parameters["sample_time"] = self.experiment.step_size
+        fmu.setupExperiment(startTime=self.experiment.start_time,
+                            stopTime=self.experiment.stop_time)
+        for name, value in parameters.items():
+            self._set_start(instance, name, value)
+        return instance
+
+    def _set_start(self, instance: _Instance, name: str, value) -> None:
+        port = instance.ports.get(name)
+        if port is None or port.causality not in ("parameter", "input"):
+            settable = [p.name for p in instance.ports.values()
+                        if p.causality in ("parameter", "input")]
+            close = difflib.get_close_matches(name, settable, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ScenarioError(f"{self.scenario.source}: component {instance.name!r} "
+                                f"({instance.path.name}) has no parameter {name!r}{hint}")
+        vr = [port.value_reference]
+        try:
+            if port.type == "Real":
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise TypeError
+                instance.fmu.setReal(vr, [float(value)])
+            elif port.type == "Integer":
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise TypeError
+                instance.fmu.setInteger(vr, [value])
+            elif port.type == "Boolean":
+                if not isinstance(value, bool):
+                    raise TypeError
+                instance.fmu.setBoolean(vr, [value])
+            else:
+                if not isinstance(value, str):
+                    raise TypeError
+                instance.fmu.setString(vr, [value])
+        except TypeError:
+            raise ScenarioError(f"{self.scenario.source}: {instance.name}.{name} = {value!r}: "
+                                f"expected a {port.type}") from None
+
+    def _wire(self) -> None:
+        # One global value array per type; each instance's outputs are a slice.
+        offsets = {t: 0 for t in _TYPES}
+        layout = {}
+        for instance in self.instances.values():
+            for type_ in _TYPES:
+                names = [p.name for p in instance.ports.values()
+                         if p.causality == "output" and p.type == type_]
+                start = offsets[type_]
+                offsets[type_] += len(names)
+                layout[(instance.name, type_)] = (start, names)
+        self.values = {t: np.zeros(offsets[t], dtype=_NUMPY[t]) for t in _TYPES}
+        self._snapshot = {t: np.zeros(offsets[t], dtype=_NUMPY[t]) for t in _TYPES}
+        self.index = {}  # "component.variable" -> (type, global index)
+        for instance in self.instances.values():
+            for type_ in _TYPES:
+                start, names = layout[(instance.name, type_)]
+                if not names:
+                    continue
+                vrs = (c_uint * len(names))(*[instance.ports[n].value_reference for n in names])
+                view = self.values[type_][start:start + len(names)]
+                pointer = view.ctypes.data_as(POINTER(_CTYPES[type_]))
+                instance.outputs[type_] = (vrs, view, pointer)
+                for k, n in enumerate(names):
+                    self.index[f"{instance.name}.{n}"] = (type_, start + k)
+        by_target = {}
+        for connection in self.scenario.connections:
+            source = self.instances[connection.source_component]
+            target = self.instances[connection.target_component]
+            if connection.source not in self.index:
+                outputs = [p.name for p in source.ports.values() if p.causality == "output"]
+                close = difflib.get_close_matches(connection.source_variable, outputs, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ScenarioError(f"{self.scenario.source}: {connection.source!r} is not an "
+                                    f"output of {source.path.name}{hint}")
+            port = target.ports.get(connection.target_variable)
+            if port is None or port.causality != "input":
+                inputs = [p.name for p in target.ports.values() if p.causality == "input"]
+                close = difflib.get_close_matches(connection.target_variable, inputs, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ScenarioError(f"{self.scenario.source}: {connection.target!r} is not an "
+                                    f"input of {target.path.name}{hint}")
+            source_type, source_index = self.index[connection.source]
+            if source_type != port.type:
+                raise ScenarioError(f"{self.scenario.source}: cannot connect {source_type} "
+                                    f"{connection.source!r} to {port.type} {connection.target!r}")
+            by_target.setdefault((target.name, port.type), []).append(
+                (port.value_reference, source_index))
+        for (name, type_), pairs in by_target.items():
+            vrs = (c_uint * len(pairs))(*[vr for vr, _ in pairs])
+            buffer = np.zeros(len(pairs), dtype=_NUMPY[type_])
+            sources = np.array([index for _, index in pairs], dtype=np.intp)
+            pointer = buffer.ctypes.data_as(POINTER(_CTYPES[type_]))
+            self.instances[name].inputs[type_] = (vrs, buffer, pointer, sources)
+
+    # -- running ---------------------------------------------------------------
+    def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
+        if status > 1:
+            reasons = [str(r) for r in self.log[-20:] if r.instance == instance.name
+                       and r.status >= 2]
+            detail = ("\n  " + "\n  ".join(reasons)) if reasons else ""
+            raise SimulationError(f"{instance.name} ({instance.path.name}): {call} at "
+                                  f"t = {t:g} s returned {STATUS_NAMES[status]}{detail}")
+
+    def _functions(self, instance: _Instance):
+        f = instance.fmu._functions
+        return {"Real": (f["fmi2SetReal"], f["fmi2GetReal"]),
+                "Integer": (f["fmi2SetInteger"], f["fmi2GetInteger"]),
+                "Boolean": (f["fmi2SetBoolean"], f["fmi2GetBoolean"]),
+                "doStep": f["fmi2DoStep"]}
+
+    def initialize(self) -> None:
+        """Enter and exit initialization mode for every instance, read initial outputs."""
+        for instance in self.instances.values():
+            instance.fmu.enterInitializationMode()
+            instance.fmu.exitInitializationMode()
+        for instance in self.instances.values():
+            self._read_outputs(instance, self._functions(instance), self.experiment.start_time)
+
+    def _read_outputs(self, instance, functions, t):
+        for type_, (vrs, view, pointer) in instance.outputs.items():
+            status = functions[type_][1](instance.fmu.component, vrs, len(vrs), pointer)
+            self._check(instance, f"fmi2Get{type_}", status, t)
+
+    def run(self, recorder=None, progress=None):
+        """Step from start to stop; ``recorder.record(row, values)`` gets each row.
+
+        Returns the number of steps completed. A :class:`SimulationError` is raised
+        after the rows completed so far have been recorded.
+        """
+        experiment = self.experiment
+        h = experiment.communication_step
+        t0 = experiment.start_time
+        jacobi = experiment.mode == "jacobi"
+        plan = []
+        for name in self.scenario.order:
+            instance = self.instances[name]
+            plan.append((instance, self._functions(instance), instance.fmu.component,
+                         list(instance.inputs.items())))
+        record_before = [p[0].name for p in plan if p[0].continuous]
+        record_after = [p[0].name for p in plan if not p[0].continuous]
+        for n in range(experiment.steps):
+            t = t0 + n * h
+            if jacobi:
+                for type_ in _TYPES:
+                    np.copyto(self._snapshot[type_], self.values[type_])
+            sources = self._snapshot if jacobi else self.values
+            if recorder is not None:
+                recorder.record_components(n, record_before, self.values)
+            for instance, functions, component, inputs in plan:
+                for type_, (vrs, buffer, pointer, indices) in inputs:
+                    np.take(sources[type_], indices, out=buffer)
+                    status = functions[type_][0](component, vrs, len(vrs), pointer)
+                    if status > 1:
+                        self._check(instance, f"fmi2Set{type_}", status, t)
+                status = functions["doStep"](component, t, h, fmi2True)
+                if status > 1:
+                    self._check(instance, "fmi2DoStep", status, t)
+                if not jacobi:
+                    self._read_outputs(instance, functions, t)
+            if jacobi:
+                for instance, functions, _, _ in plan:
+                    self._read_outputs(instance, functions, t)
+            if recorder is not None:
+                recorder.record_components(n, record_after, self.values)
+                recorder.rows_done = n + 1
+            if progress is not None:
+                progress(n + 1, experiment.steps)
+        return experiment.steps
+
+    def close(self) -> None:
+        """Terminate and free every instance (safe to call twice)."""
+        if self._terminated:
+            return
+        self._terminated = True
+        for instance in self.instances.values():
+            try:
+                instance.fmu.terminate()
+            except Exception as error:  # noqa: BLE001 - keep freeing the others
+                self.log.append(LogRecord(instance.name, 3, "master", f"terminate: {error}"))
+            try:
+                # fmi2FreeInstance only: fmpy's freeInstance() also dlcloses the
+                # library, and re-opening a pythonfmu library after dlclose in the
+                # same process segfaults. The library stays loaded for reuse.
+                instance.fmu.fmi2FreeInstance(instance.fmu.component)
+            except Exception as error:  # noqa: BLE001
+                self.log.append(LogRecord(instance.name, 3, "master", f"freeInstance: {error}"))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # -- introspection ---------------------------------------------------------
+    def output_names(self) -> list:
+        """Every output as 'component.variable', in global order."""
+        return list(self.index)
+
+    def unit(self, qualified: str) -> str:
+        component, variable = qualified.split(".", 1)
+        return self.instances[component].ports[variable].unit
+
+    def get_state(self) -> dict:
+        """Serialized fmi2FMUstate of every instance: {name: bytes}."""
+        states = {}
+        for name, instance in self.instances.items():
+            state = instance.fmu.getFMUstate()
+            try:
+                states[name] = bytes(instance.fmu.serializeFMUstate(state))
+            finally:
+                instance.fmu.freeFMUstate(state)
+        return states
+
+    def set_state(self, states: dict) -> None:
+        for name, data in states.items():
+            instance = self.instances[name]
+            state = instance.fmu.deSerializeFMUstate(data)
+            instance.fmu.setFMUstate(state)
+            instance.fmu.freeFMUstate(state)
+            self._read_outputs(instance, self._functions(instance), 0.0)

@@ -1,0 +1,170 @@
+"""FMUs built from different sources load side by side in one process, each running its own code.
+
+pythonfmu issue 228: two FMUs bundling a module of the same name share the first
+one's copy. build_fmus.py vendors each FMU's code under a content-hashed package
+name; here two variants of one FMU that differ only in a constant are built and
+run in one process, through fmpy, in the same co-simulation.
+"""
+
+import shutil
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+import build_fmus
+from seasquirt.master import Master
+from seasquirt.scenario import (Component, Connection, Experiment, Scenario)
+
+pytestmark = pytest.mark.integration
+
+ROOT = Path(__file__).resolve().parents[2]
+
+PROBE_LAW = '''\
+"""Probe law: y = GAIN * u."""
+GAIN = {gain}  # [-] the constant that differs between the two variants
+'''
+
+PROBE_SLAVE = '''\
+"""A probe FMU: samples u at each doStep, outputs GAIN * u until the next one."""
+from ..common.fmi import SlaveBase
+from . import law
+
+
+class ProbeSlave(SlaveBase):
+    description = "Probe FMU for the build-isolation test"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.add_input("u", 0.0, "ft", "Probe input")
+        self.add_output("y", 0.0, "ft", "GAIN times the input sampled at the last doStep")
+        self.add_output("gain", 0.0, "", "The GAIN constant this FMU's own code carries")
+
+    def initialize(self):
+        self.gain = law.GAIN
+
+    def step(self, current_time, step_size):
+        self.y = law.GAIN * self.u
+'''
+
+
+def _probe_source(tmp: Path, gain: float) -> Path:
+    source = tmp / f"src_{gain:g}" / "fmus"
+    shutil.copytree(ROOT / "fmus" / "common", source / "common",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    probe = source / "probe"
+    probe.mkdir(parents=True)
+    (source / "__init__.py").write_text("")
+    (probe / "__init__.py").write_text("")
+    (probe / "law.py").write_text(PROBE_LAW.format(gain=gain))
+    (probe / "slave.py").write_text(PROBE_SLAVE)
+    (probe / "fmus.toml").write_text(textwrap.dedent('''\
+        [[fmu]]
+        model_name = "Probe"
+        slave = "probe.slave:ProbeSlave"
+        packages = ["common", "probe"]
+        '''))
+    return source
+
+
+@pytest.fixture(scope="module")
+def probe_variants(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("probe")
+    paths = {}
+    for gain in (1.0, 2.0):
+        source = _probe_source(tmp, gain)
+        built = build_fmus.build_all(dest_dir=tmp / f"out_{gain:g}", source_dir=source)
+        paths[gain] = built["Probe"]
+    return paths
+
+
+def _packages(fmu: Path) -> set:
+    with zipfile.ZipFile(fmu) as archive:
+        return {name.split("/")[1] for name in archive.namelist()
+                if name.startswith("resources/ssq_") and name.count("/") >= 2}
+
+
+def test_variants_get_different_package_names(probe_variants):
+    one, two = (_packages(probe_variants[g]) for g in (1.0, 2.0))
+    assert len(one) == len(two) == 1
+    assert one != two
+
+
+def test_variants_validate_clean(probe_variants):
+    for path in probe_variants.values():
+        assert validate_fmu(str(path)) == []
+
+
+def test_both_variants_run_their_own_code_in_one_process(probe_variants, built_fmus):
+    scenario = Scenario(
+        name="probe", description="", source="test",
+        experiment=Experiment(stop_time=2.0),
+        components={
+            "mission": Component("mission", str(built_fmus["MissionSchedule"]),
+                                 {"schedule": "0 3 0 0; 1 5 0 0"}),
+            "one": Component("one", str(probe_variants[1.0])),
+            "two": Component("two", str(probe_variants[2.0])),
+        },
+        connections=(Connection("mission.depth_command", "one.u"),
+                     Connection("mission.depth_command", "two.u")),
+        order=("mission", "one", "two"), record=None)
+    with Master(scenario) as master:
+        master.initialize()
+        from seasquirt.results import Recorder
+        recorder = Recorder(master)
+        master.run(recorder)
+        result = recorder.result()
+    assert np.all(result["one.gain"] == 1.0)
+    assert np.all(result["two.gain"] == 2.0)
+    np.testing.assert_array_equal(result["two.y"], 2.0 * result["mission.depth_command"])
+    np.testing.assert_array_equal(result["one.y"], result["mission.depth_command"])
+
+
+def test_rebuild_is_skipped_when_sources_are_unchanged(probe_variants, tmp_path):
+    path = probe_variants[1.0]
+    before = path.stat().st_mtime_ns
+    source = Path(str(path.parent).replace("out_1", "src_1")) / "fmus"
+    build_fmus.build_all(dest_dir=path.parent, source_dir=source)
+    assert path.stat().st_mtime_ns == before
+
+
+def test_registered_fmus_validate_clean(built_fmus):
+    for name, path in built_fmus.items():
+        assert validate_fmu(str(path)) == [], name
+
+
+def _chain(probe_variants, built_fmus, mode):
+    scenario = Scenario(
+        name="chain", description="", source="test",
+        experiment=Experiment(stop_time=3.0, mode=mode),
+        components={
+            "mission": Component("mission", str(built_fmus["MissionSchedule"]),
+                                 {"schedule": "0 0 0 0; 1 1 0 0; 2 3 0 0"}),
+            "one": Component("one", str(probe_variants[1.0])),
+            "two": Component("two", str(probe_variants[2.0])),
+        },
+        connections=(Connection("mission.depth_command", "one.u"),
+                     Connection("one.y", "two.u")),
+        order=("mission", "one", "two"), record=None)
+    from seasquirt.results import Recorder
+    with Master(scenario) as master:
+        master.initialize()
+        recorder = Recorder(master)
+        master.run(recorder)
+    return recorder.result()
+
+
+def test_jacobi_delays_every_connection_by_one_step(probe_variants, built_fmus):
+    gauss_seidel = _chain(probe_variants, built_fmus, "gauss-seidel")
+    jacobi = _chain(probe_variants, built_fmus, "jacobi")
+    command = gauss_seidel["mission.depth_command"]
+    # Gauss-Seidel: each FMU sees its predecessor's output of the same step.
+    np.testing.assert_array_equal(gauss_seidel["two.y"], 2.0 * command)
+    # Jacobi: two connections in series, two steps (0.4 s) of delay.
+    np.testing.assert_array_equal(jacobi["mission.depth_command"][1:], command[:-1])
+    np.testing.assert_array_equal(jacobi["two.y"][3:], 2.0 * command[:-3])
+    first_change = np.flatnonzero(command > 0)[0]
+    assert np.flatnonzero(jacobi["two.y"] > 0)[0] - first_change == 3
