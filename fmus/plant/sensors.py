@@ -1,0 +1,123 @@
+"""Sensors of Table 2.1: depth gauge with A/D, compass, pitch and roll, yaw-rate gyro.
+
+Notes
+-----
+Every sensor reads ``quantize(true + sigma * n)`` with n ~ N(0, 1): the noise is
+added BEFORE the A/D quantization, as on the vehicle (Section 4.2.2), and
+``sigma`` is a STANDARD DEVIATION (the thesis's "variance of .1 ft" is
+ambiguous; see DESIGN.md). Quantization rounds to the nearest multiple of the
+step (mid-tread A/D: code k reads k * step).
+
+- Depth gauge: the noisy depth is clipped to the gauge range [0, range] and
+  quantized; 10-bit A/D over 0-60 ft gives 60/1023 = 0.0587 ft = 0.70 in
+  (the thesis's 0.7 in, Sections 2.1.2 and 4.2.1).
+- Compass: quantized, then wrapped to (-180, 180] deg.
+- Pitch and roll (capacitance inclinometers): quantized.
+- Yaw-rate gyro: true rate plus a bias that drifts as a random walk
+  (bias += drift * sqrt(T) * n at each sample), plus noise, quantized. The thesis
+  did not use it because of this drift (Section 2.1.2).
+
+All sensors are sampled at the sample instants k T; each sample draws exactly
+``N_DRAWS`` standard normals whatever the noise levels, so the random sequence
+(and hence a run with one noise switched on) does not depend on which other
+noises are zero.
+
+References
+----------
+Clauberg (1991), Table 2.1, Sections 2.1.2, 4.2.1, 4.2.2.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from ..common.angles import wrap_deg
+
+__all__ = ["SensorParameters", "SensorSuite", "quantize", "N_DRAWS"]
+
+N_DRAWS = 6  # standard normals per sample: depth, heading, pitch, roll, gyro, drift
+DEPTH_GAUGE_RANGE = 60.0  # [ft] pressure gauge full scale (Table 2.1)
+ADC_CODES = 1023  # [-] 10-bit A/D: full scale / 1023 per step (Section 2.1.2)
+
+
+def quantize(value: float, step: float) -> float:
+    """Round to the nearest multiple of ``step`` (mid-tread A/D)."""
+    return math.floor(value / step + 0.5) * step
+
+
+@dataclass(frozen=True)
+class SensorParameters:
+    """Noise standard deviations, quantization steps, ranges and gyro drift."""
+
+    depth_range: float = DEPTH_GAUGE_RANGE  # [ft] gauge full scale
+    depth_quantization: float = DEPTH_GAUGE_RANGE / ADC_CODES  # [ft] A/D step
+    depth_noise_std: float = 0.0  # [ft] standard deviation, before quantization
+    heading_quantization: float = 360.0 / 1024.0  # [deg] 10-bit over the circle
+    heading_noise_std: float = 0.0  # [deg]
+    attitude_quantization: float = 90.0 / ADC_CODES  # [deg] 10 bits over +-45 deg
+    pitch_noise_std: float = 0.0  # [deg]
+    roll_noise_std: float = 0.0  # [deg]
+    yaw_rate_quantization: float = 200.0 / ADC_CODES  # [deg/s] 10 bits over +-100 deg/s
+    yaw_rate_noise_std: float = 0.0  # [deg/s]
+    yaw_rate_bias: float = 0.0  # [deg/s] initial gyro bias
+    yaw_rate_drift: float = 0.0  # [deg/s/sqrt(s)] random-walk intensity of the bias
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field and its value."""
+        for name, value in self.__dict__.items():
+            if not math.isfinite(value):
+                raise ValueError(f"{name} = {value!r} is not finite")
+        for name in ("depth_range", "depth_quantization", "heading_quantization",
+                     "attitude_quantization", "yaw_rate_quantization"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
+        for name in ("depth_noise_std", "heading_noise_std", "pitch_noise_std",
+                     "roll_noise_std", "yaw_rate_noise_std", "yaw_rate_drift"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be >= 0")
+
+
+class SensorSuite:
+    """The measured outputs; ``sample`` is called once per sample instant.
+
+    Parameters
+    ----------
+    parameters : SensorParameters
+    rng : numpy.random.Generator
+        Held by the owner (its state is part of the FMU state).
+    sample_time : float
+        [s] T, for the gyro's random walk.
+    """
+
+    def __init__(self, parameters: SensorParameters, rng: np.random.Generator,
+                 sample_time: float):
+        self.parameters = parameters
+        self.rng = rng
+        self.drift_step = parameters.yaw_rate_drift * math.sqrt(sample_time)  # [deg/s]
+        self.gyro_bias = parameters.yaw_rate_bias  # [deg/s]
+        self._draws = np.zeros(N_DRAWS)
+        self.depth = 0.0  # [ft]
+        self.heading = 0.0  # [deg]
+        self.pitch = 0.0  # [deg]
+        self.roll = 0.0  # [deg]
+        self.yaw_rate = 0.0  # [deg/s]
+
+    def sample(self, depth: float, heading_deg: float, pitch_deg: float,
+               roll_deg: float, yaw_rate_deg: float) -> None:
+        """Read every sensor from the true values (ft, deg, deg/s)."""
+        par = self.parameters
+        self.rng.standard_normal(out=self._draws)
+        n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = self._draws.tolist()
+        noisy_depth = min(max(depth + par.depth_noise_std * n_depth, 0.0), par.depth_range)
+        self.depth = min(quantize(noisy_depth, par.depth_quantization), par.depth_range)
+        self.heading = wrap_deg(quantize(heading_deg + par.heading_noise_std * n_heading,
+                                         par.heading_quantization))
+        self.pitch = quantize(pitch_deg + par.pitch_noise_std * n_pitch,
+                              par.attitude_quantization)
+        self.roll = quantize(roll_deg + par.roll_noise_std * n_roll,
+                             par.attitude_quantization)
+        self.yaw_rate = quantize(yaw_rate_deg + self.gyro_bias
+                                 + par.yaw_rate_noise_std * n_gyro,
+                                 par.yaw_rate_quantization)
+        self.gyro_bias += self.drift_step * n_drift

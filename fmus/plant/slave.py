@@ -1,0 +1,271 @@
+"""SeaSquirtPlant: the FMI face of the Sea Squirt plant (six-dof or reduced model).
+
+A thin adapter: FMI parameters are validated and turned into the algorithm
+objects of this package (:mod:`.sixdof`, :mod:`.reduced_vehicle`,
+:mod:`.thrusters`, :mod:`.sensors`, :mod:`.disturbances`); ``doStep`` advances
+them over [t, t+h) with the commanded thrusts held and copies the results to
+the output variables. See readme.md for the timing of the discrete reduced
+model and of the sensors when h is not T.
+"""
+
+import math
+
+import numpy as np
+from pythonfmu.enums import Fmi2Variability
+
+from ..common.fmi import SlaveBase
+from ..common.ports import PLANT_INPUTS, PLANT_OUTPUTS
+from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedParameters
+from .disturbances import DisturbanceParameters, parse_buoyancy_events
+from .reduced_vehicle import ReducedVehicle
+from .sensors import SensorParameters, SensorSuite
+from .thrusters import MAX_THRUST, ThrusterParameters
+
+__all__ = ["SeaSquirtPlant", "PARAMETERS"]
+
+MODELS = ("sixdof", "reduced")
+TIME_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a sample instant
+NOMINAL_VOLTAGE = 22.0  # [V] two 12-cell silver-zinc packs in parallel (Section 2.1.2)
+
+# (name, default, unit, description, type). The unit goes into the description
+# when it is not one of common.fmi.UNIT_DEFINITIONS.
+PARAMETERS = (
+    ("model", "reduced", "", "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)", "String"),
+    ("sample_time", 0.2, "s", "Sampling period T: sensors sample and the reduced model steps at k T", "Real"),
+    ("seed", 0, "", "Seed of the sensor-noise random generator", "Integer"),
+    ("initial_depth", 5.0, "ft", "Initial depth, positive down", "Real"),
+    ("initial_heading", 0.0, "deg", "Initial heading", "Real"),
+    ("initial_speed", 0.0, "ft/s", "Initial forward speed u (six-dof)", "Real"),
+    ("initial_pitch", 0.0, "deg", "Initial pitch, positive nose up (six-dof)", "Real"),
+    ("initial_roll", 0.0, "deg", "Initial roll, positive starboard down (six-dof)", "Real"),
+    ("depth_b1", DEPTH_IDENTIFIED.b1, "", "Reduced depth model b1 of eq. 2.2.2 [ft/lbf]", "Real"),
+    ("depth_a1", DEPTH_IDENTIFIED.a1, "", "Reduced depth model a1 of eq. 2.2.2 [-]", "Real"),
+    ("depth_a2", DEPTH_IDENTIFIED.a2, "", "Reduced depth model a2 of eq. 2.2.2 [s/ft]", "Real"),
+    ("depth_b2", DEPTH_IDENTIFIED.b2, "", "Reduced depth model b2 of eq. 2.2.2 [ft/s/lbf]", "Real"),
+    ("depth_c", DEPTH_IDENTIFIED.c, "lbf", "Reduced depth model bias c = W - B of eq. 2.2.2", "Real"),
+    ("heading_b1", HEADING_NOMINAL.b1, "", "Reduced heading model hb1 of eq. 6.2.1 [deg/lbf]", "Real"),
+    ("heading_a1", HEADING_NOMINAL.a1, "", "Reduced heading model ha1 of eq. 6.2.1 [-]", "Real"),
+    ("heading_a2", HEADING_NOMINAL.a2, "", "Reduced heading model ha2 of eq. 6.2.1 [s/deg]", "Real"),
+    ("heading_b2", HEADING_NOMINAL.b2, "", "Reduced heading model hb2 of eq. 6.2.1 [deg/s/lbf]", "Real"),
+    ("heading_c", HEADING_NOMINAL.c, "lbf", "Reduced heading model bias hc of eq. 6.2.1", "Real"),
+    ("reduced_depth_quantization", 0.05, "ft", "Depth A/D step of the reduced model (Section 4.1)", "Real"),
+    ("max_thrust", MAX_THRUST, "lbf", "Saturation of each thruster at full duty", "Real"),
+    ("thruster_dead_zone_forward", 0.5, "lbf", "True forward dead-zone edge of each thruster (drive, Fig. 2.2)", "Real"),
+    ("thruster_dead_zone_reverse", 0.5, "lbf", "True reverse dead-zone edge of each thruster, magnitude", "Real"),
+    ("vertical_forward_setpoint_error", 0.0, "lbf", "Vertical thruster forward set-point error (6.1.1: 1.8)", "Real"),
+    ("vertical_reverse_setpoint_error", 0.0, "lbf", "Vertical thruster reverse set-point error", "Real"),
+    ("port_forward_setpoint_error", 0.0, "lbf", "Port thruster forward set-point error (6.2.2: 0.5 mismatch)", "Real"),
+    ("port_reverse_setpoint_error", 0.0, "lbf", "Port thruster reverse set-point error", "Real"),
+    ("starboard_forward_setpoint_error", 0.0, "lbf", "Starboard thruster forward set-point error", "Real"),
+    ("starboard_reverse_setpoint_error", 0.0, "lbf", "Starboard thruster reverse set-point error", "Real"),
+    ("battery_voltage", NOMINAL_VOLTAGE, "V", "Thruster battery voltage; thrust scales with (V/V_nominal)^2", "Real"),
+    ("battery_voltage_nominal", NOMINAL_VOLTAGE, "V", "Voltage the thruster driver is calibrated for", "Real"),
+    ("thrust_time_constant", 0.0, "s", "First-order thrust lag of every thruster, 0 = none (six-dof)", "Real"),
+    ("depth_gauge_range", 60.0, "ft", "Depth gauge full scale (reading clipped to [0, range])", "Real"),
+    ("depth_quantization", 60.0 / 1023.0, "ft", "Depth A/D step of the six-dof model (10 bits over 60 ft)", "Real"),
+    ("depth_noise_std", 0.0, "ft", "Depth sensor noise STANDARD DEVIATION, added before quantization", "Real"),
+    ("heading_quantization", 360.0 / 1024.0, "deg", "Compass quantization step", "Real"),
+    ("heading_noise_std", 0.0, "deg", "Compass noise standard deviation", "Real"),
+    ("attitude_quantization", 90.0 / 1023.0, "deg", "Pitch and roll sensor quantization step", "Real"),
+    ("pitch_noise_std", 0.0, "deg", "Pitch sensor noise standard deviation", "Real"),
+    ("roll_noise_std", 0.0, "deg", "Roll sensor noise standard deviation", "Real"),
+    ("yaw_rate_quantization", 200.0 / 1023.0, "deg/s", "Yaw-rate gyro quantization step", "Real"),
+    ("yaw_rate_noise_std", 0.0, "deg/s", "Yaw-rate gyro noise standard deviation", "Real"),
+    ("yaw_rate_bias", 0.0, "deg/s", "Initial yaw-rate gyro bias", "Real"),
+    ("yaw_rate_drift", 0.0, "", "Gyro bias random-walk intensity [deg/s/sqrt(s)]", "Real"),
+    ("thrust_disturbance_amplitude", 0.0, "lbf", "Sinusoidal vertical force disturbance amplitude (4.2.2: 1)", "Real"),
+    ("thrust_disturbance_period", 20.0, "s", "Period of the sinusoidal thrust disturbance", "Real"),
+    ("current_speed", 0.0, "ft/s", "Horizontal current speed (six-dof)", "Real"),
+    ("current_direction", 0.0, "deg", "Direction the current flows towards, clockwise from north", "Real"),
+    ("yaw_torque_disturbance", 0.0, "ft.lbf", "Constant cross-flow yaw moment, positive clockwise", "Real"),
+    ("buoyancy_events", "", "", "Net-buoyancy step changes 't1:dB1; t2:dB2' [s:lbf], cumulative", "String"),
+)
+
+
+class SeaSquirtPlant(SlaveBase):
+    """The Sea Squirt AUV: thrusters, vehicle dynamics, sensors, disturbances."""
+
+    description = ("Sea Squirt AUV plant (Clauberg 1991): six-degree-of-freedom equations of "
+                   "motion or the reduced eqs. 2.2.2/6.2.1, thrusters, sensors, disturbances. "
+                   "Needs numpy in the host Python.")
+    input_variability = Fmi2Variability.continuous
+    output_variability = Fmi2Variability.continuous
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, default, unit, text, type_ in PARAMETERS:
+            choices = MODELS if name == "model" else None
+            self.add_parameter(name, default, unit, text, type_, choices=choices)
+        self.add_ports(PLANT_INPUTS, "input")
+        self.add_ports(PLANT_OUTPUTS, "output")
+        self.start_time = 0.0  # [s] from fmi2SetupExperiment
+        self.vehicle = None
+        self.sensor_suite = None
+        self.rng = None
+        self.latched_index = None  # reduced model: sample whose input is latched
+        self.latched_command = (0.0, 0.0, 0.0)  # [lbf] T_v, T_p, T_s at that sample
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self.start_time = float(start_time)
+
+    # -- parameters -> algorithm objects ---------------------------------------
+    def _check_finite(self):
+        for name, _, _, _, type_ in PARAMETERS:
+            value = getattr(self, name)
+            if type_ == "Real" and not math.isfinite(value):
+                raise ValueError(f"parameter {name} = {value!r} is not finite")
+
+    def _check_positive(self, *names):
+        for name in names:
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
+
+    def _thruster(self, prefix):
+        parameters = ThrusterParameters(
+            max_thrust=self.max_thrust,
+            dead_zone_forward=self.thruster_dead_zone_forward,
+            dead_zone_reverse=self.thruster_dead_zone_reverse,
+            forward_setpoint_error=getattr(self, f"{prefix}_forward_setpoint_error"),
+            reverse_setpoint_error=getattr(self, f"{prefix}_reverse_setpoint_error"),
+            voltage_scale=(self.battery_voltage / self.battery_voltage_nominal) ** 2,
+            time_constant=self.thrust_time_constant)
+        parameters.validate(f"{prefix} thruster:")
+        return parameters
+
+    def initialize(self):
+        if self.model not in MODELS:
+            raise ValueError(f"parameter model = {self.model!r} is not one of {list(MODELS)}")
+        self._check_finite()
+        self._check_positive("sample_time", "reduced_depth_quantization", "max_thrust",
+                             "battery_voltage", "battery_voltage_nominal",
+                             "depth_gauge_range", "depth_quantization",
+                             "heading_quantization", "attitude_quantization",
+                             "yaw_rate_quantization", "thrust_disturbance_period")
+        for name in ("thrust_time_constant", "depth_noise_std", "heading_noise_std",
+                     "pitch_noise_std", "roll_noise_std", "yaw_rate_noise_std",
+                     "yaw_rate_drift", "current_speed", "thruster_dead_zone_forward",
+                     "thruster_dead_zone_reverse"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
+        if not 0.0 <= self.initial_depth <= 1000.0:
+            raise ValueError(f"parameter initial_depth = {self.initial_depth!r} must be in [0, 1000] ft")
+        if self.seed < 0:
+            raise ValueError(f"parameter seed = {self.seed!r} must be >= 0")
+        events = parse_buoyancy_events(self.buoyancy_events, "parameter buoyancy_events")
+        disturbances = DisturbanceParameters(
+            thrust_amplitude=self.thrust_disturbance_amplitude,
+            thrust_period=self.thrust_disturbance_period,
+            current_speed=self.current_speed,
+            current_direction=self.current_direction,
+            yaw_torque=self.yaw_torque_disturbance,
+            buoyancy_events=events)
+        disturbances.validate()
+        thrusters = dict(vertical=self._thruster("vertical"), port=self._thruster("port"),
+                         starboard=self._thruster("starboard"))
+        sensor_parameters = SensorParameters(
+            depth_range=self.depth_gauge_range,
+            depth_quantization=(self.depth_quantization if self.model == "sixdof"
+                                else self.reduced_depth_quantization),
+            depth_noise_std=self.depth_noise_std,
+            heading_quantization=self.heading_quantization,
+            heading_noise_std=self.heading_noise_std,
+            attitude_quantization=self.attitude_quantization,
+            pitch_noise_std=self.pitch_noise_std,
+            roll_noise_std=self.roll_noise_std,
+            yaw_rate_quantization=self.yaw_rate_quantization,
+            yaw_rate_noise_std=self.yaw_rate_noise_std,
+            yaw_rate_bias=self.yaw_rate_bias,
+            yaw_rate_drift=self.yaw_rate_drift)
+        sensor_parameters.validate()
+        if self.model == "reduced":
+            depth = ReducedParameters(self.depth_b1, self.depth_a1, self.depth_a2,
+                                      self.depth_b2, self.depth_c)
+            heading = ReducedParameters(self.heading_b1, self.heading_a1, self.heading_a2,
+                                        self.heading_b2, self.heading_c)
+            self.vehicle = ReducedVehicle(depth, heading, self.sample_time,
+                                          self.initial_depth, self.initial_heading,
+                                          disturbances=disturbances, **thrusters)
+        else:
+            self.vehicle = self._build_sixdof(disturbances, thrusters)
+        self.rng = np.random.default_rng(self.seed)
+        self.sensor_suite = SensorSuite(sensor_parameters, self.rng, self.sample_time)
+        self.latched_index = None
+        self.latched_command = (0.0, 0.0, 0.0)
+        self._copy_true_outputs()
+        self._sample_sensors()
+
+    def _build_sixdof(self, disturbances, thrusters):
+        raise ValueError("parameter model = 'sixdof' is not available yet")
+
+    # -- stepping ---------------------------------------------------------------
+    def step(self, current_time, step_size):
+        period = self.sample_time
+        begin = (current_time - self.start_time) / period
+        end = (current_time + step_size - self.start_time) / period
+        first = math.ceil(begin - TIME_TOLERANCE)
+        last = math.floor(end + TIME_TOLERANCE)
+        command = (self.thrust_vertical, self.thrust_port, self.thrust_starboard)
+        if self.model == "reduced":
+            self._step_reduced(first, last, end, command)
+        else:
+            self._step_sixdof(current_time, step_size, first, last, begin, command)
+        self._copy_true_outputs()
+
+    def _step_reduced(self, first, last, end, command):
+        """Latch the input at each k T in [t, t+h); update the state at (k+1) T <= t+h."""
+        for index in range(first, last + 1):
+            if self.latched_index == index - 1:
+                self.vehicle.sample_step(self.start_time + (index - 1) * self.sample_time,
+                                         *self.latched_command)
+                self.latched_index = None
+                self._copy_true_outputs()
+                self._sample_sensors()
+            if index < end - TIME_TOLERANCE:
+                self.latched_index = index
+                self.latched_command = command
+        self.thrust_vertical_held = self.latched_command[0]
+        self.thrust_differential_held = self.latched_command[1] - self.latched_command[2]
+
+    def _step_sixdof(self, current_time, step_size, first, last, begin, command):
+        """Integrate continuously; sample the sensors at each k T in (t, t+h]."""
+        time = current_time
+        stop = current_time + step_size
+        for index in range(first, last + 1):
+            if index <= begin + TIME_TOLERANCE:
+                continue  # sampled at the end of the previous step
+            instant = min(self.start_time + index * self.sample_time, stop)
+            if instant > time:
+                self.vehicle.advance(time, instant - time, *command)
+                time = instant
+            self._copy_true_outputs()
+            self._sample_sensors()
+        if stop > time + TIME_TOLERANCE * self.sample_time:
+            self.vehicle.advance(time, stop - time, *command)
+        self.thrust_vertical_held = command[0]
+        self.thrust_differential_held = command[1] - command[2]
+
+    def _copy_true_outputs(self):
+        vehicle = self.vehicle
+        self.depth = vehicle.depth
+        self.depth_rate = vehicle.depth_rate
+        self.heading = vehicle.heading
+        self.yaw_rate = vehicle.yaw_rate
+        if self.model == "reduced":
+            self.pitch = self.roll = self.surge_speed = self.north = self.east = 0.0
+        else:
+            self.pitch = vehicle.pitch_deg
+            self.roll = vehicle.roll_deg
+            self.surge_speed = vehicle.surge_speed
+            self.north = vehicle.north
+            self.east = vehicle.east
+        (self.thrust_vertical_actual, self.thrust_port_actual,
+         self.thrust_starboard_actual) = vehicle.thrust_actual
+
+    def _sample_sensors(self):
+        sensors = self.sensor_suite
+        sensors.sample(self.depth, self.heading, self.pitch, self.roll, self.yaw_rate)
+        self.depth_measured = sensors.depth
+        self.heading_measured = sensors.heading
+        self.pitch_measured = sensors.pitch
+        self.roll_measured = sensors.roll
+        self.yaw_rate_measured = sensors.yaw_rate
