@@ -40,6 +40,8 @@ def _format_summary(summary: dict) -> str:
                 if summary.get("real_time_factor") else "")]
     channels = summary.get("metrics", {}).get("channels", {})
     for channel, steps in channels.items():
+        if not steps:
+            continue
         lines.append(f"\n{channel}: {len(steps)} command step(s)")
         lines.append(f"  {'t [s]':>7} {'from':>8} {'to':>8} {'settle [s]':>10} {'over [%]':>9} "
                      f"{'ss err':>8} {'IAE':>8} {'out var':>9} {'thr var':>9} {'thr mean':>9}")
