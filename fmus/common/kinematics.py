@@ -25,7 +25,7 @@ Hydrodynamics and Motion Control*, Wiley 2011, Section 2.2.1.
 import math
 
 __all__ = ["rotation_matrix", "body_to_ned", "ned_to_body", "euler_rates",
-           "attitude_kinematics"]
+           "attitude_kinematics", "kinematics_from_trig"]
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> tuple:
@@ -78,3 +78,23 @@ def attitude_kinematics(u: float, v: float, w: float, p: float, q: float, r: flo
                         phi: float, theta: float, psi: float) -> tuple:
     """All six kinematic rates (X_dot, Y_dot, Z_dot, phi_dot, theta_dot, psi_dot)."""
     return body_to_ned(u, v, w, phi, theta, psi) + euler_rates(p, q, r, phi, theta)
+
+
+def kinematics_from_trig(u: float, v: float, w: float, p: float, q: float, r: float,
+                         sphi: float, cphi: float, sth: float, cth: float,
+                         spsi: float, cpsi: float) -> tuple:
+    """:func:`attitude_kinematics` from precomputed sines and cosines (the hot path).
+
+    The equations-of-motion right-hand side already needs sin/cos of the Euler
+    angles for the restoring forces; passing them in saves six trig calls per
+    evaluation.
+    """
+    yaw_term = (q * sphi + r * cphi) / cth
+    return (cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v
+            + (cpsi * sth * cphi + spsi * sphi) * w,
+            spsi * cth * u + (spsi * sth * sphi + cpsi * cphi) * v
+            + (spsi * sth * cphi - cpsi * sphi) * w,
+            -sth * u + cth * sphi * v + cth * cphi * w,
+            p + yaw_term * sth,
+            q * cphi - r * sphi,
+            yaw_term)

@@ -8,6 +8,7 @@ the output variables. See readme.md for the timing of the discrete reduced
 model and of the sensors when h is not T.
 """
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -19,6 +20,7 @@ from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedPar
 from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
+from .sixdof import TABLE_A2_1, SixDofVehicle, apply_overrides
 from .thrusters import MAX_THRUST, ThrusterParameters
 
 __all__ = ["SeaSquirtPlant", "PARAMETERS"]
@@ -30,9 +32,14 @@ NOMINAL_VOLTAGE = 22.0  # [V] two 12-cell silver-zinc packs in parallel (Section
 # (name, default, unit, description, type). The unit goes into the description
 # when it is not one of common.fmi.UNIT_DEFINITIONS.
 PARAMETERS = (
-    ("model", "reduced", "", "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)", "String"),
+    ("model", "sixdof", "", "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)", "String"),
     ("sample_time", 0.2, "s", "Sampling period T: sensors sample and the reduced model steps at k T", "Real"),
     ("seed", 0, "", "Seed of the sensor-noise random generator", "Integer"),
+    ("internal_step", 0.02, "s", "Fixed RK4 step of the six-dof model (halving it changes depth < 1e-6 ft)", "Real"),
+    ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
+    ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
+    ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),
+    ("coefficient_overrides", "", "", "Six-dof coefficient overrides 'Z_ww=-3.2; M_uq=-0.4' (SixDofCoefficients names)", "String"),
     ("initial_depth", 5.0, "ft", "Initial depth, positive down", "Real"),
     ("initial_heading", 0.0, "deg", "Initial heading", "Real"),
     ("initial_speed", 0.0, "ft/s", "Initial forward speed u (six-dof)", "Real"),
@@ -195,7 +202,17 @@ class SeaSquirtPlant(SlaveBase):
         self._sample_sensors()
 
     def _build_sixdof(self, disturbances, thrusters):
-        raise ValueError("parameter model = 'sixdof' is not available yet")
+        self._check_positive("internal_step", "mass", "weight")
+        coefficients = replace(TABLE_A2_1, mass=self.mass, weight=self.weight,
+                               net_buoyancy=self.net_buoyancy)
+        coefficients = apply_overrides(coefficients, self.coefficient_overrides,
+                                       "parameter coefficient_overrides")
+        return SixDofVehicle(coefficients, self.internal_step, disturbances=disturbances,
+                             initial_depth=self.initial_depth,
+                             initial_heading=self.initial_heading,
+                             initial_speed=self.initial_speed,
+                             initial_pitch=self.initial_pitch,
+                             initial_roll=self.initial_roll, **thrusters)
 
     # -- stepping ---------------------------------------------------------------
     def step(self, current_time, step_size):

@@ -1,0 +1,441 @@
+"""Six-degree-of-freedom equations of motion of the Sea Squirt (Appendix 2, Table A2.1).
+
+Notes
+-----
+The standard submarine equations (Gertler and Hagen 1967, in Fossen's matrix
+form) with the coefficients of Table A2.1, dimensional English units
+(ft, slug, lbf, s, rad). Body axes x forward, y starboard, z down, origin at the
+centre of drag (c.d.), which is also the centre of buoyancy's height (Z_b = 0).
+The state is the WATER-RELATIVE body velocity nu_r = (u, v, w, p, q, r) and the
+NED position / Euler angles eta = (N, E, D, phi, theta, psi):
+
+.. math::
+
+    M \\dot\\nu_r = f_{RB}(\\nu_r) + f_{hyd}(\\nu_r) + g(\\eta) + \\tau,
+    \\qquad \\dot\\eta = J(\\eta) \\nu_r + (v_c, 0)
+
+with M = M_RB + M_A constant (rigid body about the origin with the c.g. at
+r_g = (X_g, Y_g, Z_g), plus the added mass -X_udot, -Y_vdot, ..., including the
+Y_pdot = K_vdot and Z_qdot = M_wdot couplings); f_RB the rigid-body Coriolis
+and centripetal terms of the Appendix 2 left-hand sides; f_hyd the table's
+damping and lift terms; g the weight at the c.g. and buoyancy at the c.b.; tau
+the thrusters. For a current constant in NED the rigid-body terms written in
+nu_r are exact (Fossen 2011, Property 8.1), so the vehicle drifts with the water.
+
+Hydrodynamic forces and moments (all coefficients of Table A2.1):
+
+- X = X_u|u| u|u|
+- Y = Y_v|v| v|v| + Y_ur u r + Y_uv u v
+- Z = Z_w|w| w|w| + Z_uw u w + Z_uq u q
+- K = K_p|p| p|p|
+- M = M_uw u w + M_uq u q + M_q|q| q|q| + M_w|w| w|w|
+- N = N_ur u r + N_uv u v + N_r|r| r|r|
+
+Thrusters: the vertical one pushes along body z at x = ``vertical_thruster_x``
+(default 0: through the c.d., Section 2.1.1); port and starboard push along
+body x at y = -/+ Y_T and z = ``horizontal_thruster_z`` (default -0.091 ft,
+0.091 ft ABOVE the c.d.), so forward thrust gives the nose-down moment
+z_h (T_p + T_s) < 0 of Section 2.1.1 and T_p - T_s the yaw moment Y_T (T_p - T_s).
+
+Choices where the thesis text is garbled (readme.md lists them all):
+mass = W/g by default (Table A2.1's 1.97 slug is a parameter value away); the
+axial equation's X_uq u q (no such coefficient in the table) is replaced by
+the table's X_u|u| u|u| drag; K_p|p| and M_q|q| (in the table, missing from
+the printed equations) are included; the printed (W - B) sin(theta) in X has the
+wrong sign (the weight pulls a nose-up vehicle backwards: -(W - B) sin(theta));
+the restoring moments are computed as r_g x W - r_b x B (the printed yaw
+restoring signs are garbled); "(I_xx - I_zz) q p r" is (I_xx - I_zz) r p; the
+printed T_v X_g and T_v Y_g thrust moments are replaced by the vertical
+thruster's position; the -(T_p + T_s) Z_g pitch term is read as the horizontal
+thrusters sitting Z_g = 0.091 ft above the c.d.
+
+A simple surface: above D = 0 the submerged fraction, hence the buoyancy,
+falls linearly to zero over ``hull_height``, so a buoyant vehicle floats at the
+surface instead of flying out of the water.
+
+References
+----------
+Clauberg (1991), Section 2.1.1, Appendix 1, Appendix 2 and Table A2.1.
+M. Gertler, G. R. Hagen, *Standard equations of motion for submarine
+simulation*, NSRDC report 2510, 1967. T. I. Fossen, *Handbook of Marine Craft
+Hydrodynamics and Motion Control*, Wiley 2011, Chapters 3, 6 and 8.
+"""
+
+from dataclasses import dataclass, fields, replace
+import math
+
+import numpy as np
+
+from ..common.angles import wrap_deg
+from ..common.kinematics import kinematics_from_trig
+from .disturbances import DisturbanceParameters, buoyancy_change_at
+from .thrusters import ThrusterParameters, static_thrust
+
+__all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "GRAVITY",
+           "apply_overrides", "parse_overrides"]
+
+GRAVITY = 32.174  # [ft/s^2] standard gravity
+
+
+@dataclass(frozen=True)
+class SixDofCoefficients:
+    """Table A2.1 and the geometry; dimensional English units."""
+
+    mass: float = 80.0 / GRAVITY  # [slug] W/g = 2.486 (Table A2.1 prints 1.97: readme)
+    weight: float = 80.0  # [lbf] W
+    net_buoyancy: float = 0.5  # [lbf] B - W (> 0: the vehicle surfaces without thrust)
+    I_xx: float = 0.3  # [slug ft^2] roll inertia about the origin
+    I_yy: float = 2.3  # [slug ft^2] pitch inertia
+    I_zz: float = 2.3  # [slug ft^2] yaw inertia
+    x_g: float = 0.12  # [ft] c.g. forward of the origin (X_g)
+    y_g: float = 0.0  # [ft] c.g. to starboard (Y_g)
+    z_g: float = 0.091  # [ft] c.g. BELOW the origin (Z_g): pendulum stability
+    x_b: float = 0.12  # [ft] c.b. forward of the origin (X_b)
+    y_b: float = 0.0  # [ft] (Y_b)
+    z_b: float = 0.0  # [ft] c.b. below the origin (Z_b)
+    X_udot: float = -0.35  # [slug] surge added mass X_u'
+    X_uu: float = -0.84  # [lbf s^2/ft^2] axial drag X_u|u|
+    Y_vdot: float = -1.48  # [slug] sway added mass Y_v'
+    Y_pdot: float = 0.0079  # [slug ft] sway-roll added mass Y_p'
+    Y_rdot: float = 0.0  # [slug ft] sway-yaw added mass Y_r'
+    Y_vv: float = -3.00  # [lbf s^2/ft^2] cross-flow drag Y_v|v|
+    Y_ur: float = 0.042  # [slug] sway force from u r
+    Y_uv: float = -0.3  # [slug/ft] sway lift Y_uv
+    Z_wdot: float = -1.32  # [slug] heave added mass Z_w'
+    Z_qdot: float = -0.02  # [slug ft] heave-pitch added mass Z_q'
+    Z_ww: float = -3.49  # [lbf s^2/ft^2] heave drag Z_w|w|
+    Z_uw: float = -0.28  # [slug/ft] heave lift Z_uw
+    Z_uq: float = -0.042  # [slug] heave force from u q
+    K_pdot: float = -0.025  # [slug ft^2] roll added inertia K_p'
+    K_vdot: float = 0.0079  # [slug ft] roll-sway added mass K_v'
+    K_pp: float = -0.8  # [slug ft^2] quadratic roll damping K_p|p|
+    M_qdot: float = -0.41  # [slug ft^2] pitch added inertia M_q'
+    M_wdot: float = -0.02  # [slug ft] pitch-heave added mass M_w'
+    M_uw: float = 1.57  # [slug] Munk moment M_uw (destabilizing, > 0)
+    M_uq: float = -0.32  # [slug ft] pitch damping M_uq
+    M_qq: float = -6.5  # [slug ft^2] quadratic pitch damping M_q|q|
+    M_ww: float = 0.0  # [slug] M_w|w|
+    N_rdot: float = -0.38  # [slug ft^2] yaw added inertia N_r'
+    N_vdot: float = 0.0  # [slug ft] yaw-sway added mass N_v'
+    N_ur: float = -0.32  # [slug ft] yaw damping N_ur
+    N_uv: float = -1.57  # [slug] Munk moment N_uv (destabilizing, < 0)
+    N_rr: float = -5.6  # [slug ft^2] quadratic yaw damping N_r|r|
+    Y_T: float = 0.56  # [ft] horizontal thrusters' distance from the centre line
+    horizontal_thruster_z: float = -0.091  # [ft] their z (negative = above the c.d.)
+    vertical_thruster_x: float = 0.0  # [ft] vertical thruster's x (through the c.d.)
+    hull_height: float = 0.5  # [ft] emersion over which buoyancy is lost at the surface
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad coefficient and its value."""
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if not math.isfinite(value):
+                raise ValueError(f"coefficient {field.name} = {value!r} is not finite")
+        for name in ("mass", "weight", "I_xx", "I_yy", "I_zz", "hull_height"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"coefficient {name} = {getattr(self, name)!r} must be > 0")
+        if self.weight + self.net_buoyancy <= 0.0:
+            raise ValueError(f"net_buoyancy = {self.net_buoyancy!r} leaves no buoyancy")
+        matrix = self.mass_matrix()
+        eigenvalues = np.linalg.eigvalsh(0.5 * (matrix + matrix.T))
+        if eigenvalues.min() <= 0.0:
+            raise ValueError(f"mass matrix (rigid body plus added mass) is not positive "
+                             f"definite: eigenvalues {eigenvalues.tolist()}")
+
+    @property
+    def buoyancy(self) -> float:
+        """[lbf] B = W + (B - W)."""
+        return self.weight + self.net_buoyancy
+
+    def mass_matrix(self) -> np.ndarray:
+        """M = M_RB + M_A [slug, slug ft, slug ft^2], rows (X, Y, Z, K, M, N)."""
+        m, xg, yg, zg = self.mass, self.x_g, self.y_g, self.z_g
+        rigid = np.array([
+            [m, 0.0, 0.0, 0.0, m * zg, -m * yg],
+            [0.0, m, 0.0, -m * zg, 0.0, m * xg],
+            [0.0, 0.0, m, m * yg, -m * xg, 0.0],
+            [0.0, -m * zg, m * yg, self.I_xx, 0.0, 0.0],
+            [m * zg, 0.0, -m * xg, 0.0, self.I_yy, 0.0],
+            [-m * yg, m * xg, 0.0, 0.0, 0.0, self.I_zz],
+        ])
+        added = -np.array([
+            [self.X_udot, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, self.Y_vdot, 0.0, self.Y_pdot, 0.0, self.Y_rdot],
+            [0.0, 0.0, self.Z_wdot, 0.0, self.Z_qdot, 0.0],
+            [0.0, self.K_vdot, 0.0, self.K_pdot, 0.0, 0.0],
+            [0.0, 0.0, self.M_wdot, 0.0, self.M_qdot, 0.0],
+            [0.0, self.N_vdot, 0.0, 0.0, 0.0, self.N_rdot],
+        ])
+        return rigid + added
+
+
+TABLE_A2_1 = SixDofCoefficients()
+
+
+def parse_overrides(text: str, parameter: str = "coefficient_overrides") -> dict:
+    """Parse ``"Z_ww=-3.0; mass=1.97"`` into {field: value}; ValueError names bad entries."""
+    known = {field.name for field in fields(SixDofCoefficients)}
+    values = {}
+    for entry in text.split(";"):
+        entry = entry.strip()
+        if not entry:
+            continue
+        name, separator, number = entry.partition("=")
+        name = name.strip()
+        if not separator or name not in known:
+            raise ValueError(f"{parameter} = {text!r}: entry {entry!r} is not "
+                             f"'<coefficient>=<value>' with a coefficient of Table A2.1 "
+                             f"(known: {sorted(known)})")
+        try:
+            values[name] = float(number)
+        except ValueError:
+            raise ValueError(f"{parameter} = {text!r}: {number.strip()!r} is not a number") from None
+    return values
+
+
+def apply_overrides(coefficients: SixDofCoefficients, text: str,
+                    parameter: str = "coefficient_overrides") -> SixDofCoefficients:
+    """Coefficients with the ``"name=value; ..."`` overrides applied."""
+    return replace(coefficients, **parse_overrides(text, parameter))
+
+
+class SixDofVehicle:
+    """The six-dof vehicle with its thrusters; plain Python, usable without FMI.
+
+    Parameters
+    ----------
+    coefficients : SixDofCoefficients
+    internal_step : float
+        [s] fixed RK4 step; a call of :meth:`advance` uses the largest step
+        <= internal_step that divides its duration evenly.
+    vertical, port, starboard : ThrusterParameters
+    disturbances : DisturbanceParameters
+    initial_depth, initial_heading, initial_speed, initial_pitch, initial_roll : float
+        [ft], [deg], [ft/s] (water-relative surge), [deg], [deg].
+
+    Notes
+    -----
+    The state lives in plain float lists (12 rigid-body states, 3 thrusts);
+    :meth:`advance` allocates nothing but Python floats and small lists. The
+    thrust lag ``tau dF/dt = F_static - F`` is integrated exactly (the command is
+    held over the call), and each RK4 stage sees the lagged thrust and the
+    sinusoidal disturbance at its own time. Buoyancy events take effect at the
+    first internal step starting at or after their time.
+    """
+
+    def __init__(self, coefficients: SixDofCoefficients = TABLE_A2_1,
+                 internal_step: float = 0.01,
+                 vertical: ThrusterParameters = ThrusterParameters(),
+                 port: ThrusterParameters = ThrusterParameters(),
+                 starboard: ThrusterParameters = ThrusterParameters(),
+                 disturbances: DisturbanceParameters = DisturbanceParameters(),
+                 initial_depth: float = 0.0, initial_heading: float = 0.0,
+                 initial_speed: float = 0.0, initial_pitch: float = 0.0,
+                 initial_roll: float = 0.0):
+        coefficients.validate()
+        disturbances.validate()
+        if not (math.isfinite(internal_step) and internal_step > 0.0):
+            raise ValueError(f"internal_step = {internal_step!r} must be > 0")
+        self.coefficients = coefficients
+        self.internal_step = internal_step
+        self.thrusters = (vertical, port, starboard)
+        self.disturbances = disturbances
+        self.current = disturbances.current_ned()  # [ft/s] (north, east)
+        # u, v, w [ft/s], p, q, r [rad/s], N, E, D [ft], phi, theta, psi [rad]
+        self.state = [initial_speed, 0.0, 0.0, 0.0, 0.0, 0.0,
+                      0.0, 0.0, initial_depth,
+                      math.radians(initial_roll), math.radians(initial_pitch),
+                      math.radians(initial_heading)]
+        self.thrust_actual = (0.0, 0.0, 0.0)  # [lbf] vertical, port, starboard (lagged)
+        self._build()
+
+    # -- pickling (FMU state): the right-hand side is a closure, rebuilt on load --
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        del state["_rhs"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._build()
+
+    def _build(self):
+        self._rhs = _make_rhs(self.coefficients, self.current)
+
+    # -- integration -------------------------------------------------------------
+    def advance(self, time: float, duration: float, thrust_vertical: float,
+                thrust_port: float, thrust_starboard: float) -> None:
+        """Integrate from ``time`` [s] over ``duration`` [s] with the commands [lbf] held."""
+        if duration <= 0.0:
+            return
+        count = max(1, math.ceil(duration / self.internal_step - 1e-9))
+        dt = duration / count
+        half = 0.5 * dt
+        vertical, port, starboard = self.thrusters
+        targets = (static_thrust(thrust_vertical, vertical),
+                   static_thrust(thrust_port, port),
+                   static_thrust(thrust_starboard, starboard))
+        decay_half = tuple(math.exp(-half / th.time_constant) if th.time_constant > 0.0
+                           else 0.0 for th in self.thrusters)
+        decay_full = tuple(d * d for d in decay_half)
+        fv, fp, fs = targets
+        # a thruster without lag jumps to its new thrust at the start of the call
+        tv0, tp0, ts0 = (previous if thruster.time_constant > 0.0 else target
+                         for previous, target, thruster in
+                         zip(self.thrust_actual, targets, self.thrusters))
+        dhv, dhp, dhs = decay_half
+        dfv, dfp, dfs = decay_full
+        dist = self.disturbances
+        amplitude = dist.thrust_amplitude
+        omega = 2.0 * math.pi / dist.thrust_period
+        events = dist.buoyancy_events
+        base_buoyancy = self.coefficients.buoyancy
+        yaw_torque = dist.yaw_torque
+        rhs = self._rhs
+        s = self.state
+        for i in range(count):
+            t0 = time + i * dt
+            buoyancy = base_buoyancy + (buoyancy_change_at(events, t0 + 1e-9 * dt)
+                                        if events else 0.0)
+            # thrusts at the start, middle and end of the step (exact lag)
+            tv_h, tp_h, ts_h = fv + (tv0 - fv) * dhv, fp + (tp0 - fp) * dhp, fs + (ts0 - fs) * dhs
+            tv1, tp1, ts1 = fv + (tv0 - fv) * dfv, fp + (tp0 - fp) * dfp, fs + (ts0 - fs) * dfs
+            if amplitude != 0.0:
+                d0 = amplitude * math.sin(omega * t0)
+                dh = amplitude * math.sin(omega * (t0 + half))
+                d1 = amplitude * math.sin(omega * (t0 + dt))
+            else:
+                d0 = dh = d1 = 0.0
+            k1 = rhs(s, tv0 + d0, tp0, ts0, buoyancy, yaw_torque)
+            k2 = rhs([a + half * b for a, b in zip(s, k1)], tv_h + dh, tp_h, ts_h,
+                     buoyancy, yaw_torque)
+            k3 = rhs([a + half * b for a, b in zip(s, k2)], tv_h + dh, tp_h, ts_h,
+                     buoyancy, yaw_torque)
+            k4 = rhs([a + dt * b for a, b in zip(s, k3)], tv1 + d1, tp1, ts1,
+                     buoyancy, yaw_torque)
+            sixth = dt / 6.0
+            s = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4)
+                 for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
+            tv0, tp0, ts0 = tv1, tp1, ts1
+        self.state = s
+        self.thrust_actual = (tv0, tp0, ts0)
+
+    def derivatives(self, thrust_vertical: float = 0.0, thrust_port: float = 0.0,
+                    thrust_starboard: float = 0.0, yaw_torque: float = 0.0) -> list:
+        """State derivative at the current state for given ACTUAL thrusts [lbf]."""
+        return self._rhs(self.state, thrust_vertical, thrust_port, thrust_starboard,
+                         self.coefficients.buoyancy, yaw_torque)
+
+    # -- outputs -----------------------------------------------------------------
+    @property
+    def depth(self) -> float:
+        """[ft] D, positive down."""
+        return self.state[8]
+
+    @property
+    def depth_rate(self) -> float:
+        """[ft/s] D_dot (the current is horizontal)."""
+        u, v, w = self.state[0:3]
+        phi, theta = self.state[9], self.state[10]
+        return (-math.sin(theta) * u + math.cos(theta) * math.sin(phi) * v
+                + math.cos(theta) * math.cos(phi) * w)
+
+    @property
+    def heading(self) -> float:
+        """[deg] psi wrapped to (-180, 180]."""
+        return wrap_deg(math.degrees(self.state[11]))
+
+    @property
+    def yaw_rate(self) -> float:
+        """[deg/s] body yaw rate r (what the gyro senses)."""
+        return math.degrees(self.state[5])
+
+    @property
+    def pitch_deg(self) -> float:
+        return math.degrees(self.state[10])
+
+    @property
+    def roll_deg(self) -> float:
+        return math.degrees(self.state[9])
+
+    @property
+    def surge_speed(self) -> float:
+        """[ft/s] u through the water."""
+        return self.state[0]
+
+    @property
+    def north(self) -> float:
+        return self.state[6]
+
+    @property
+    def east(self) -> float:
+        return self.state[7]
+
+
+def _make_rhs(c: SixDofCoefficients, current: tuple):
+    """Build the right-hand side f(state, T_v, T_p, T_s, B, N_ext) as a closure over floats.
+
+    A closure over local floats is the cheapest way to evaluate the equations
+    in CPython (no attribute look-ups, no numpy call overhead for 6x6 work).
+    """
+    m = c.mass
+    weight = c.weight
+    xg, yg, zg, xb, yb, zb = c.x_g, c.y_g, c.z_g, c.x_b, c.y_b, c.z_b
+    ixx, iyy, izz = c.I_xx, c.I_yy, c.I_zz
+    x_uu = c.X_uu
+    y_vv, y_ur, y_uv = c.Y_vv, c.Y_ur, c.Y_uv
+    z_ww, z_uw, z_uq = c.Z_ww, c.Z_uw, c.Z_uq
+    k_pp = c.K_pp
+    m_uw, m_uq, m_qq, m_ww = c.M_uw, c.M_uq, c.M_qq, c.M_ww
+    n_ur, n_uv, n_rr = c.N_ur, c.N_uv, c.N_rr
+    lever = c.Y_T
+    z_h, x_v = c.horizontal_thruster_z, c.vertical_thruster_x
+    inv_hull = 1.0 / c.hull_height
+    inverse = np.linalg.inv(c.mass_matrix())
+    (i00, i01, i02, i03, i04, i05), (i10, i11, i12, i13, i14, i15), \
+        (i20, i21, i22, i23, i24, i25), (i30, i31, i32, i33, i34, i35), \
+        (i40, i41, i42, i43, i44, i45), (i50, i51, i52, i53, i54, i55) = inverse.tolist()
+    current_north, current_east = current
+    sin, cos = math.sin, math.cos
+
+    def rhs(s, t_v, t_p, t_s, buoyancy, yaw_torque):
+        u, v, w, p, q, r, _, _, depth, phi, theta, psi = s
+        sphi, cphi = sin(phi), cos(phi)
+        sth, cth = sin(theta), cos(theta)
+        spsi, cpsi = sin(psi), cos(psi)
+        if depth < 0.0:  # partly out of the water: buoyancy falls with emersion
+            buoyancy *= max(0.0, 1.0 + depth * inv_hull)
+        # weight at r_g, buoyancy at r_b; g_b = body components of "down"
+        gx, gy, gz = -sth, cth * sphi, cth * cphi
+        net = weight - buoyancy
+        wx, wy, wz = weight * xg - buoyancy * xb, weight * yg - buoyancy * yb, \
+            weight * zg - buoyancy * zb
+        # rigid-body Coriolis / centripetal terms (Appendix 2 left-hand sides)
+        ax = -v * r + w * q - xg * (q * q + r * r) + yg * p * q + zg * p * r
+        ay = -w * p + u * r - yg * (r * r + p * p) + zg * q * r + xg * q * p
+        az = -u * q + v * p - zg * (p * p + q * q) + xg * r * p + yg * r * q
+        f_x = (x_uu * u * abs(u) + net * gx + t_p + t_s - m * ax)
+        f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * u * v + net * gy - m * ay)
+        f_z = (z_ww * w * abs(w) + z_uw * u * w + z_uq * u * q + net * gz + t_v - m * az)
+        f_k = (k_pp * p * abs(p) + wy * gz - wz * gy
+               - (izz - iyy) * q * r - m * (yg * az - zg * ay))
+        f_m = (m_uw * u * w + m_uq * u * q + m_qq * q * abs(q) + m_ww * w * abs(w)
+               + wz * gx - wx * gz - x_v * t_v + z_h * (t_p + t_s)
+               - (ixx - izz) * r * p - m * (zg * ax - xg * az))
+        f_n = (n_ur * u * r + n_uv * u * v + n_rr * r * abs(r) + wx * gy - wy * gx
+               + lever * (t_p - t_s) + yaw_torque
+               - (iyy - ixx) * p * q - m * (xg * ay - yg * ax))
+        n_dot, e_dot, d_dot, phi_dot, theta_dot, psi_dot = kinematics_from_trig(
+            u, v, w, p, q, r, sphi, cphi, sth, cth, spsi, cpsi)
+        return [
+            i00 * f_x + i01 * f_y + i02 * f_z + i03 * f_k + i04 * f_m + i05 * f_n,
+            i10 * f_x + i11 * f_y + i12 * f_z + i13 * f_k + i14 * f_m + i15 * f_n,
+            i20 * f_x + i21 * f_y + i22 * f_z + i23 * f_k + i24 * f_m + i25 * f_n,
+            i30 * f_x + i31 * f_y + i32 * f_z + i33 * f_k + i34 * f_m + i35 * f_n,
+            i40 * f_x + i41 * f_y + i42 * f_z + i43 * f_k + i44 * f_m + i45 * f_n,
+            i50 * f_x + i51 * f_y + i52 * f_z + i53 * f_k + i54 * f_m + i55 * f_n,
+            n_dot + current_north, e_dot + current_east, d_dot,
+            phi_dot, theta_dot, psi_dot,
+        ]
+
+    return rhs
