@@ -1,0 +1,299 @@
+"""Extended Kalman filter on the augmented state z = [b1 a1 a2 b2 c d w].
+
+A filterpy-style class with plain attributes the supervisor reads: ``x`` and
+``P`` (current estimate), ``x_prior``/``P_prior`` and ``x_post``/``P_post``,
+the innovation ``y``, its covariance ``S``, the gain ``K`` and ``nis``.
+"""
+
+import math
+
+import numpy as np
+
+from .guards import EventLog, InnovationMonitor, ParameterBounds, all_finite
+
+__all__ = ["ExtendedKalmanFilter", "THESIS_Q_DEPTH", "THESIS_R_DEPTH", "POOR_START"]
+
+# Eq. 4.1.3 order. Section 4.1: "the diagonal elements of Q were chosen to be
+# .01, 1, 0.5, 0.1, 1, 1, 1 corresponding to b1, a1, a2, b2, c, d and w";
+# "a value of R around 10 giving the best results".
+THESIS_Q_DEPTH = (0.01, 1.0, 0.5, 0.1, 1.0, 1.0, 1.0)
+THESIS_R_DEPTH = 10.0  # [ft^2] design weight, not the sensor variance
+# Section 4.2.3 / 6.1.2: "all parameter estimates were set to zero except for
+# a1 which was initialized to 0.5".
+POOR_START = (0.0, 0.5, 0.0, 0.0, 0.0)
+
+_D = 5  # index of the position d in z
+_W = 6  # index of the rate w in z
+_N_THETA = 5
+_DIAG_THETA = (np.arange(5), np.arange(5))
+
+
+class ExtendedKalmanFilter:
+    """EKF of eqs. 4.1.3-4.1.14 for the reduced model 2.2.2 (or 6.2.1).
+
+    Parameters
+    ----------
+    theta0 : sequence of 5 float
+        Initial (b1, a1, a2, b2, c), projected onto ``bounds``.
+    q_diagonal : sequence of 7 float
+        Diagonal of Q for (b1, a1, a2, b2, c, d, w).
+    r : float
+        Measurement weight R [unit of d squared].
+    sample_time : float
+        T [s].
+    p0_diagonal : sequence of 7 float, optional
+        Initial covariance diagonal; default ``q_diagonal`` (the thesis gives
+        none: one step's worth of process noise is the natural unit).
+    bounds : ParameterBounds, optional
+        Box the parameters are projected onto after each update.
+    wrap_period : float, optional
+        360 for heading: the innovation is wrapped to (-180, 180] so the
+        estimate ``d`` stays continuous (unwrapped) across +-180 deg.
+    divergence_window, divergence_threshold
+        Window and threshold of the :class:`InnovationMonitor`.
+    psd_check_interval : int
+        Every this many updates a Cholesky factorisation proves P positive
+        definite (cheap diagonal checks run every update).
+
+    Notes
+    -----
+    Prediction (4.1.6) with the control u(N-1) held over the last interval::
+
+        d- = d + T w + b1 (u + c)
+        w- = a1 w + a2 w |w| + b2 (u + c)
+        theta- = theta
+
+    F (4.1.12-4.1.14) is the identity except its last two rows
+    G = [[u+c, 0, 0, 0, b1, 1, T], [0, w, w|w|, u+c, b2, 0, a1 + 2 a2 |w|]], so
+    F P F^T only changes the d and w rows and columns: with M = G P (2 x 7),
+    P-[5:7, :5] = M[:, :5], P-[:5, 5:7] = M[:, :5]^T, P-[5:7, 5:7] = M G^T.
+
+    Update (4.1.7-4.1.11) with H = e_d: S = P-_dd + R, K = P-[:, d] / S, and
+    the Joseph form P+ = (I - K H) P- (I - K H)^T + K R K^T, which for the
+    scalar measurement is P- - K p^T - p K^T + S K K^T with p = P-[:, d]. The
+    Joseph form is valid for any gain (needed for the frozen mode below) and
+    keeps P symmetric positive semidefinite to round-off; P is symmetrised
+    after each step, its diagonal is checked every update and a Cholesky test
+    runs every ``psd_check_interval`` updates; a failed test floors the
+    eigenvalues at ``eigenvalue_floor`` (logged event ``psd_repair``).
+
+    Frozen parameters (``adapt=False``, Table 5.1 "do not adapt"): the parameter
+    gain rows are zeroed (K[:5] = 0) and no process noise is added to them, so
+    theta and its covariance block P_theta,theta are held exactly while the
+    states still filter. This is the Schmidt "consider" filter: with the Joseph
+    form the cross-covariance P_theta,x stays consistent, so the state gain
+    keeps accounting for the parameters' uncertainty.
+
+    Guards (each recorded in ``events`` for the slave to log):
+
+    * ``projection``: a parameter left ``bounds`` and was clipped (recorded
+      when a parameter enters the clipped condition, not every sample);
+    * ``divergence``: the windowed NIS mean exceeded its threshold: P is reset
+      to its initial value, estimates are kept (covariance-only reset);
+    * ``nonfinite``: x or P stopped being finite: the last finite posterior is
+      restored and P reset.
+
+    References
+    ----------
+    Clauberg (1991), eqs. 3.1.22-3.1.31 and 4.1.3-4.1.14.
+    """
+
+    def __init__(self, theta0, q_diagonal=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
+                 sample_time=0.2, p0_diagonal=None, bounds=None, wrap_period=0.0,
+                 divergence_window=20, divergence_threshold=3.0,
+                 psd_check_interval=25, eigenvalue_floor=1e-12):
+        q_diagonal = np.asarray(q_diagonal, dtype=float)
+        if q_diagonal.shape != (7,) or np.any(q_diagonal < 0) or not all_finite(q_diagonal):
+            raise ValueError(f"Q diagonal = {q_diagonal.tolist()} must be 7 finite values >= 0")
+        if not (math.isfinite(r) and r > 0):
+            raise ValueError(f"R = {r!r} must be finite and > 0")
+        if not (math.isfinite(sample_time) and sample_time > 0):
+            raise ValueError(f"sample_time = {sample_time!r} must be > 0")
+        self.T = float(sample_time)
+        self.Q = q_diagonal
+        self.R = float(r)
+        p0 = q_diagonal if p0_diagonal is None else np.asarray(p0_diagonal, dtype=float)
+        if p0.shape != (7,) or np.any(p0 <= 0) or not all_finite(p0):
+            raise ValueError(f"P0 diagonal = {p0.tolist()} must be 7 finite values > 0")
+        self.P0 = np.diag(p0)
+        self.bounds = bounds
+        self.wrap_period = float(wrap_period)
+        self.psd_check_interval = int(psd_check_interval)
+        self.eigenvalue_floor = float(eigenvalue_floor)
+        self.events = EventLog()
+        self.monitor = InnovationMonitor(divergence_window, divergence_threshold)
+
+        self.x = np.zeros(7)
+        self.x[:_N_THETA] = theta0
+        self._project(sample=0, record=False)
+        self.P = self.P0.copy()
+        self.x_prior = self.x.copy()
+        self.P_prior = self.P.copy()
+        self.x_post = self.x.copy()
+        self.P_post = self.P.copy()
+        self._last_good_x = self.x.copy()
+        self.G = np.zeros((2, 7))
+        self.y = 0.0
+        self.S = self.P[_D, _D] + self.R
+        self.K = np.zeros(7)
+        self.nis = 0.0
+        self.predicted_measurement = float(self.x[_D])
+        self.updates = 0
+        self._clipped = set()
+
+    # -- convenience views -------------------------------------------------
+    @property
+    def theta(self):
+        """(b1, a1, a2, b2, c) as a new array."""
+        return self.x[:_N_THETA].copy()
+
+    @property
+    def position(self) -> float:
+        return float(self.x[_D])
+
+    @property
+    def rate(self) -> float:
+        return float(self.x[_W])
+
+    def initialize_state(self, position: float, rate: float = 0.0) -> None:
+        """Start the states at the first measurement (rate 0), keep theta and P."""
+        self.x[_D] = position
+        self.x[_W] = rate
+        self.x_post[:] = self.x
+        self._last_good_x[:] = self.x
+
+    def set_parameters(self, theta, sample: int = 0) -> None:
+        """Overwrite (b1, a1, a2, b2, c), projected onto the bounds; P unchanged."""
+        self.x[:_N_THETA] = theta
+        self._project(sample)
+        self._last_good_x[:] = self.x
+
+    def set_buoyancy(self, c: float, sample: int = 0) -> None:
+        """Overwrite c (fast buoyancy identification); P unchanged: once set, c
+        is optimised by the filter again (Section 4.1)."""
+        self.x[4] = c
+        self._project(sample)
+        self._last_good_x[:] = self.x
+
+    def reset_covariance(self, sample: int = 0, reason: str = "requested") -> None:
+        """Covariance-only reset: P = P0, estimates kept."""
+        self.P[:] = self.P0
+        self.monitor.reset()
+        self.events.record("covariance_reset", sample, f"EKF covariance reset to P0 ({reason})")
+
+    # -- the filter ----------------------------------------------------------
+    def predict(self, control: float) -> None:
+        """Eq. 4.1.6 and 4.1.9 (state part) with the control held over the last interval."""
+        x = self.x
+        b1, a1, a2, b2, c, d, w = x
+        forcing = control + c
+        abs_w = abs(w)
+        x[_D] = d + self.T * w + b1 * forcing
+        x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
+        G = self.G
+        G[0, 0] = forcing
+        G[0, 4] = b1
+        G[0, 5] = 1.0
+        G[0, 6] = self.T
+        G[1, 1] = w
+        G[1, 2] = w * abs_w
+        G[1, 3] = forcing
+        G[1, 4] = b2
+        G[1, 6] = a1 + 2.0 * a2 * abs_w
+        P = self.P
+        M = G @ P
+        P[5:7, 5:7] = M @ G.T
+        P[5:7, :5] = M[:, :5]
+        P[:5, 5:7] = M[:, :5].T
+        # The parameters' process noise is added in update(), once the
+        # supervisor has decided whether this sample adapts (Table 5.1).
+        P[_D, _D] += self.Q[_D]
+        P[_W, _W] += self.Q[_W]
+        self.predicted_measurement = float(x[_D])
+
+    def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:
+        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form); returns the innovation."""
+        x = self.x
+        P = self.P
+        if adapt:
+            P[_DIAG_THETA] += self.Q[:_N_THETA]
+        self.x_prior[:] = x
+        self.P_prior[:] = P
+        innovation = measurement - x[_D]
+        if self.wrap_period:
+            half = 0.5 * self.wrap_period
+            innovation = math.fmod(innovation + half, self.wrap_period)
+            if innovation <= 0.0:
+                innovation += self.wrap_period
+            innovation -= half
+        p = P[:, _D].copy()
+        S = p[_D] + self.R
+        K = p / S
+        if not adapt:
+            K[:_N_THETA] = 0.0
+        KpT = np.outer(K, p)
+        P += S * np.outer(K, K) - KpT - KpT.T
+        P[:] = 0.5 * (P + P.T)
+        x += K * innovation
+        self.y = innovation
+        self.S = S
+        self.K = K
+        self.nis = innovation * innovation / S
+        self.updates += 1
+        self._guard(sample)
+        self.x_post[:] = x
+        self.P_post[:] = P
+        return innovation
+
+    def step(self, measurement: float, control: float, adapt: bool = True,
+             sample: int = 0) -> float:
+        """Predict with u(N-1), update with y(N); returns the innovation."""
+        self.predict(control)
+        return self.update(measurement, adapt, sample)
+
+    # -- guards ----------------------------------------------------------------
+    def _project(self, sample: int, record: bool = True) -> None:
+        if self.bounds is None:
+            return
+        clipped = set(self.bounds.project(self.x))
+        if record:
+            for index in clipped - self._clipped:
+                self.events.record("projection", sample,
+                                   f"EKF parameter {('b1', 'a1', 'a2', 'b2', 'c')[index]} "
+                                   f"clipped to its bound {self.x[index]:.6g}")
+        self._clipped = clipped
+
+    def _guard(self, sample: int) -> None:
+        x, P = self.x, self.P
+        if not (all_finite(x) and all_finite(P)):
+            x[:] = self._last_good_x
+            P[:] = self.P0
+            self.monitor.reset()
+            self.events.record("nonfinite", sample,
+                               "EKF estimate or covariance not finite: last finite estimate "
+                               "restored, P reset to P0")
+            return
+        self._project(sample)
+        if np.any(np.diag(P) <= 0.0) or (self.updates % self.psd_check_interval == 0
+                                          and not _is_positive_definite(P)):
+            values, vectors = np.linalg.eigh(P)
+            np.maximum(values, self.eigenvalue_floor, out=values)
+            P[:] = (vectors * values) @ vectors.T
+            self.events.record("psd_repair", sample,
+                               "EKF covariance lost positive definiteness: eigenvalues "
+                               f"floored at {self.eigenvalue_floor:g}")
+        if self.monitor.push(self.nis):
+            mean = self.monitor.mean
+            self.reset_covariance(sample, f"divergence: NIS window mean {mean:.3g} > "
+                                          f"{self.monitor.threshold:g}")
+            self.events.record("divergence", sample,
+                               f"EKF innovations inconsistent with S (NIS mean {mean:.3g})")
+        self._last_good_x[:] = x
+
+
+def _is_positive_definite(matrix) -> bool:
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True

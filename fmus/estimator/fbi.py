@@ -1,0 +1,114 @@
+"""Fast buoyancy identification (Section 4.1, "Fast Buoyancy Identification")."""
+
+import math
+
+import numpy as np
+
+__all__ = ["FastBuoyancyIdentification"]
+
+
+class FastBuoyancyIdentification:
+    """Set c to minus the thrust average over a quiet window.
+
+    Parameters
+    ----------
+    window : int
+        Samples averaged: 80 (16 s at 5 Hz).
+    stillness_limit : float
+        Bound on (max d - min d over the window) + |w2 - w1| (0.5 for depth,
+        in ft + ft/s); the depth range bounds |d2 - d1| and the drag term.
+    min_change : float
+        Only corrections larger than this are applied (0.2 lbf), "to avoid
+        changing the buoyancy estimate too often".
+
+    Notes
+    -----
+    Why the ends must satisfy d2 ~ d1 *and* w2 ~ w1 (the thesis prints
+    |w1 + w2|, see DESIGN.md's errata). Summing eq. 2.2.2b over the n samples
+    of the window and using sum_k T w(k) = d2 - d1 - b1 sum (u + c) ~ d2 - d1::
+
+        mean(u) + c = [ (w2 - w1) + (1 - a1)(d2 - d1) / T - a2 sum w|w| ] / (b2 n)
+
+    so the thrust average equals -c only if the net momentum change w2 - w1
+    and the net displacement d2 - d1 over the window both vanish *and* the
+    drag sum a2 sum w|w| is negligible, i.e. the vehicle stayed at a nearly
+    constant depth throughout ("it would also require that the vehicle
+    remained at a constant (or nearly constant) depth", Section 4.1). For the
+    identified vehicle (a1 .9, b2 .02, a2 -.2, n 80) the error is
+    0.63 (w2 - w1) + 0.31 (d2 - d1) + 10 max w^2 lbf. Ends alone are not
+    enough: a window holding a whole up-and-down command cycle has equal ends
+    but a drag sum worth ~0.2 lbf (measured on the reduced model: FBI then
+    set c to -0.68 instead of -0.5). So the test is on the depth *range*
+    over the window plus the end rates' difference:
+    (max d - min d) + |w2 - w1| < 0.5 keeps the error near or below the 0.2
+    lbf minimum change. |w1 + w2| as printed would accept a vehicle crossing
+    the window at opposite rates and reject one moving steadily, neither of
+    which tells anything about the balance.
+
+    A quiet window also needs a constant reference: the supervisor restarts
+    the window whenever the reference (command plus excitation) changes, so a
+    window never straddles a step (measured: a window whose last 0.8 s held
+    the saturated thrust of a new step passed the stillness test and set c to
+    -0.73 instead of -0.5).
+
+    The window holds (u(k), d(k), w(k)) for the thrust u(k) held over
+    [k, k+1] and the state at its start; the window's end state is the
+    current estimate. After a correction the window restarts, so each
+    correction uses fresh data. c is only changed while the parameters adapt.
+
+    References
+    ----------
+    Clauberg (1991), Section 4.1 and Figs. 4.3, 6.4, 6.12.
+    """
+
+    def __init__(self, window=80, stillness_limit=0.5, min_change=0.2):
+        if window < 2:
+            raise ValueError(f"FBI window = {window} must be >= 2 samples")
+        if not (math.isfinite(stillness_limit) and stillness_limit > 0):
+            raise ValueError(f"FBI stillness limit = {stillness_limit!r} must be > 0")
+        if not (math.isfinite(min_change) and min_change >= 0):
+            raise ValueError(f"FBI minimum change = {min_change!r} must be >= 0")
+        self.window = int(window)
+        self.stillness_limit = float(stillness_limit)
+        self.min_change = float(min_change)
+        self.thrust = np.zeros(self.window)
+        self.start_position = np.zeros(self.window)
+        self.start_rate = np.zeros(self.window)
+        self.index = 0
+        self.filled = 0
+        self.count = 0
+        self.last_average = math.nan
+        self.last_stillness = math.nan
+
+    def clear(self) -> None:
+        self.index = 0
+        self.filled = 0
+
+    def push(self, thrust: float, position: float, rate: float) -> None:
+        """Record u(N-1) with the state estimate at N-1 (the interval's start)."""
+        i = self.index
+        self.thrust[i] = thrust
+        self.start_position[i] = position
+        self.start_rate[i] = rate
+        self.index = (i + 1) % self.window
+        self.filled = min(self.filled + 1, self.window)
+
+    def check(self, position: float, rate: float, c_estimate: float):
+        """Return the corrected c, or None. ``position``, ``rate``: state at N."""
+        if self.filled < self.window:
+            return None
+        oldest = self.index  # the ring is full: the next slot is the oldest
+        positions = self.start_position
+        depth_range = max(float(positions.max()), position) - min(float(positions.min()), position)
+        stillness = depth_range + abs(rate - self.start_rate[oldest])
+        average = float(self.thrust.mean())
+        self.last_average = average
+        self.last_stillness = stillness
+        if stillness >= self.stillness_limit:
+            return None
+        c_new = -average
+        if abs(c_new - c_estimate) <= self.min_change:
+            return None
+        self.count += 1
+        self.clear()
+        return c_new

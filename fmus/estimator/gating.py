@@ -1,0 +1,133 @@
+"""Adaptation gating and excitation, exactly Table 5.1 (Sections 5.2, 5.3)."""
+
+import math
+
+import numpy as np
+
+from .excitation import SquareWaveExcitation
+
+__all__ = ["ResidualAverage", "AdaptationGate"]
+
+
+class ResidualAverage:
+    """Mean of the last ``window`` residuals (p = 20 s = 100 samples).
+
+    Before the window has filled it is the mean of the residuals so far. The
+    running sum is recomputed once per window so round-off cannot accumulate.
+    """
+
+    def __init__(self, window: int):
+        if window < 1:
+            raise ValueError(f"residual averaging window = {window} must be >= 1 sample")
+        self.window = int(window)
+        self.buffer = np.zeros(self.window)
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def push(self, residual: float) -> float:
+        old = self.buffer[self.index]
+        self.buffer[self.index] = residual
+        self.index = (self.index + 1) % self.window
+        if self.index == 0:
+            self.total = float(self.buffer.sum())
+        else:
+            self.total += residual - old
+        self.filled = min(self.filled + 1, self.window)
+        return self.mean
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.filled if self.filled else 0.0
+
+
+class AdaptationGate:
+    """Table 5.1: when to adapt and when to add excitation.
+
+    =========================  ==================  ===============================
+    command changed in last t  yes                 no
+    =========================  ==================  ===============================
+    |residual avg (p)| > limit -                   adapt, add excitation
+    |residual avg (p)| < limit -                   do not adapt, no excitation
+    (either)                   adapt, no excitation
+    =========================  ==================  ===============================
+
+    Decisions at sample N use the command at N and the residual average
+    including the residual of N. Choices the thesis leaves open:
+
+    * The first sample counts as a command change (the vehicle has just been
+      given its first command), so adaptation runs for the first t seconds.
+    * A change is |command(N) - command(N-1)| > ``change_tolerance``
+      (heading: the wrapped difference).
+    * Excitation, once started, is kept for at least t seconds; after that it
+      stops at the first sample whose |residual average| is below the limit.
+      A command change ends it at once: the table adds no excitation while the
+      command itself excites, and adaptation then stays on for t anyway.
+    * With ``enabled`` False the gate always adapts and never excites (for
+      Chapter 4 style runs); with ``excitation_enabled`` False (Section 6.1.2)
+      the residual condition still turns adaptation on, without excitation.
+    """
+
+    def __init__(self, sample_time=0.2, hold_time=20.0, average_time=20.0,
+                 residual_limit=0.05, excitation=None, enabled=True,
+                 excitation_enabled=True, change_tolerance=1e-9, wrap_period=0.0):
+        if not (hold_time > 0 and average_time > 0):
+            raise ValueError(f"t = {hold_time!r} and p = {average_time!r} must be > 0")
+        if not (math.isfinite(residual_limit) and residual_limit > 0):
+            raise ValueError(f"residual limit = {residual_limit!r} must be > 0")
+        self.T = float(sample_time)
+        self.hold_samples = max(1, int(round(hold_time / self.T)))
+        self.residual_limit = float(residual_limit)
+        self.average = ResidualAverage(max(1, int(round(average_time / self.T))))
+        self.excitation = excitation or SquareWaveExcitation(1.0, 1.0, 10.0, self.T)
+        self.enabled = bool(enabled)
+        self.excitation_enabled = bool(excitation_enabled)
+        self.change_tolerance = float(change_tolerance)
+        self.wrap_period = float(wrap_period)
+        self.previous_command = math.nan
+        self.last_change = 0
+        self.excitation_start = -1
+        self.adapting = True
+        self.exciting = False
+        self.excitation_value = 0.0
+        self.excitation_starts = 0
+
+    def _difference(self, a: float, b: float) -> float:
+        delta = a - b
+        if self.wrap_period:
+            half = 0.5 * self.wrap_period
+            delta = math.fmod(delta + half, self.wrap_period)
+            if delta <= 0.0:
+                delta += self.wrap_period
+            delta -= half
+        return delta
+
+    def decide(self, sample: int, command: float, residual: float, rng):
+        """Return (adapt, exciting, excitation value) for sample N."""
+        changed = (math.isnan(self.previous_command)
+                   or abs(self._difference(command, self.previous_command)) > self.change_tolerance)
+        self.previous_command = command
+        average = self.average.push(residual)
+        if changed:
+            self.last_change = sample
+        if not self.enabled:
+            self.adapting, self.exciting, self.excitation_value = True, False, 0.0
+            return self.adapting, self.exciting, self.excitation_value
+        recent = (sample - self.last_change) < self.hold_samples
+        too_large = abs(average) > self.residual_limit
+        if recent:
+            self.exciting = False
+            self.adapting = True
+        else:
+            if self.exciting:
+                held = (sample - self.excitation_start) >= self.hold_samples
+                if held and not too_large:
+                    self.exciting = False
+            elif too_large and self.excitation_enabled:
+                self.exciting = True
+                self.excitation_start = sample
+                self.excitation_starts += 1
+                self.excitation.start(rng)
+            self.adapting = self.exciting or too_large
+        self.excitation_value = self.excitation.next(rng) if self.exciting else 0.0
+        return self.adapting, self.exciting, self.excitation_value

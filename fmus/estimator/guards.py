@@ -1,0 +1,141 @@
+"""Guards shared by every identification algorithm: bounds, events, divergence.
+
+None of the thesis's anchors has all of these; they keep an on-line estimator
+from handing NaN or nonsense to a controller:
+
+* :class:`ParameterBounds` projects the physical parameters (b1, a1, a2, b2, c)
+  onto a box after every update (a1 in (0, 1): a stable rate pole; b2 > 0: the
+  thrust pushes the vehicle the way the sign convention says; a2 <= 0: drag
+  dissipates; b1 >= 0; |c| bounded by what the thrusters can balance).
+* :class:`EventLog` counts guard events and queues messages that the FMU's
+  slave drains and logs as warnings (the algorithms never log themselves).
+* :class:`InnovationMonitor` tracks the normalised innovation squared (NIS)
+  over a window; a window mean far above its chi-square bound means the
+  filter's covariance no longer describes its errors (divergence).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ParameterBounds", "DEPTH_BOUNDS", "HEADING_BOUNDS", "bounds_for",
+           "EventLog", "InnovationMonitor", "all_finite"]
+
+
+@dataclass(frozen=True)
+class ParameterBounds:
+    """Inclusive box for (b1, a1, a2, b2, c), in the order of eq. 4.1.3."""
+
+    low: tuple
+    high: tuple
+
+    def project(self, values):
+        """Clip ``values`` (a length-5 sequence) in place; return the clipped indices."""
+        clipped = []
+        for i in range(5):
+            value = values[i]
+            if value < self.low[i]:
+                values[i] = self.low[i]
+                clipped.append(i)
+            elif value > self.high[i]:
+                values[i] = self.high[i]
+                clipped.append(i)
+        return clipped
+
+    def contains(self, values) -> bool:
+        return all(lo <= v <= hi for lo, v, hi in zip(self.low, values, self.high))
+
+
+# Depth: b1 [ft/lbf], a1 [-], a2 [s/ft], b2 [ft/s/lbf], c [lbf]. The identified
+# vehicle (b1 .002, a1 .9, a2 -.2, b2 .02, c -.5) sits well inside. b2 >= .001
+# (5 % of the identified value) keeps pole-placement gains finite; |c| <= 10 lbf
+# is twice the 5 lbf thrust limit.
+DEPTH_BOUNDS = ParameterBounds(low=(0.0, 0.01, -2.0, 1e-3, -10.0),
+                               high=(0.05, 0.999, 0.0, 0.5, 10.0))
+# Heading: hb1 [deg/lbf], ha1 [-], ha2 [s/deg], hb2 [deg/s/lbf], hc [lbf]. The
+# nominal vehicle (.24, .95, -.0073, 2.4, 0) sits well inside; hb2 >= .05 is 2 %
+# of the nominal; |hc| <= 5 lbf, the differential-thrust limit.
+HEADING_BOUNDS = ParameterBounds(low=(0.0, 0.01, -0.5, 0.05, -5.0),
+                                 high=(5.0, 0.999, 0.0, 50.0, 5.0))
+
+
+def bounds_for(channel: str) -> ParameterBounds:
+    if channel == "depth":
+        return DEPTH_BOUNDS
+    if channel == "heading":
+        return HEADING_BOUNDS
+    raise ValueError(f"channel = {channel!r} is not 'depth' or 'heading'")
+
+
+class EventLog:
+    """Counters per event kind plus a queue of messages for the slave to log.
+
+    The queue is drained every step by the slave, so it stays short; the
+    counters are kept for the whole run (tests and diagnostics read them).
+    """
+
+    def __init__(self):
+        self.counts = {}
+        self.pending = []
+
+    def record(self, kind: str, sample: int, message: str) -> None:
+        self.counts[kind] = self.counts.get(kind, 0) + 1
+        self.pending.append((sample, kind, message))
+
+    def drain(self):
+        drained, self.pending = self.pending, []
+        return drained
+
+    def count(self, kind: str) -> int:
+        return self.counts.get(kind, 0)
+
+
+class InnovationMonitor:
+    """Mean of the normalised innovation squared over a sliding window.
+
+    For a consistent filter NIS = y^2 / S is chi-square with one degree of
+    freedom, so the mean of ``window`` of them is chi2(window) / window. The
+    default threshold 3.0 for a 20-sample window is above the 99.99 %
+    quantile of chi2(20) / 20 (2.6), so a consistent filter raises a false
+    alarm less than once in 10^4 windows; with the thesis's design weight
+    R = 10 ft^2 (far above the real sensor variance) the NIS of a healthy
+    filter is far smaller still.
+    """
+
+    def __init__(self, window: int = 20, threshold: float = 3.0):
+        if window < 1:
+            raise ValueError(f"divergence window = {window} must be >= 1")
+        self.window = int(window)
+        self.threshold = float(threshold)
+        self.buffer = np.zeros(self.window)
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def reset(self) -> None:
+        self.buffer[:] = 0.0
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def push(self, nis: float) -> bool:
+        """Add one NIS value; return True when the full window's mean exceeds the threshold."""
+        old = self.buffer[self.index]
+        self.buffer[self.index] = nis
+        self.index = (self.index + 1) % self.window
+        if self.index == 0:
+            # Recompute the sum once per window so round-off cannot accumulate.
+            self.total = float(self.buffer.sum())
+        else:
+            self.total += nis - old
+        self.filled = min(self.filled + 1, self.window)
+        return self.filled == self.window and self.mean > self.threshold
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.filled if self.filled else 0.0
+
+
+def all_finite(*arrays) -> bool:
+    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+

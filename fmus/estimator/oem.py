@@ -1,0 +1,81 @@
+"""Output error minimisation, eqs. 3.1.18-3.1.20."""
+
+import math
+
+import numpy as np
+
+from .guards import EventLog, all_finite
+
+__all__ = ["OutputErrorMinimization"]
+
+
+class OutputErrorMinimization:
+    """OEM with gain K = mu Psi (eq. 3.1.19).
+
+    The regressor passed to :meth:`update` must be built from the model's own
+    predicted outputs (eq. 3.1.18), not the measured ones: that is what makes
+    OEM unbiased. :class:`.linear_form.LinearRegressor` and
+    :class:`.regression.RegressionIdentifier` build it.
+
+    Parameters
+    ----------
+    theta0 : sequence of float
+        Initial parameters; for the linear form 3.1.2 the first ``n_poles``
+        entries are a_1 ... a_n.
+    mu : float
+        Step size (small: OEM is not stable for all mu when poles are near the
+        unit circle, Section 3.1.3).
+    n_poles : int
+        n of eq. 3.1.20: Psi(N) = X(N) + sum_i a_i(N) Psi(N-i). 0 for the
+        nonlinear Sea Squirt form, where "the gain will be calculated as
+        K(N) = mu X(N)".
+    scaling : sequence of float, optional
+        Regressor/parameter scaling D as for NLMS.
+
+    References
+    ----------
+    Clauberg (1991), eqs. 3.1.18-3.1.20; Landau's output-error method.
+    """
+
+    name = "oem"
+
+    def __init__(self, theta0, mu=0.01, n_poles=0, scaling=None):
+        if not (math.isfinite(mu) and mu > 0):
+            raise ValueError(f"OEM mu = {mu!r} must be finite and > 0")
+        self.theta = np.array(theta0, dtype=float)
+        self.n = self.theta.size
+        if not (0 <= n_poles < self.n):
+            raise ValueError(f"OEM n_poles = {n_poles} is not in [0, {self.n})")
+        self.scaling = np.ones(self.n) if scaling is None else np.asarray(scaling, dtype=float)
+        if self.scaling.shape != (self.n,) or np.any(self.scaling <= 0):
+            raise ValueError(f"OEM scaling = {self.scaling.tolist()} must be {self.n} values > 0")
+        self.mu = float(mu)
+        self.n_poles = int(n_poles)
+        self.psi_history = np.zeros((max(self.n_poles, 1), self.n))
+        self.K = np.zeros(self.n)
+        self.y = 0.0
+        self.S = 1.0
+        self.events = EventLog()
+        self._last_good = self.theta.copy()
+
+    def predict(self, regressor) -> float:
+        return float(regressor @ self.theta)
+
+    def update(self, regressor, target: float, sample: int = 0) -> float:
+        error = target - float(regressor @ self.theta)
+        psi = regressor.copy()
+        for i in range(self.n_poles):
+            psi += self.theta[i] * self.psi_history[i]
+        if self.n_poles:
+            self.psi_history[1:] = self.psi_history[:-1].copy()
+            self.psi_history[0] = psi
+        K = self.mu * self.scaling * self.scaling * psi
+        self.theta += K * error
+        self.K, self.y = K, error
+        if not all_finite(self.theta):
+            self.theta[:] = self._last_good
+            self.psi_history[:] = 0.0
+            self.events.record("nonfinite", sample, "OEM estimate not finite: restored")
+        else:
+            self._last_good[:] = self.theta
+        return error

@@ -1,0 +1,348 @@
+"""The estimator's sample: identification, FBI, Table 5.1, reference model, safety net.
+
+:class:`EstimatorSupervisor` is plain Python: the FMU's slave only moves FMI
+variables in and out of it, and studies and tests call it directly.
+"""
+
+from dataclasses import dataclass, fields, replace
+import math
+
+import numpy as np
+
+from ..common.angles import wrap_deg
+from .ekf import ExtendedKalmanFilter, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
+from .excitation import SquareWaveExcitation
+from .fbi import FastBuoyancyIdentification
+from .gating import AdaptationGate
+from .guards import bounds_for
+from .persistence import load_parameters, save_parameters
+from .reference_model import ReferenceModel
+from .regression import make_regression_identifier
+from .safety_net import SafetyNet
+
+__all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL"]
+
+SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
+
+# Heading defaults are the depth ones carried over by a change of units: with
+# 1 ft of depth ~ 18 deg of heading (the ratio of the safety-net limits, 1 ft
+# and 18 deg, Sections 5.1 and 6.2.2), Q and R entries in position^2 scale by
+# 18^2, b1 and b2 (position per lbf) by 18^2 in Q, a2 (1/position) by 18^-2.
+_K = 18.0  # [deg/ft] depth-to-heading scale
+CHANNEL_DEFAULTS = {
+    "depth": dict(
+        q=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
+        residual_limit=0.05,  # [ft] Section 5.3
+        excitation_amplitude=1.0,  # [ft] Section 5.3
+        safety_net_limit=1.0,  # [ft] Section 5.1, Fig. 5.1
+        fbi_stillness_limit=0.5,  # [ft + ft/s] Section 4.1
+    ),
+    "heading": dict(
+        q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
+        r=THESIS_R_DEPTH * _K**2,  # [deg^2]
+        # 5 % of the 18 deg envelope, as .05 ft is of the 1 ft depth envelope.
+        residual_limit=0.05 * _K,  # [deg]
+        # +-10 deg: a clear turn for identification (hb2 2.4 deg/s/lbf needs
+        # only ~1 lbf of dT), but well inside the 18 deg envelope and the
+        # compass's useful range at small roll.
+        excitation_amplitude=10.0,  # [deg]
+        safety_net_limit=18.0,  # [deg] Section 6.2.2
+        # FBI error (dr + (1 - ha1) dpsi / T) / (hb2 n) = (dr + .25 dpsi) / 192
+        # lbf: 5 deg + deg/s bounds it by ~.03 lbf, far below the .2 lbf step.
+        fbi_stillness_limit=5.0,  # [deg + deg/s]
+    ),
+}
+_WRAP = {"depth": 0.0, "heading": 360.0}
+
+
+@dataclass
+class EstimatorConfig:
+    """Every parameter of the estimator, named as the FMU parameters.
+
+    Reals left at -1 (SENTINEL) take the channel default of CHANNEL_DEFAULTS.
+    """
+
+    channel: str = "depth"
+    method: str = "ekf"
+    sample_time: float = 0.2  # [s]
+    # EKF weights, eq. 4.1.9 (Q) and 4.1.8 (R)
+    q_b1: float = SENTINEL
+    q_a1: float = SENTINEL
+    q_a2: float = SENTINEL
+    q_b2: float = SENTINEL
+    q_c: float = SENTINEL
+    q_d: float = SENTINEL
+    q_w: float = SENTINEL
+    r: float = SENTINEL
+    p0_scale: float = 1.0  # P0 = p0_scale * diag(Q)
+    divergence_threshold: float = 3.0  # windowed NIS mean
+    # initial estimates: the "poor" start of Section 4.2.3
+    b1_initial: float = POOR_START[0]
+    a1_initial: float = POOR_START[1]
+    a2_initial: float = POOR_START[2]
+    b2_initial: float = POOR_START[3]
+    c_initial: float = POOR_START[4]
+    # alternatives (Section 3.1)
+    rls_forgetting: float = 1.0
+    rls_p0: float = 1000.0
+    nlms_mu: float = 0.1
+    nlms_epsilon: float = 1e-6
+    oem_mu: float = 0.01
+    # fast buoyancy identification (Section 4.1)
+    fbi_enable: bool = True
+    fbi_window: float = 16.0  # [s] = 80 samples
+    fbi_stillness_limit: float = SENTINEL
+    fbi_min_change: float = 0.2  # [lbf]
+    # Table 5.1
+    gating_enable: bool = True
+    hold_time: float = 20.0  # [s] t
+    average_time: float = 20.0  # [s] p
+    residual_limit: float = SENTINEL
+    excitation_enable: bool = True
+    excitation_amplitude: float = SENTINEL
+    excitation_period_min: float = 1.0  # [s]
+    excitation_period_max: float = 10.0  # [s]
+    seed: int = 0
+    # reference model and safety net
+    reference_pole1: float = 0.7
+    reference_pole2: float = 0.8
+    safety_net_limit: float = SENTINEL
+    safety_net_release_fraction: float = 0.5
+    safety_net_min_hold: float = 1.0  # [s]
+    parameter_file: str = ""
+
+    def resolved(self):
+        """A copy with every sentinel replaced by its channel default; validated."""
+        if self.channel not in CHANNEL_DEFAULTS:
+            raise ValueError(f"channel = {self.channel!r} is not 'depth' or 'heading'")
+        if self.method not in ("ekf", "rls", "nlms", "oem"):
+            raise ValueError(f"method = {self.method!r} is not one of 'ekf', 'rls', 'nlms', 'oem'")
+        defaults = CHANNEL_DEFAULTS[self.channel]
+        changes = {}
+        for name, value in zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
+                               defaults["q"]):
+            if getattr(self, name) == SENTINEL:
+                changes[name] = value
+        for name in ("r", "residual_limit", "excitation_amplitude", "safety_net_limit",
+                     "fbi_stillness_limit"):
+            if getattr(self, name) == SENTINEL:
+                changes[name] = defaults[name]
+        config = replace(self, **changes)
+        config.validate()
+        return config
+
+    def validate(self):
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"parameter {field.name} = {value!r} is not finite")
+        positive = ("sample_time", "r", "p0_scale", "divergence_threshold", "fbi_window",
+                    "fbi_stillness_limit", "hold_time", "average_time", "residual_limit",
+                    "excitation_amplitude", "excitation_period_min", "safety_net_limit",
+                    "rls_p0", "oem_mu", "nlms_epsilon")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
+        nonnegative = ("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w", "fbi_min_change",
+                       "safety_net_min_hold")
+        for name in nonnegative:
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
+        if self.q_d <= 0 or self.q_w <= 0:
+            raise ValueError(f"parameters q_d = {self.q_d!r} and q_w = {self.q_w!r} must be > 0")
+        if self.excitation_period_max < self.excitation_period_min:
+            raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
+                             f"is below excitation_period_min = {self.excitation_period_min!r}")
+        if not 0 < self.rls_forgetting <= 1:
+            raise ValueError(f"parameter rls_forgetting = {self.rls_forgetting!r} is not in (0, 1]")
+        if not 0 < self.nlms_mu < 2:
+            raise ValueError(f"parameter nlms_mu = {self.nlms_mu!r} is not in (0, 2)")
+        if not 0 < self.safety_net_release_fraction <= 1:
+            raise ValueError("parameter safety_net_release_fraction = "
+                             f"{self.safety_net_release_fraction!r} is not in (0, 1]")
+        for name in ("reference_pole1", "reference_pole2"):
+            if not 0 <= getattr(self, name) < 1:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} is not in [0, 1)")
+        if self.seed < 0:
+            raise ValueError(f"parameter seed = {self.seed!r} must be >= 0")
+
+    @property
+    def initial_parameters(self):
+        return (self.b1_initial, self.a1_initial, self.a2_initial, self.b2_initial,
+                self.c_initial)
+
+
+class EstimatorSupervisor:
+    """One channel's estimator: call :meth:`sample` once per sample instant.
+
+    Output attributes carry the port names of ESTIMATOR_OUTPUTS.
+
+    Timing (DESIGN.md): ``sample(measurement=y(N), control=u(N-1),
+    command=cmd(N))`` predicts with u(N-1), updates with y(N) and makes the
+    sample-N decisions. The first call (N = 0) only initialises: position
+    y(0), rate 0, no update, residual 0; the reference model starts at rest at
+    y(0), so the desired trajectory leaves from where the vehicle is and the
+    safety net does not fire at start-up.
+
+    Heading: the estimated heading and the reference model run unwrapped
+    (continuous across +-180 deg); ``state_estimate``, ``desired``,
+    ``desired_next`` and ``reference`` are output wrapped to (-180, 180];
+    innovation, residuals, the command-change test and the safety-net error
+    are wrapped differences.
+    """
+
+    def __init__(self, config: EstimatorConfig):
+        self.config = config = config.resolved()
+        self.channel = config.channel
+        self.method = config.method
+        self.T = config.sample_time
+        wrap = _WRAP[config.channel]
+        self.wrap = bool(wrap)
+        bounds = bounds_for(config.channel)
+        initial = config.initial_parameters
+        self.loaded_from_file = False
+        if config.parameter_file:
+            stored = load_parameters(config.parameter_file, config.channel)
+            if stored is not None:
+                initial = stored
+                self.loaded_from_file = True
+        q = (config.q_b1, config.q_a1, config.q_a2, config.q_b2, config.q_c, config.q_d,
+             config.q_w)
+        if config.method == "ekf":
+            self.identifier = ExtendedKalmanFilter(
+                initial, q_diagonal=q, r=config.r, sample_time=self.T,
+                p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
+                wrap_period=wrap, divergence_threshold=config.divergence_threshold)
+        else:
+            mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
+            self.identifier = make_regression_identifier(
+                config.method, initial, config.channel, self.T, bounds,
+                forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
+                epsilon=config.nlms_epsilon, wrap_period=wrap)
+        self.rng = np.random.default_rng(config.seed)
+        excitation = SquareWaveExcitation(config.excitation_amplitude,
+                                          config.excitation_period_min,
+                                          config.excitation_period_max, self.T)
+        self.gate = AdaptationGate(self.T, config.hold_time, config.average_time,
+                                   config.residual_limit, excitation,
+                                   enabled=config.gating_enable,
+                                   excitation_enabled=config.excitation_enable,
+                                   wrap_period=wrap)
+        self.fbi = FastBuoyancyIdentification(max(2, int(round(config.fbi_window / self.T))),
+                                              config.fbi_stillness_limit, config.fbi_min_change)
+        self.reference_model = ReferenceModel(config.reference_pole1, config.reference_pole2,
+                                              self.T, wrap_period=wrap)
+        self.safety_net = SafetyNet(config.safety_net_limit, config.safety_net_release_fraction,
+                                    int(round(config.safety_net_min_hold / self.T)))
+        self.samples = 0
+        self.messages = []  # (level, text) for the slave to log; drained each sample
+        self.previous_measurement = 0.0
+        self._previous_reference = 0.0
+        # outputs (port names)
+        self.state_estimate = 0.0
+        self.rate_estimate = 0.0
+        self.b1, self.a1, self.a2, self.b2, self.c = (float(v) for v in self.identifier.theta)
+        self.reference = 0.0
+        self.desired = 0.0
+        self.desired_rate = 0.0
+        self.desired_next = 0.0
+        self.desired_rate_next = 0.0
+        self.measurement_rate = 0.0
+        self.safety_net_active = False
+        self.adapting = True
+        self.exciting = False
+        self.residual = 0.0
+        self.residual_average = 0.0
+        self.buoyancy_identifications = 0
+        if self.loaded_from_file:
+            self.messages.append(("info", f"initial parameters loaded from "
+                                          f"{config.parameter_file!r}: {self.parameters}"))
+
+    # -- helpers ---------------------------------------------------------------
+    def _wrap(self, value: float) -> float:
+        return wrap_deg(value) if self.wrap else value
+
+    @property
+    def parameters(self):
+        """Current (b1, a1, a2, b2, c) as a tuple of floats."""
+        return tuple(float(v) for v in self.identifier.theta)
+
+    def set_parameters(self, params) -> None:
+        """Overwrite the estimates (e.g. the corruption test of Section 6.2.2)."""
+        self.identifier.set_parameters(np.asarray(params, dtype=float), self.samples)
+        self._publish_parameters()
+
+    def _publish_parameters(self) -> None:
+        self.b1, self.a1, self.a2, self.b2, self.c = self.parameters
+
+    # -- the sample ------------------------------------------------------------
+    def sample(self, measurement: float, control: float, command: float) -> None:
+        n = self.samples
+        identifier = self.identifier
+        if n == 0:
+            identifier.initialize_state(measurement, 0.0)
+            residual = 0.0
+            self.measurement_rate = 0.0
+            adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
+        else:
+            start_position, start_rate = identifier.position, identifier.rate
+            identifier.predict(control)
+            residual = self._wrap(measurement - identifier.predicted_measurement)
+            adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
+            identifier.update(measurement, adapt, n)
+            self.fbi.push(control, start_position, start_rate)
+            if self.config.fbi_enable and adapt:
+                c_new = self.fbi.check(identifier.position, identifier.rate,
+                                       float(identifier.theta[4]))
+                if c_new is not None:
+                    c_old = float(identifier.theta[4])
+                    identifier.set_buoyancy(c_new, n)
+                    self.messages.append(
+                        ("info", f"fast buoyancy identification at t = {n * self.T:.1f} s: "
+                                 f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf "
+                                 f"(thrust average {self.fbi.last_average:.3f} lbf)"))
+            self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
+        self.previous_measurement = measurement
+        for sample, kind, text in identifier.events.drain():
+            self.messages.append(("warning", f"t = {sample * self.T:.1f} s: {kind}: {text}"))
+        if exciting and not self.exciting:
+            self.messages.append(("info", f"t = {n * self.T:.1f} s: |residual average| "
+                                          f"{abs(self.gate.average.mean):.4g} > "
+                                          f"{self.gate.residual_limit:g}: excitation on"))
+        elif self.exciting and not exciting:
+            self.messages.append(("info", f"t = {n * self.T:.1f} s: excitation off"))
+        reference = command + excitation
+        if n > 0 and reference != self._previous_reference:
+            self.fbi.clear()  # a quiet window has a constant reference
+        self._previous_reference = reference
+        if n == 0:
+            self.reference_model.reset(measurement, reference)
+        else:
+            self.reference_model.advance(reference)
+        model = self.reference_model
+        self.safety_net_active = self.safety_net.update(self._wrap(measurement - model.position))
+        # outputs for sample N
+        self.state_estimate = self._wrap(identifier.position)
+        self.rate_estimate = float(identifier.rate)
+        self._publish_parameters()
+        self.reference = self._wrap(reference)
+        self.desired = self._wrap(model.position)
+        self.desired_rate = model.rate
+        self.desired_next = self._wrap(model.next_position)
+        self.desired_rate_next = model.next_rate
+        self.adapting = bool(adapt)
+        self.exciting = bool(exciting)
+        self.residual = residual
+        self.residual_average = self.gate.average.mean
+        self.buoyancy_identifications = self.fbi.count
+        self.samples = n + 1
+
+    def drain_messages(self):
+        drained, self.messages = self.messages, []
+        return drained
+
+    def save(self) -> None:
+        """Write the learned parameters to ``parameter_file`` (if set), atomically."""
+        if self.config.parameter_file:
+            save_parameters(self.config.parameter_file, self.channel, self.method,
+                            self.parameters)
