@@ -1,0 +1,146 @@
+"""The FMI face shared by the four controller FMUs: ports, timing, fallback, mixing.
+
+Every controller FMU has the ports CONTROLLER_INPUTS / CONTROLLER_OUTPUTS of
+``common/ports.py`` and these common parameters; a subclass adds its law's
+parameters and builds its law (:meth:`ControllerSlave.build_law`,
+:meth:`ControllerSlave.law_control`). Per sample N (a multiple of
+``sample_time`` inside [t, t+h) of a doStep):
+
+1. the robust law takes the plant's ``measurement`` (its first difference is
+   kept current whichever law acts);
+2. while ``safety_net_active`` the robust law acts (Section 5.1); otherwise the
+   subclass's law acts, and if it reports a degenerate design (None) the
+   robust law acts for this sample; either way ``robust_active`` says so;
+3. depth: ``control`` = T_v, ``thrust_port`` = ``thrust_starboard`` = 0 (the
+   depth controller does not drive the horizontal thrusters);
+   heading: the law's Delta T goes through :func:`.mixing.mix_heading` with
+   the ``speed`` input (eq. 6.2.3, heading priority); ``control`` is the
+   Delta T the thrusters get.
+
+Outputs hold until the next sample instant (no direct feedthrough).
+"""
+
+import math
+
+from pythonfmu.enums import Fmi2Status
+
+from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE
+from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+from .law_common import validate_limit, validate_pole
+from .mixing import mix_heading
+from .robust import NOMINAL_MODELS, RobustLaw
+
+__all__ = ["ControllerSlave", "CHANNELS"]
+
+CHANNELS = ("depth", "heading")
+
+# Fraction of a sample period within which a time counts as the sample instant
+# (communication points are floats from the host).
+_TIME_TOLERANCE = 1e-6  # [-]
+
+
+class ControllerSlave(SlaveBase):
+    """Base of PolePlacementController, LQGController, SlidingModeController, RobustController."""
+
+    description = "Sea Squirt controller"
+    always_robust = False  # RobustController: the robust law at every sample
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.add_parameter("channel", "depth", description="Channel: depth or heading",
+                           type_="String", choices=set(CHANNELS))
+        self.add_parameter("sample_time", DEFAULT_STEP_SIZE, "s",
+                           "Sampling period T; the law acts at multiples of it",
+                           bounds=(0.0, None))
+        self.add_parameter("thrust_limit", 5.0, "lbf",
+                           "Limit on the control T_v or Delta T (Section 3.2.1)")
+        self.add_parameter("thruster_limit", 5.0, "lbf",
+                           "Heading: per-thruster limit on T_p and T_s (Section 6.2.1)")
+        self.add_parameter("robust_pole_1", 0.85, "",
+                           "Robust fallback: first pole of its design on the nominal model")
+        self.add_parameter("robust_pole_2", 0.9, "",
+                           "Robust fallback: second pole of its design on the nominal model")
+        self.add_parameter("min_b2_fraction", 0.05, "",
+                           "Adaptive design used only when b2 >= this fraction of the "
+                           "channel's nominal b2; else the robust law acts")
+        self.add_law_parameters()
+        self.add_ports(CONTROLLER_INPUTS, "input")
+        self.add_ports(CONTROLLER_OUTPUTS, "output")
+        self.law = None
+        self.robust = None
+        self.last_sample_index = -1
+        self.degenerate = False
+
+    # -- subclass hooks --------------------------------------------------------
+    def add_law_parameters(self):
+        """Declare the law's own parameters."""
+
+    def build_law(self, sample_time, limit, min_b2, wrap):
+        """Return the law object, validating its parameters (ValueError)."""
+        return None
+
+    def law_control(self):
+        """u(N) from the law and the current inputs, or None when degenerate."""
+        return None
+
+    # -- FMI -------------------------------------------------------------------
+    def initialize(self):
+        if self.channel not in CHANNELS:
+            raise ValueError(f"channel = {self.channel!r} is not one of {list(CHANNELS)}")
+        if not (math.isfinite(self.sample_time) and self.sample_time > 0.0):
+            raise ValueError(f"sample_time = {self.sample_time!r} must be finite and > 0")
+        validate_limit("thrust_limit", self.thrust_limit)
+        validate_limit("thruster_limit", self.thruster_limit)
+        poles = (validate_pole("robust_pole_1", self.robust_pole_1),
+                 validate_pole("robust_pole_2", self.robust_pole_2))
+        if not (math.isfinite(self.min_b2_fraction) and self.min_b2_fraction > 0.0):
+            raise ValueError(f"min_b2_fraction = {self.min_b2_fraction!r} must be finite and > 0")
+        wrap = self.channel == "heading"
+        self.robust = RobustLaw.for_channel(self.channel, poles, self.sample_time,
+                                            self.thrust_limit)
+        min_b2 = self.min_b2_fraction * NOMINAL_MODELS[self.channel].b2
+        self.law = self.build_law(self.sample_time, self.thrust_limit, min_b2, wrap)
+        self.last_sample_index = -1
+        self.degenerate = False
+
+    def step(self, current_time, step_size):
+        period = self.sample_time
+        tolerance = _TIME_TOLERANCE * period
+        index = math.ceil((current_time - tolerance) / period)
+        if index * period >= current_time + step_size - tolerance:
+            return  # no sample instant in [t, t+h): hold the outputs
+        if index <= self.last_sample_index:
+            return
+        self.last_sample_index = index
+        self.act(index * period)
+
+    def act(self, sample_instant):
+        """One sample of the controller (see the module docstring)."""
+        self.robust.observe(self.measurement)
+        use_robust = self.always_robust or bool(self.safety_net_active)
+        command = None
+        if not use_robust:
+            command = self.law_control()
+            degenerate = command is None
+            if degenerate != self.degenerate:
+                # Logged on the transitions only, so a long degenerate spell is one message.
+                self.degenerate = degenerate
+                if degenerate:
+                    self.log(f"{self.instance_name}: t = {sample_instant:.3f} s: design "
+                             f"degenerate (b1 = {self.b1!r}, a1 = {self.a1!r}, "
+                             f"b2 = {self.b2!r}, c = {self.c!r}); the robust law acts",
+                             Fmi2Status.warning)
+                else:
+                    self.log(f"{self.instance_name}: t = {sample_instant:.3f} s: design "
+                             f"usable again; the adaptive law acts")
+            use_robust = degenerate
+        if use_robust:
+            command = self.robust.control(self.measurement, self.desired, self.desired_rate)
+        self.robust_active = use_robust
+        if self.channel == "heading":
+            self.control, self.thrust_port, self.thrust_starboard = mix_heading(
+                command, self.speed, self.thruster_limit)
+        else:
+            self.control = command
+            self.thrust_port = 0.0
+            self.thrust_starboard = 0.0

@@ -1,0 +1,92 @@
+"""Helpers shared by the control laws: saturation, design checks, the channel's error.
+
+Every adaptive law (pole placement, LQG, sliding mode) designs its gains from
+the estimator's parameter estimates at every sample. Early in adaptation those
+estimates can be anything (the thesis starts from b2 = 0, Section 4.2.3), so a
+law first asks :func:`design_is_usable`; when it says no, the law returns
+``None`` and the caller applies the fixed-gain robust law of
+:mod:`.robust` for that sample and raises ``robust_active``. A law therefore
+never produces a non-finite or unlimited thrust.
+"""
+
+import math
+
+from ..common.angles import wrap_deg
+
+__all__ = ["saturate", "controllability_margin", "design_is_usable",
+           "all_finite", "position_error", "validate_limit", "validate_pole"]
+
+
+def saturate(value: float, limit: float) -> float:
+    """Clip ``value`` to [-limit, limit] (the +-5 lbf thrust limit of Section 3.2.1)."""
+    if value > limit:
+        return limit
+    if value < -limit:
+        return -limit
+    return value
+
+
+def controllability_margin(a1: float, b1: float, b2: float, sample_time: float) -> float:
+    """``b1 (1 - a1) + T b2``: zero exactly when (A, B) of eq. 3.2.4 is uncontrollable.
+
+    Notes
+    -----
+    With :math:`A = [[1, T], [0, a_1]]` and :math:`B = [b_1, b_2]^T` the
+    controllability matrix :math:`[B, AB]` has determinant
+    :math:`-b_2 (b_1 (1 - a_1) + T b_2)`, so the pair is controllable iff
+    :math:`b_2 \\ne 0` and this margin is non-zero. For a physical vehicle
+    (b1, b2 > 0, a1 < 1) it is positive.
+    """
+    return b1 * (1.0 - a1) + sample_time * b2
+
+
+def all_finite(*values: float) -> bool:
+    """True when every value is a finite float."""
+    for value in values:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+def design_is_usable(a1: float, b1: float, b2: float, sample_time: float,
+                     min_b2: float) -> bool:
+    """Whether estimates (a1, b1, b2) give a trustworthy linear design.
+
+    The design is refused when any estimate is not finite, when ``b2 < min_b2``
+    (no or wrong-signed thrust effectiveness: the gains would blow up or push
+    the wrong way), or when the controllability margin is below
+    ``min_b2 * T`` (the same threshold expressed on the T b2 term, so the
+    pole-placement and LQG gains stay bounded by about the nominal gains
+    divided by the threshold fraction).
+    """
+    if not all_finite(a1, b1, b2):
+        return False
+    if not b2 >= min_b2:
+        return False
+    return controllability_margin(a1, b1, b2, sample_time) >= min_b2 * sample_time
+
+
+def position_error(target: float, position: float, wrap: bool) -> float:
+    """``target - position``, wrapped to (-180, 180] deg on the heading channel.
+
+    Section 6.2.1: the vehicle turns the short way, so from 170 deg to
+    -170 deg the error is +20 deg (clockwise).
+    """
+    error = target - position
+    if wrap and math.isfinite(error):  # a non-finite error is left for the caller to refuse
+        return wrap_deg(error)
+    return error
+
+
+def validate_limit(name: str, value: float) -> float:
+    """A thrust limit must be finite and positive; ValueError names it otherwise."""
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} = {value!r} must be finite and > 0")
+    return float(value)
+
+
+def validate_pole(name: str, value: float) -> float:
+    """A discrete pole must be finite with |pole| < 1; ValueError names it otherwise."""
+    if not (math.isfinite(value) and abs(value) < 1.0):
+        raise ValueError(f"{name} = {value!r} must be finite with |{name}| < 1")
+    return float(value)

@@ -1,0 +1,25 @@
+"""LQGController FMU: the adaptive LQG law of Section 3.2.2 with Appendix 4's Riccati solution."""
+
+from .controller_slave import ControllerSlave
+from .lqg import LQGLaw
+
+__all__ = ["LQGController"]
+
+
+class LQGController(ControllerSlave):
+    """Adaptive LQG (Section 3.2.2), with the shared robust fallback."""
+
+    description = ("Sea Squirt adaptive LQG controller (Clauberg 1991, Section 3.2.2, "
+                   "Appendix 4); needs numpy and scipy in the host Python")
+
+    def add_law_parameters(self):
+        self.add_parameter("q1", 4.0, "", "State weight on the position error (eq. 3.2.7)")
+        self.add_parameter("q2", 1.0, "", "State weight on the rate (eq. 3.2.7)")
+        self.add_parameter("r", 0.15, "", "Control weight R (eq. 3.2.7), > 0")
+
+    def build_law(self, sample_time, limit, min_b2, wrap):
+        return LQGLaw(self.q1, self.q2, self.r, sample_time, limit, min_b2, wrap)
+
+    def law_control(self):
+        return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
+                                 self.b2, self.c, self.reference)

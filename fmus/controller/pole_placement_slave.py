@@ -1,0 +1,24 @@
+"""PolePlacementController FMU: the adaptive pole-placement law of eq. 3.2.5 / 6.2.2."""
+
+from .controller_slave import ControllerSlave
+from .pole_placement import PolePlacementLaw
+
+__all__ = ["PolePlacementController"]
+
+
+class PolePlacementController(ControllerSlave):
+    """Adaptive pole placement (Section 3.2.1), with the shared robust fallback."""
+
+    description = ("Sea Squirt adaptive pole-placement controller (Clauberg 1991, eq. 3.2.5); "
+                   "needs numpy and scipy in the host Python")
+
+    def add_law_parameters(self):
+        self.add_parameter("pole_1", 0.7, "", "First closed-loop pole (|pole| < 1)")
+        self.add_parameter("pole_2", 0.8, "", "Second closed-loop pole (|pole| < 1)")
+
+    def build_law(self, sample_time, limit, min_b2, wrap):
+        return PolePlacementLaw((self.pole_1, self.pole_2), sample_time, limit, min_b2, wrap)
+
+    def law_control(self):
+        return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
+                                 self.b2, self.c, self.reference)
