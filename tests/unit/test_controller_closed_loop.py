@@ -131,3 +131,40 @@ def test_twenty_foot_step_descends_at_the_saturated_rate(law_name):
         k1, k2 = 14.285714, 18.571429
         boundary = (LIMIT + P.c + k2 * w_terminal) / k1
         assert boundary - 0.11 < takeover_distance <= boundary  # within one sample's travel
+
+
+@pytest.mark.parametrize("law_name", ["PP", "LQG", "SM", "RB"])
+def test_heading_170_to_minus_170_turns_20_deg_clockwise_in_closed_loop(law_name):
+    """Reduced heading model (HEADING_NOMINAL), speed 4 lbf: the short way through 180 deg."""
+    from seasquirt_fmus.common.angles import wrap_deg
+    from seasquirt_fmus.common.reduced_model import HEADING_NOMINAL as H
+    from seasquirt_fmus.controller.mixing import mix_heading
+
+    law = {"PP": PolePlacementLaw, "LQG": LQGLaw, "SM": SlidingModeLaw,
+           "RB": None}[law_name]
+    law = law(wrap=True) if law else RobustLaw.for_channel("heading")
+    heading, rate, command = 170.0, 0.0, -170.0
+    desired, desired_rate = heading, 0.0
+    unwrapped = [heading]
+    for _ in range(300):
+        desired_next, desired_rate_next = reference_model_step(
+            desired, desired_rate, desired + wrap_deg(command - desired))
+        if law_name == "SM":
+            dt = law.control(heading, rate, H.b1, H.a1, H.a2, H.b2, H.c, desired,
+                             desired_rate, wrap_deg(desired_next), desired_rate_next)
+        elif law_name == "RB":
+            law.observe(heading)
+            dt = law.control(heading, desired, desired_rate)
+        else:
+            dt = law.control(heading, rate, H.b1, H.a1, H.b2, H.c, command)
+        applied, port, starboard = mix_heading(dt, 4.0, 5.0)
+        assert abs(port) <= 5.0 and abs(starboard) <= 5.0
+        assert applied == pytest.approx(dt)
+        new_heading, rate = reduced_step(heading, rate, applied, H, T)
+        unwrapped.append(unwrapped[-1] + (new_heading - heading))
+        heading = wrap_deg(new_heading)
+        desired, desired_rate = wrap_deg(desired_next), desired_rate_next
+    unwrapped = np.array(unwrapped)
+    assert unwrapped.min() >= 170.0 - 1e-9  # never turned counter-clockwise toward 0
+    assert unwrapped[-1] == pytest.approx(190.0, abs=0.5)  # 20 deg clockwise
+    assert wrap_deg(heading) == pytest.approx(-170.0, abs=0.5)
