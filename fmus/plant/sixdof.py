@@ -25,11 +25,16 @@ nu_r are exact (Fossen 2011, Property 8.1), so the vehicle drifts with the water
 Hydrodynamic forces and moments (all coefficients of Table A2.1):
 
 - X = X_u|u| u|u|
-- Y = Y_v|v| v|v| + Y_ur u r + Y_uv u v
-- Z = Z_w|w| w|w| + Z_uw u w + Z_uq u q
+- Y = Y_v|v| v|v| + Y_ur u r + Y_uv |u| v
+- Z = Z_w|w| w|w| + Z_uw |u| w + Z_uq u q
 - K = K_p|p| p|p|
-- M = M_uw u w + M_uq u q + M_q|q| q|q| + M_w|w| w|w|
-- N = N_ur u r + N_uv u v + N_r|r| r|r|
+- M = M_uw u w + M_uq |u| q + M_q|q| q|q| + M_w|w| w|w|
+- N = N_ur |u| r + N_uv u v + N_r|r| r|r|
+
+The table's coefficients are for motion ahead (u > 0), where |u| = u. Astern,
+the damping-type terms (Y_uv, Z_uw, M_uq, N_ur) use |u| so that they still damp;
+the Munk moments M_uw u w and N_uv u v (potential flow, odd in u) and the
+coupling terms Y_ur u r, Z_uq u q keep u.
 
 Thrusters: the vertical one pushes along body z at x = ``vertical_thruster_x``
 (default 0: through the c.d., Section 2.1.1); port and starboard push along
@@ -415,14 +420,15 @@ def _make_rhs(c: SixDofCoefficients, current: tuple):
         ay = -w * p + u * r - yg * (r * r + p * p) + zg * q * r + xg * q * p
         az = -u * q + v * p - zg * (p * p + q * q) + xg * r * p + yg * r * q
         f_x = (x_uu * u * abs(u) + net * gx + t_p + t_s - m * ax)
-        f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * u * v + net * gy - m * ay)
-        f_z = (z_ww * w * abs(w) + z_uw * u * w + z_uq * u * q + net * gz + t_v - m * az)
+        speed = abs(u)  # damping-type terms must stay damping when going astern
+        f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * speed * v + net * gy - m * ay)
+        f_z = (z_ww * w * abs(w) + z_uw * speed * w + z_uq * u * q + net * gz + t_v - m * az)
         f_k = (k_pp * p * abs(p) + wy * gz - wz * gy
                - (izz - iyy) * q * r - m * (yg * az - zg * ay))
-        f_m = (m_uw * u * w + m_uq * u * q + m_qq * q * abs(q) + m_ww * w * abs(w)
+        f_m = (m_uw * u * w + m_uq * speed * q + m_qq * q * abs(q) + m_ww * w * abs(w)
                + wz * gx - wx * gz - x_v * t_v + z_h * (t_p + t_s)
                - (ixx - izz) * r * p - m * (zg * ax - xg * az))
-        f_n = (n_ur * u * r + n_uv * u * v + n_rr * r * abs(r) + wx * gy - wy * gx
+        f_n = (n_ur * speed * r + n_uv * u * v + n_rr * r * abs(r) + wx * gy - wy * gx
                + lever * (t_p - t_s) + yaw_torque
                - (iyy - ixx) * p * q - m * (xg * ay - yg * ax))
         n_dot, e_dot, d_dot, phi_dot, theta_dot, psi_dot = kinematics_from_trig(

@@ -207,6 +207,12 @@ class SeaSquirtPlant(SlaveBase):
                                net_buoyancy=self.net_buoyancy)
         coefficients = apply_overrides(coefficients, self.coefficient_overrides,
                                        "parameter coefficient_overrides")
+        try:
+            coefficients.validate()
+        except ValueError as error:
+            raise ValueError(f"{error} (parameters mass = {self.mass!r}, weight = "
+                             f"{self.weight!r}, net_buoyancy = {self.net_buoyancy!r}, "
+                             f"coefficient_overrides = {self.coefficient_overrides!r})") from None
         return SixDofVehicle(coefficients, self.internal_step, disturbances=disturbances,
                              initial_depth=self.initial_depth,
                              initial_heading=self.initial_heading,
