@@ -60,7 +60,7 @@ class ControllerSlave(SlaveBase):
                            "Robust fallback: first pole of its design on the nominal model")
         self.add_parameter("robust_pole_2", 0.9, "",
                            "Robust fallback: second pole of its design on the nominal model")
-        self.add_parameter("min_b2_fraction", 0.05, "",
+        self.add_parameter("min_b2_fraction", 0.1, "",
                            "Adaptive design used only when b2 >= this fraction of the "
                            "channel's nominal b2; else the robust law acts")
         self.add_law_parameters()

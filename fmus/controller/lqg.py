@@ -200,7 +200,7 @@ class LQGLaw:
     Clauberg (1991), eqs. 3.2.5, 3.2.7-3.2.9, Appendix 4.
     """
 
-    def __init__(self, q1=4.0, q2=1.0, r=0.15, sample_time=0.2, limit=5.0, min_b2=1e-3,
+    def __init__(self, q1=4.0, q2=1.0, r=0.15, sample_time=0.2, limit=5.0, min_b2=2e-3,
                  wrap=False):
         for name, value in (("q1", q1), ("q2", q2)):
             if not (math.isfinite(value) and value >= 0.0):

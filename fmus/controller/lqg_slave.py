@@ -10,7 +10,7 @@ class LQGController(ControllerSlave):
     """Adaptive LQG (Section 3.2.2), with the shared robust fallback."""
 
     description = ("Sea Squirt adaptive LQG controller (Clauberg 1991, Section 3.2.2, "
-                   "Appendix 4); needs numpy and scipy in the host Python")
+                   "Appendix 4); pure Python, needs no numpy or scipy")
 
     def add_law_parameters(self):
         self.add_parameter("q1", 4.0, "", "State weight on the position error (eq. 3.2.7)")

@@ -88,7 +88,9 @@ class PolePlacementLaw:
         Output limit [lbf], default 5 (Section 3.2.1).
     min_b2 : float
         Smallest b2 estimate trusted for a design (see
-        :func:`.law_common.design_is_usable`).
+        :func:`.law_common.design_is_usable`); the default .002 ft/s/lbf is
+        10 % of the identified depth b2. The FMUs set it per channel from
+        ``min_b2_fraction``.
     wrap : bool
         Heading channel: wrap the position error to (-180, 180] deg.
 
@@ -109,7 +111,7 @@ class PolePlacementLaw:
     Clauberg (1991), eqs. 3.2.5, 6.2.2, Section 3.2.1.
     """
 
-    def __init__(self, poles=(0.7, 0.8), sample_time=0.2, limit=5.0, min_b2=1e-3,
+    def __init__(self, poles=(0.7, 0.8), sample_time=0.2, limit=5.0, min_b2=2e-3,
                  wrap=False):
         self.poles = (validate_pole("pole_1", poles[0]), validate_pole("pole_2", poles[1]))
         if not (math.isfinite(sample_time) and sample_time > 0.0):

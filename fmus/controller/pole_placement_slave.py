@@ -10,7 +10,7 @@ class PolePlacementController(ControllerSlave):
     """Adaptive pole placement (Section 3.2.1), with the shared robust fallback."""
 
     description = ("Sea Squirt adaptive pole-placement controller (Clauberg 1991, eq. 3.2.5); "
-                   "needs numpy and scipy in the host Python")
+                   "pure Python, needs no numpy or scipy")
 
     def add_law_parameters(self):
         self.add_parameter("pole_1", 0.7, "", "First closed-loop pole (|pole| < 1)")

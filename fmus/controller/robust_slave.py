@@ -13,6 +13,6 @@ class RobustController(ControllerSlave):
     """
 
     description = ("Sea Squirt fixed-gain robust controller on the measured output and its "
-                   "first difference (Clauberg 1991, Sections 5.1, 6.2.2); needs numpy and "
-                   "scipy in the host Python")
+                   "first difference (Clauberg 1991, Sections 5.1, 6.2.2); pure Python, "
+                   "needs no numpy or scipy")
     always_robust = True

@@ -74,7 +74,7 @@ class SlidingModeLaw:
     """
 
     def __init__(self, lambda_slope=1.0, mu=0.9, eta=0.1, phi=0.5, include_b1=False,
-                 sample_time=0.2, limit=5.0, min_b2=1e-3, wrap=False):
+                 sample_time=0.2, limit=5.0, min_b2=2e-3, wrap=False):
         if not (math.isfinite(sample_time) and sample_time > 0.0):
             raise ValueError(f"sample_time = {sample_time!r} must be finite and > 0")
         if not (math.isfinite(lambda_slope) and 0.0 < lambda_slope * sample_time < 2.0):

@@ -10,7 +10,7 @@ class SlidingModeController(ControllerSlave):
     """Adaptive discrete sliding mode (Section 3.2.3), with the shared robust fallback."""
 
     description = ("Sea Squirt adaptive sliding-mode controller (Clauberg 1991, eq. 3.2.24); "
-                   "needs numpy and scipy in the host Python")
+                   "pure Python, needs no numpy or scipy")
 
     def add_law_parameters(self):
         self.add_parameter("lambda_slope", 1.0, "1/s",

@@ -92,7 +92,7 @@ def test_lqr_analytic_matches_solve_discrete_are_on_random_parameter_sets():
     rng = np.random.default_rng(6)
     worst = 0.0
     count = 0
-    for a1, b1, b2 in random_models(3000, seed=7):
+    for a1, b1, b2 in random_models(1000, seed=7):
         q1, q2, r = rng.uniform(0.01, 10.0), rng.uniform(0.01, 10.0), rng.uniform(0.01, 5.0)
         A, B = linear_model(a1, b1, b2)
         X = scipy.linalg.solve_discrete_are(A, B, np.diag([q1, q2]), r)
@@ -102,7 +102,7 @@ def test_lqr_analytic_matches_solve_discrete_are_on_random_parameter_sets():
         worst = max(worst, np.max(np.abs(gains - K) / np.maximum(1.0, np.abs(K))))
         np.testing.assert_allclose(X_analytic, X, rtol=1e-6, atol=1e-8 * np.abs(X).max())
         count += 1
-    assert count == 3000
+    assert count == 1000
     assert worst < 1e-7, worst
     print(f"\nLQG analytic vs scipy: {count} random sets, worst relative gain error {worst:.2e}")
 

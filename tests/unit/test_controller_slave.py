@@ -66,7 +66,7 @@ def test_law_parameters_and_defaults():
     }
     common = {"channel": "depth", "sample_time": 0.2, "thrust_limit": 5.0,
               "thruster_limit": 5.0, "robust_pole_1": 0.85, "robust_pole_2": 0.9,
-              "min_b2_fraction": 0.05}
+              "min_b2_fraction": 0.1}
     for cls, own in expected.items():
         slave = cls(instance_name="defaults")
         names = {p[0] for p in ports(cls, Fmi2Causality.parameter)}
@@ -131,6 +131,8 @@ def test_safety_net_applies_the_robust_law_of_robust_controller(cls, channel):
 DEGENERATE = {
     "b2 zero": dict(b1=0.0, a1=0.5, a2=0.0, b2=0.0, c=0.0),  # the thesis's initial estimates
     "b2 tiny": dict(b1=1e-12, a1=0.9, a2=0.0, b2=1e-12, c=0.0),
+    # The estimator's projection floor (b2 >= .001) with its initial b1 = 0: no information.
+    "b2 at estimator floor": dict(b1=0.0, a1=0.5, a2=0.0, b2=1e-3, c=0.0),
     "b2 wrong sign": dict(b1=0.002, a1=0.9, a2=-0.2, b2=-0.02, c=-0.5),
     "uncontrollable": dict(b1=0.004, a1=2.0, a2=0.0, b2=0.02, c=0.0),  # b1(1-a1) + T b2 = 0
     "b2 nan": dict(b1=0.002, a1=0.9, a2=-0.2, b2=math.nan, c=-0.5),
