@@ -166,3 +166,48 @@ def test_one_loop_differs_only_in_the_controller_fmu(built_fmus):
         assert abs(depths[name][-1] - 4.0) < 0.1, name
     # Different laws really ran: the trajectories differ.
     assert not np.allclose(depths["PolePlacementController"], depths["LQGController"])
+
+
+ESTIMATOR_TO_CONTROLLER = ("state_estimate", "rate_estimate", "b1", "a1", "a2", "b2", "c",
+                           "reference", "desired", "desired_rate", "desired_next",
+                           "desired_rate_next", "measurement_rate", "safety_net_active")
+
+
+def _adaptive_loop(controller_fmu):
+    """The adaptive depth loop of DESIGN.md: mission, estimator (the thesis's poor initial
+    estimates), controller, reduced plant with 0.02 ft depth noise. Only the controller varies."""
+    connections = tuple(Connection(f"estimator.{name}", f"controller.{name}")
+                        for name in ESTIMATOR_TO_CONTROLLER) + (
+        Connection("mission.depth_command", "estimator.command"),
+        Connection("plant.depth_measured", "estimator.measurement"),
+        Connection("plant.thrust_vertical_held", "estimator.control"),
+        Connection("plant.depth_measured", "controller.measurement"),
+        Connection("controller.control", "plant.thrust_vertical"))
+    return Scenario(
+        name="adaptive-swap", description="", source="test",
+        experiment=Experiment(stop_time=100.0, seed=3),
+        components={
+            "mission": Component("mission", "MissionSchedule",
+                                 {"schedule": "0 5 0 0; 20 6 0 0; 60 4 0 0"}),
+            "estimator": Component("estimator", "SeaSquirtEstimator", {"channel": "depth"}),
+            "controller": Component("controller", controller_fmu, {"channel": "depth"}),
+            "plant": Component("plant", "SeaSquirtPlant",
+                               {"model": "reduced", "initial_depth": 5.0,
+                                "depth_noise_std": 0.02}),
+        },
+        connections=connections, order=("mission", "estimator", "controller", "plant"),
+        record=None)
+
+
+@pytest.mark.parametrize("model_name", CONTROLLERS[:3])
+def test_adaptive_loop_with_the_estimator_swaps_only_the_controller(built_fmus, model_name):
+    output = run_scenario(_adaptive_loop(model_name), plot=False)
+    assert output.error is None, output.error
+    result = output.result
+    time, depth = result.time, result["plant.depth"]
+    control = result["controller.control"]
+    assert np.all(np.isfinite(control)) and np.all(np.abs(control) <= 5.0)
+    for end, command in ((60.0, 6.0), (100.0, 4.0)):
+        settled = (time > end - 10.0) & (time < end)
+        # Within 0.1 ft (the estimator's excitation, if any, is +-1 ft and would show).
+        assert np.max(np.abs(depth[settled] - command)) < 0.1, (model_name, end)
