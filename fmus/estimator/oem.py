@@ -31,6 +31,13 @@ class OutputErrorMinimization:
         K(N) = mu X(N)".
     scaling : sequence of float, optional
         Regressor/parameter scaling D as for NLMS.
+    normalized : bool
+        Divide the gain by epsilon + Psi_s^T Psi_s (as NLMS does), which makes
+        mu dimensionless and the recursion stable for 0 < mu < 2 whatever the
+        signal level; the thesis's 3.1.19 is the unnormalised gain (default).
+    theta_limit : float
+        Divergence guard: an estimate with an entry beyond this (or not
+        finite) is replaced by the last good one (event ``divergence``).
 
     References
     ----------
@@ -39,7 +46,8 @@ class OutputErrorMinimization:
 
     name = "oem"
 
-    def __init__(self, theta0, mu=0.01, n_poles=0, scaling=None):
+    def __init__(self, theta0, mu=0.01, n_poles=0, scaling=None, theta_limit=1e6,
+                 normalized=False, epsilon=1e-6):
         if not (math.isfinite(mu) and mu > 0):
             raise ValueError(f"OEM mu = {mu!r} must be finite and > 0")
         self.theta = np.array(theta0, dtype=float)
@@ -50,6 +58,9 @@ class OutputErrorMinimization:
         if self.scaling.shape != (self.n,) or np.any(self.scaling <= 0):
             raise ValueError(f"OEM scaling = {self.scaling.tolist()} must be {self.n} values > 0")
         self.mu = float(mu)
+        self.theta_limit = float(theta_limit)
+        self.normalized = bool(normalized)
+        self.epsilon = float(epsilon)
         self.n_poles = int(n_poles)
         self.psi_history = np.zeros((max(self.n_poles, 1), self.n))
         self.K = np.zeros(self.n)
@@ -70,12 +81,19 @@ class OutputErrorMinimization:
             self.psi_history[1:] = self.psi_history[:-1].copy()
             self.psi_history[0] = psi
         K = self.mu * self.scaling * self.scaling * psi
+        if self.normalized:
+            scaled = self.scaling * psi
+            self.S = self.epsilon + float(scaled @ scaled)
+            K /= self.S
         self.theta += K * error
         self.K, self.y = K, error
-        if not all_finite(self.theta):
+        if not all_finite(self.theta) or np.max(np.abs(self.theta)) > self.theta_limit:
+            # mu too large for poles near the unit circle (Section 3.1.3)
             self.theta[:] = self._last_good
             self.psi_history[:] = 0.0
-            self.events.record("nonfinite", sample, "OEM estimate not finite: restored")
+            self.events.record("divergence", sample,
+                               f"OEM estimate diverged (|theta| > {self.theta_limit:g} or not "
+                               "finite): last estimate restored, Psi reset")
         else:
             self._last_good[:] = self.theta
         return error

@@ -1,0 +1,218 @@
+"""Supervisor parts: reference model, safety net, excitation, Table 5.1 gate, FBI, timing."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from seasquirt_fmus.common.angles import wrap_deg
+from seasquirt_fmus.estimator.excitation import SquareWaveExcitation
+from seasquirt_fmus.estimator.fbi import FastBuoyancyIdentification
+from seasquirt_fmus.estimator.gating import AdaptationGate
+from seasquirt_fmus.estimator.reference_model import ReferenceModel
+from seasquirt_fmus.estimator.safety_net import SafetyNet
+from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+
+T = 0.2
+
+
+# -- reference model ------------------------------------------------------------------------
+
+def test_reference_model_poles_dc_gain_and_step_match_scipy():
+    model = ReferenceModel(0.7, 0.8, T)
+    A = np.array([[1.0, T], [-model.beta, model.alpha]])
+    B = np.array([[0.0], [model.beta]])
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A).real), [0.7, 0.8], atol=1e-12)
+    dc = np.linalg.solve(np.eye(2) - A, B)
+    np.testing.assert_allclose(dc.ravel(), [1.0, 0.0], atol=1e-12)  # unit DC gain, rest
+    _, y, x = signal.dlsim((A, B, np.eye(2), np.zeros((2, 1)), T), np.ones(60))
+    model.reset(0.0, 1.0)
+    positions, rates = [model.position], [model.rate]
+    for _ in range(59):
+        model.advance(1.0)
+        positions.append(model.position)
+        rates.append(model.rate)
+    np.testing.assert_allclose(positions, x[:, 0], atol=1e-12)
+    np.testing.assert_allclose(rates, x[:, 1], atol=1e-12)
+    # 1 ft step: within 5 % in about 5 s, no overshoot (two real poles)
+    settle = np.nonzero(np.abs(np.asarray(positions) - 1.0) > 0.05)[0][-1] + 1
+    print(f"reference model 1 ft step: 5 % settling {settle * T:.1f} s, max {max(positions):.4f}")
+    assert 3.0 < settle * T < 6.0 and max(positions) <= 1.0
+
+
+def test_reference_model_look_ahead_is_the_next_sample():
+    model = ReferenceModel(0.7, 0.8, T)
+    model.reset(2.0, 5.0)
+    for reference in (5.0, 5.0, -1.0, 3.0):
+        expected = (model.next_position, model.next_rate)
+        model.advance(reference)
+        assert (model.position, model.rate) == expected
+
+
+def test_heading_reference_model_turns_the_short_way():
+    model = ReferenceModel(0.7, 0.8, T, wrap_period=360.0)
+    model.reset(170.0, -170.0)
+    for _ in range(200):
+        model.advance(-170.0)
+    assert wrap_deg(model.position) == pytest.approx(-170.0, abs=1e-6)
+    assert model.position == pytest.approx(190.0, abs=1e-6)  # went clockwise through 180
+
+
+# -- safety net -------------------------------------------------------------------------------
+
+def test_safety_net_hysteresis_and_minimum_hold():
+    net = SafetyNet(1.0, release_fraction=0.5, min_hold=5)
+    errors = [0.9, 1.01, 0.2, 0.2, 0.2, 0.2, 0.2, 0.9, 0.9, 0.6, 0.49, -1.2]
+    states = [net.update(e) for e in errors]
+    assert states == [False, True, True, True, True, True, False, False, False, False,
+                      False, True]
+    net2 = SafetyNet(1.0, 0.5, 0)
+    assert [net2.update(e) for e in (1.5, 0.7, 0.4)] == [True, True, False]
+
+
+# -- excitation ---------------------------------------------------------------------------------
+
+def test_excitation_square_wave_periods_amplitude_zero_mean_and_seed():
+    def sequence(seed, n=3000):
+        rng = np.random.default_rng(seed)
+        wave = SquareWaveExcitation(1.0, 1.0, 10.0, T)
+        wave.start(rng)
+        return np.array([wave.next(rng) for _ in range(n)])
+
+    values = sequence(3)
+    np.testing.assert_array_equal(values, sequence(3))
+    assert not np.array_equal(values, sequence(4))
+    assert set(np.unique(values)) == {-1.0, 1.0}
+    edges = np.nonzero(np.diff(values))[0] + 1
+    runs = np.diff(np.concatenate(([0], edges)))
+    # each full period (+ then -) has equal halves and lies in [1, 10] s
+    plus, minus = runs[0::2], runs[1::2]
+    count = min(len(plus), len(minus))
+    np.testing.assert_array_equal(plus[:count], minus[:count])
+    periods = 2 * plus[:count] * T
+    assert periods.min() >= 1.0 - T and periods.max() <= 10.0 + T
+    assert abs(values[:edges[2 * count - 1]].mean()) < 1e-12  # whole cycles: zero mean
+    print(f"excitation periods: {count} cycles, {periods.min():.1f}-{periods.max():.1f} s")
+
+
+# -- Table 5.1 ----------------------------------------------------------------------------------
+
+def test_gate_follows_table_5_1():
+    rng = np.random.default_rng(0)
+    gate = AdaptationGate(T, hold_time=2.0, average_time=1.0, residual_limit=0.05,
+                          excitation=SquareWaveExcitation(1.0, 1.0, 2.0, T))
+    log = []
+    schedule = [(0.0, 0.0)] * 15 + [(1.0, 0.0)] * 15 + [(1.0, 0.2)] * 30 + [(1.0, 0.0)] * 30
+    for n, (command, residual) in enumerate(schedule):
+        log.append(gate.decide(n, command, residual, rng))
+    adapt = [a for a, _, _ in log]
+    exciting = [e for _, e, _ in log]
+    # first sample counts as a change: adapt for t = 10 samples, then stop
+    assert all(adapt[:10]) and not any(adapt[10:15])
+    # command change at 15: adapt 10 samples, no excitation
+    assert all(adapt[15:25]) and not any(exciting[:30]) and not any(adapt[25:30])
+    # residual .2 from sample 30: the average over p = 5 samples is .04 at 30 and .08
+    # at 31 > .05: adapt and excite from 31
+    first = exciting.index(True)
+    assert first == 31 and all(adapt[31:60]) and not adapt[30]
+    # residual back to 0 at 60: the average is .04 < .05 at 63; excitation has
+    # been on >= t (10 samples) so it stops there and adaptation with it
+    stop = first + exciting[first:].index(False)
+    assert stop == 63
+    assert not any(adapt[stop:])
+    # a command change ends excitation at once (Table 5.1, first column)
+    gate2 = AdaptationGate(T, 2.0, 1.0, 0.05, SquareWaveExcitation(1.0, 1.0, 2.0, T))
+    for n in range(40):
+        result = gate2.decide(n, 0.0 if n < 30 else 1.0, 0.2, rng)
+        if n == 29:
+            assert result[1]
+    assert result == (True, False, 0.0)
+
+
+def test_gate_excitation_disabled_still_adapts_on_large_residual():
+    gate = AdaptationGate(T, 2.0, 1.0, 0.05, excitation_enabled=False)
+    rng = np.random.default_rng(0)
+    out = [gate.decide(n, 0.0, 0.1, rng) for n in range(30)]
+    assert all(a for a, _, _ in out) and not any(e for _, e, _ in out)
+
+
+def test_heading_gate_command_change_is_wrapped():
+    gate = AdaptationGate(T, 2.0, 1.0, 0.9, wrap_period=360.0)
+    rng = np.random.default_rng(0)
+    gate.decide(0, 180.0, 0.0, rng)
+    for n in range(1, 20):
+        gate.decide(n, -180.0 if n % 2 else 180.0, 0.0, rng)  # the same heading
+    assert gate.last_change == 0
+
+
+# -- fast buoyancy identification ------------------------------------------------------------------
+
+def test_fbi_average_stillness_and_minimum_change():
+    fbi = FastBuoyancyIdentification(window=80, stillness_limit=0.5, min_change=0.2)
+    for _ in range(79):
+        fbi.push(0.7, 3.0, 0.0)
+        assert fbi.check(3.0, 0.0, 0.0) is None or fbi.filled < 80
+    fbi.push(0.7, 3.0, 0.0)
+    assert fbi.check(3.0, 0.0, -0.6) is None  # change 0.1 lbf <= 0.2
+    assert fbi.check(3.6, 0.0, 0.0) is None  # depth range 0.6 ft: not quiet
+    assert fbi.check(3.0, 0.6, 0.0) is None  # rate changed 0.6 ft/s: not quiet
+    assert fbi.check(3.0, 0.0, 0.0) == pytest.approx(-0.7)
+    assert fbi.count == 1 and fbi.filled == 0  # window restarts after a correction
+
+
+def test_fbi_average_equals_buoyancy_at_rest_on_the_reduced_model():
+    from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
+    # vehicle held still: thrust exactly balances c, so the average is -c
+    d, w = 4.0, 0.0
+    fbi = FastBuoyancyIdentification()
+    for _ in range(80):
+        u = -DEPTH_IDENTIFIED.c
+        fbi.push(u, d, w)
+        d, w = reduced_step(d, w, u, DEPTH_IDENTIFIED, T)
+    assert fbi.check(d, w, 0.0) == pytest.approx(DEPTH_IDENTIFIED.c)
+
+
+# -- the supervisor's timing and heading outputs --------------------------------------------------
+
+def test_first_sample_initialises_from_the_measurement():
+    sup = EstimatorSupervisor(EstimatorConfig())
+    sup.sample(7.3, 0.0, 10.0)
+    assert sup.state_estimate == 7.3 and sup.rate_estimate == 0.0 and sup.residual == 0.0
+    assert sup.desired == 7.3 and sup.desired_rate == 0.0
+    assert sup.desired_next == 7.3 and sup.desired_rate_next == pytest.approx(0.3 * 2.7)
+    assert sup.adapting and not sup.exciting and not sup.safety_net_active
+    assert sup.reference == 10.0
+    sup.sample(7.3, 0.5, 10.0)
+    assert sup.desired == 7.3 and sup.desired_rate == pytest.approx(0.81)
+
+
+def test_heading_outputs_wrapped_estimate_continuous():
+    config = EstimatorConfig(channel="heading", b1_initial=0.24, a1_initial=0.95,
+                             a2_initial=-0.0073, b2_initial=2.4, c_initial=0.0)
+    sup = EstimatorSupervisor(config)
+    headings = [175.0, 178.0, -179.0, -176.0, -173.0, -170.0]
+    for y in headings:
+        sup.sample(y, 0.0, -170.0)
+        assert -180.0 < sup.state_estimate <= 180.0
+        assert -180.0 < sup.desired <= 180.0 and -180.0 < sup.desired_next <= 180.0
+        assert abs(sup.residual) < 10.0  # never the 357 deg of an unwrapped difference
+    assert sup.measurement_rate == pytest.approx(15.0)
+    assert sup.identifier.position > 180.0  # internal estimate unwrapped
+    assert sup.desired_rate > 0  # the reference model turns clockwise, the short way
+
+
+def test_config_sentinels_and_validation():
+    depth = EstimatorConfig().resolved()
+    heading = EstimatorConfig(channel="heading").resolved()
+    assert (depth.residual_limit, depth.safety_net_limit, depth.excitation_amplitude) == (0.05, 1.0, 1.0)
+    assert heading.safety_net_limit == 18.0 and heading.excitation_amplitude == 10.0
+    assert heading.residual_limit == pytest.approx(0.9) and heading.r == pytest.approx(3240.0)
+    assert (depth.q_b1, depth.q_a1, depth.q_a2, depth.q_b2, depth.q_c, depth.q_d, depth.q_w) == \
+        (0.01, 1.0, 0.5, 0.1, 1.0, 1.0, 1.0)
+    for bad, match in ((dict(channel="roll"), "channel"), (dict(method="lms"), "method"),
+                       (dict(r=0.0), "r"), (dict(nlms_mu=2.5), "nlms_mu"),
+                       (dict(excitation_period_max=0.5), "excitation_period_max"),
+                       (dict(q_a1=math.nan), "q_a1")):
+        with pytest.raises(ValueError, match=match):
+            EstimatorConfig(**bad).resolved()
