@@ -111,12 +111,15 @@ class ControllerSlave(SlaveBase):
             return  # no sample instant in [t, t+h): hold the outputs
         if index <= self.last_sample_index:
             return
+        # Samples since the last action: 1 normally; more when the host steps by h > T,
+        # so the robust law's first difference stays a rate.
+        elapsed = index - self.last_sample_index if self.last_sample_index >= 0 else 1
         self.last_sample_index = index
-        self.act(index * period)
+        self.act(index * period, elapsed)
 
-    def act(self, sample_instant):
+    def act(self, sample_instant, elapsed_samples=1):
         """One sample of the controller (see the module docstring)."""
-        self.robust.observe(self.measurement)
+        self.robust.observe(self.measurement, elapsed_samples)
         use_robust = self.always_robust or bool(self.safety_net_active)
         command = None
         if not use_robust:

@@ -115,11 +115,13 @@ class RobustLaw:
         kp, kd = robust_gains(NOMINAL_MODELS[channel], poles, sample_time)
         return cls(kp, kd, sample_time, limit, wrap=(channel == "heading"))
 
-    def observe(self, measurement):
+    def observe(self, measurement, elapsed_samples=1):
         """Update the first difference with this sample's measurement; return it.
 
         Every controller calls this at every sample, whichever law it applies,
         so the difference is current the moment the safety net switches here.
+        ``elapsed_samples`` is the number of periods T since the previous call
+        (more than 1 only when a host steps by more than T).
         """
         if not math.isfinite(measurement):
             return self.measured_rate
@@ -127,7 +129,7 @@ class RobustLaw:
             change = measurement - self.previous_measurement
             if self.wrap:
                 change = wrap_deg(change)
-            self.measured_rate = change / self.sample_time
+            self.measured_rate = change / (self.sample_time * elapsed_samples)
         self.previous_measurement = measurement
         return self.measured_rate
 

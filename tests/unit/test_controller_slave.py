@@ -287,3 +287,13 @@ def test_state_round_trip_continues_bit_identically(cls):
     restored = make(cls)
     restored._set_fmu_state(pickle.loads(pickle.dumps(state)))
     assert drive(restored, 5, 10) == reference
+
+
+def test_host_step_longer_than_t_acts_once_per_step_with_a_true_rate():
+    """h = 2T: one action per doStep; the robust first difference spans 2T."""
+    slave = make(RobustController)
+    for n, measurement in enumerate((0.0, 0.4, 0.8)):
+        slave.measurement = measurement
+        slave.step(n * 2 * T, 2 * T)
+    assert slave.last_sample_index == 4
+    assert slave.robust.measured_rate == pytest.approx(0.4 / (2 * T))
