@@ -32,7 +32,9 @@ Hydrodynamic forces and moments (all coefficients of Table A2.1):
 - N = N_ur |u| r + N_uv u v + N_r|r| r|r|
 
 The table's coefficients are for motion ahead (u > 0), where |u| = u. Astern,
-the damping-type terms (Y_uv, Z_uw, M_uq, N_ur) use |u| so that they still damp;
+the damping-type terms (Y_uv, Z_uw, M_uq, N_ur) use |u| so that they still damp
+(computed as u tanh(u / 0.1 ft/s): a kink at u = 0 would cost RK4 its order when
+a hovering vehicle's u changes sign);
 the Munk moments M_uw u w and N_uv u v (potential flow, odd in u) and the
 coupling terms Y_ur u r, Z_uq u q keep u.
 
@@ -55,7 +57,7 @@ thruster's position; the -(T_p + T_s) Z_g pitch term is read as the horizontal
 thrusters sitting Z_g = 0.091 ft above the c.d.
 
 A simple surface: above D = 0 the submerged fraction, hence the buoyancy,
-falls linearly to zero over ``hull_height``, so a buoyant vehicle floats at the
+falls smoothly (C2 smootherstep of 1 + D / hull_height) to zero over ``hull_height``, so a buoyant vehicle floats at the
 surface instead of flying out of the water.
 
 References
@@ -80,6 +82,7 @@ __all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "GRAVITY",
            "apply_overrides", "parse_overrides"]
 
 GRAVITY = 32.174  # [ft/s^2] standard gravity
+SPEED_SMOOTHING = 0.1  # [ft/s] |u| ~ u tanh(u / 0.1): exact to 1e-8 above 1 ft/s
 
 
 @dataclass(frozen=True)
@@ -229,7 +232,7 @@ class SixDofVehicle:
     """
 
     def __init__(self, coefficients: SixDofCoefficients = TABLE_A2_1,
-                 internal_step: float = 0.01,
+                 internal_step: float = 0.02,
                  vertical: ThrusterParameters = ThrusterParameters(),
                  port: ThrusterParameters = ThrusterParameters(),
                  starboard: ThrusterParameters = ThrusterParameters(),
@@ -387,6 +390,8 @@ def _make_rhs(c: SixDofCoefficients, current: tuple):
     weight = c.weight
     xg, yg, zg, xb, yb, zb = c.x_g, c.y_g, c.z_g, c.x_b, c.y_b, c.z_b
     ixx, iyy, izz = c.I_xx, c.I_yy, c.I_zz
+    izz_iyy, ixx_izz, iyy_ixx = izz - iyy, ixx - izz, iyy - ixx  # [slug ft^2]
+    m_xg, m_yg, m_zg = m * xg, m * yg, m * zg  # [slug ft] first mass moments
     x_uu = c.X_uu
     y_vv, y_ur, y_uv = c.Y_vv, c.Y_ur, c.Y_uv
     z_ww, z_uw, z_uq = c.Z_ww, c.Z_uw, c.Z_uq
@@ -400,8 +405,14 @@ def _make_rhs(c: SixDofCoefficients, current: tuple):
     (i00, i01, i02, i03, i04, i05), (i10, i11, i12, i13, i14, i15), \
         (i20, i21, i22, i23, i24, i25), (i30, i31, i32, i33, i34, i35), \
         (i40, i41, i42, i43, i44, i45), (i50, i51, i52, i53, i54, i55) = inverse.tolist()
+    # With Y_g = 0 (and no cross added masses, none in Table A2.1) the longitudinal
+    # (u, w, q) and lateral (v, p, r) motions decouple in M, hence in M^-1.
+    lateral, longitudinal = (1, 3, 5), (0, 2, 4)
+    decoupled = all(inverse[i, j] == 0.0 and inverse[j, i] == 0.0
+                    for i in lateral for j in longitudinal)
     current_north, current_east = current
-    sin, cos = math.sin, math.cos
+    sin, cos, tanh = math.sin, math.cos, math.tanh
+    inv_smooth = 1.0 / SPEED_SMOOTHING
 
     def rhs(s, t_v, t_p, t_s, buoyancy, yaw_torque):
         u, v, w, p, q, r, _, _, depth, phi, theta, psi = s
@@ -409,7 +420,9 @@ def _make_rhs(c: SixDofCoefficients, current: tuple):
         sth, cth = sin(theta), cos(theta)
         spsi, cpsi = sin(psi), cos(psi)
         if depth < 0.0:  # partly out of the water: buoyancy falls with emersion
-            buoyancy *= max(0.0, 1.0 + depth * inv_hull)
+            x = 1.0 + depth * inv_hull  # [-] 1 at the surface, 0 fully out
+            # C2 "smootherstep" 6x^5 - 15x^4 + 10x^3, so RK4 keeps its order at crossings
+            buoyancy *= x * x * x * (10.0 + x * (6.0 * x - 15.0)) if x > 0.0 else 0.0
         # weight at r_g, buoyancy at r_b; g_b = body components of "down"
         gx, gy, gz = -sth, cth * sphi, cth * cphi
         net = weight - buoyancy
@@ -420,19 +433,32 @@ def _make_rhs(c: SixDofCoefficients, current: tuple):
         ay = -w * p + u * r - yg * (r * r + p * p) + zg * q * r + xg * q * p
         az = -u * q + v * p - zg * (p * p + q * q) + xg * r * p + yg * r * q
         f_x = (x_uu * u * abs(u) + net * gx + t_p + t_s - m * ax)
-        speed = abs(u)  # damping-type terms must stay damping when going astern
+        # |u| for the damping-type terms (they must damp astern too), smoothed as
+        # u tanh(u / u_s) so the right-hand side stays smooth through u = 0
+        speed = u * tanh(u * inv_smooth)
         f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * speed * v + net * gy - m * ay)
         f_z = (z_ww * w * abs(w) + z_uw * speed * w + z_uq * u * q + net * gz + t_v - m * az)
         f_k = (k_pp * p * abs(p) + wy * gz - wz * gy
-               - (izz - iyy) * q * r - m * (yg * az - zg * ay))
+               - izz_iyy * q * r - m_yg * az + m_zg * ay)
         f_m = (m_uw * u * w + m_uq * speed * q + m_qq * q * abs(q) + m_ww * w * abs(w)
                + wz * gx - wx * gz - x_v * t_v + z_h * (t_p + t_s)
-               - (ixx - izz) * r * p - m * (zg * ax - xg * az))
+               - ixx_izz * r * p - m_zg * ax + m_xg * az)
         f_n = (n_ur * speed * r + n_uv * u * v + n_rr * r * abs(r) + wx * gy - wy * gx
                + lever * (t_p - t_s) + yaw_torque
-               - (iyy - ixx) * p * q - m * (xg * ay - yg * ax))
+               - iyy_ixx * p * q - m_xg * ay + m_yg * ax)
         n_dot, e_dot, d_dot, phi_dot, theta_dot, psi_dot = kinematics_from_trig(
             u, v, w, p, q, r, sphi, cphi, sth, cth, spsi, cpsi)
+        if decoupled:  # (u, w, q) and (v, p, r) blocks of M^-1: half the products
+            return [
+                i00 * f_x + i02 * f_z + i04 * f_m,
+                i11 * f_y + i13 * f_k + i15 * f_n,
+                i20 * f_x + i22 * f_z + i24 * f_m,
+                i31 * f_y + i33 * f_k + i35 * f_n,
+                i40 * f_x + i42 * f_z + i44 * f_m,
+                i51 * f_y + i53 * f_k + i55 * f_n,
+                n_dot + current_north, e_dot + current_east, d_dot,
+                phi_dot, theta_dot, psi_dot,
+            ]
         return [
             i00 * f_x + i01 * f_y + i02 * f_z + i03 * f_k + i04 * f_m + i05 * f_n,
             i10 * f_x + i11 * f_y + i12 * f_z + i13 * f_k + i14 * f_m + i15 * f_n,

@@ -26,7 +26,16 @@ def test_zero_thrust_and_positive_buoyancy_rises_at_the_w_abs_w_speed_then_float
     assert vehicle.depth < 20.0 - 0.8 * terminal * 20.0
     assert vehicle.depth_rate == pytest.approx(-terminal, rel=0.02)
     run(vehicle, 80.0, start=20.0)
-    assert abs(vehicle.depth) < 0.05  # floats at the surface, barely emerged
+    # floats where the emersion model's buoyancy equals the weight:
+    # B x^3 (10 - 15 x + 6 x^2) = W with x = 1 + D / hull_height
+    low, high = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        fraction = mid ** 3 * (10.0 - 15.0 * mid + 6.0 * mid ** 2)
+        low, high = (mid, high) if fraction * 80.5 < 80.0 else (low, mid)
+    floating_depth = (low - 1.0) * TABLE_A2_1.hull_height  # [ft] -0.043
+    assert -TABLE_A2_1.hull_height < vehicle.depth < 0.0
+    assert vehicle.depth == pytest.approx(floating_depth, abs=0.03)
 
 
 def test_terminal_descent_speed_under_5_lbf_is_the_w_abs_w_balance():
@@ -130,20 +139,36 @@ def test_depth_and_heading_are_nearly_decoupled_at_low_speed():
     assert abs(dived.heading - base.heading) < 0.01  # ... moves the heading < 0.01 deg
 
 
-def test_halving_the_internal_step_changes_the_outputs_by_less_than_1e_6_ft():
+MANOEUVRES = {
+    # sines on all three thrusters from a rolled and pitched start, at 1-3 ft/s
+    "sines": (dict(initial_depth=10.0, initial_roll=5.0, initial_pitch=-3.0),
+              lambda t: (3.0 * math.sin(0.5 * t) + 0.3, 1.5 + 2.0 * math.sin(0.3 * t),
+                         1.5 - 2.0 * math.sin(0.3 * t))),
+    # buoyant rise through the surface (the emersion model)
+    "surfacing": (dict(initial_depth=3.0), lambda t: (0.0, 0.0, 0.0)),
+    # hover: 2 lbf depth steps every 4 s and turns
+    "hover steps": (dict(initial_depth=10.0),
+                    lambda t: (2.0 if int(t / 4) % 2 else -1.0, 1.0 if int(t / 6) % 2 else -1.0,
+                               0.0)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MANOEUVRES))
+def test_halving_the_internal_step_changes_the_outputs_by_less_than_1e_6_ft(name):
+    kwargs, command = MANOEUVRES[name]
+
     def trajectory(step):
-        vehicle = SixDofVehicle(TABLE_A2_1, step, initial_depth=10.0, initial_roll=5.0,
-                                initial_pitch=-3.0)
+        vehicle = SixDofVehicle(TABLE_A2_1, step, **kwargs)
         depths = []
         for k in range(300):
-            t = k * T
-            vehicle.advance(t, T, 3.0 * math.sin(0.5 * t) + 0.3, 1.5 + 2.0 * math.sin(0.3 * t),
-                            1.5 - 2.0 * math.sin(0.3 * t))
+            vehicle.advance(k * T, T, *command(k * T))
             depths.append(vehicle.depth)
         return np.array(depths)
 
     default = SixDofVehicle().internal_step
+    assert default == 0.02
     change = np.abs(trajectory(default) - trajectory(default / 2)).max()
+    print(f"\n{name}: halving the {default} s step changes the depth by {change:.2e} ft")
     assert change < 1e-6
 
 
