@@ -57,7 +57,9 @@ class ExtendedKalmanFilter:
 
     Notes
     -----
-    Prediction (4.1.6) with the control u(N-1) held over the last interval::
+    Prediction (4.1.6) with the control u(N-1) held over the last interval
+    (the parameters' share of Q is added at the start of :meth:`update`, once
+    the supervisor knows whether sample N adapts; the result is the same P-)::
 
         d- = d + T w + b1 (u + c)
         w- = a1 w + a2 w |w| + b2 (u + c)
@@ -78,7 +80,8 @@ class ExtendedKalmanFilter:
     eigenvalues at ``eigenvalue_floor`` (logged event ``psd_repair``).
 
     Frozen parameters (``adapt=False``, Table 5.1 "do not adapt"): the parameter
-    gain rows are zeroed (K[:5] = 0) and no process noise is added to them, so
+    gain rows are zeroed (K[:5] = 0) and no process noise is added to them
+    (Q_theta skipped), so
     theta and its covariance block P_theta,theta are held exactly while the
     states still filter. This is the Schmidt "consider" filter: with the Joseph
     form the cross-covariance P_theta,x stays consistent, so the state gain

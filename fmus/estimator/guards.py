@@ -15,6 +15,7 @@ from handing NaN or nonsense to a controller:
 """
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -29,18 +30,18 @@ class ParameterBounds:
     low: tuple
     high: tuple
 
+    def __post_init__(self):
+        object.__setattr__(self, "_low", np.asarray(self.low, dtype=float))
+        object.__setattr__(self, "_high", np.asarray(self.high, dtype=float))
+
     def project(self, values):
-        """Clip ``values`` (a length-5 sequence) in place; return the clipped indices."""
-        clipped = []
-        for i in range(5):
-            value = values[i]
-            if value < self.low[i]:
-                values[i] = self.low[i]
-                clipped.append(i)
-            elif value > self.high[i]:
-                values[i] = self.high[i]
-                clipped.append(i)
-        return clipped
+        """Clip ``values[:5]`` (a numpy array) in place; return the clipped indices."""
+        head = values[:5]
+        outside = (head < self._low) | (head > self._high)
+        if not outside.any():
+            return []
+        np.clip(head, self._low, self._high, out=head)
+        return [int(i) for i in np.flatnonzero(outside)]
 
     def contains(self, values) -> bool:
         return all(lo <= v <= hi for lo, v, hi in zip(self.low, values, self.high))
@@ -137,5 +138,9 @@ class InnovationMonitor:
 
 
 def all_finite(*arrays) -> bool:
-    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+    """True when every entry is finite (one sum per array: NaN and inf propagate)."""
+    for array in arrays:
+        if not math.isfinite(float(np.add.reduce(array, axis=None))):
+            return False
+    return True
 

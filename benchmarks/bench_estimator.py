@@ -1,0 +1,147 @@
+"""One estimator step for the EKF and each alternative, beside Table 3.1's flop counts.
+
+Measured, never asserted:
+- the identification step alone (predict with u(N-1) + update with y(N)), in-process,
+  for the EKF (4.1.3-4.1.14, sparse F, Joseph form) and RLS, NLMS, OEM (3.1.13 regressor);
+- the whole supervisor sample (identification + FBI + Table 5.1 + reference model + safety
+  net) per method, in-process;
+- one communication step of the built FMU through fmpy (set 3 inputs, doStep, get the 19
+  outputs), EKF, if build/fmus/SeaSquirtEstimator.fmu exists.
+
+Table 3.1 (Matlab flop counts, unoptimised code, 5 parameters + 2 states): RLS 623,
+NLMS 42, OEM 47, KF 2389. Writes benchmarks/results/bench_estimator.json.
+Usage: ``python benchmarks/bench_estimator.py [--quick]``.
+"""
+
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step  # noqa: E402
+from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor  # noqa: E402
+
+TABLE_3_1_FLOPS = {"rls": 623, "nlms": 42, "oem": 47, "ekf": 2389}
+T = 0.2
+
+
+def _data(samples):
+    """(measurement, control, command) from a closed loop on the reduced model."""
+    sup = EstimatorSupervisor(EstimatorConfig(gating_enable=False))
+    rng = np.random.default_rng(0)
+    commands = np.repeat(rng.choice([-1.0, 1.0], size=samples // 50 + 1), 50)[:samples]
+    d = w = u = 0.0
+    rows = []
+    for n in range(samples):
+        y = 0.05 * round(d / 0.05)
+        rows.append((y, u, commands[n]))
+        sup.sample(y, u, commands[n])
+        u_new = min(5.0, max(-5.0, 14.29 * (sup.reference - y) - 18.57 * sup.measurement_rate + 0.5))
+        d, w = reduced_step(d, w, u_new, DEPTH_IDENTIFIED, T)
+        u = u_new
+    return rows
+
+
+def _best_of(repeats, function):
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        calls = function()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best * 1e6  # [us]
+
+
+def bench_identification(method, rows, repeats):
+    def run():
+        sup = EstimatorSupervisor(EstimatorConfig(method=method, gating_enable=False,
+                                                  fbi_enable=False))
+        ident = sup.identifier
+        ident.initialize_state(rows[0][0])
+        for n, (y, u, _) in enumerate(rows[1:], start=1):
+            ident.predict(u)
+            ident.update(y, True, n)
+        return len(rows) - 1
+    return _best_of(repeats, run)
+
+
+def bench_supervisor(method, rows, repeats):
+    def run():
+        sup = EstimatorSupervisor(EstimatorConfig(method=method))
+        for row in rows:
+            sup.sample(*row)
+        return len(rows)
+    return _best_of(repeats, run)
+
+
+def bench_fmu(rows, repeats):
+    path = ROOT / "build" / "fmus" / "SeaSquirtEstimator.fmu"
+    if not path.exists():
+        return None
+    import tempfile
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from seasquirt_fmus.common.ports import ESTIMATOR_OUTPUTS
+    description = read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    reals = [refs[p.name] for p in ESTIMATOR_OUTPUTS if p.type == "Real"]
+    bools = [refs[p.name] for p in ESTIMATOR_OUTPUTS if p.type == "Boolean"]
+    ints = [refs["buoyancy_identifications"]]
+    inputs = [refs[n] for n in ("measurement", "control", "command")]
+    with tempfile.TemporaryDirectory() as tmp:
+        unzipped = extract(str(path), unzipdir=tmp)
+        best = float("inf")
+        for _ in range(repeats):
+            fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
+                            modelIdentifier=description.coSimulation.modelIdentifier,
+                            instanceName="bench")
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            start = time.perf_counter()
+            for n, row in enumerate(rows):
+                fmu.setReal(inputs, list(row))
+                fmu.doStep(n * T, T)
+                fmu.getReal(reals)
+                fmu.getBoolean(bools)
+                fmu.getInteger(ints)
+            best = min(best, (time.perf_counter() - start) / len(rows))
+            fmu.terminate()
+            fmu.freeInstance()
+    return best * 1e6
+
+
+def main(argv=None):
+    quick = "--quick" in (argv if argv is not None else sys.argv[1:])
+    samples, repeats = (500, 2) if quick else (4000, 5)
+    rows = _data(samples)
+    results = {"python": platform.python_version(), "machine": platform.machine(),
+               "samples": samples, "repeats": repeats, "methods": {}}
+    print(f"{'method':<6} {'Table 3.1 flops':>16} {'identification [us]':>20} "
+          f"{'whole sample [us]':>18}")
+    for method in ("ekf", "rls", "nlms", "oem"):
+        ident = bench_identification(method, rows, repeats)
+        whole = bench_supervisor(method, rows, repeats)
+        results["methods"][method] = {"table_3_1_flops": TABLE_3_1_FLOPS[method],
+                                      "identification_step_us": ident,
+                                      "supervisor_sample_us": whole}
+        print(f"{method:<6} {TABLE_3_1_FLOPS[method]:>16} {ident:>20.1f} {whole:>18.1f}")
+    fmu = bench_fmu(rows[: min(samples, 2000)], max(1, repeats // 2))
+    results["fmu_step_ekf_us"] = fmu
+    if fmu is not None:
+        print(f"FMU communication step through fmpy (EKF, 3 inputs, 19 outputs): {fmu:.1f} us")
+    out = ROOT / "benchmarks" / "results" / "bench_estimator.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"written {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
