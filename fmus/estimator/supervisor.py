@@ -257,6 +257,10 @@ class EstimatorSupervisor:
         if self.loaded_from_file:
             self.messages.append(("info", f"initial parameters loaded from "
                                           f"{config.parameter_file!r}: {self.parameters}"))
+        for name, given, used in zip(("b1", "a1", "a2", "b2", "c"), initial, self.parameters):
+            if given != used:
+                self.messages.append(("warning", f"initial {name} = {given!r} is outside its "
+                                                 f"bounds: projected to {used!r}"))
 
     # -- helpers ---------------------------------------------------------------
     def _wrap(self, value: float) -> float:

@@ -216,3 +216,33 @@ def test_config_sentinels_and_validation():
                        (dict(q_a1=math.nan), "q_a1")):
         with pytest.raises(ValueError, match=match):
             EstimatorConfig(**bad).resolved()
+
+
+@pytest.mark.parametrize("method", ["ekf", "rls", "nlms", "oem"])
+@pytest.mark.parametrize("channel", ["depth", "heading"])
+def test_every_method_and_channel_runs_finite_with_the_output_conventions(method, channel):
+    from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, reduced_step
+    plant = DEPTH_IDENTIFIED if channel == "depth" else HEADING_NOMINAL
+    wrap = channel == "heading"
+    sup = EstimatorSupervisor(EstimatorConfig(channel=channel, method=method))
+    messages = sup.drain_messages()
+    assert any("initial b2 = 0.0 is outside its bounds" in text for _, text in messages)
+    d, w, u = (175.0 if wrap else 3.0), 0.0, 0.0
+    rng = np.random.default_rng(1)
+    for n in range(600):
+        y = wrap_deg(d) if wrap else d
+        command = (175.0 if (n // 75) % 2 else -175.0) if wrap else 3.0 + (n // 75) % 2
+        sup.sample(y, u, command)
+        values = [getattr(sup, name) for name in ("state_estimate", "rate_estimate", "b1", "a1",
+                                                  "a2", "b2", "c", "desired", "desired_next",
+                                                  "residual", "residual_average")]
+        assert all(math.isfinite(v) for v in values)
+        if method != "ekf":
+            assert sup.state_estimate == pytest.approx(y, abs=1e-9)
+        if wrap:
+            assert -180.0 < sup.state_estimate <= 180.0 and -180.0 < sup.reference <= 180.0
+        error = wrap_deg(sup.reference - y) if wrap else sup.reference - y
+        gain = 0.15 if wrap else 4.0
+        u = float(np.clip(gain * error - gain * 1.5 * sup.measurement_rate
+                          + 0.1 * rng.standard_normal(), -5.0, 5.0))
+        d, w = reduced_step(d, w, u, plant, 0.2)
