@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from .guards import EventLog, InnovationMonitor, ParameterBounds, all_finite
+from .guards import EventLog, InnovationMonitor, all_finite
 
 __all__ = ["ExtendedKalmanFilter", "THESIS_Q_DEPTH", "THESIS_R_DEPTH", "POOR_START"]
 

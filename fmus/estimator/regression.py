@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .guards import EventLog, ParameterBounds
+from .guards import EventLog
 from .nlms import NormalizedLeastMeanSquares
 from .oem import OutputErrorMinimization
 from .rls import RecursiveLeastSquares

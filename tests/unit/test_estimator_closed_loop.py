@@ -14,7 +14,6 @@ to 0.05 ft (Section 4.1). Two in-test feedback laws of our own:
   design is degenerate: the loop of Chapters 5 and 6.
 """
 
-import math
 
 import numpy as np
 import pytest
