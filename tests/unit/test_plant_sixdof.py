@@ -134,6 +134,8 @@ def test_depth_and_heading_are_nearly_decoupled_at_low_speed():
     turned = run(SixDofVehicle(NEUTRAL, initial_depth=10.0), 20.0, 0.0, 1.0, -1.0)
     dived = run(SixDofVehicle(NEUTRAL, initial_depth=10.0), 20.0, 2.0, 0.0, 0.0)
     assert abs(turned.heading) > 90.0  # a real turn ...
+    # ... at the rate where N_r|r| r|r| balances Y_T (T_p - T_s): 25.6 deg/s
+    assert turned.yaw_rate == pytest.approx(math.degrees(math.sqrt(2.0 * 0.56 / 5.6)), rel=0.01)
     assert abs(turned.depth - base.depth) < 0.01  # ... moves the depth < 0.01 ft
     assert dived.depth - base.depth > 10.0  # a real dive ...
     assert abs(dived.heading - base.heading) < 0.01  # ... moves the heading < 0.01 deg
