@@ -9,7 +9,7 @@ from seasquirt_fmus.common.kinematics import (attitude_kinematics, body_to_ned, 
                                               ned_to_body, rotation_matrix)
 from seasquirt_fmus.plant.disturbances import (DisturbanceParameters, buoyancy_change_at,
                                                parse_buoyancy_events)
-from seasquirt_fmus.plant.sensors import SensorParameters, SensorSuite, quantize
+from seasquirt_fmus.plant.sensors import SensorParameters, SensorSuite
 from seasquirt_fmus.plant.sixdof import SixDofVehicle, TABLE_A2_1
 from seasquirt_fmus.plant.thrusters import ThrusterParameters, static_thrust
 

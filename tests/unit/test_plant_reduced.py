@@ -72,3 +72,23 @@ def test_unknown_model_is_rejected_naming_the_parameter():
     plant.exit_initialization_mode()
     assert "model" in plant._failed and "bogus" in plant._failed
     assert plant.do_step(0.0, T) is False
+
+
+def test_buoyancy_events_and_cross_flow_torque_shift_the_reduced_biases():
+    plain = make_plant()
+    shifted = make_plant(buoyancy_events="1.0:0.5", yaw_torque_disturbance=0.056)
+    for n in range(10):
+        plain.do_step(n * T, T)
+        shifted.do_step(n * T, T)
+    # from t = 1 s on, c = W - B is 0.5 lbf lower: 4 samples of b1 (u + c) less depth ...
+    assert shifted.depth_rate < plain.depth_rate
+    depth, rate = 5.0, 0.0
+    for n in range(10):
+        forcing = -0.5 if n * T >= 1.0 - 1e-9 else 0.0
+        depth, rate = reduced_step(depth, rate, forcing, DEPTH_IDENTIFIED, T)
+    assert shifted.depth == pytest.approx(depth, abs=1e-12)
+    # ... and 0.056 ft lbf of torque is 0.1 lbf of differential thrust (Y_T = 0.56 ft)
+    yaw, yaw_rate = 0.0, 0.0
+    for n in range(10):
+        yaw, yaw_rate = reduced_step(yaw, yaw_rate, 0.1, HEADING_NOMINAL, T)
+    assert shifted.heading == pytest.approx(yaw, abs=1e-9)
