@@ -22,6 +22,7 @@ recorded before its step.
 from __future__ import annotations
 
 import difflib
+import itertools
 from ctypes import POINTER, c_double, c_int, c_uint
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +34,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2True)
 from fmpy import calloc, free
 
-from .scenario import Scenario, ScenarioError, component_seed
+from .scenario import Connection, Scenario, ScenarioError, component_seed
 
 __all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
 
@@ -107,6 +108,24 @@ class _Instance:
 
 _EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir): one extraction per file
 
+_SINKS: dict = {}  # componentEnvironment key -> the Master method receiving its log records
+_SINK_KEYS = itertools.count(1)
+_KEEP_ALIVE: list = []  # every fmi2CallbackFunctions handed to an FMU, never freed
+
+
+def _log_dispatch(environment, instance_name, status, category, message):
+    record = LogRecord(instance_name.decode("utf-8", "replace") if instance_name else "?",
+                       int(status), category.decode("utf-8", "replace") if category else "",
+                       message.decode("utf-8", "replace") if message else "")
+    sink = _SINKS.get(environment)
+    if sink is not None:
+        sink(record)
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_log_dispatch)
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
 
 def _load(path: Path):
     key = str(path.resolve())
@@ -148,20 +167,25 @@ class Master:
 
     # -- set-up --------------------------------------------------------------
     def _make_callbacks(self):
-        def logger(_env, instance_name, status, category, message):
-            record = LogRecord(instance_name.decode("utf-8", "replace") if instance_name else "?",
-                               int(status),
-                               category.decode("utf-8", "replace") if category else "",
-                               message.decode("utf-8", "replace") if message else "")
-            self.log.append(record)
-            if self._echo_log and record.status >= 1:
-                print(record, flush=True)
-
+        # The callback structure and the logger thunk are kept alive for the
+        # life of the process: a pythonfmu library may call the logger after
+        # its instance is freed, and a freed ctypes thunk corrupts the heap
+        # (seen here as "corrupted double-linked list" at interpreter exit).
+        key = next(_SINK_KEYS)
+        _SINKS[key] = self._receive_log
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        callbacks.logger = _LOGGER
+        callbacks.allocateMemory = _ALLOCATE
+        callbacks.freeMemory = _FREE
+        callbacks.componentEnvironment = key
+        _KEEP_ALIVE.append(callbacks)
+        self._sink_key = key
         return callbacks
+
+    def _receive_log(self, record):
+        self.log.append(record)
+        if self._echo_log and record.status >= 1:
+            print(record, flush=True)
 
     def _instantiate(self, component, fmu_dir) -> _Instance:
         path = resolve_fmu(component.fmu, fmu_dir)
@@ -182,10 +206,14 @@ class Master:
             parameters["seed"] = component_seed(self.experiment.seed, component.name)
         if "sample_time" in ports and "sample_time" not in parameters:
             parameters["sample_time"] = self.experiment.step_size
-        fmu.setupExperiment(startTime=self.experiment.start_time,
-                            stopTime=self.experiment.stop_time)
-        for name, value in parameters.items():
-            self._set_start(instance, name, value)
+        try:
+            fmu.setupExperiment(startTime=self.experiment.start_time,
+                                stopTime=self.experiment.stop_time)
+            for name, value in parameters.items():
+                self._set_start(instance, name, value)
+        except BaseException:
+            fmu.fmi2FreeInstance(fmu.component)  # not yet in self.instances
+            raise
         return instance
 
     def _set_start(self, instance: _Instance, name: str, value) -> None:
@@ -245,7 +273,7 @@ class Master:
                 for k, n in enumerate(names):
                     self.index[f"{instance.name}.{n}"] = (type_, start + k)
         by_target = {}
-        for connection in self.scenario.connections:
+        for connection in self._concrete_connections():
             source = self.instances[connection.source_component]
             target = self.instances[connection.target_component]
             if connection.source not in self.index:
@@ -273,6 +301,32 @@ class Master:
             sources = np.array([index for _, index in pairs], dtype=np.intp)
             pointer = buffer.ctypes.data_as(POINTER(_CTYPES[type_]))
             self.instances[name].inputs[type_] = (vrs, buffer, pointer, sources)
+
+    def _concrete_connections(self):
+        """Expand 'a.*' -> 'b.*' to every output of a that b has as an input.
+
+        Explicit connections to an input override a wildcard's.
+        """
+        explicit = [c for c in self.scenario.connections if not c.source.endswith(".*")]
+        explicit_targets = {c.target for c in explicit}
+        expanded = []
+        for c in self.scenario.connections:
+            if not c.source.endswith(".*"):
+                continue
+            source = self.instances[c.source_component]
+            target = self.instances[c.target_component]
+            matched = 0
+            for port in source.ports.values():
+                peer = target.ports.get(port.name)
+                if port.causality == "output" and peer is not None and peer.causality == "input":
+                    name = f"{target.name}.{port.name}"
+                    if name not in explicit_targets:
+                        expanded.append(Connection(f"{source.name}.{port.name}", name))
+                    matched += 1
+            if matched == 0:
+                raise ScenarioError(f"{self.scenario.source}: {c.source!r} -> {c.target!r} "
+                                    "matches no output/input pair of the same name")
+        return expanded + explicit
 
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
@@ -354,6 +408,12 @@ class Master:
         if self._terminated:
             return
         self._terminated = True
+        try:
+            self._close_instances()
+        finally:
+            _SINKS.pop(self._sink_key, None)
+
+    def _close_instances(self) -> None:
         for instance in self.instances.values():
             try:
                 instance.fmu.terminate()

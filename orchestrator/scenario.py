@@ -21,6 +21,10 @@ A scenario is TOML::
     from = "plant.depth_measured"
     to = "controller.measurement"
 
+    [[connections]]                   # every output of the estimator to the
+    from = "estimator.*"              # controller input of the same name;
+    to = "controller.*"               # explicit connections to an input win
+
     order = ["mission", "controller", "plant"]   # Gauss-Seidel order (top level)
     record = ["plant.depth", "controller.control"]   # optional; default: every output
 
@@ -235,6 +239,10 @@ def _parse(data: dict, source: str) -> Scenario:
             if component not in components:
                 raise ScenarioError(f"{source}: connection {number}: unknown component "
                                     f"{component!r} in {endpoint!r}{_suggest(component, components)}")
+        wildcards = [table[k].endswith(".*") for k in ("from", "to")]
+        if any(wildcards) and not all(wildcards):
+            raise ScenarioError(f"{source}: connection {number}: 'from' and 'to' must both end "
+                                f"in '.*' or neither ({table['from']!r} -> {table['to']!r})")
         if table["to"] in fed:
             raise ScenarioError(f"{source}: input {table['to']!r} is fed twice (connections "
                                 f"{fed[table['to']]} and {number})")
