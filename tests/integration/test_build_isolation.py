@@ -6,8 +6,6 @@ name; here two variants of one FMU that differ only in a constant are built and
 run in one process, through fmpy, in the same co-simulation.
 """
 
-import shutil
-import textwrap
 import zipfile
 from pathlib import Path
 
@@ -17,68 +15,16 @@ from fmpy.validation import validate_fmu
 
 import build_fmus
 from seasquirt.master import Master
-from seasquirt.scenario import (Component, Connection, Experiment, Scenario)
+from seasquirt.scenario import Component, Connection, Experiment, Scenario
+from tests.probe import build_probe
 
 pytestmark = pytest.mark.integration
-
-ROOT = Path(__file__).resolve().parents[2]
-
-PROBE_LAW = '''\
-"""Probe law: y = GAIN * u."""
-GAIN = {gain}  # [-] the constant that differs between the two variants
-'''
-
-PROBE_SLAVE = '''\
-"""A probe FMU: samples u at each doStep, outputs GAIN * u until the next one."""
-from ..common.fmi import SlaveBase
-from . import law
-
-
-class ProbeSlave(SlaveBase):
-    description = "Probe FMU for the build-isolation test"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.add_input("u", 0.0, "ft", "Probe input")
-        self.add_output("y", 0.0, "ft", "GAIN times the input sampled at the last doStep")
-        self.add_output("gain", 0.0, "", "The GAIN constant this FMU's own code carries")
-
-    def initialize(self):
-        self.gain = law.GAIN
-
-    def step(self, current_time, step_size):
-        self.y = law.GAIN * self.u
-'''
-
-
-def _probe_source(tmp: Path, gain: float) -> Path:
-    source = tmp / f"src_{gain:g}" / "fmus"
-    shutil.copytree(ROOT / "fmus" / "common", source / "common",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    probe = source / "probe"
-    probe.mkdir(parents=True)
-    (source / "__init__.py").write_text("")
-    (probe / "__init__.py").write_text("")
-    (probe / "law.py").write_text(PROBE_LAW.format(gain=gain))
-    (probe / "slave.py").write_text(PROBE_SLAVE)
-    (probe / "fmus.toml").write_text(textwrap.dedent('''\
-        [[fmu]]
-        model_name = "Probe"
-        slave = "probe.slave:ProbeSlave"
-        packages = ["common", "probe"]
-        '''))
-    return source
 
 
 @pytest.fixture(scope="module")
 def probe_variants(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("probe")
-    paths = {}
-    for gain in (1.0, 2.0):
-        source = _probe_source(tmp, gain)
-        built = build_fmus.build_all(dest_dir=tmp / f"out_{gain:g}", source_dir=source)
-        paths[gain] = built["Probe"]
-    return paths
+    return {gain: build_probe(tmp, gain) for gain in (1.0, 2.0)}
 
 
 def _packages(fmu: Path) -> set:
@@ -126,7 +72,7 @@ def test_both_variants_run_their_own_code_in_one_process(probe_variants, built_f
 def test_rebuild_is_skipped_when_sources_are_unchanged(probe_variants, tmp_path):
     path = probe_variants[1.0]
     before = path.stat().st_mtime_ns
-    source = Path(str(path.parent).replace("out_1", "src_1")) / "fmus"
+    source = Path(str(path.parent).replace("out_", "src_")) / "fmus"
     build_fmus.build_all(dest_dir=path.parent, source_dir=source)
     assert path.stat().st_mtime_ns == before
 
@@ -163,8 +109,11 @@ def test_jacobi_delays_every_connection_by_one_step(probe_variants, built_fmus):
     command = gauss_seidel["mission.depth_command"]
     # Gauss-Seidel: each FMU sees its predecessor's output of the same step.
     np.testing.assert_array_equal(gauss_seidel["two.y"], 2.0 * command)
-    # Jacobi: two connections in series, two steps (0.4 s) of delay.
-    np.testing.assert_array_equal(jacobi["mission.depth_command"][1:], command[:-1])
-    np.testing.assert_array_equal(jacobi["two.y"][3:], 2.0 * command[:-3])
+    # Jacobi: the mission has no inputs, so its outputs are not delayed; each of
+    # the two connections in series adds one step (0.2 s).
+    np.testing.assert_array_equal(jacobi["mission.depth_command"], command)
+    np.testing.assert_array_equal(jacobi["one.y"][1:], command[:-1])
+    np.testing.assert_array_equal(jacobi["two.y"][2:], 2.0 * command[:-2])
     first_change = np.flatnonzero(command > 0)[0]
-    assert np.flatnonzero(jacobi["two.y"] > 0)[0] - first_change == 3
+    assert np.flatnonzero(jacobi["two.y"] > 0)[0] - first_change == 2
+

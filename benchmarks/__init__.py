@@ -1,0 +1,1 @@
+"""Performance measurements (never timed assertions): `make bench` runs them all."""

@@ -1,0 +1,103 @@
+"""The master through fmpy: errors that name their cause, rows never lost, determinism."""
+
+import json
+
+import numpy as np
+import pytest
+
+from seasquirt.master import Master, SimulationError
+from seasquirt.results import Recorder, read_csv
+from seasquirt.run import run_scenario
+from seasquirt.scenario import (Component, Connection, Experiment, Scenario, ScenarioError,
+                                load_scenario)
+from tests.probe import build_probe
+
+pytestmark = pytest.mark.integration
+
+
+def _scenario(mission_fmu, probe_fmu, stop_time=3.0, probe_parameters=None, schedule=None,
+              connections=None):
+    return Scenario(
+        name="probe-run", description="", source="test",
+        experiment=Experiment(stop_time=stop_time),
+        components={
+            "mission": Component("mission", str(mission_fmu),
+                                 {"schedule": schedule or "0 1 0 0; 1 2 0 0"}),
+            "probe": Component("probe", str(probe_fmu), probe_parameters or {}),
+        },
+        connections=connections or (Connection("mission.depth_command", "probe.u"),),
+        order=("mission", "probe"), record=None)
+
+
+@pytest.fixture(scope="module")
+def failing_probe(tmp_path_factory):
+    return build_probe(tmp_path_factory.mktemp("failing"), gain=1.0, fail_after=1.5)
+
+
+@pytest.fixture(scope="module")
+def probe(tmp_path_factory):
+    return build_probe(tmp_path_factory.mktemp("probe"), gain=3.0)
+
+
+def test_failure_mid_run_keeps_the_finished_rows(built_fmus, failing_probe, tmp_path):
+    scenario = _scenario(built_fmus["MissionSchedule"], failing_probe)
+    output = run_scenario(scenario, out_dir=tmp_path, plot=False)
+    assert output.error is not None
+    assert "probe" in output.error and "DISCARD" in output.error
+    assert "probe failure injected at t = 1.6" in output.error
+    # Steps at t = 0.0 ... 1.4 completed (t = 1.6 > 1.5 failed): 8 rows.
+    assert len(output.result.time) == 8
+    written = read_csv(tmp_path / "probe-run.csv")
+    np.testing.assert_array_equal(written.data, output.result.data)
+    summary = json.loads((tmp_path / "probe-run.json").read_text())
+    assert summary["steps_completed"] == 8 and summary["error"] == output.error
+
+
+def test_out_of_range_parameter_is_named(built_fmus, probe):
+    scenario = _scenario(built_fmus["MissionSchedule"], probe, probe_parameters={"offset": 1e6})
+    with Master(scenario) as master:
+        master.initialize()
+        with pytest.raises(SimulationError, match=r"offset = 1000000\.0 is outside \[-100\.0, 100\.0\]"):
+            master.run(Recorder(master))
+
+
+def test_out_of_range_input_discards_with_its_name(built_fmus, probe):
+    scenario = _scenario(built_fmus["MissionSchedule"], probe, schedule="0 1 0 0; 1 5000 0 0")
+    output = run_scenario(scenario, plot=False)
+    assert "input u = 5000.0 is outside [-1000.0, 1000.0]" in output.error
+    assert output.result["probe.y"][-1] == 3.0  # the last good input, never 5000
+
+
+def test_unknown_parameter_and_variable_are_named(built_fmus, probe):
+    scenario = _scenario(built_fmus["MissionSchedule"], probe, probe_parameters={"ofset": 1.0})
+    with pytest.raises(ScenarioError, match="no parameter 'ofset'; did you mean 'offset'"):
+        Master(scenario)
+    scenario = _scenario(built_fmus["MissionSchedule"], probe,
+                         connections=(Connection("mission.depth_comand", "probe.u"),))
+    with pytest.raises(ScenarioError, match="did you mean 'depth_command'"):
+        Master(scenario)
+    scenario = _scenario("NoSuchFmu", probe)
+    with pytest.raises(ScenarioError, match="unknown FMU 'NoSuchFmu'"):
+        Master(scenario)
+
+
+def test_wildcard_connection_matches_names(built_fmus, probe):
+    # mission outputs depth_command, heading_command, speed_command; the probe has input u:
+    # no name in common, so the wildcard is an error that says so.
+    scenario = _scenario(built_fmus["MissionSchedule"], probe,
+                         connections=(Connection("mission.*", "probe.*"),))
+    with pytest.raises(ScenarioError, match="matches no output/input pair"):
+        Master(scenario)
+
+
+def test_same_scenario_and_seed_are_bit_identical(built_fmus):
+    scenario = load_scenario("depth-step").with_experiment(stop_time=30.0)
+    scenario = scenario.__class__(**{**scenario.__dict__, "components": {
+        **scenario.components,
+        "plant": Component("plant", "SeaSquirtPlant",
+                           {**scenario.components["plant"].parameters, "depth_noise_std": 0.1})}})
+    first = run_scenario(scenario, plot=False).result
+    second = run_scenario(scenario, plot=False).result
+    assert np.array_equal(first.data, second.data)
+    other_seed = run_scenario(scenario.with_experiment(seed=2), plot=False).result
+    assert not np.array_equal(first["plant.depth_measured"], other_seed["plant.depth_measured"])
