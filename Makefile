@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 # project's dependencies change.
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,campaign,hosts]'
 	@touch $(STAMP)
 
 fmus: $(STAMP)

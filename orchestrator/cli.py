@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_sc
 __all__ = ["main", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "depth-step"
+_SUBCOMMAND_MODULES = ("studies", "export", "campaign")
 
 
 def _progress_printer(stream=sys.stderr):
@@ -170,6 +172,17 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="result CSV written by `seasquirt run`")
     plot.add_argument("--out", help="PNG path (default: next to the CSV)")
     plot.set_defaults(func=cmd_plot)
+
+    # Larger commands live in their own modules, each with register(subparsers).
+    for module_name in _SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"seasquirt.{module_name}")
+        except ModuleNotFoundError as error:
+            if error.name != f"seasquirt.{module_name}":
+                raise
+            continue
+        if hasattr(module, "register"):
+            module.register(sub)
     return parser
 
 

@@ -1,0 +1,1 @@
+"""Thesis replication studies (issue 7): `seasquirt study NAME`."""
