@@ -34,8 +34,7 @@ Hydrodynamic forces and moments (all coefficients of Table A2.1):
 The table's coefficients are for motion ahead (u > 0), where |u| = u. Astern,
 the damping-type terms (Y_uv, Z_uw, M_uq, N_ur) use |u| so that they still damp
 (computed as u tanh(u / 0.1 ft/s): a kink at u = 0 would cost RK4 its order when
-a hovering vehicle's u changes sign);
-the Munk moments M_uw u w and N_uv u v (potential flow, odd in u) and the
+a hovering vehicle's u changes sign); the Munk moments M_uw u w and N_uv u v (potential flow, odd in u) and the
 coupling terms Y_ur u r, Z_uq u q keep u.
 
 Thrusters: the vertical one pushes along body z at x = ``vertical_thruster_x``
@@ -57,8 +56,14 @@ thruster's position; the -(T_p + T_s) Z_g pitch term is read as the horizontal
 thrusters sitting Z_g = 0.091 ft above the c.d.
 
 A simple surface: above D = 0 the submerged fraction, hence the buoyancy,
-falls smoothly (C2 smootherstep of 1 + D / hull_height) to zero over ``hull_height``, so a buoyant vehicle floats at the
-surface instead of flying out of the water.
+falls smoothly (C2 smootherstep of 1 + D / hull_height) to zero over
+``hull_height``, so a buoyant vehicle floats at the surface instead of flying
+out of the water.
+
+Two properties of Table A2.1 matter for every study (readme.md, "Findings"):
+the Munk moment M_uw u w against the pendulum Z_g W reverses the depth response
+to vertical thrust above u* = sqrt(Z_g W / M_uw) = 2.15 ft/s, and N_uv makes
+straight flight directionally unstable at any speed ahead.
 
 References
 ----------
