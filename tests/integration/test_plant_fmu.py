@@ -162,3 +162,19 @@ def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path, name
         assert any(name in text and str(value) in text for _, text in plant.logged.messages)
     finally:
         plant.close()
+
+
+@pytest.mark.parametrize("model", ["sixdof", "reduced"])
+def test_a_communication_step_of_T_over_2_gives_the_same_samples(built_fmus, tmp_path, model):
+    parameters = dict(NOISY, model=model)
+    coarse = _Plant(built_fmus[NAME], tmp_path, parameters, "coarse")
+    fine = _Plant(built_fmus[NAME], tmp_path, parameters, "fine")
+    try:
+        for n in range(100):
+            assert coarse.step(n * T, T, commands(n)) == 0
+            assert fine.step(n * T, T / 2, commands(n)) == 0
+            assert fine.step(n * T + T / 2, T / 2, commands(n)) == 0
+            assert np.allclose(fine.outputs(), coarse.outputs(), rtol=0.0, atol=1e-9)
+    finally:
+        coarse.close()
+        fine.close()
