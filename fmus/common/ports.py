@@ -75,8 +75,8 @@ ESTIMATOR_OUTPUTS = (
     Port("safety_net_active", "", "The measurement left the envelope around the desired trajectory", "Boolean"),
     Port("adapting", "", "Parameters are being adapted this sample (Table 5.1)", "Boolean"),
     Port("exciting", "", "Excitation is being added to the command (Table 5.1)", "Boolean"),
-    Port("residual", "", "Measurement minus predicted measurement"),
-    Port("residual_average", "", "Residual averaged over the last p seconds"),
+    Port("residual", "", "Supervisor residual: measurement minus the estimated output (see the estimator readme)"),
+    Port("residual_average", "", "Residual averaged over the last p seconds (Table 5.1)"),
     Port("buoyancy_identifications", "", "Count of fast buoyancy identification corrections", "Integer"),
 )
 
