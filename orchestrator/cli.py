@@ -18,7 +18,7 @@ from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_sc
 
 __all__ = ["main", "DEFAULT_SCENARIO"]
 
-DEFAULT_SCENARIO = "depth-step"
+DEFAULT_SCENARIO = "autonomous"
 _SUBCOMMAND_MODULES = ("studies", "export", "campaign")
 
 
@@ -46,20 +46,34 @@ def _format_summary(summary: dict) -> str:
             continue
         lines.append(f"\n{channel}: {len(steps)} command step(s)")
         lines.append(f"  {'t [s]':>7} {'from':>8} {'to':>8} {'settle [s]':>10} {'over [%]':>9} "
-                     f"{'ss err':>8} {'IAE':>8} {'out var':>9} {'thr var':>9} {'thr mean':>9}")
+                     f"{'ss err':>8} {'IAE':>8} {'track/step':>10} {'out var':>9} "
+                     f"{'thr var':>9} {'thr mean':>9}")
         for s in steps:
             settle = "never" if s["settling_time"] is None else f"{s['settling_time']:.1f}"
+            tracking = ("-" if s.get("tracking_iae") is None
+                        else f"{s['tracking_iae'] / abs(s['size']):.3f}")
             lines.append(f"  {s['start']:7.1f} {s['initial']:8.2f} {s['target']:8.2f} "
                          f"{settle:>10} {s['overshoot_percent']:9.1f} "
-                         f"{s['steady_state_error']:8.3f} {s['iae']:8.2f} "
+                         f"{s['steady_state_error']:8.3f} {s['iae']:8.2f} {tracking:>10} "
                          f"{s['output_variance']:9.4f} {s['control_variance']:9.4f} "
                          f"{s['control_mean']:9.3f}")
+        if len(steps) > 1 and steps[0].get("tracking_iae") is not None:
+            first, last = (steps[k]["tracking_iae"] / abs(steps[k]["size"]) for k in (0, -1))
+            lines.append(f"  tracking of the reference model, IAE per unit step: first "
+                         f"{first:.3f}, last {last:.3f} ({(1 - last / first) * 100:.0f}% better)")
     for estimator, entry in summary.get("metrics", {}).get("supervisors", {}).items():
         shares = ", ".join(f"{k.replace('_share', '')} {v * 100:.0f}%"
                            for k, v in entry.items() if k.endswith("_share"))
         parameters = ", ".join(f"{k} = {v:.4g}" for k, v in entry["final_parameters"].items())
         lines.append(f"\n{estimator}: FBI events {entry['buoyancy_identifications']}; {shares}")
         lines.append(f"  final estimates: {parameters}")
+    coupling = summary.get("metrics", {}).get("turn_coupling", [])
+    if coupling:
+        lines.append("\ndepth excursion during turns (Fig. 6.8; + = deeper), 15 s after each "
+                     "heading step, against the 10 s before:")
+        for turn in coupling:
+            lines.append(f"  t {turn['time']:6.1f} s, turn {turn['heading_step']:+6.1f} deg: "
+                         f"{turn['depth_excursion']:+.3f} ft (before: {turn['baseline']:.3f} ft)")
     counts = summary.get("log_counts", {})
     if any(k != "OK" for k in counts):
         lines.append(f"\nFMU log: {counts}")

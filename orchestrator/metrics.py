@@ -17,15 +17,17 @@ from dataclasses import dataclass, asdict
 import numpy as np
 
 __all__ = ["StepMetrics", "command_steps", "step_metrics", "channel_metrics",
-           "supervisor_metrics", "summarize", "CHANNELS", "wrap_deg_array"]
+           "supervisor_metrics", "turn_coupling", "summarize", "CHANNELS", "wrap_deg_array"]
 
 SETTLING_BAND = 0.05  # fraction of the step size (Section 3.2)
 MIN_STEP = 1e-9  # [ft] or [deg]: smaller command changes are not steps
 
-# channel -> (output, command, control) column names in the standard wiring
+# channel -> (output, command, control, desired) column names in the standard wiring
 CHANNELS = {
-    "depth": ("plant.depth", "mission.depth_command", "plant.thrust_vertical_held"),
-    "heading": ("plant.heading", "mission.heading_command", "plant.thrust_differential_held"),
+    "depth": ("plant.depth", "mission.depth_command", "plant.thrust_vertical_held",
+              "estimator_depth.desired"),
+    "heading": ("plant.heading", "mission.heading_command", "plant.thrust_differential_held",
+                "estimator_heading.desired"),
 }
 
 
@@ -52,6 +54,7 @@ class StepMetrics:
     output_variance: float  # after settling (last quarter if it never settles)
     control_variance: float  # over the same window
     control_mean: float
+    tracking_iae: float | None = None  # integral of |output - desired| dt (reference model)
 
     def as_dict(self):
         return asdict(self)
@@ -67,7 +70,8 @@ def command_steps(time, command, angle=False):
     return [(int(i), float(command[i - 1]), float(command[i])) for i in indices]
 
 
-def step_metrics(time, output, command, control=None, angle=False, band=SETTLING_BAND):
+def step_metrics(time, output, command, control=None, angle=False, band=SETTLING_BAND,
+                 desired=None):
     """:class:`StepMetrics` for every command step of a run.
 
     Parameters
@@ -81,6 +85,10 @@ def step_metrics(time, output, command, control=None, angle=False, band=SETTLING
         Wrap differences to (-180, 180] deg (heading channel).
     band : float
         Settling band as a fraction of the step size (0.05 in the thesis).
+    desired : array_like, optional
+        The reference-model trajectory the adaptive loop is designed to follow;
+        gives ``tracking_iae``, which unlike ``iae`` does not count the lag the
+        design asks for.
     """
     time = np.asarray(time, dtype=float)
     output = np.asarray(output, dtype=float)
@@ -112,6 +120,12 @@ def step_metrics(time, output, command, control=None, angle=False, band=SETTLING
         if settled_at is not None and len(error) - settled_at < 2:
             window = tail
         control_window = control[segment][window]
+        tracking_iae = None
+        if desired is not None:
+            tracking = np.asarray(output[segment], dtype=float) - np.asarray(desired, dtype=float)[segment]
+            if angle:
+                tracking = wrap_deg_array(tracking)
+            tracking_iae = float(np.sum(np.abs(tracking)) * dt)
         metrics.append(StepMetrics(
             start=float(time[index]), end=float(time[stop - 1] + dt),
             initial=before, target=after, size=size,
@@ -121,18 +135,53 @@ def step_metrics(time, output, command, control=None, angle=False, band=SETTLING
             iae=float(np.sum(np.abs(error)) * dt),
             output_variance=float(np.var(output[segment][window])),
             control_variance=float(np.var(control_window)),
-            control_mean=float(np.mean(control_window))))
+            control_mean=float(np.mean(control_window)),
+            tracking_iae=tracking_iae))
     return metrics
 
 
 def channel_metrics(result, channel):
     """Step metrics of one standard channel of a result, or None if not recorded."""
-    output, command, control = CHANNELS[channel]
+    output, command, control, desired = CHANNELS[channel]
     if output not in result or command not in result:
         return None
     control_values = result[control] if control in result else None
+    desired_values = result[desired] if desired in result else None
     return step_metrics(result.time, result[output], result[command], control_values,
-                        angle=(channel == "heading"))
+                        angle=(channel == "heading"), desired=desired_values)
+
+
+def turn_coupling(result, window=15.0, baseline=10.0):
+    """Depth excursion during each heading change (the coupling of Fig. 6.8).
+
+    For every heading command step: the largest signed depth deviation from the
+    depth command (positive = deeper) within ``window`` s after the step, and
+    the same over the ``baseline`` s before it, so the turn's own effect is
+    ``excursion - baseline``. Windows that contain a depth command change are
+    skipped (their excursion is the depth step, not the coupling).
+    """
+    names = ("plant.depth", "mission.depth_command", "mission.heading_command")
+    if not all(n in result for n in names):
+        return []
+    time = result.time
+    depth_error = result["plant.depth"] - result["mission.depth_command"]
+    depth_steps = {i for i, _, _ in command_steps(time, result["mission.depth_command"])}
+    dt = float(time[1] - time[0])
+    n_window, n_base = int(round(window / dt)), int(round(baseline / dt))
+    report = []
+    for index, before, after in command_steps(time, result["mission.heading_command"], angle=True):
+        span = range(max(index - n_base, 0), min(index + n_window, len(time)))
+        if any(i in depth_steps for i in span) or index < n_base:
+            continue
+        during = depth_error[index:index + n_window]
+        prior = depth_error[index - n_base:index]
+        peak = int(np.argmax(np.abs(during)))
+        report.append({"time": float(time[index]),
+                       "heading_step": float(wrap_deg_array(np.array([after - before]))[0]),
+                       "depth_excursion": float(during[peak]),
+                       "baseline": float(np.max(np.abs(prior))),
+                       "peak_after": peak * dt})
+    return report
 
 
 def supervisor_metrics(result):
@@ -157,7 +206,8 @@ def supervisor_metrics(result):
 
 def summarize(result):
     """Every metric of a run as plain JSON-able data."""
-    summary = {"channels": {}, "supervisors": supervisor_metrics(result)}
+    summary = {"channels": {}, "supervisors": supervisor_metrics(result),
+               "turn_coupling": turn_coupling(result)}
     for channel in CHANNELS:
         metrics = channel_metrics(result, channel)
         if metrics is not None:
