@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, calloc, free)
+from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+from tests.fmu_harness import LogCapture
 
 pytestmark = pytest.mark.integration
 
@@ -52,18 +52,6 @@ def test_identical_port_lists_across_the_four(built_fmus):
     assert units["control"] == "lbf" and units["speed"] == "lbf"
 
 
-class _Logged:
-    def __init__(self):
-        self.messages = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-
-    def _log(self, _env, _instance, status, _category, message):
-        self.messages.append((int(status), message.decode("utf-8", "replace")))
-
-
 def _instantiate(path, tmp_path, logged, channel="depth"):
     description = read_model_description(str(path))
     unzipped = extract(str(path), unzipdir=str(tmp_path / path.stem))
@@ -81,7 +69,7 @@ def _instantiate(path, tmp_path, logged, channel="depth"):
 
 @pytest.mark.parametrize("model_name", CONTROLLERS)
 def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, model_name, tmp_path):
-    logged = _Logged()
+    logged = LogCapture()
     fmu, refs = _instantiate(built_fmus[model_name], tmp_path, logged)
     try:
         fmu.setReal([refs[name] for name in ("b1", "a1", "b2", "c", "reference", "desired",
@@ -103,7 +91,7 @@ def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, model_name,
 
 
 def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path):
-    logged = _Logged()
+    logged = LogCapture()
     path = built_fmus["PolePlacementController"]
     description = read_model_description(str(path))
     unzipped = extract(str(path), unzipdir=str(tmp_path / "bad"))

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, calloc, free)
+from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
+from tests.fmu_harness import LogCapture
 
 pytestmark = pytest.mark.integration
 
@@ -31,23 +31,11 @@ def commands(n):
     return (2.0 * math.sin(0.15 * n), 1.0 + math.sin(0.05 * n), 1.0 - math.sin(0.05 * n))
 
 
-class _Logged:
-    def __init__(self):
-        self.messages = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-
-    def _log(self, _env, _instance, status, _category, message):
-        self.messages.append((int(status), message.decode("utf-8", "replace")))
-
-
 class _Plant:
     """One fmpy instance of the plant with batched input/output references."""
 
     def __init__(self, path, tmp_path, parameters=None, instance="plant"):
-        self.logged = _Logged()
+        self.logged = LogCapture()
         description = read_model_description(str(path))
         unzipped = extract(str(path), unzipdir=str(tmp_path / instance))
         self.fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,

@@ -1,0 +1,26 @@
+"""Helpers for tests that drive an FMU through fmpy's FMU2Slave directly."""
+
+from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, calloc, free)
+
+_KEEP_ALIVE = []  # every callback structure handed to an FMU, never freed
+
+
+class LogCapture:
+    """fmi2CallbackFunctions whose logger appends (status, message) to ``messages``.
+
+    The structure and its ctypes thunk are kept for the life of the process: a
+    pythonfmu library may call the logger after its instance is freed, and a
+    freed thunk corrupts the heap (see seasquirt.master).
+    """
+
+    def __init__(self):
+        self.messages = []
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        _KEEP_ALIVE.append(self)
+
+    def _log(self, _env, _instance, status, _category, message):
+        self.messages.append((int(status), message.decode("utf-8", "replace")))
