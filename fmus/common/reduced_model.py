@@ -53,7 +53,10 @@ DEPTH_IDENTIFIED = ReducedParameters(b1=0.002, a1=0.9, a2=-0.2, b2=0.02, c=-0.5)
 # T_p - T_s gives 0.209 rad/s^2 = 12.0 deg/s^2; over T = 0.2 s: hb2 = 2.4 deg/s/lbf,
 # hb1 = 12.0 * T^2 / 2 = 0.24 deg/lbf; linear damping N_ur u = -0.64 ft lbf s gives
 # ha1 = exp(-0.64 / 2.68 * 0.2) = 0.95; N_r|r| = -5.6 gives
-# ha2 = -5.6 / 2.68 * (pi / 180) * 0.2 = -0.0073 s/deg.
+# ha2 = -5.6 / 2.68 * (pi / 180) * 0.2 = -0.0073 s/deg. This is the directionally
+# stable vehicle the thesis flew (a1 in (0, 1)); Table A2.1's N_uv = -1.57 as
+# printed makes the six-dof yaw unstable at speed (fitted ha1 = 1.15 at 1.5 ft/s,
+# see fmus/plant/readme.md), which is why the autonomous scenario calibrates it.
 HEADING_NOMINAL = ReducedParameters(b1=0.24, a1=0.95, a2=-0.0073, b2=2.4, c=0.0)
 
 
