@@ -1,0 +1,1 @@
+"""Generic signal fault injector FMU (sensor and actuator faults on a connection)."""
