@@ -99,9 +99,17 @@ def cmd_run(args) -> int:
         scenario = scenario.with_experiment(**changes)
     out_dir = Path(args.out) if args.out else Path("results") / scenario.name
     print(f"running {scenario.name} ({scenario.source})", file=sys.stderr)
-    output = run_scenario(scenario, out_dir=out_dir, fmu_dir=args.fmu_dir,
-                          progress=None if args.quiet else _progress_printer(),
-                          echo_log=args.verbose, plot=not args.no_plot)
+    from .checkpoint import CheckpointError
+
+    try:
+        output = run_scenario(scenario, out_dir=out_dir, fmu_dir=args.fmu_dir,
+                              progress=None if args.quiet else _progress_printer(),
+                              echo_log=args.verbose, plot=not args.no_plot,
+                              checkpoint_every=args.checkpoint_every,
+                              checkpoint_path=args.checkpoint, resume_from=args.resume)
+    except CheckpointError as error:
+        print(f"seasquirt: error: {error}", file=sys.stderr)
+        return 2
     print(_format_summary(output.summary))
     for kind, path in output.files.items():
         print(f"wrote {kind}: {path}")
@@ -174,6 +182,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plot", action="store_true", help="skip the PNG")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--verbose", action="store_true", help="echo FMU warnings and errors")
+    run.add_argument("--checkpoint-every", type=int, metavar="N",
+                     help="write the full state (every FMU's fmi2FMUstate, rows so far) "
+                          "atomically every N steps")
+    run.add_argument("--checkpoint", type=Path, metavar="FILE",
+                     help="checkpoint file (default: OUT/<scenario>.checkpoint)")
+    run.add_argument("--resume", type=Path, metavar="FILE",
+                     help="continue from a checkpoint of this same scenario; the result is "
+                          "bit-identical to the uninterrupted run")
     run.set_defaults(func=cmd_run)
 
     scenarios = sub.add_parser("scenarios", help="list the built-in scenarios")

@@ -26,14 +26,31 @@ class RunOutput:
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path | None = None,
-                 progress=None, echo_log: bool = False, plot: bool = True) -> RunOutput:
+                 progress=None, echo_log: bool = False, plot: bool = True,
+                 checkpoint_every: int | None = None, checkpoint_path: Path | None = None,
+                 resume_from: Path | None = None) -> RunOutput:
     """Run ``scenario``; write CSV, JSON summary, log and plot into ``out_dir`` if given.
 
     An FMU error stops the run; the rows finished before it are still returned
     and written, and the summary's ``error`` says what failed.
+
+    ``checkpoint_every`` N writes the full state to ``checkpoint_path``
+    (default ``out_dir/<name>.checkpoint``) after every N steps, atomically;
+    ``resume_from`` continues from such a file (see :mod:`seasquirt.checkpoint`),
+    producing the same rows, bit for bit, as the uninterrupted run.
     """
+    from .checkpoint import load_checkpoint, restore, run_steps
+
+    if checkpoint_every is not None and checkpoint_every < 1:
+        raise ValueError(f"checkpoint_every = {checkpoint_every!r} must be >= 1")
+    if checkpoint_every and checkpoint_path is None:
+        if out_dir is None:
+            raise ValueError("checkpoint_every needs a checkpoint_path or an out_dir")
+        checkpoint_path = Path(out_dir) / f"{scenario.name}.checkpoint"
+    checkpoint = load_checkpoint(resume_from) if resume_from is not None else None
     master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log)
     error = None
+    resumed_at = None
     started = wallclock.perf_counter()
     try:
         recorder = Recorder(master, scenario.record)
@@ -41,7 +58,13 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
                 for name, i in master.instances.items()}
         try:
             master.initialize()
-            master.run(recorder, progress)
+            if checkpoint is None and not checkpoint_every:
+                master.run(recorder, progress)
+            else:
+                first = 0 if checkpoint is None else restore(master, recorder, checkpoint)
+                resumed_at = first if checkpoint is not None else None
+                run_steps(master, recorder, first, progress, checkpoint_every,
+                          checkpoint_path)
         except SimulationError as failure:
             error = str(failure)
         except KeyboardInterrupt:
@@ -70,6 +93,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
         "wall_time_s": elapsed,
         "real_time_factor": simulated / elapsed if elapsed > 0 else None,
         "error": error,
+        "resumed_at_step": resumed_at,
         "log_counts": _log_counts(master.log),
         "metrics": summarize(result) if len(result.time) > 1 else {},
     }
