@@ -15,6 +15,7 @@ variable's name and value (status Error) and the next ``doStep`` returns
 import math
 import pickle
 import traceback
+from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
@@ -43,7 +44,10 @@ UNIT_DEFINITIONS = {
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
 # Keys of __dict__ that are pythonfmu's plumbing, not model state.
-_NOT_STATE = frozenset({"vars", "log_queue", "_meta"})
+_NOT_STATE = frozenset({"vars", "log_queue", "_meta", "_access_plans"})
+
+_LARGEST = 1.7976931348623157e308  # largest finite double: a missing bound that still rejects inf
+_CONVERT = {"Real": float, "Integer": int, "Boolean": bool}
 
 
 class SlaveBase(Fmi2Slave):
@@ -59,6 +63,8 @@ class SlaveBase(Fmi2Slave):
         self._pending_error = None
         self._failed = None
         self.step_count = 0
+        # (direction, type, value references) -> precompiled accessor: see get_real
+        self._access_plans = {}
 
     # -- declaring variables -------------------------------------------------
     def _declare(self, name, start, unit, description, type_, causality,
@@ -129,6 +135,84 @@ class SlaveBase(Fmi2Slave):
         message = f"{meta['causality'].name} {name} = {value!r} {problem}; keeping {getattr(self, name)!r}"
         self.log(message, Fmi2Status.error)
         self._pending_error = message
+
+    # -- batched variable access ------------------------------------------------
+    # pythonfmu's get_real/set_real look every variable up, type-check it and call
+    # a lambda per value (about 0.7 us each through fmpy). A host moves the same
+    # value-reference lists every step, so each distinct list is compiled once
+    # into an attrgetter (reads) or a table of (name, low, high) (writes). The
+    # checks are unchanged: a wrong type raises TypeError as pythonfmu does, and
+    # any value that is not finite or is out of bounds goes through
+    # _checked_set, which logs it and makes the next doStep Discard.
+    def _plan(self, direction, type_, vrs):
+        key = (direction, type_, tuple(vrs))
+        plan = self._access_plans.get(key)
+        if plan is not None:
+            return plan
+        kind = _TYPES[type_]
+        names = []
+        for vr in key[2]:
+            var = self.vars[vr]
+            if not isinstance(var, kind):
+                raise TypeError(f"Variable with valueReference={vr} is not of type {type_}!")
+            names.append(var.name)
+        declared = all(name in self._meta and "." not in name for name in names)
+        if direction == "get":
+            plan = _getter(names) if declared else None
+        else:
+            checked = declared and type(self)._checked_set is SlaveBase._checked_set and all(
+                self._meta[n]["causality"] in (Fmi2Causality.input, Fmi2Causality.parameter)
+                for n in names)
+            plan = [(n,) + _limits(self._meta[n]["bounds"]) for n in names] if checked else None
+        self._access_plans[key] = plan
+        return plan
+
+    def get_real(self, vrs):
+        plan = self._plan("get", "Real", vrs)
+        if plan is None:
+            return super().get_real(vrs)
+        return list(map(float, plan(self)))
+
+    def get_integer(self, vrs):
+        plan = self._plan("get", "Integer", vrs)
+        if plan is None:
+            return super().get_integer(vrs)
+        return list(map(int, plan(self)))
+
+    def get_boolean(self, vrs):
+        plan = self._plan("get", "Boolean", vrs)
+        if plan is None:
+            return super().get_boolean(vrs)
+        return list(map(bool, plan(self)))
+
+    def set_real(self, vrs, values):
+        plan = self._plan("set", "Real", vrs)
+        if plan is None:
+            return super().set_real(vrs, values)
+        for (name, low, high), value in zip(plan, values):
+            # NaN fails both comparisons and +-inf lie outside the widest limits,
+            # so only finite in-bounds values take the fast branch.
+            if low <= value <= high:
+                setattr(self, name, value)
+            else:
+                self._checked_set(name, value)
+        return None
+
+    def set_integer(self, vrs, values):
+        plan = self._plan("set", "Integer", vrs)
+        if plan is None:
+            return super().set_integer(vrs, values)
+        for (name, _, _), value in zip(plan, values):
+            self._checked_set(name, value)
+        return None
+
+    def set_boolean(self, vrs, values):
+        plan = self._plan("set", "Boolean", vrs)
+        if plan is None:
+            return super().set_boolean(vrs, values)
+        for (name, _, _), value in zip(plan, values):
+            self._checked_set(name, value)
+        return None
 
     # -- guarded FMI calls ---------------------------------------------------
     def initialize(self):
@@ -239,3 +323,18 @@ class SlaveBase(Fmi2Slave):
                 SubElement(outputs, "Unknown", index=str(index), dependencies="")
                 SubElement(initial, "Unknown", index=str(index), dependencies="")
         return root
+
+
+def _getter(names):
+    """A function of the slave returning the attributes ``names`` as a tuple."""
+    if len(names) == 1:
+        single = attrgetter(names[0])
+        return lambda slave: (single(slave),)
+    return attrgetter(*names)
+
+
+def _limits(bounds):
+    """(low, high) of inclusive bounds, missing ends as the largest finite doubles."""
+    low, high = bounds if bounds is not None else (None, None)
+    return (-_LARGEST if low is None else max(low, -_LARGEST),
+            _LARGEST if high is None else min(high, _LARGEST))
