@@ -1,0 +1,161 @@
+"""Campaign specs, plans and tables, in-process (no FMUs, no cluster)."""
+
+import csv
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, _Table, builtin_campaigns,
+                                derived_seed, load_campaign, plan_runs, read_rows, run_metrics,
+                                scenario_for)
+from seasquirt.scenario import builtin_scenarios
+from seasquirt_fmus.plant.sixdof import TABLE_A2_1, parse_overrides
+
+
+def _spec(tmp_path, text, name="spec.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+MC = """\
+    name = "mc"
+    scenario = "autonomous"
+    runs = 6
+    seed = 11
+    stop_time = 30.0
+    [parameters]
+    "plant.net_buoyancy" = { uniform = [0.0, 0.5] }
+    "plant.depth_noise_std" = { values = [0.0, 0.02] }
+    [coefficients]
+    Z_ww = { uniform = [0.5, 1.5] }
+    M_uw = { uniform = [0.5, 1.5] }
+"""
+
+
+def test_builtin_campaigns_load_and_are_not_scenarios():
+    specs = builtin_campaigns()
+    assert {"autonomous-mc", "buoyancy-grid"} <= set(specs)
+    for name in specs:
+        load_campaign(name)
+    # The scenario listing must not pick the campaign specs up.
+    assert not set(specs) & set(builtin_scenarios())
+
+
+def test_issue_campaign_varies_every_hydrodynamic_coefficient_by_half():
+    spec = load_campaign("autonomous-mc")
+    runs = plan_runs(spec)
+    assert len(runs) == 1000 and spec.stop_time == 600.0
+    factors = np.array([[v for k, v in r["values"].items() if k.startswith("coefficient.")]
+                        for r in runs])
+    assert factors.min() >= 0.5 and factors.max() <= 1.5
+    names = [k.split(".", 1)[1] for k in runs[0]["values"] if k.startswith("coefficient.")]
+    assert "Z_ww" in names and "N_uv" in names and "Y_T" not in names and "mass" not in names
+
+
+@pytest.mark.parametrize("text, key", [
+    ('name = "x"\nscenario = "autonomous"\nrunz = 3\n', "'runz'"),
+    ('scenario = "autonomous"\n[parameters]\n"plant.net_buoyancy" = { uniforn = [0, 1] }\n',
+     "'uniforn'"),
+    ('scenario = "autonomous"\n[coefficients]\nZ_wq = { uniform = [0.5, 1.5] }\n', "'Z_wq'"),
+    ('scenario = "autonomous"\n[parameters]\n"plantt.net_buoyancy" = { values = [0] }\n',
+     "'plantt'"),
+])
+def test_misspelt_key_fails_naming_it(tmp_path, text, key):
+    with pytest.raises(CampaignError) as error:
+        load_campaign(str(_spec(tmp_path, text)))
+    message = str(error.value)
+    assert key in message and "spec.toml" in message
+
+
+def test_misspelt_key_suggests_the_right_one(tmp_path):
+    with pytest.raises(CampaignError, match="did you mean 'runs'"):
+        load_campaign(str(_spec(tmp_path, 'scenario = "autonomous"\nrunz = 3\n')))
+
+
+def test_grid_needs_values_and_is_a_product(tmp_path):
+    with pytest.raises(CampaignError, match="a grid needs `values`"):
+        load_campaign(str(_spec(tmp_path, """\
+            scenario = "depth-step"
+            method = "grid"
+            [parameters]
+            "plant.depth_c" = { uniform = [0, 1] }
+            """)))
+    spec = load_campaign(str(_spec(tmp_path, """\
+        scenario = "depth-step"
+        method = "grid"
+        repeats = 2
+        [parameters]
+        "plant.depth_c" = { values = [-0.5, 0.0, 0.5] }
+        "plant.depth_noise_std" = { values = [0.0, 0.05] }
+        """, "grid.toml")))
+    runs = plan_runs(spec)
+    assert len(runs) == 3 * 2 * 2
+    points = {(r["values"]["plant.depth_c"], r["values"]["plant.depth_noise_std"]) for r in runs}
+    assert len(points) == 6
+    assert len({r["seed"] for r in runs}) == 12  # repeats differ by seed only
+
+
+def test_plan_is_deterministic_and_per_run(tmp_path):
+    spec = load_campaign(str(_spec(tmp_path, MC)))
+    first, second = plan_runs(spec), plan_runs(spec)
+    assert first == second
+    assert [r["seed"] for r in first] == [derived_seed(11, k) for k in range(6)]
+    # Run k's draws depend on (seed, k) only: a longer campaign shares its prefix.
+    longer = load_campaign(str(_spec(tmp_path, MC.replace("runs = 6", "runs = 9"), "b.toml")))
+    assert plan_runs(longer)[:6] == first
+    other = load_campaign(str(_spec(tmp_path, MC.replace("seed = 11", "seed = 12"), "c.toml")))
+    assert plan_runs(other)[0]["values"] != first[0]["values"]
+
+
+def test_coefficient_factors_scale_the_scenarios_own_nominal(tmp_path):
+    spec = load_campaign(str(_spec(tmp_path, MC)))
+    run = plan_runs(spec)[0]
+    scenario = scenario_for(spec, run)
+    overrides = parse_overrides(scenario.components["plant"].parameters["coefficient_overrides"])
+    # autonomous.toml sets M_uw = 0.29 and N_uv = -0.05: M_uw scales 0.29, not Table A2.1's.
+    assert overrides["M_uw"] == pytest.approx(0.29 * run["values"]["coefficient.M_uw"])
+    assert overrides["Z_ww"] == pytest.approx(TABLE_A2_1.Z_ww * run["values"]["coefficient.Z_ww"])
+    assert overrides["N_uv"] == -0.05  # kept from the scenario
+    assert scenario.components["plant"].parameters["net_buoyancy"] == \
+        run["values"]["plant.net_buoyancy"]
+    assert scenario.experiment.seed == run["seed"] and scenario.experiment.stop_time == 30.0
+
+
+def test_run_metrics_flatten_a_summary():
+    step = dict(settling_time=4.0, overshoot_percent=3.0, steady_state_error=-0.1, iae=2.0,
+                output_variance=0.01, control_variance=0.2)
+    summary = {"metrics": {"channels": {"depth": [step, {**step, "settling_time": None,
+                                                          "overshoot_percent": 7.0}]},
+                           "supervisors": {"estimator_depth": {"buoyancy_identifications": 2,
+                                                               "adapting_share": 0.25}},
+                           "non_finite_values": 0},
+               "steps_completed": 150, "wall_time_s": 0.1, "real_time_factor": 300.0}
+    row = run_metrics(summary)
+    assert list(row) == list(METRIC_COLUMNS)
+    assert row["depth.steps"] == 2 and row["depth.settled_share"] == 0.5
+    assert row["depth.mean_settling_time"] == 4.0 and row["depth.max_overshoot_percent"] == 7.0
+    assert row["depth.iae"] == 4.0 and row["depth.mean_abs_steady_state_error"] == 0.1
+    assert row["estimator_depth.buoyancy_identifications"] == 2
+    assert math.isnan(row["heading.iae"]) and math.isnan(row["estimator_depth.exciting_share"])
+
+
+def test_table_keeps_complete_rows_and_drops_a_cut_line(tmp_path):
+    path = tmp_path / "runs.csv"
+    table = _Table(path, ["run", "x"])
+    table.append({"run": 0, "x": 0.5})
+    table.append({"run": 1, "x": 1.5})
+    table.close()
+    with open(path, "a") as stream:  # a crash in the middle of writing run 2
+        stream.write("2,2.")
+    assert [r["run"] for r in read_rows(path)] == ["0", "1"]
+    table = _Table(path, ["run", "x"])  # reopening repairs the file before appending
+    table.append({"run": 2, "x": 2.5})
+    table.close()
+    with open(path, newline="") as stream:
+        assert list(csv.reader(stream)) == [["run", "x"], ["0", "0.5"], ["1", "1.5"],
+                                            ["2", "2.5"]]
+    with pytest.raises(CampaignError, match="columns differ"):
+        _Table(path, ["run", "y"])
