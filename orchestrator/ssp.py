@@ -1,0 +1,391 @@
+"""SSP 1.0 export of a scenario, and runs of it in libcosim and in fmpy's SSP runner.
+
+The archive::
+
+    SystemStructure.ssd        components, typed connectors with units, connections,
+                               DefaultExperiment (+ OSP FixedStepAlgorithm annotation)
+    resources/<Model>.fmu      each FMU file once (two instances may share one)
+    resources/<component>.ssv  the component's parameter values (component-level binding)
+    resources/parameters.ssv   all of them, named "component.parameter" (system-level binding)
+
+Why both bindings: libcosim applies only component-level bindings; fmpy's runner
+applies no binding from the file at all and takes one system-wide parameter set
+(names "component.parameter") as an argument, which ``parameters.ssv`` is. A tool
+that applies both sets the same values twice.
+
+Connectors: every output, and the inputs that are connected. An unconnected input
+gets no connector on purpose: fmpy's runner writes every input connector's value
+(0.0 until a connection feeds it) into the FMU at every step, which would
+overwrite the FMU's own start value of an input nothing drives.
+
+Hosts and their quirks, handled in :func:`run_fmpy_ssp`:
+
+* fmpy 0.3.32's runner cannot set String parameters (``set_value`` raises
+  "Unsupported type: String"), and every seasquirt FMU has one (``channel``,
+  ``model``, ``schedule``). The runner is run with a ``set_value`` that also
+  handles strings, patched in for the call and restored after.
+* It initialises every connector to 0.0, so at the first step every connected
+  input is 0.0 (not the source's initial output); from the second step on the
+  inputs are the previous step's outputs (Jacobi). The FMUs tolerate the zeros:
+  the estimators and controllers validate their inputs (bounds allow 0) and the
+  plant holds zero thrust for one step. The effect is measured in the tests.
+* It advances time by ``time += step_size`` while ``time < stop_time``, so
+  accumulated rounding may add a step: :func:`run_fmpy_ssp` asks for
+  ``stop_time = (N - 1/2) h``, which gives exactly N steps. The float times it
+  passes to ``doStep`` (off by ~1e-13 s after 1000 steps) are harmless: the
+  FMUs treat a time within 1e-6 T of k T as the sample instant.
+* Its ``free_fmu`` calls ``freeInstance``, which dlcloses the library; loading a
+  pythonfmu library again in the same process then crashes. Run it in a fresh
+  process per simulation (the tests do).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, ElementTree, indent, register_namespace
+
+import numpy as np
+from fmpy import read_model_description
+
+from .export import ExportPlan, format_value
+
+__all__ = ["write_ssp", "run_libcosim", "run_fmpy_ssp", "SSD", "SSC", "SSV", "OSP_SSP"]
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+OSP_SSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP_SSP)):
+    register_namespace(_prefix, _uri)
+
+
+def _q(namespace: str, tag: str) -> str:
+    return f"{{{namespace}}}{tag}"
+
+
+def _xml_bytes(root: Element) -> bytes:
+    indent(root)
+    buffer = io.BytesIO()
+    ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
+    return buffer.getvalue()
+
+
+def _parameter_set(name: str, values: dict) -> Element:
+    """An ssv:ParameterSet of ``{parameter name: (type, value)}``."""
+    root = Element(_q(SSV, "ParameterSet"), version="1.0", name=name)
+    parameters = SubElement(root, _q(SSV, "Parameters"))
+    for parameter, (type_, value) in values.items():
+        node = SubElement(parameters, _q(SSV, "Parameter"), name=parameter)
+        SubElement(node, _q(SSV, type_), value=format_value(type_, value))
+    return root
+
+
+def _unit_definitions(plan: ExportPlan) -> dict:
+    """{unit name: {base unit attribute: value}} from the FMUs' UnitDefinitions."""
+    units = {}
+    for path in plan.fmu_files().values():
+        for unit in read_model_description(str(path)).unitDefinitions:
+            base = unit.baseUnit
+            attributes = {}
+            if base is not None:
+                for key in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
+                    exponent = getattr(base, key, 0)
+                    if exponent:
+                        attributes[key] = str(exponent)
+                if base.factor != 1.0:
+                    attributes["factor"] = repr(base.factor)
+                if base.offset != 0.0:
+                    attributes["offset"] = repr(base.offset)
+            units[unit.name] = attributes
+    return units
+
+
+def build_ssd(plan: ExportPlan) -> Element:
+    """The SystemStructure.ssd tree of ``plan``."""
+    scenario = plan.scenario
+    root = Element(_q(SSD, "SystemStructureDescription"), version="1.0", name=scenario.name)
+    if scenario.description:
+        root.set("description", scenario.description)
+    system = SubElement(root, _q(SSD, "System"), name=scenario.name)
+    bindings = SubElement(system, _q(SSD, "ParameterBindings"))
+    SubElement(bindings, _q(SSD, "ParameterBinding"), source="resources/parameters.ssv")
+    elements = SubElement(system, _q(SSD, "Elements"))
+    used_units = set()
+    for name in plan.components:
+        component = SubElement(elements, _q(SSD, "Component"), name=name,
+                               type="application/x-fmu-sharedlibrary",
+                               source=f"resources/{plan.fmu_paths[name].name}")
+        connectors = SubElement(component, _q(SSD, "Connectors"))
+        connected = set(plan.connected_inputs(name))
+        for variable in plan.variables[name].values():
+            if variable.causality == "output" or (variable.causality == "input"
+                                                  and variable.name in connected):
+                connector = SubElement(connectors, _q(SSD, "Connector"), name=variable.name,
+                                       kind=variable.causality)
+                if variable.description:
+                    connector.set("description", variable.description)
+                typed = SubElement(connector, _q(SSC, variable.type))
+                if variable.type == "Real" and variable.unit:
+                    typed.set("unit", variable.unit)
+                    used_units.add(variable.unit)
+        if plan.parameters[name]:
+            component_bindings = SubElement(component, _q(SSD, "ParameterBindings"))
+            SubElement(component_bindings, _q(SSD, "ParameterBinding"),
+                       source=f"resources/{name}.ssv")
+        if plan.communication_step != plan.step_size:
+            # libcosim steps a component at its hint (a multiple of the base step).
+            annotations = SubElement(component, _q(SSD, "Annotations"))
+            annotation = SubElement(annotations, _q(SSC, "Annotation"),
+                                    type="com.opensimulationplatform")
+            SubElement(annotation, _q(OSP_SSP, "StepSizeHint"),
+                       value=repr(plan.communication_step))
+    connections = SubElement(system, _q(SSD, "Connections"))
+    for c in plan.connections:
+        SubElement(connections, _q(SSD, "Connection"), startElement=c.source_component,
+                   startConnector=c.source_variable, endElement=c.target_component,
+                   endConnector=c.target_variable)
+    if used_units:
+        definitions = _unit_definitions(plan)
+        units = SubElement(root, _q(SSD, "Units"))
+        for unit in sorted(used_units):
+            node = SubElement(units, _q(SSC, "Unit"), name=unit)
+            SubElement(node, _q(SSC, "BaseUnit"), definitions.get(unit, {}))
+    experiment = scenario.experiment
+    default = SubElement(root, _q(SSD, "DefaultExperiment"),
+                         startTime=repr(experiment.start_time), stopTime=repr(experiment.stop_time))
+    annotations = SubElement(default, _q(SSD, "Annotations"))
+    annotation = SubElement(annotations, _q(SSC, "Annotation"), type="com.opensimulationplatform")
+    algorithm = SubElement(annotation, _q(OSP_SSP, "Algorithm"))
+    SubElement(algorithm, _q(OSP_SSP, "FixedStepAlgorithm"),
+               baseStepSize=repr(plan.communication_step))
+    return root
+
+
+def write_ssp(plan: ExportPlan, out: Path) -> Path:
+    """Write the .ssp archive of ``plan`` to ``out`` (atomically) and return its path."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+    try:
+        with open(fd, "wb") as stream, zipfile.ZipFile(stream, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("SystemStructure.ssd", _xml_bytes(build_ssd(plan)))
+            for file_name, path in plan.fmu_files().items():
+                archive.write(path, f"resources/{file_name}")
+            everything = {}
+            for name in plan.components:
+                if plan.parameters[name]:
+                    archive.writestr(f"resources/{name}.ssv",
+                                     _xml_bytes(_parameter_set(name, plan.parameters[name])))
+                for parameter, typed in plan.parameters[name].items():
+                    everything[f"{name}.{parameter}"] = typed
+            archive.writestr("resources/parameters.ssv",
+                             _xml_bytes(_parameter_set("parameters", everything)))
+        Path(tmp).replace(out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out
+
+
+# -- running it --------------------------------------------------------------------
+def run_libcosim(config: Path, stop_time: float, variables: list, step_size: float | None = None,
+                 log_level: str = "ERROR"):
+    """Run an .ssp (or an OspSystemStructure.xml / its directory) in libcosim.
+
+    Parameters
+    ----------
+    config : Path
+        ``*.ssp``: loaded with ``CosimExecution.from_ssp_file`` (base step from the
+        DefaultExperiment annotation unless ``step_size`` is given); anything else:
+        ``from_osp_config_file``.
+    stop_time : float
+        [s] the run covers [0, stop_time] in whole base steps.
+    variables : list of "component.variable"
+        What to record (Real, Integer or Boolean).
+    step_size : float, optional
+        [s] the base step, needed only when loading an SSP without the annotation.
+    log_level : str
+        libcosim's console log level (TRACE ... FATAL); FMU warnings arrive at WARNING.
+
+    Returns
+    -------
+    time : ndarray
+        [s] t_1 ... t_N: after ``step()`` n the values belong to t_n (a discrete
+        FMU's output after ``doStep(t_{n-1})``; the plant's state at t_n).
+    values : dict of ndarray
+    """
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel[log_level])
+    config = Path(config)
+    if config.suffix == ".ssp":
+        execution = (CosimExecution.from_ssp_file(str(config)) if step_size is None else
+                     CosimExecution.from_ssp_file(str(config), step_size=int(round(step_size * 1e9))))
+    else:
+        execution = CosimExecution.from_osp_config_file(str(config))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    slaves = {info.name.decode(): info.index for info in execution.slave_infos()}
+    wanted = []  # (key, slave, reference, type)
+    for key in variables:
+        component, name = key.split(".", 1)
+        index = slaves[component]
+        for variable in execution.slave_variables(index):
+            if variable.name.decode() == name:
+                wanted.append((key, index, variable.reference, variable.type))
+                break
+        else:
+            raise KeyError(f"libcosim: no variable {key!r}")
+    readers = {CosimVariableType.REAL.value: observer.last_real_values,
+               CosimVariableType.INTEGER.value: observer.last_integer_values,
+               CosimVariableType.BOOLEAN.value: observer.last_boolean_values}
+    groups = {}  # (slave, type) -> (keys, references): one observer call per group and step
+    for key, index, reference, type_ in wanted:
+        keys, references = groups.setdefault((index, type_), ([], []))
+        keys.append(key)
+        references.append(reference)
+    base = _base_step(config, step_size)
+    steps = int(round(stop_time / base))
+    time = np.arange(1, steps + 1) * base
+    values = {key: np.zeros(steps) for key, *_ in wanted}
+    for n in range(steps):
+        if not execution.step():
+            raise RuntimeError(f"libcosim: step {n + 1} failed")
+        for (index, type_), (keys, references) in groups.items():
+            for key, value in zip(keys, readers[type_](index, references)):
+                values[key][n] = value
+    return time, values
+
+
+def _base_step(config: Path, step_size: float | None) -> float:
+    if step_size is not None:
+        return step_size
+    from xml.etree.ElementTree import fromstring
+
+    if config.suffix == ".ssp":
+        with zipfile.ZipFile(config) as archive:
+            root = fromstring(archive.read("SystemStructure.ssd"))
+        node = root.find(f".//{_q(OSP_SSP, 'FixedStepAlgorithm')}")
+        return float(node.get("baseStepSize"))
+    path = config / "OspSystemStructure.xml" if config.is_dir() else config
+    root = fromstring(path.read_bytes())
+    node = root.find("{http://opensimulationplatform.com/MSMI/OSPSystemStructure}BaseStepSize")
+    return float(node.text)
+
+
+@contextlib.contextmanager
+def _fmpy_runner_fixes(sources: dict | None, exact_time: bool):
+    """Patch fmpy.ssp.simulation for one run; restore it after.
+
+    * ``set_value`` also sets String variables (fmpy raises on them) and reads an
+      SSV Boolean literal as such (fmpy compares it with 0.0, so "false" is True).
+    * With ``sources`` ({(component, input): (component, output)}), the first
+      ``do_step`` of each component gets the inputs a Jacobi host should give it:
+      every source's output after initialization (snapshot before any step), as
+      libcosim and our master do, instead of the runner's placeholder 0.0.
+    * With ``exact_time``, ``doStep`` gets t_n = n h from the step count (the runner
+      passes the accumulated sum t + h + h ..., e.g. 19.999999999999996 for 20).
+    """
+    from fmpy.ssp import simulation
+
+    original_set_value = simulation.set_value
+    original_instantiate = simulation.instantiate_fmu
+    original_do_step = simulation.do_step
+    instances = {}  # component name -> fmpy's component object
+    snapshot = {}  # (component, output) -> value after initialization
+    stepped = set()
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [str(value)])
+        elif variable.type == "Boolean" and isinstance(value, str):
+            component.fmu.setBoolean([variable.valueReference], [value.strip() in ("true", "1")])
+        else:
+            original_set_value(component, name, value)
+
+    def instantiate_fmu(component, *args, **kwargs):
+        original_instantiate(component, *args, **kwargs)
+        instances[component.name] = component
+
+    def do_step(component, time, step_size):
+        if sources is not None and component.name not in stepped:
+            if not snapshot:
+                for source in set(sources.values()):
+                    snapshot[source] = simulation.get_value(instances[source[0]], source[1])
+            for connector in component.connectors:
+                source = sources.get((component.name, connector.name))
+                if connector.kind == "input" and source is not None:
+                    connector.value = snapshot[source]
+            stepped.add(component.name)
+        if exact_time:
+            time = round(time / step_size) * step_size
+        original_do_step(component, time, step_size)
+
+    simulation.set_value = set_value
+    simulation.instantiate_fmu = instantiate_fmu
+    simulation.do_step = do_step
+    try:
+        yield
+    finally:
+        simulation.set_value = original_set_value
+        simulation.instantiate_fmu = original_instantiate
+        simulation.do_step = original_do_step
+
+
+def _ssd_sources(ssp: Path) -> dict:
+    """{(component, input): (component, output)} of the connections in an .ssp."""
+    from xml.etree.ElementTree import fromstring
+
+    with zipfile.ZipFile(ssp) as archive:
+        root = fromstring(archive.read("SystemStructure.ssd"))
+    return {(c.get("endElement"), c.get("endConnector")):
+            (c.get("startElement"), c.get("startConnector"))
+            for c in root.iter(_q(SSD, "Connection"))}
+
+
+def run_fmpy_ssp(ssp: Path, stop_time: float, step_size: float, initial_inputs: bool = True,
+                 exact_time: bool = True):
+    """Run an .ssp in fmpy's SSP runner for exactly round(stop_time / step_size) steps.
+
+    Parameters
+    ----------
+    initial_inputs : bool
+        True: the first step's inputs are the sources' outputs after initialization
+        (what libcosim and our Jacobi master use). False: fmpy as it is, 0.0 on every
+        connected input at the first step.
+    exact_time : bool
+        True: each ``doStep`` gets t_n = n h. False: fmpy's accumulated float time,
+        which the MissionSchedule FMU reads without tolerance (a command due at
+        20 s is issued one step late when the sum gives 19.999999999999996).
+
+    Returns fmpy's structured array: row n (``time`` = t_n) holds every connector's
+    value after the step from t_n, i.e. a discrete FMU's sample-n output and the
+    plant's state at t_{n+1}. Run it in a fresh process (see the module docstring).
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv
+
+    steps = int(round(stop_time / step_size))
+    parameter_set = read_ssv(str(ssp), resource="resources/parameters.ssv")
+    with _fmpy_runner_fixes(_ssd_sources(ssp) if initial_inputs else None, exact_time):
+        return simulate_ssp(str(ssp), stop_time=(steps - 0.5) * step_size, step_size=step_size,
+                            parameter_set=parameter_set)
+
+
+def extract_ssp(ssp: Path, directory: Path) -> Path:
+    """Unzip an .ssp (for hosts that want the .ssd on disk); return the directory."""
+    directory = Path(directory)
+    if directory.exists():
+        shutil.rmtree(directory)
+    with zipfile.ZipFile(ssp) as archive:
+        archive.extractall(directory)
+    return directory
