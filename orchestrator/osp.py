@@ -11,6 +11,7 @@ fixed-step algorithm steps every simulator with the previous step's outputs
 from __future__ import annotations
 
 import io
+import os
 import shutil
 from pathlib import Path
 from xml.etree.ElementTree import Element, ElementTree, SubElement, indent
@@ -62,4 +63,5 @@ def write_osp(plan: ExportPlan, out_dir: Path) -> Path:
     ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
     xml_path = out_dir / "OspSystemStructure.xml"
     atomic_write_bytes(xml_path, buffer.getvalue())
+    os.chmod(xml_path, 0o644)  # atomic_write_bytes goes through mkstemp (0600)
     return xml_path

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import shutil
 import tempfile
 import zipfile
@@ -185,6 +186,7 @@ def write_ssp(plan: ExportPlan, out: Path) -> Path:
                     everything[f"{name}.{parameter}"] = typed
             archive.writestr("resources/parameters.ssv",
                              _xml_bytes(_parameter_set("parameters", everything)))
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide the file from other users
         Path(tmp).replace(out)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
