@@ -367,35 +367,54 @@ class Master:
         h = experiment.communication_step
         t0 = experiment.start_time
         jacobi = experiment.mode == "jacobi"
+        sources = self._snapshot if jacobi else self.values
+        # Everything the loop touches is resolved here, once: per instance the
+        # input copies (source array, indices, buffer) with their fmi2Set<Type>,
+        # the doStep and the fmi2Get<Type> calls with their arguments. The source
+        # arrays keep their identity for the whole run (the Jacobi snapshot is
+        # refreshed in place), so the loop does no lookups and no allocation.
         plan = []
         for name in self.scenario.order:
             instance = self.instances[name]
-            plan.append((instance, self._functions(instance), instance.fmu.component,
-                         list(instance.inputs.items())))
+            functions = self._functions(instance)
+            setters = [(sources[type_], indices, buffer, functions[type_][0], vrs, len(vrs),
+                        pointer, f"fmi2Set{type_}")
+                       for type_, (vrs, buffer, pointer, indices) in instance.inputs.items()]
+            getters = [(functions[type_][1], vrs, len(vrs), pointer, f"fmi2Get{type_}")
+                       for type_, (vrs, view, pointer) in instance.outputs.items()]
+            plan.append((instance, instance.fmu.component, setters, functions["doStep"],
+                         getters))
         record_before = [p[0].name for p in plan if p[0].continuous]
         record_after = [p[0].name for p in plan if not p[0].continuous]
+        snapshot_pairs = [(self._snapshot[t], self.values[t]) for t in _TYPES]
+        copyto = np.copyto
         for n in range(experiment.steps):
             t = t0 + n * h
             if jacobi:
-                for type_ in _TYPES:
-                    np.copyto(self._snapshot[type_], self.values[type_])
-            sources = self._snapshot if jacobi else self.values
+                for snapshot, values in snapshot_pairs:
+                    copyto(snapshot, values)
             if recorder is not None:
                 recorder.record_components(n, record_before, self.values)
-            for instance, functions, component, inputs in plan:
-                for type_, (vrs, buffer, pointer, indices) in inputs:
-                    np.take(sources[type_], indices, out=buffer)
-                    status = functions[type_][0](component, vrs, len(vrs), pointer)
+            for instance, component, setters, do_step, getters in plan:
+                for source, indices, buffer, set_values, vrs, count, pointer, call in setters:
+                    source.take(indices, out=buffer)
+                    status = set_values(component, vrs, count, pointer)
                     if status > 1:
-                        self._check(instance, f"fmi2Set{type_}", status, t)
-                status = functions["doStep"](component, t, h, fmi2True)
+                        self._check(instance, call, status, t)
+                status = do_step(component, t, h, fmi2True)
                 if status > 1:
                     self._check(instance, "fmi2DoStep", status, t)
                 if not jacobi:
-                    self._read_outputs(instance, functions, t)
+                    for get_values, vrs, count, pointer, call in getters:
+                        status = get_values(component, vrs, count, pointer)
+                        if status > 1:
+                            self._check(instance, call, status, t)
             if jacobi:
-                for instance, functions, _, _ in plan:
-                    self._read_outputs(instance, functions, t)
+                for instance, component, _, _, getters in plan:
+                    for get_values, vrs, count, pointer, call in getters:
+                        status = get_values(component, vrs, count, pointer)
+                        if status > 1:
+                            self._check(instance, call, status, t)
             if recorder is not None:
                 recorder.record_components(n, record_after, self.values)
                 recorder.rows_done = n + 1
