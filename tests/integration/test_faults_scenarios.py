@@ -1,0 +1,249 @@
+"""The built-in fault scenarios (orchestrator/scenarios/fault-*.toml), with asserted outcomes.
+
+Each scenario is the autonomous mission (``extends = "autonomous"``) with one
+fault; every run here is cut to 200 s (over-range: 240 s). Common to all: the
+run completes, no recorded output is NaN or inf, and before the fault starts
+the rows are bit-identical to the nominal mission's (the fault injector passes
+values through exactly and adds no delay).
+
+Margin on the safety net: the depth net engages at |depth - desired| > 1 ft
+(estimator ``safety_net_limit``); the robust law then has to stop a vehicle
+moving at up to ~0.5 ft/s with at most 5 lbf minus the trim thrust (~2 lbf),
+i.e. ~3 lbf on ~5 slug (mass plus heave added mass): about 0.6 ft/s^2, a
+stopping distance w^2 / 2a of ~0.2 ft, plus one sample of motion and the
+thruster dead zone. We allow 0.5 ft: |depth - desired| <= 1.5 ft wherever the
+vehicle can physically follow. For the 2 lbf buoyancy jump the margin is 1 ft
+(the jump takes 40 % of the thrust authority until FBI corrects c).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from seasquirt.run import run_scenario
+from seasquirt.scenario import builtin_scenarios, load_scenario
+
+pytestmark = pytest.mark.integration
+
+STOP = 200.0  # [s] every run here
+DEPTH_LIMIT = 1.0  # [ft] estimator safety_net_limit (depth default)
+DEPTH_MARGIN = 0.5  # [ft] see the module docstring
+HEADING_LIMIT = 18.0  # [deg] estimator safety_net_limit (heading default)
+HEADING_MARGIN = 6.0  # [deg] nominal heading steps already reach 16.7 deg (desired poles .7/.8)
+
+
+def _run(name, stop=STOP, **overrides):
+    scenario = load_scenario(name).with_experiment(stop_time=stop)
+    if overrides:
+        from seasquirt.scenario import apply_overrides
+        scenario = apply_overrides(scenario, [f"{k}={v}" for k, v in overrides.items()])
+    output = run_scenario(scenario, plot=False)
+    assert output.error is None, output.error
+    assert np.isfinite(output.result.data).all(), f"{name}: a recorded output is not finite"
+    return output.result
+
+
+@pytest.fixture(scope="module")
+def nominal(built_fmus):
+    return _run("autonomous")
+
+
+@pytest.fixture(scope="module")
+def runs(built_fmus):
+    cache = {}
+
+    def get(name, **overrides):
+        key = (name, tuple(sorted(overrides.items())))
+        if key not in cache:
+            cache[key] = _run(name, 240.0 if name == "fault-depth-over-range" else STOP,
+                              **overrides)
+        return cache[key]
+    return get
+
+
+def _window(result, start, end=math.inf):
+    return (result.time >= start - 1e-9) & (result.time < end - 1e-9)
+
+
+def _depth_error(result):
+    return np.abs(result["plant.depth"] - result["estimator_depth.desired"])
+
+
+def _heading_error(result, column="estimator_heading.desired"):
+    return np.abs((result["plant.heading"] - result[column] + 180.0) % 360.0 - 180.0)
+
+
+def _same_prefix(result, nominal, until):
+    rows = _window(nominal, 0.0, until)
+    for column in ("plant.depth", "plant.heading", "estimator_depth.state_estimate",
+                   "estimator_heading.state_estimate", "controller_depth.control",
+                   "controller_heading.control"):
+        np.testing.assert_array_equal(result[column][rows], nominal[column][rows],
+                                      err_msg=f"{column} differs before the fault")
+
+
+def test_every_fault_scenario_is_built_in_and_extends_autonomous():
+    names = {n for n in builtin_scenarios() if n.startswith("fault-")}
+    assert names >= {"fault-depth-dropout", "fault-depth-stuck", "fault-thruster-failed",
+                     "fault-thruster-stuck", "fault-buoyancy-jump", "fault-compass-noise",
+                     "fault-depth-over-range", "fault-corrupted-estimates",
+                     "fault-corrupted-b2-link"}
+    for name in names:
+        text = builtin_scenarios()[name].read_text()
+        assert 'extends = "autonomous"' in text, name
+
+
+def test_depth_dropout_holds_the_reading_and_the_net_recovers(runs, nominal):
+    result = runs("fault-depth-dropout")
+    _same_prefix(result, nominal, 60.0)
+    window = _window(result, 60.0, 75.0)
+    np.testing.assert_array_equal(result["faults_depth.fault_active"], window.astype(float))
+    held = result["faults_depth.signal_out"][window]
+    assert np.all(held == held[0]), "the dropout must hold one reading"
+    assert held[0] == result["plant.depth_measured"][_window(result, 59.8, 60.0)][0]
+    # Blind for 15 s the vehicle drifts (its true depth leaves the envelope) ...
+    assert _depth_error(result)[window].max() > DEPTH_LIMIT
+    # ... and within 10 s of the gauge coming back the loop is within limit + margin.
+    after = _window(result, 85.0)
+    assert _depth_error(result)[after].max() <= DEPTH_LIMIT + DEPTH_MARGIN
+
+
+def test_depth_stuck_reading_is_frozen_and_the_loop_is_not_lost(runs, nominal):
+    result = runs("fault-depth-stuck")
+    _same_prefix(result, nominal, 75.0)
+    window = _window(result, 75.0, 95.0)
+    frozen = result["faults_depth.signal_out"][window]
+    assert np.all(frozen == frozen[0])
+    # The vehicle never runs away: within 5 ft of the desired depth, and it
+    # never leaves the water by more than a wave-top (depth > -0.5 ft).
+    assert _depth_error(result).max() < 5.0
+    assert result["plant.depth"].min() > -0.5
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "owner estimator (fmus/estimator): with the estimator of 00:05 UTC, after a 20 s stuck "
+    "depth reading the EKF's depth state_estimate stayed at 0.000 ft for the rest of the run "
+    "(b2 pinned at its 0.5 bound, overflow RuntimeWarnings in ekf.py), |depth - desired| up "
+    "to 2.1 ft at t > 120 s; the estimator's later working tree recovers, borderline "
+    "(1.48 ft against 1.5 ft at 120-150 s)"))
+def test_depth_stuck_estimator_recovers_after_the_fault(runs):
+    result = runs("fault-depth-stuck")
+    late = _window(result, 125.0)
+    estimate_error = np.abs(result["estimator_depth.state_estimate"] - result["plant.depth"])
+    assert estimate_error[late].max() < 0.5
+    assert _depth_error(result)[late].max() <= DEPTH_LIMIT + DEPTH_MARGIN
+
+
+def test_thruster_failure_delivers_nothing_and_the_net_recovers(runs, nominal):
+    result = runs("fault-thruster-failed")
+    _same_prefix(result, nominal, 60.0)
+    # The plant rows record the thrust held over the previous step: (60, 90].
+    failed = _window(result, 60.2, 90.2)
+    assert np.all(result["plant.thrust_vertical_held"][failed] == 0.0)
+    assert np.abs(result["plant.thrust_vertical_actual"][failed]).max() <= 1e-12
+    # Positively buoyant (0.25 lbf) and unpowered, the vehicle rises ...
+    depth = result["plant.depth"]
+    assert depth[_window(result, 89.0, 90.0)].max() < depth[_window(result, 60.0, 61.0)].min()
+    # ... and 10 s after the thruster returns the loop is within limit + margin.
+    assert _depth_error(result)[_window(result, 100.0)].max() <= DEPTH_LIMIT + DEPTH_MARGIN
+
+
+def test_thruster_stuck_holds_its_command_and_the_net_recovers(runs, nominal):
+    result = runs("fault-thruster-stuck")
+    _same_prefix(result, nominal, 75.0)
+    stuck = _window(result, 75.2, 95.2)
+    held = result["plant.thrust_vertical_held"][stuck]
+    assert np.all(held == held[0])
+    # The 80 s command 6 -> 4 ft cannot be followed while stuck; 20 s after the
+    # thruster frees the loop is within limit + margin.
+    assert _depth_error(result)[_window(result, 115.0)].max() <= DEPTH_LIMIT + DEPTH_MARGIN
+
+
+def test_buoyancy_jump_is_held_and_the_trim_thrust_absorbs_2_lbf(runs, nominal):
+    result = runs("fault-buoyancy-jump")
+    _same_prefix(result, nominal, 100.0)
+    # The vehicle physically can hold depth (2 lbf < 5 lbf): limit + 1 ft everywhere.
+    assert _depth_error(result).max() <= DEPTH_LIMIT + 1.0
+    # Steady thrust at 6 ft before (40-50 s) and after (150-200 s): 2 lbf more upward
+    # (negative) thrust carries the 2 lbf of lost buoyancy, within 0.5 lbf (pitch, speed).
+    thrust = result["plant.thrust_vertical_actual"]
+    change = thrust[_window(result, 150.0)].mean() - thrust[_window(result, 40.0, 50.0)].mean()
+    assert change == pytest.approx(-2.0, abs=0.5)
+    # The estimator's bias c = W - B (lbf) moved up by about the jump.
+    c = result["estimator_depth.c"]
+    assert c[-1] - c[_window(result, 99.0, 100.0)][-1] > 1.0
+
+
+def test_compass_noise_burst_is_survived(runs, nominal):
+    result = runs("fault-compass-noise")
+    _same_prefix(result, nominal, 60.0)
+    burst = _window(result, 60.0, 80.0)
+    noise = (result["faults_heading.signal_out"] - result["plant.heading_measured"] + 180.0) \
+        % 360.0 - 180.0
+    assert 3.0 < np.std(noise[burst]) < 7.0  # 5 deg standard deviation requested
+    assert np.all(noise[~burst] == 0.0)
+    assert np.all(np.abs(result["faults_heading.signal_out"]) <= 180.0)
+    late = _window(result, 100.0)
+    estimate_error = _heading_error(result, "estimator_heading.state_estimate")
+    assert estimate_error[late].max() < 2.0, "the heading filter must recover after the burst"
+    assert _heading_error(result)[_window(result, 90.0)].max() <= HEADING_LIMIT + HEADING_MARGIN
+    assert _depth_error(result).max() <= DEPTH_LIMIT + DEPTH_MARGIN
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "owner estimator (fmus/estimator): a 10 deg standard-deviation compass burst of 20 s "
+    "overflows the heading EKF covariance (RuntimeWarning overflow in ekf.py) and its "
+    "state_estimate freezes (e.g. at 124 deg with 20 deg noise) for the rest of the run; "
+    "only the safety net flies the heading, errors 25-50 deg"))
+def test_compass_noise_burst_of_10_deg_is_survived(runs):
+    result = runs("fault-compass-noise", **{"faults_heading.noise_std": 10.0})
+    estimate_error = _heading_error(result, "estimator_heading.state_estimate")
+    assert estimate_error[_window(result, 110.0)].max() < 2.0
+
+
+def test_depth_beyond_the_gauge_reads_full_scale(runs):
+    result = runs("fault-depth-over-range")
+    measured, depth = result["plant.depth_measured"], result["plant.depth"]
+    assert measured.max() == 60.0 and measured.min() >= 0.0
+    beyond = depth > 60.0 + 60.0 / 1023.0
+    assert beyond.any()
+    assert np.all(measured[beyond] == 60.0), "a deeper vehicle reads the full scale"
+    # The supervisor sees the error stay at desired - 60 ft > 1 ft: the net engages.
+    assert result["estimator_depth.safety_net_active"][beyond].mean() > 0.9
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "owners estimator/controller: a full-scale depth reading (60.0 ft) is taken at face "
+    "value; commanded to 65 ft the loop drives the vehicle down at full thrust and it "
+    "reaches ~126 ft before the 150 s command back to 55 ft. Needs a gauge-saturation "
+    "rule (treat the reading as 'at least 60 ft', stop pushing deeper)"))
+def test_depth_beyond_the_gauge_does_not_run_away(runs):
+    result = runs("fault-depth-over-range")
+    assert result["plant.depth"].max() < 65.0 + 5.0
+
+
+def test_corrupted_estimates_are_overwritten_and_the_net_holds(runs, nominal, built_fmus):
+    from fmpy import read_model_description
+    variables = {v.name for v in
+                 read_model_description(str(built_fmus["SeaSquirtEstimator"])).modelVariables}
+    if "corruption_time" not in variables:
+        pytest.skip("the estimator FMU has no corruption_time parameter yet (owner estimator)")
+    result = runs("fault-corrupted-estimates")
+    _same_prefix(result, nominal, 100.0)
+    at = np.flatnonzero(_window(result, 100.0))[0]
+    corrupted = [result[f"estimator_depth.{k}"][at] for k in ("b1", "a1", "a2", "b2", "c")]
+    assert corrupted == [0.0, 0.5, 0.0, 0.01, -1.0]
+    assert _depth_error(result)[_window(result, 100.0)].max() <= DEPTH_LIMIT + DEPTH_MARGIN
+    # Re-identified: a1 back near the vehicle's (0.8-0.99), b2 above the 0.002 floor of use.
+    assert 0.8 < result["estimator_depth.a1"][-1] < 0.99
+    assert result["estimator_depth.b2"][-1] > 0.002
+
+
+def test_corrupted_b2_on_the_link_is_caught_by_the_net(runs, nominal):
+    result = runs("fault-corrupted-b2-link")
+    _same_prefix(result, nominal, 60.0)
+    window = _window(result, 60.0, 120.0)
+    assert np.all(result["faults_b2.signal_out"][window] == 0.5)
+    assert result["estimator_depth.safety_net_active"][window].any()
+    assert _depth_error(result).max() <= DEPTH_LIMIT + DEPTH_MARGIN
