@@ -7,10 +7,11 @@ h = T = 0.2 s and at h = T/4 = 0.05 s.
 
 What is compared, on the plant's true depth and heading at common instants t_n:
 
-* container vs our Gauss-Seidel run: the same FMUs in the same order with the
-  same t_n, so the runs must agree to rounding; 1e-9 ft / deg allows for the
-  container's floating-point clock (its internal time is a running sum), which
-  the FMUs' 1e-6 T sample tolerance keeps from changing any sample decision.
+* container vs our Gauss-Seidel run: the same FMUs in the same order, so the
+  runs must agree to rounding; 1e-9 ft / deg allows the container's runtime
+  (a binary of fmu-manipulation-toolbox) to form its internal t_n differently
+  from t0 + n h, which the FMUs' 1e-6 T sample tolerance keeps from changing any
+  sample decision. Measured: no difference at all.
 * libcosim and fmpy vs our Jacobi run: the same algorithm (every FMU stepped with
   the previous step's outputs, the first step with the outputs after
   initialization), so they must agree to rounding too; libcosim's clock is
@@ -231,10 +232,11 @@ def test_jacobi_degradation_is_bounded_and_shrinks_at_a_quarter_step(runs):
     for label, row in table.items():
         if label == "gs":
             continue
-        # Stable and close: the delay degrades, it does not destabilise. (The
-        # heading difference peaks in the 45 deg turn at 50 s, where the delayed
-        # loop lags the Gauss-Seidel one.)
-        assert row["depth max [ft]"] < 1.0 and row["heading max [deg]"] < 15.0, label
+        # Stable and close: the delay degrades, it does not destabilise. The bounds
+        # are the commanded steps: the depth difference stays below the 1 ft step,
+        # the heading difference (peaking in the 45 deg turn at 50 s, where the
+        # delayed loop lags) below half the 45 deg step.
+        assert row["depth max [ft]"] < 1.0 and row["heading max [deg]"] < 22.5, label
         assert np.all(np.isfinite([row["depth rms [ft]"], row["heading rms [deg]"]])), label
     gs_iae = {c: table["gs"][f"{c} IAE per step"][0] for c in ("depth", "heading")}
     for fine, coarse in (("jacobi/4", "jacobi"), ("libcosim ssp/4", "libcosim ssp"),
