@@ -480,13 +480,17 @@ class ProgressBar:
 
 # -- the campaign ------------------------------------------------------------------
 def start_client(scheduler: str | None = None, workers: int = 2):
-    """A dask Client: of ``scheduler``, or of a new loopback LocalCluster."""
+    """A dask Client: of ``scheduler``, or of a new loopback LocalCluster.
+
+    Every socket of the local cluster (scheduler, its always-on HTTP server on a
+    free port, nannies, workers) listens on 127.0.0.1 only.
+    """
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         return Client(scheduler), None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None,
+                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
                            worker_dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
 

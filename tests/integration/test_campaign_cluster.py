@@ -51,6 +51,14 @@ def test_cluster_listens_on_loopback_only(client):
     workers = client.scheduler_info()["workers"]
     assert len(workers) == 2 and all(a.startswith("tcp://127.0.0.1:") for a in workers)
     assert all(w["nthreads"] == 1 for w in workers.values())
+    # Every listening socket of the scheduler process and of the worker processes.
+    import os
+
+    import psutil
+    pids = [os.getpid()] + list(client.run(os.getpid).values())
+    listening = [c.laddr for pid in pids for c in psutil.Process(pid).net_connections("inet")
+                 if c.status == psutil.CONN_LISTEN]
+    assert listening and all(address.ip == "127.0.0.1" for address in listening), listening
 
 
 def test_small_campaign_table(client, spec, tmp_path):
