@@ -50,9 +50,6 @@ from .export import ExportPlan, format_value
 
 __all__ = ["write_container", "container_output_names"]
 
-_TOOLBOX_TYPES = {"Real": "real64", "Integer": "integer32", "Boolean": "boolean", "String": "string"}
-
-
 def container_output_names(plan: ExportPlan) -> list:
     """Every container output, ``component.variable``, in the container's order."""
     return [f"{name}.{v.name}" for name in plan.components for v in plan.outputs(name)]

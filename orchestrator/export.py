@@ -22,6 +22,7 @@ container steps its FMUs in the scenario's Gauss-Seidel order.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -230,7 +231,8 @@ def register(subparsers) -> None:
     """Add ``seasquirt export ssp|osp|container SCENARIO [--out PATH]``."""
     parser = subparsers.add_parser(
         "export", help="export a scenario as SSP, OSP-IS or a closed-loop container FMU",
-        description=__doc__.split("\n\n")[1])
+        description=__doc__.split("\n\n")[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("format", choices=("ssp", "osp", "container"))
     parser.add_argument("scenario", help="built-in scenario name or TOML file")
     parser.add_argument("--out", help="output path (.ssp file, OSP directory or .fmu file)")

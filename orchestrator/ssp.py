@@ -173,7 +173,8 @@ def write_ssp(plan: ExportPlan, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
     try:
-        with open(fd, "wb") as stream, zipfile.ZipFile(stream, "w", zipfile.ZIP_DEFLATED) as archive:
+        with open(fd, "wb") as stream, \
+                zipfile.ZipFile(stream, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("SystemStructure.ssd", _xml_bytes(build_ssd(plan)))
             for file_name, path in plan.fmu_files().items():
                 archive.write(path, f"resources/{file_name}")
@@ -229,8 +230,8 @@ def run_libcosim(config: Path, stop_time: float, variables: list, step_size: flo
     log_output_level(CosimLogLevel[log_level])
     config = Path(config)
     if config.suffix == ".ssp":
-        execution = (CosimExecution.from_ssp_file(str(config)) if step_size is None else
-                     CosimExecution.from_ssp_file(str(config), step_size=int(round(step_size * 1e9))))
+        nanoseconds = None if step_size is None else int(round(step_size * 1e9))
+        execution = CosimExecution.from_ssp_file(str(config), step_size=nanoseconds)
     else:
         execution = CosimExecution.from_osp_config_file(str(config))
     observer = CosimObserver.create_last_value()

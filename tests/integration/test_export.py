@@ -1,4 +1,4 @@
-"""`seasquirt export ssp|osp|container`: what the files contain, checked against the FMUs and our master."""
+"""`seasquirt export`: the files' contents, checked against the FMUs and our master."""
 
 from __future__ import annotations
 
