@@ -159,3 +159,18 @@ def test_table_keeps_complete_rows_and_drops_a_cut_line(tmp_path):
                                             ["2", "2.5"]]
     with pytest.raises(CampaignError, match="columns differ"):
         _Table(path, ["run", "y"])
+
+
+def test_progress_bar_counts_failures_and_ends_the_line():
+    import io
+
+    from seasquirt.campaign import ProgressBar
+
+    stream = io.StringIO()
+    bar = ProgressBar(4, stream=stream, width=8)
+    bar.update()
+    bar.update(failed=True)
+    assert stream.getvalue().rsplit("\r", 1)[-1].startswith("[####----] 2/4 runs, 1 failed")
+    bar.update()
+    bar.update()
+    assert stream.getvalue().endswith("\n") and "[########] 4/4 runs, 1 failed" in stream.getvalue()
