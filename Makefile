@@ -28,5 +28,8 @@ test: check
 bench: fmus
 	$(BIN)/python -m benchmarks
 
+studies: fmus
+	$(BIN)/seasquirt study all
+
 clean:
 	rm -rf build results .pytest_cache

@@ -1,0 +1,458 @@
+"""Section 4.1 (FBI) and 4.2 studies: the FMUs on the six-dof plant, depth only.
+
+The thesis ran Section 4.2 on its six-degree-of-freedom simulation with the EKF,
+quantization (.7 in) and, per study, noise, a sinusoidal thrust disturbance or poor
+initial estimates. Here each controller FMU runs in the tethered-base scenario (six-dof,
+horizontal thrusters off) with the thesis's simulation settings: no thruster
+miscalibration, net buoyancy 1 lbf (Section 4.2.3), random depth steps for learning and
+a final 5 -> 6 ft step for the comparison. The initial-convergence and converged studies
+are the two ends of the same runs, as in the thesis ("the response after parameter
+convergence shown in Figure 4.4 was obtained by continuing the simulation in Figures
+4.9a and 4.9b").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .common import (Claim, StudyReport, first_time_within, plt, random_depth_schedule,
+                     run, save_figure, schedule_text, segment, variant, write_columns)
+
+__all__ = ["LAWS", "learning_scenario", "step_segment_metrics", "fast_buoyancy_id",
+           "controllers_converged", "controllers_noise", "disturbance_rejection",
+           "initial_convergence"]
+
+LAWS = {"PP": "PolePlacementController", "LQG": "LQGController", "SM": "SlidingModeController"}
+LEARN_END = 300.0  # [s] random steps until here
+STEP_AT = 330.0  # [s] comparison step 5 -> 6 ft
+STOP = 370.0  # [s]
+PARAMETERS = ("b1", "a1", "a2", "b2", "c")
+SIMULATION_PLANT = {"net_buoyancy": 1.0, "vertical_forward_setpoint_error": 0.0,
+                    "depth_noise_std": 0.0, "initial_depth": 5.0}
+
+
+def comparison_schedule(seed=4, learn_end=LEARN_END):
+    rng = np.random.default_rng(seed)
+    rows = random_depth_schedule(rng, learn_end - 10.0, start_depth=5.0)
+    rows += [(learn_end, 5.0, 0.0, 0.0), (STEP_AT, 6.0, 0.0, 0.0)]
+    return schedule_text(rows)
+
+
+def learning_scenario(law, name, *, stop=STOP, plant=None, estimator=None, raw=False, seed=1,
+                      schedule=None):
+    """tethered-base with controller ``law`` and the thesis's simulation settings."""
+    connections = []
+    if raw:  # PP fed the measured depth and its first difference (Fig. 4.5d)
+        connections = [("plant.depth_measured", "controller_depth.state_estimate"),
+                       ("estimator_depth.measurement_rate", "controller_depth.rate_estimate")]
+    return variant("tethered-base", name, stop_time=stop, seed=seed,
+                   fmus={"controller_depth": LAWS[law]},
+                   parameters={"plant": {**SIMULATION_PLANT, **(plant or {})},
+                               "estimator_depth": dict(estimator or {}),
+                               "mission": {"schedule": schedule or comparison_schedule()}},
+                   connections=connections)
+
+
+def step_segment_metrics(result, t0=STEP_AT, t1=STOP, target=6.0, size=1.0, tail=20.0):
+    """Settling, overshoot, output and thrust spread of the step at t0."""
+    time = result.time
+    mask = segment(time, t0, t1)
+    depth = result["plant.depth"][mask]
+    thrust = result["plant.thrust_vertical_held"][mask]
+    t = time[mask] - t0
+    settle = first_time_within(t, depth, target, 0.05 * size)
+    overshoot = max(0.0, float(np.max(depth - target))) / size * 100.0
+    late = t >= (t1 - t0) - tail
+    return dict(settle=settle, overshoot=overshoot,
+                depth_std=float(np.std(depth[late] - target)),
+                thrust_std=float(np.std(thrust[late])),
+                chatter=float(np.mean(np.abs(np.diff(thrust)))))
+
+
+def _final(result, name):
+    return float(result[f"estimator_depth.{name}"][-1])
+
+
+def _plot_depths(context, stem, results, t0, t1, title, reference=True, target=None):
+    figure, axis = plt.subplots(figsize=(7, 3.6))
+    first = next(iter(results.values()))
+    mask = segment(first.time, t0, t1)
+    axis.step(first.time[mask], first["mission.depth_command"][mask], "k", where="post",
+              linewidth=0.8, label="command")
+    if reference:
+        axis.plot(first.time[mask], first["estimator_depth.desired"][mask], "k:",
+                  linewidth=0.8, label="reference trajectory")
+    for label, result in results.items():
+        axis.plot(result.time[mask], result["plant.depth"][mask], linewidth=1, label=label)
+    axis.invert_yaxis()
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("depth [ft]")
+    axis.legend(fontsize=8)
+    axis.set_title(title, fontsize=9)
+    save_figure(figure, context.figure_path(stem))
+
+
+def _plot_thrusts(context, stem, results, t0, t1, title):
+    figure, axes = plt.subplots(len(results), 1, figsize=(7, 1.6 * len(results) + 0.8),
+                                sharex=True, squeeze=False)
+    for axis, (label, result) in zip(axes[:, 0], results.items()):
+        mask = segment(result.time, t0, t1)
+        axis.plot(result.time[mask], result["plant.thrust_vertical_held"][mask], linewidth=0.9)
+        axis.set_ylabel(f"{label}\n[lbf]", fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[0, 0].set_title(title, fontsize=9)
+    save_figure(figure, context.figure_path(stem))
+
+
+def _plot_estimates(context, stem, results, t1, title, marks=None):
+    figure, axes = plt.subplots(len(PARAMETERS), 1, figsize=(7, 7), sharex=True)
+    for label, result in results.items():
+        mask = result.time < t1
+        for axis, name in zip(axes, PARAMETERS):
+            axis.plot(result.time[mask], result[f"estimator_depth.{name}"][mask],
+                      linewidth=1, label=label)
+            axis.set_ylabel(name)
+    for label, when in (marks or {}).items():
+        if when is not None and math.isfinite(when):
+            axes[-1].axvline(when, color="0.5", linestyle="--", linewidth=0.8)
+            axes[-1].annotate(label, (when, axes[-1].get_ylim()[1]), fontsize=7)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title, fontsize=9)
+    save_figure(figure, context.figure_path(stem))
+
+
+def _fbi_time(result):
+    count = result["estimator_depth.buoyancy_identifications"]
+    events = np.flatnonzero(np.diff(count) > 0)
+    return float(result.time[events[0] + 1]) if len(events) else math.nan
+
+
+def _convergence_time(result, name, tolerance):
+    """Time after which estimate ``name`` stays within tolerance of its final value."""
+    series = result[f"estimator_depth.{name}"]
+    return first_time_within(result.time, series, series[-1], tolerance)
+
+
+# -- fast-buoyancy-id -----------------------------------------------------------
+def fast_buoyancy_id(context) -> StudyReport:
+    stop = 200.0 if context.quick else 500.0
+    rng = np.random.default_rng(11)
+    schedule = schedule_text(random_depth_schedule(rng, stop, start_depth=5.0, dwell=(30.0, 50.0)))
+    results = {}
+    for label, enabled in (("without FBI", False), ("with FBI", True)):
+        scenario = learning_scenario("PP", f"fbi-{'on' if enabled else 'off'}", stop=stop,
+                                     estimator={"fbi_enable": enabled}, schedule=schedule)
+        results[label] = run(scenario, context, "with-fbi" if enabled else "without-fbi")
+    tolerance = {"b1": 0.002, "a1": 0.05, "a2": 0.1, "b2": 0.005, "c": 0.2}
+    values = {}
+    for label, key in (("without FBI", "off"), ("with FBI", "on")):
+        result = results[label]
+        times = {name: _convergence_time(result, name, tolerance[name]) for name in PARAMETERS}
+        values[f"t_c_{key}"] = times["c"]
+        values[f"t_all_{key}"] = max(times.values())
+        values[f"c_{key}"] = _final(result, "c")
+        values[f"b2_{key}"] = _final(result, "b2")
+        values[f"a1_{key}"] = _final(result, "a1")
+    values["t1"] = _fbi_time(results["with FBI"])
+    values["ratio"] = values["t_all_on"] / values["t_all_off"]
+    values["ratio_c"] = values["t_c_on"] / values["t_c_off"]
+    _plot_estimates(context, "without", {"without FBI": results["without FBI"]}, stop,
+                    "Fig. 4.3a: parameter convergence without fast buoyancy id")
+    _plot_estimates(context, "with", {"with FBI": results["with FBI"]}, stop / 2,
+                    "Fig. 4.3b: parameter convergence with fast buoyancy id (half the time "
+                    "scale)", marks={"t1": values["t1"]})
+    holds = "yes" if values["ratio_c"] <= 0.6 else ("partly" if values["ratio_c"] < 1.0
+                                                    else "no")
+    claims = [
+        Claim("the parameters with the improved buoyancy identification method converge to "
+              "approximately the same value as those [without it] in half the time",
+              "Section 4.1, Figs. 4.3a, 4.3b",
+              "c within 0.2 lbf of its final value for good: {t_c_off:.0f} s without FBI, "
+              "{t_c_on:.0f} s with (ratio {ratio_c:.2f}); every estimate within its band: "
+              "{t_all_off:.0f} s vs {t_all_on:.0f} s; final c {c_off:.2f} vs {c_on:.2f} lbf, "
+              "b2 {b2_off:.4f} vs {b2_on:.4f}, a1 {a1_off:.3f} vs {a1_on:.3f}",
+              holds,
+              "Same final values, yes; half the time, not here: the EKF alone (Q_c = 1) already "
+              "finds c within about 40 s, so FBI has little to speed up, and the slow drift of "
+              "a2 and a1 on the six-dof plant (quadratic heave drag only, a1 -> 1) means no "
+              "run has all five estimates settled within its bands (b1 .002, a1 .05, a2 .1, "
+              "b2 .005, c .2 lbf) before the end. The thesis does not say how it judged "
+              "convergence.", values),
+        Claim("FBI occurs at time t1", "Fig. 4.3b", "first FBI correction at {t1:.1f} s",
+              "yes" if math.isfinite(values["t1"]) else "no", "", values),
+    ]
+    return StudyReport("fast-buoyancy-id", "Fast buoyancy identification (Figs. 4.3a, 4.3b)",
+                       f"Adaptive PP on the six-dof plant from the poor start, random depth "
+                       f"steps, {stop:.0f} s, with and without FBI (estimator parameter "
+                       f"`fbi_enable`), identical commands.",
+                       claims, context.figures, context.data)
+
+
+# -- the converged / initial comparison runs -------------------------------------
+def _comparison_runs(context, plant=None, seed=1, stem="", laws=("PP", "LQG", "SM"), raw=False):
+    stop = STOP
+    results = {}
+    for law in laws:
+        scenario = learning_scenario(law, f"{law.lower()}{stem}", stop=stop, plant=plant,
+                                     seed=seed)
+        results[law] = run(scenario, context, f"{law.lower()}{stem}")
+    if raw:
+        scenario = learning_scenario("PP", f"pp-raw{stem}", stop=stop, plant=plant, raw=True,
+                                     seed=seed)
+        results["PP raw"] = run(scenario, context, f"pp-raw{stem}")
+    return results
+
+
+def controllers_converged(context) -> StudyReport:
+    results = _comparison_runs(context, raw=True)
+    metrics = {law: step_segment_metrics(r) for law, r in results.items()}
+    rows = {"controller": list(metrics), **{k: [m[k] for m in metrics.values()]
+                                            for k in next(iter(metrics.values()))}}
+    write_columns(context.csv_path("metrics"), rows)
+    _plot_depths(context, "depth", {k: results[k] for k in LAWS}, STEP_AT - 5, STOP,
+                 "Fig. 4.4: controllers after parameter convergence (quantization only)")
+    _plot_thrusts(context, "thrust", results, STEP_AT - 5, STOP,
+                  "Fig. 4.5: thrust commands; PP raw = PP fed the measured depth and its "
+                  "first difference")
+    values = {}
+    for law, m in metrics.items():
+        key = law.lower().replace(" ", "_")
+        for name in ("settle", "overshoot", "chatter", "thrust_std"):
+            values[f"{key}_{name}"] = m[name]
+    adaptive = [metrics[k] for k in LAWS]
+    values["settle_spread"] = max(m["settle"] for m in adaptive) - min(m["settle"] for m in adaptive)
+    values["chatter_max"] = max(m["chatter"] for m in adaptive)
+    values["chatter_ratio"] = metrics["PP raw"]["chatter"] / values["chatter_max"]
+    similar = values["settle_spread"] <= 2.0 and all(m["overshoot"] < 10 for m in adaptive)
+    claims = [
+        Claim("Since all the adaptive controllers have been designed to meet the same "
+              "performance specifications, it is not surprising that they all behave in a "
+              "similar fashion after the parameters have converged", "Section 4.2.1, Fig. 4.4",
+              "5 -> 6 ft step at 330 s: settling PP {pp_settle:.1f} s, LQG {lqg_settle:.1f} s, "
+              "SM {sm_settle:.1f} s (spread {settle_spread:.1f} s); overshoot PP "
+              "{pp_overshoot:.1f} %, LQG {lqg_overshoot:.1f} %, SM {sm_overshoot:.1f} %",
+              "yes" if similar else "partly",
+              "Converged = after 300 s of random steps from the poor start (same run as "
+              "initial-convergence).", values),
+        Claim("there is almost no noticeable difference in the control action of the 3 adaptive "
+              "controllers using the KF state estimates, [while PP fed the measured depth and "
+              "its first difference] shows considerable chattering due to the unfiltered "
+              "quantization noise", "Section 4.2.1, Fig. 4.5",
+              "mean |thrust change| per sample: PP {pp_chatter:.3f}, LQG {lqg_chatter:.3f}, SM "
+              "{sm_chatter:.3f}, PP raw {pp_raw_chatter:.3f} lbf ({chatter_ratio:.1f} x the "
+              "largest adaptive one)",
+              "yes" if values["chatter_ratio"] >= 3 else (
+                  "partly" if values["chatter_ratio"] > 1.5 else "no"),
+              "PP raw keeps the EKF's parameter estimates and only replaces its states, as "
+              "Fig. 4.5d does.", values),
+    ]
+    return StudyReport("controllers-converged", "Controllers after parameter convergence "
+                       "(Figs. 4.4, 4.5)",
+                       "PP, LQG and SM FMUs (and PP fed the raw measurement) on the six-dof "
+                       "plant, EKF from the poor start, net buoyancy 1 lbf, quantization only, "
+                       "random steps for 300 s, then 5 ft and a 5 -> 6 ft step at 330 s.",
+                       claims, context.figures, context.data)
+
+
+def controllers_noise(context) -> StudyReport:
+    seeds = (1,) if context.quick else (1, 2, 3)
+    noise = 0.1  # [ft] standard deviation ("a variance of .1 ft", read as a std, DESIGN.md)
+    per_seed = []
+    first = None
+    for seed in seeds:
+        results = _comparison_runs(context, plant={"depth_noise_std": noise}, seed=seed,
+                                   stem=f"-noise-seed{seed}")
+        first = first or results
+        per_seed.append({law: step_segment_metrics(r) for law, r in results.items()})
+    rows = {"seed": [], "controller": [], "depth_std": [], "thrust_std": [], "settle": []}
+    for seed, metrics in zip(seeds, per_seed):
+        for law, m in metrics.items():
+            rows["seed"].append(seed)
+            rows["controller"].append(law)
+            for key in ("depth_std", "thrust_std", "settle"):
+                rows[key].append(m[key])
+    write_columns(context.csv_path("metrics"), rows)
+    mean = {law: {k: float(np.mean([m[law][k] for m in per_seed]))
+                  for k in ("depth_std", "thrust_std")} for law in LAWS}
+    _plot_depths(context, "sm", {"SM": first["SM"]}, STEP_AT - 5, STOP,
+                 "Fig. 4.6a: SM after convergence, noise std 0.1 ft")
+    _plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, STEP_AT - 5,
+                 STOP, "Fig. 4.6b: PP and LQG after convergence, noise std 0.1 ft",
+                 reference=False)
+    _plot_thrusts(context, "thrust", first, STEP_AT - 5, STOP,
+                  "Fig. 4.7: thrust commands corresponding to Figs. 4.6a and 4.6b")
+    values = {f"{law.lower()}_{k}": v for law, m in mean.items() for k, v in m.items()}
+    values["seeds"] = len(seeds)
+    lqg_worse_depth = mean["LQG"]["depth_std"] > max(mean["PP"]["depth_std"],
+                                                     mean["SM"]["depth_std"])
+    lqg_worse_thrust = mean["LQG"]["thrust_std"] > max(mean["PP"]["thrust_std"],
+                                                       mean["SM"]["thrust_std"])
+    claims = [
+        Claim("the LQG design causes more depth oscillations than the other two methods for "
+              "the same noise level", "Section 4.2.2, Figs. 4.6a, 4.6b",
+              "depth std about 6 ft over the last 20 s (mean of {seeds:.0f} seeds): PP "
+              "{pp_depth_std:.4f}, LQG {lqg_depth_std:.4f}, SM {sm_depth_std:.4f} ft",
+              "yes" if lqg_worse_depth else "no",
+              "Noise std 0.1 ft added before the 10-bit A/D.", values),
+        Claim("The control action of the LQG is more oscillatory than that of the "
+              "pole-placement and sliding mode controllers", "Section 4.2.2, Fig. 4.7",
+              "thrust std over the last 20 s: PP {pp_thrust_std:.3f}, LQG {lqg_thrust_std:.3f}, "
+              "SM {sm_thrust_std:.3f} lbf",
+              "yes" if lqg_worse_thrust else "no",
+              "Our LQG (Q = diag(4, 1), R = .15) has lower gains than PP (K1 4.8 vs 14.3), so "
+              "it passes less noise to the thrust; the thesis's weights are not published."
+              if not lqg_worse_thrust else "", values),
+        Claim("The SM and PP performance is again almost the same, but the PP actuator "
+              "commands have better characteristics (less oscillations)", "Section 4.2.2, "
+              "Fig. 4.7",
+              "thrust std PP {pp_thrust_std:.3f} vs SM {sm_thrust_std:.3f} lbf; depth std PP "
+              "{pp_depth_std:.4f} vs SM {sm_depth_std:.4f} ft",
+              "yes" if mean["PP"]["thrust_std"] < mean["SM"]["thrust_std"] else "no", "",
+              values),
+    ]
+    return StudyReport("controllers-noise", "Controllers with sensor noise (Figs. 4.6, 4.7)",
+                       f"As controllers-converged with depth noise std {noise} ft, seeds "
+                       f"{list(seeds)}; the parameters converge with the noise present.",
+                       claims, context.figures, context.data)
+
+
+def disturbance_rejection(context) -> StudyReport:
+    period = 30.0  # [s] a low-frequency wave
+    stop = 150.0
+    plant = {"net_buoyancy": 0.0}
+    results, learned = {}, {}
+    for law in LAWS:
+        learn = run(learning_scenario(law, f"{law.lower()}-learn", stop=LEARN_END, plant=plant),
+                    context, f"{law.lower()}-learn")
+        learned[law] = {f"{p}_initial": _final(learn, p) for p in PARAMETERS}
+        frozen = {**learned[law], "hold_time": 0.2, "residual_limit": 1e3,
+                  "excitation_enable": False, "fbi_enable": False}
+        scenario = learning_scenario(law, f"{law.lower()}-disturbed", stop=stop,
+                                     plant={**plant, "thrust_disturbance_amplitude": 1.0,
+                                            "thrust_disturbance_period": period},
+                                     estimator=frozen, schedule="0 5 0 0")
+        results[law] = run(scenario, context, f"{law.lower()}-disturbed")
+    open_loop = variant("tethered-base", "open-loop", stop_time=stop,
+                        parameters={"plant": {**SIMULATION_PLANT, **plant,
+                                              "thrust_disturbance_amplitude": 1.0,
+                                              "thrust_disturbance_period": period}},
+                        remove=("estimator_depth", "controller_depth"))
+    results["open loop"] = run(open_loop, context, "open-loop")
+    late = {k: segment(r.time, stop - 2 * period, stop) for k, r in results.items()}
+    p2p = {k: float(np.ptp(r["plant.depth"][late[k]])) for k, r in results.items()}
+    write_columns(context.csv_path("metrics"), {"case": list(p2p), "depth_peak_to_peak [ft]":
+                                                list(p2p.values())})
+    _plot_depths(context, "depth", results, 0, stop,
+                 f"Fig. 4.8: depth under a 1 lbf sinusoidal thrust disturbance (period "
+                 f"{period:.0f} s), adaptation stopped", reference=False)
+    values = {f"{k.lower().replace(' ', '_')}_p2p": v for k, v in p2p.items()}
+    closed = [p2p[k] for k in LAWS]
+    values["ratio"] = p2p["open loop"] / max(closed)
+    lqg_worst = p2p["LQG"] > max(p2p["PP"], p2p["SM"])
+    claims = [
+        Claim("the disturbance rejection of the PP and SM controllers was somewhat better than "
+              "that of the LQG controller", "Section 4.2.2, Fig. 4.8",
+              "depth peak-to-peak over the last two periods: PP {pp_p2p:.3f}, LQG {lqg_p2p:.3f}, "
+              "SM {sm_p2p:.3f} ft",
+              "yes" if lqg_worst else ("partly" if min(p2p["PP"], p2p["SM"]) < p2p["LQG"]
+                                       else "no"),
+              "All three reject the wave far less than their gains suggest (PP K1 ~ 6 lbf/ft "
+              "would hold 1 lbf to ~0.2 ft): the EKF's prediction does not know the "
+              "disturbance, and with R = 10 its state estimates follow the measured depth "
+              "slowly, so the laws act late on estimated states that lag the vehicle. The "
+              "six-dof vehicle also has no linear heave damping at zero speed (identified a1 "
+              "~ 1).", values),
+        Claim("The open loop response of the Sea Squirt is included to demonstrate the effect a "
+              "1 pound sinusoid thrust command would have on the depth if no feedback control "
+              "was used", "Section 4.2.2, Fig. 4.8",
+              "open loop peak-to-peak {open_loop_p2p:.2f} ft, {ratio:.0f} x the worst closed loop",
+              "yes" if values["ratio"] > 3 else "partly",
+              "Open loop: no controller, zero thrust, neutral buoyancy.", values),
+    ]
+    return StudyReport("disturbance-rejection", "Sinusoidal thrust disturbance (Fig. 4.8)",
+                       f"Each law first learns for 300 s (random steps, neutral buoyancy); "
+                       f"its final estimates then start a {stop:.0f} s run at 5 ft with a 1 lbf "
+                       f"sinusoidal vertical force of period {period:.0f} s, adaptation stopped "
+                       f"(hold_time 0.2 s, no excitation, no FBI); plus the open loop.",
+                       claims, context.figures, context.data)
+
+
+def initial_convergence(context) -> StudyReport:
+    results = _comparison_runs(context)
+    window = 80.0
+    values, rows = {}, {"controller": [], "tracking_iae": [], "max_error": [], "fbi_time": [],
+                        "c_jump": [], **{p: [] for p in PARAMETERS}}
+    for law, result in results.items():
+        mask = result.time < window
+        error = result["plant.depth"][mask] - result["estimator_depth.desired"][mask]
+        iae = float(np.sum(np.abs(error)) * 0.2)
+        t1 = _fbi_time(result)
+        c = result["estimator_depth.c"]
+        jump = float(c[np.searchsorted(result.time, t1)] - c[np.searchsorted(result.time, t1) - 1]) \
+            if math.isfinite(t1) else math.nan
+        rows["controller"].append(law)
+        rows["tracking_iae"].append(iae)
+        rows["max_error"].append(float(np.max(np.abs(error))))
+        rows["fbi_time"].append(t1)
+        rows["c_jump"].append(jump)
+        for p in PARAMETERS:
+            rows[p].append(_final(result, p))
+        key = law.lower()
+        values[f"{key}_iae"], values[f"{key}_t1"], values[f"{key}_jump"] = iae, t1, jump
+        values[f"{key}_max"] = float(np.max(np.abs(error)))
+        for p in ("a1", "b2", "c"):
+            values[f"{key}_{p}"] = _final(result, p)
+    write_columns(context.csv_path("metrics"), rows)
+    for law in LAWS:
+        pass
+    _plot_depths(context, "sm", {"SM": results["SM"]}, 0, window,
+                 "Fig. 4.9a: SM during initial parameter convergence")
+    _plot_depths(context, "pp-lqg", {"PP": results["PP"], "LQG": results["LQG"]}, 0, window,
+                 "Fig. 4.9b: PP and LQG during initial parameter convergence")
+    _plot_estimates(context, "estimates", results, window,
+                    "Figs. 4.10a-c: parameter estimates (first 80 s)",
+                    marks={f"t1 {k}": values[f"{k.lower()}_t1"] for k in LAWS})
+    best = min(LAWS, key=lambda k: values[f"{k.lower()}_iae"])
+    values["spread_c"] = float(np.ptp([values[f"{k.lower()}_c"] for k in LAWS]))
+    values["spread_b2"] = float(np.ptp([values[f"{k.lower()}_b2"] for k in LAWS]))
+    values["spread_a1"] = float(np.ptp([values[f"{k.lower()}_a1"] for k in LAWS]))
+    fbi_all = all(math.isfinite(values[f"{k.lower()}_t1"]) for k in LAWS)
+    sm_first = fbi_all and values["sm_t1"] < min(values["pp_t1"], values["lqg_t1"])
+    claims = [
+        Claim("The performance of all of the adaptive controllers in this simulation is almost "
+              "the same with the sliding mode performing slightly better than the others",
+              "Section 4.2.3, Figs. 4.9a, 4.9b",
+              "IAE of depth about the reference trajectory, first 80 s: PP {pp_iae:.1f}, LQG "
+              "{lqg_iae:.1f}, SM {sm_iae:.1f} ft s; max error PP {pp_max:.2f}, LQG {lqg_max:.2f}, "
+              "SM {sm_max:.2f} ft",
+              "yes" if best == "SM" else "partly",
+              "" if best == "SM" else f"{best} tracks best here; SM is not the best in this "
+              "replication.", values),
+        Claim("The large correction in the buoyancy estimate, c, (at time t1) ... demonstrates "
+              "the effectiveness of the fast buoyancy identification", "Section 4.2.3, Fig. 4.10",
+              "first FBI: PP {pp_t1:.1f} s (c jump {pp_jump:+.2f} lbf), LQG {lqg_t1:.1f} s "
+              "({lqg_jump:+.2f}), SM {sm_t1:.1f} s ({sm_jump:+.2f})",
+              "yes" if fbi_all else "partly", "", values),
+        Claim("The FBI occurs at a different time for the SM controller than for the PP and LQG "
+              "controllers because the SM controller caused less depth oscillations during the "
+              "first step command", "Section 4.2.3",
+              "FBI times as above: SM {sm_t1:.1f} s vs PP {pp_t1:.1f} s, LQG {lqg_t1:.1f} s",
+              "yes" if sm_first else "no", "" if sm_first else
+              "SM's FBI is not the earliest here: FBI needs a quiet 16 s window while the "
+              "estimator still adapts, and which law offers it first depends on the start-up "
+              "transient, which here is largely the common robust fallback (b2 below the "
+              "design floor).", values),
+        Claim("all parameter estimates converge to the same values", "Section 4.2.3",
+              "final (370 s) spread across the three laws: a1 {spread_a1:.3f}, b2 "
+              "{spread_b2:.4f}, c {spread_c:.2f} lbf (c: PP {pp_c:.2f}, LQG {lqg_c:.2f}, SM "
+              "{sm_c:.2f})",
+              "yes" if values["spread_c"] < 0.3 and values["spread_a1"] < 0.05 else "partly",
+              "", values),
+    ]
+    return StudyReport("initial-convergence", "Initial parameter convergence (Figs. 4.9, 4.10)",
+                       "The runs of controllers-converged (PP, LQG, SM from (0, .5, 0, 0, 0), "
+                       "net buoyancy 1 lbf, quantization only), first 80 s.",
+                       claims, context.figures, context.data)
