@@ -87,8 +87,14 @@ def rss_mb() -> float:
 
 def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
          warmup: float = 600.0, depth_error_bound: float = 3.0,
-         heading_error_bound: float = 30.0) -> dict:
-    """Run the soak; return the measurements (see the module docstring)."""
+         heading_error_bound: float = 30.0, drain_log: bool = True) -> dict:
+    """Run the soak; return the measurements (see the module docstring).
+
+    ``drain_log``: tally the master's in-memory FMU log (``Master.log``, a
+    list that grows by one record per FMU message) and empty it at every RSS
+    sample, so the slope measures the FMUs and the master's loop, not that
+    list; with False the list is kept and its growth shows in the slope.
+    """
     scenario = soak_scenario(hours, seed)
     h = scenario.experiment.communication_step
     every = max(1, int(round(rss_interval / h)))
@@ -109,6 +115,18 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
                  "min_depth": math.inf}
         samples = []  # (simulated s, RSS MB)
         names = list(master.index)
+        log_tally = {"records": 0, "warnings": 0, "errors": 0, "kinds": {}}
+
+        def drain():
+            for r in master.log:
+                log_tally["records"] += 1
+                log_tally["warnings"] += r.status == 1
+                log_tally["errors"] += r.status >= 2
+                kind = "".join(ch for ch in r.message.split(":")[-1][:48] if not ch.isdigit())
+                key = f"{r.instance}: {kind.strip()}"
+                log_tally["kinds"][key] = log_tally["kinds"].get(key, 0) + 1
+            if drain_log:
+                master.log.clear()
 
         def check(done, total):
             t = done * h
@@ -134,13 +152,14 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
             stats["max_depth"] = max(stats["max_depth"], float(real[i_depth]))
             stats["min_depth"] = min(stats["min_depth"], float(real[i_depth]))
             if done % every == 0 or done == total:
+                drain()
                 samples.append((t, rss_mb()))
 
         samples.append((0.0, rss_mb()))
         steps = run_steps(master, None, 0, check)
-        warnings = sum(1 for r in master.log if r.status == 1)
-        errors = sum(1 for r in master.log if r.status >= 2)
-        log_records = len(master.log)
+        warnings, errors = log_tally["warnings"], log_tally["errors"]
+        log_records = log_tally["records"]
+        top_kinds = dict(sorted(log_tally["kinds"].items(), key=lambda kv: -kv[1])[:8])
     wall = time.perf_counter() - started
     times = np.array([s[0] for s in samples])
     rss = np.array([s[1] for s in samples])
@@ -159,6 +178,7 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
         "rss_growth_after_warmup_mb": float(rss[-1] - rss[late][0]),
         "rss_samples": [[float(a), float(b)] for a, b in samples],
         "fmu_log_records": log_records, "fmu_warnings": warnings, "fmu_errors": errors,
+        "fmu_log_top_messages": top_kinds, "log_drained": drain_log,
         "python": platform.python_version(),
     }
 
@@ -167,10 +187,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--hours", type=float, default=24.0, help="simulated hours")
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--keep-log", action="store_true",
+                        help="keep Master.log in memory (its growth then shows in the slope)")
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).resolve().parent / "results" / "bench_soak.json")
     args = parser.parse_args(argv)
-    result = soak(args.hours, args.seed)
+    result = soak(args.hours, args.seed, drain_log=not args.keep_log)
     text = json.dumps(result, indent=2)
     summary = {k: v for k, v in result.items() if k != "rss_samples"}
     print(json.dumps(summary, indent=2))

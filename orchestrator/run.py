@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import platform
+import signal
+import threading
 import time as wallclock
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +41,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     ``resume_from`` continues from such a file (see :mod:`seasquirt.checkpoint`),
     producing the same rows, bit for bit, as the uninterrupted run.
     """
-    from .checkpoint import load_checkpoint, restore, run_steps
+    from .checkpoint import load_checkpoint, restore, run_steps, save_checkpoint
 
     if checkpoint_every is not None and checkpoint_every < 1:
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} must be >= 1")
@@ -56,19 +58,26 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
         recorder = Recorder(master, scenario.record)
         fmus = {name: {"fmu": str(i.path), "sha256": file_sha256(i.path)}
                 for name, i in master.instances.items()}
+        interrupt = _StepBoundaryInterrupt()
+        guarded = interrupt.wrap(progress)
         try:
-            master.initialize()
-            if checkpoint is None and not checkpoint_every:
-                master.run(recorder, progress)
-            else:
-                first = 0 if checkpoint is None else restore(master, recorder, checkpoint)
-                resumed_at = first if checkpoint is not None else None
-                run_steps(master, recorder, first, progress, checkpoint_every,
-                          checkpoint_path)
+            with interrupt:
+                master.initialize()
+                if checkpoint is None and not checkpoint_every:
+                    master.run(recorder, guarded)
+                else:
+                    first = 0 if checkpoint is None else restore(master, recorder, checkpoint)
+                    resumed_at = first if checkpoint is not None else None
+                    run_steps(master, recorder, first, guarded, checkpoint_every,
+                              checkpoint_path)
         except SimulationError as failure:
             error = str(failure)
         except KeyboardInterrupt:
             error = "interrupted"
+            if interrupt.at_boundary and checkpoint_path is not None:
+                # Stopped between two steps: every FMU is intact, so the state
+                # here is a valid checkpoint and --resume continues from this row.
+                save_checkpoint(checkpoint_path, master, recorder, recorder.rows_done)
     finally:
         master.close()
     elapsed = wallclock.perf_counter() - started
@@ -100,6 +109,48 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     files = write_outputs(out_dir, scenario.name, result, summary, master.log, plot) \
         if out_dir is not None else {}
     return RunOutput(result, summary, error, master.log, files)
+
+
+class _StepBoundaryInterrupt:
+    """SIGINT (Ctrl-C) stops the run between two steps, not inside an FMU call.
+
+    A KeyboardInterrupt raised while a pythonfmu FMU runs its Python code
+    becomes that FMU's fmi2Fatal (its instance is then unusable), so the
+    handler only sets a flag; the progress hook, called after each complete
+    step, raises KeyboardInterrupt there. A second SIGINT interrupts at once.
+    Installed only in the main thread and only over Python's default handler.
+    """
+
+    def __init__(self):
+        self.requested = False
+        self.at_boundary = False
+        self._previous = None
+
+    def _handle(self, signum, frame):
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def wrap(self, progress):
+        def guarded(done, total):
+            if progress is not None:
+                progress(done, total)
+            if self.requested:
+                self.at_boundary = True
+                raise KeyboardInterrupt
+        return guarded
+
+    def __enter__(self):
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+        return False
 
 
 def _log_counts(log):

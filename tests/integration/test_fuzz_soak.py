@@ -1,0 +1,36 @@
+"""Short soak: 30 simulated minutes of the autonomous vehicle on a random (seeded) mission.
+
+The long version is benchmarks/bench_soak.py (24 simulated hours, RSS slope
+reported). Bounds asserted here:
+
+- no Real or Integer output is ever NaN or inf (checked after every step);
+- the estimators' parameter estimates never leave their projection boxes, the
+  depth state estimate stays within 3 ft of the true depth and the heading
+  estimate within 30 deg of the true heading (the 24 h run's worst: ~0.3 ft,
+  ~7 deg, so these bounds only trip on a real divergence);
+- no FMU reports an error;
+- RSS grows by less than 2 MB between minute 10 and minute 30 (6000 steps), with
+  the master's log list drained (it is the one container meant to grow): a leak
+  of one small Python object per step (a ~350 byte log record, a 7-element
+  float64 array with its header) would add more than that, while allocator
+  noise measured here is ~0.1 MB.
+"""
+
+import pytest
+
+from benchmarks.bench_soak import soak
+
+pytestmark = pytest.mark.integration
+
+
+def test_thirty_minutes_of_random_missions(built_fmus):
+    result = soak(hours=0.5, seed=11, rss_interval=60.0, warmup=600.0,
+                  depth_error_bound=3.0, heading_error_bound=30.0)
+    print({k: v for k, v in result.items() if k != "rss_samples"})
+    assert result["steps"] == 9000
+    assert result["nonfinite_steps"] == 0, result["first_nonfinite"]
+    assert result["box_violations"] == 0, result["first_box_violation"]
+    assert result["depth_error_exceed_steps"] == 0, result["max_depth_error"]
+    assert result["heading_error_exceed_steps"] == 0, result["max_heading_error"]
+    assert result["fmu_errors"] == 0
+    assert result["rss_growth_after_warmup_mb"] < 2.0, result["rss_samples"]
