@@ -276,7 +276,7 @@ class InProcessSystem:
         h = self.scenario.experiment.communication_step
         t0 = self.scenario.experiment.start_time
         plan = [(name, self.slaves[name], self.wiring[name]) for name in self.scenario.order]
-        clock = time.perf_counter
+        clock = time.thread_time  # CPU time: robust to other processes' load
         for n in range(steps):
             t = t0 + n * h
             for name, slave, inputs in plan:
@@ -302,7 +302,7 @@ def time_in_process(scenario: Scenario) -> dict:
 
 
 def component_breakdown(scenario: Scenario) -> dict:
-    """us per 0.2 s step of each component's do_step, in process."""
+    """CPU us per 0.2 s step of each component's do_step, in process."""
     system = InProcessSystem(scenario)
     steps = scenario.experiment.steps
     system.run(steps, per_component=True)
@@ -353,16 +353,16 @@ def algorithm_costs(repeats: int = 3, steps: int = 1000) -> dict:
     vehicle = SixDofVehicle(coefficients, 0.02, initial_depth=5.0)
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         for n in range(steps):
             vehicle.advance(n * T, T, *_commands(n))
-        times.append((time.perf_counter() - start) / steps * 1e6)
+        times.append((time.process_time() - start) / steps * 1e6)
     rhs = vehicle._rhs
     state = list(vehicle.state)
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(steps):
         rhs(state, 1.0, 1.5, 1.7, coefficients.buoyancy, 0.0)
-    rhs_us = (time.perf_counter() - start) / steps * 1e6
+    rhs_us = (time.process_time() - start) / steps * 1e6
     return {"sixdof_advance_us": min(times), "sixdof_rhs_us": rhs_us,
             "sixdof_rhs_calls_per_step": 4 * int(round(T / 0.02)),
             "sixdof_rhs_share_of_advance": 4 * int(round(T / 0.02)) * rhs_us / min(times)}
@@ -388,11 +388,11 @@ def plant_step_sweep(duration: float = 480.0) -> dict:
     for internal in (0.01, 0.02, 0.05, 0.1, 0.2):
         vehicle = SixDofVehicle(coefficients, internal, initial_depth=5.0)
         depth, heading = np.zeros(steps), np.zeros(steps)
-        start = time.perf_counter()
+        start = time.process_time()
         for n in range(steps):
             vehicle.advance(n * T, T, *_commands(n))
             depth[n], heading[n] = vehicle.depth, vehicle.heading
-        traces[internal] = (depth, heading, (time.perf_counter() - start) / steps * 1e6)
+        traces[internal] = (depth, heading, (time.process_time() - start) / steps * 1e6)
     reference = traces[0.01]
     sweep = {}
     for internal, (depth, heading, us) in traces.items():
@@ -448,6 +448,12 @@ def campaign_throughput(missions: int, mission_time: float, tmp: Path) -> dict:
 
 # -- the report -------------------------------------------------------------------------
 def per_step_us(measurement: dict) -> float:
+    """CPU microseconds per step: the one-core cost, robust to other processes' load
+    (libcosim's worker threads are counted too)."""
+    return measurement["cpu_s"] / measurement["steps"] * 1e6
+
+
+def wall_per_step_us(measurement: dict) -> float:
     return measurement["wall_s"] / measurement["steps"] * 1e6
 
 
@@ -495,7 +501,7 @@ def main(argv=None) -> int:
             breakdowns.append(component_breakdown(scenario))
         best = {name: min(runs, key=per_step_us) for name, runs in rounds.items()}
         us = {name: per_step_us(m) for name, m in best.items()}
-        cpu_us = {name: m["cpu_s"] / m["steps"] * 1e6 for name, m in best.items()}
+        wall_us = {name: min(wall_per_step_us(m) for m in runs) for name, runs in rounds.items()}
         rtf = {name: T / (value * 1e-6) for name, value in us.items()}
         breakdown = {name: min(b[name] for b in breakdowns) for name in breakdowns[0]}
         profile = hot_spots(scenario.with_experiment(stop_time=min(args.stop_time, 60.0)))
@@ -522,11 +528,13 @@ def main(argv=None) -> int:
 
     in_process_total = sum(breakdown.values())
     document = {
-        "unit": "microseconds of wall time per 0.2 s communication step (best of rounds)",
+        "unit": "CPU microseconds per 0.2 s communication step, best of rounds (one-core "
+                "cost; wall_us_per_step: best wall time, inflated when the machine is loaded)",
         "python": platform.python_version(), "machine": platform.machine(),
         "cpus": os.cpu_count(), "load_average_at_end": os.getloadavg(),
         "stop_time_s": args.stop_time, "rounds": args.rounds,
-        "us_per_step": us, "cpu_us_per_step": cpu_us, "real_time_factor": rtf,
+        "us_per_step": us, "wall_us_per_step": wall_us, "real_time_factor": rtf,
+        "wall_real_time_factor": {name: T / (value * 1e-6) for name, value in wall_us.items()},
         "ratios": ratios,
         "targets": {
             "rtf_1000": {"target": TARGET_RTF, "measured": rtf["master"],
@@ -560,7 +568,7 @@ def render_markdown(d: dict) -> str:
              f"Python {d['python']}, {d['cpus']} CPUs, {d['stop_time_s']:g} s simulated per run, "
              f"best of {d['rounds']} interleaved rounds; load average at the end "
              f"{d['load_average_at_end'][0]:.2f}.", "",
-             "| system | us per 0.2 s step | CPU us per step | real-time factor |",
+             "| system | CPU us per 0.2 s step | wall us per step | real-time factor (CPU) |",
              "|---|---:|---:|---:|"]
     labels = {"master_recorded": "our master, Gauss-Seidel, recording every output",
               "master": "our master, Gauss-Seidel", "master_jacobi": "our master, Jacobi",
@@ -573,7 +581,7 @@ def render_markdown(d: dict) -> str:
               "in_process_plant_rk4_0.2": "in process, plant internal_step = 0.2 s"}
     for name, label in labels.items():
         if name in us:
-            lines.append(f"| {label} | {us[name]:.1f} | {d['cpu_us_per_step'][name]:.1f} | "
+            lines.append(f"| {label} | {us[name]:.1f} | {d['wall_us_per_step'][name]:.1f} | "
                          f"{rtf[name]:.0f} |")
     lines += ["", "| ratio (same run) | value |", "|---|---:|"]
     for name, value in r.items():
