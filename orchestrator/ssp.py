@@ -18,25 +18,36 @@ gets no connector on purpose: fmpy's runner writes every input connector's value
 (0.0 until a connection feeds it) into the FMU at every step, which would
 overwrite the FMU's own start value of an input nothing drives.
 
-Hosts and their quirks, handled in :func:`run_fmpy_ssp`:
+libcosim (:func:`run_libcosim`) needs nothing special: it reads the base step
+from the DefaultExperiment's OSP FixedStepAlgorithm annotation (or takes it as an
+argument), a per-component StepSizeHint when h != T, and initialises like our
+Jacobi master (the first step gets every source's output after initialization).
 
-* fmpy 0.3.32's runner cannot set String parameters (``set_value`` raises
-  "Unsupported type: String"), and every seasquirt FMU has one (``channel``,
-  ``model``, ``schedule``). The runner is run with a ``set_value`` that also
-  handles strings, patched in for the call and restored after.
+fmpy 0.3.32's runner (``fmpy.ssp.simulation.simulate_ssp``) has four gaps;
+:func:`run_fmpy_ssp` patches three functions of that module for the call and
+restores them after:
+
+* It cannot set String parameters (``set_value`` raises "Unsupported type:
+  String"), and every seasquirt FMU has one (``channel``, ``model``,
+  ``schedule``): the patched ``set_value`` sets them with ``setString``.
 * It initialises every connector to 0.0, so at the first step every connected
-  input is 0.0 (not the source's initial output); from the second step on the
-  inputs are the previous step's outputs (Jacobi). The FMUs tolerate the zeros:
-  the estimators and controllers validate their inputs (bounds allow 0) and the
-  plant holds zero thrust for one step. The effect is measured in the tests.
+  input is 0.0 (a 0 ft depth measurement, a 0 command) instead of the source's
+  output after initialization. The FMUs accept the zeros (valid values) but the
+  estimators' first update is then wrong; the patched ``do_step`` gives each
+  component's first step the sources' outputs after initialization.
 * It advances time by ``time += step_size`` while ``time < stop_time``, so
-  accumulated rounding may add a step: :func:`run_fmpy_ssp` asks for
-  ``stop_time = (N - 1/2) h``, which gives exactly N steps. The float times it
-  passes to ``doStep`` (off by ~1e-13 s after 1000 steps) are harmless: the
-  FMUs treat a time within 1e-6 T of k T as the sample instant.
-* Its ``free_fmu`` calls ``freeInstance``, which dlcloses the library; loading a
-  pythonfmu library again in the same process then crashes. Run it in a fresh
-  process per simulation (the tests do).
+  rounding may add a step, and passes the sums to ``doStep``: 19.999999999999996
+  for 20. The estimator, controllers and plant accept a time within 1e-6 T of a
+  sample instant, but the MissionSchedule FMU reads its table at the raw time and
+  issues the 20 s command one step late. :func:`run_fmpy_ssp` asks for
+  ``stop_time = (N - 1/2) h`` (exactly N steps) and the patched ``do_step``
+  passes t_n = n h.
+* Its ``free_fmu`` calls ``freeInstance``, which dlcloses the library; our master
+  never does (re-opening a pythonfmu library after that has crashed). Run it in
+  a fresh process (the tests do).
+
+With the patches the runner reproduces our master's Jacobi mode exactly; the
+tests also run it with only the String patch and measure the difference.
 """
 
 from __future__ import annotations
