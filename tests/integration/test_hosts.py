@@ -300,3 +300,27 @@ def test_libcosim_in_process_runs_on_this_interpreter(built_fmus, runs):
     count, _, packages = completed.stdout.strip().partition(" ")
     assert count == "0"
     assert "ssq_seasquirtplant_" in packages and "ssq_seasquirtestimator_" in packages
+
+
+def test_depth_step_scenario_in_libcosim_and_the_container(built_fmus, tmp_path):
+    """The 3-FMU scenario (reduced model, robust law): the same agreement."""
+    from fmpy import simulate_fmu
+
+    scenario = load_scenario("depth-step").with_experiment(stop_time=30.0)
+    plan = build_plan(scenario)
+    keys = ["plant.depth", "controller.control"]
+    _, values = run_libcosim(write_ssp(plan, tmp_path / "d.ssp"), 30.0, keys)
+    jacobi = run_scenario(scenario.with_experiment(mode="jacobi"), plot=False).result
+    np.testing.assert_allclose(values["plant.depth"][:-1], jacobi["plant.depth"][1:],
+                               rtol=0, atol=EXACT)
+    np.testing.assert_allclose(values["controller.control"], jacobi["controller.control"],
+                               rtol=0, atol=EXACT)
+    gauss_seidel = run_scenario(scenario, plot=False).result
+    result = simulate_fmu(str(write_container(plan, tmp_path / "d.fmu")), stop_time=30.0,
+                          step_size=T, output_interval=T, output=keys)
+    np.testing.assert_allclose(result["plant.depth"][:-1], gauss_seidel["plant.depth"],
+                               rtol=0, atol=EXACT)
+    np.testing.assert_allclose(result["controller.control"][1:], gauss_seidel["controller.control"],
+                               rtol=0, atol=EXACT)
+    # The mission's 5 -> 6 ft step at 10 s is tracked in both.
+    assert abs(gauss_seidel["plant.depth"][-1] - 6.0) < 0.2
