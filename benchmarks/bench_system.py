@@ -317,7 +317,7 @@ def hot_spots(scenario: Scenario, top: int = 8) -> dict:
     """
     system = InProcessSystem(scenario)
     steps = scenario.experiment.steps
-    profile = cProfile.Profile()
+    profile = cProfile.Profile(time.thread_time)  # CPU time: preemption is not charged
     profile.enable()
     system.run(steps)
     profile.disable()
@@ -325,6 +325,18 @@ def hot_spots(scenario: Scenario, top: int = 8) -> dict:
     areas = {"plant": "/plant/", "estimator": "/estimator/", "controller": "/controller/",
              "mission": "/mission/", "common": "/common/"}
     totals = {}
+    # C functions (numpy ufuncs and methods, math, builtins) have no file: their
+    # time is charged, per call edge, to the area of the Python caller.
+    builtins = {}
+    for (file, line, function), (_, _, _, _, callers) in stats.items():
+        if file != "~":
+            continue
+        for (caller_file, _, _), edge in callers.items():
+            for area, marker in areas.items():
+                if marker in caller_file:
+                    entry = builtins.setdefault(area, {}).setdefault(function, [0, 0.0])
+                    entry[0] += edge[1]
+                    entry[1] += edge[2]
     for (file, line, function), (_, calls, own, cumulative, _) in stats.items():
         if function == "do_step" and file.endswith("common/fmi.py"):
             continue
@@ -341,7 +353,13 @@ def hot_spots(scenario: Scenario, top: int = 8) -> dict:
         total_own = sum(r["own_us_per_step"] for r in rows)
         for r in rows:
             r["share_of_area_own_time"] = r["own_us_per_step"] / total_own if total_own else 0
-        report[area] = {"profiled_own_us_per_step": total_own, "top": rows[:top]}
+        c_calls = sorted(({"function": name, "calls_per_step": count / steps,
+                           "own_us_per_step": seconds / steps * 1e6}
+                          for name, (count, seconds) in builtins.get(area, {}).items()),
+                         key=lambda r: -r["own_us_per_step"])
+        report[area] = {"profiled_own_us_per_step": total_own, "top": rows[:top],
+                        "c_functions_us_per_step": sum(r["own_us_per_step"] for r in c_calls),
+                        "top_c_functions": c_calls[:top]}
     return report
 
 
@@ -504,7 +522,7 @@ def main(argv=None) -> int:
         wall_us = {name: min(wall_per_step_us(m) for m in runs) for name, runs in rounds.items()}
         rtf = {name: T / (value * 1e-6) for name, value in us.items()}
         breakdown = {name: min(b[name] for b in breakdowns) for name in breakdowns[0]}
-        profile = hot_spots(scenario.with_experiment(stop_time=min(args.stop_time, 60.0)))
+        profile = hot_spots(scenario)
         algorithms = algorithm_costs()
         sweep = plant_step_sweep()
         startup = time_master_startup(scenario)
@@ -610,7 +628,12 @@ def render_markdown(d: dict) -> str:
         lines.append(f"- **{area}** ({entry['profiled_own_us_per_step']:.0f} us/step profiled): "
                      + "; ".join(f"{t['function']} {t['share_of_area_own_time'] * 100:.0f}% "
                                  f"({t['calls_per_step']:.0f} calls/step)"
-                                 for t in entry["top"][:4]))
+                                 for t in entry["top"][:4])
+                     + f"; C functions called from it {entry['c_functions_us_per_step']:.0f} "
+                       "us/step, most: "
+                     + "; ".join(f"{t['function']} {t['own_us_per_step']:.1f} us "
+                                 f"({t['calls_per_step']:.0f}/step)"
+                                 for t in entry["top_c_functions"][:3]))
     lines += ["", f"Master start-up (six FMUs loaded, instantiated, initialized): "
               f"{d['master_startup_s']:.2f} s."]
     c = d.get("campaign")
