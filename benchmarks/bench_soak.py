@@ -96,6 +96,7 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
     list; with False the list is kept and its growth shows in the slope.
     """
     scenario = soak_scenario(hours, seed)
+    warmup = min(warmup, hours * 3600.0 / 3.0)  # [s] short runs: the first third
     h = scenario.experiment.communication_step
     every = max(1, int(round(rss_interval / h)))
     started = time.perf_counter()
@@ -199,7 +200,29 @@ def main(argv=None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     from seasquirt.results import atomic_write_text
     atomic_write_text(args.out, text + "\n")
+    plot_rss(result, args.out.with_suffix(".png"))
     return 0
+
+
+def plot_rss(result: dict, path: Path) -> None:
+    """RSS against simulated time, with the fitted slope (the memory-flatness figure)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    samples = np.array(result["rss_samples"])
+    hours = samples[:, 0] / 3600.0
+    figure, axis = plt.subplots(figsize=(7, 3.5))
+    axis.plot(hours, samples[:, 1], ".-", label="RSS")
+    axis.set_xlabel("simulated time [h]")
+    axis.set_ylabel("resident set size [MB]")
+    axis.set_title(f"soak {result['hours']:g} h, seed {result['seed']}: slope "
+                   f"{result['rss_slope_mb_per_hour']:.3f} MB/h after warm-up, "
+                   f"{result['nonfinite_steps']} non-finite steps")
+    axis.grid(True, alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
 
 
 if __name__ == "__main__":
