@@ -273,7 +273,7 @@ class Master:
                 for k, n in enumerate(names):
                     self.index[f"{instance.name}.{n}"] = (type_, start + k)
         by_target = {}
-        for connection in self._concrete_connections():
+        for connection in self.concrete_connections():
             source = self.instances[connection.source_component]
             target = self.instances[connection.target_component]
             if connection.source not in self.index:
@@ -302,7 +302,7 @@ class Master:
             pointer = buffer.ctypes.data_as(POINTER(_CTYPES[type_]))
             self.instances[name].inputs[type_] = (vrs, buffer, pointer, sources)
 
-    def _concrete_connections(self):
+    def concrete_connections(self):
         """Expand 'a.*' -> 'b.*' to every output of a that b has as an input.
 
         Explicit connections to an input override a wildcard's.
@@ -327,6 +327,8 @@ class Master:
                 raise ScenarioError(f"{self.scenario.source}: {c.source!r} -> {c.target!r} "
                                     "matches no output/input pair of the same name")
         return expanded + explicit
+
+    _concrete_connections = concrete_connections  # old name, until benchmarks/ moves over
 
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:

@@ -5,6 +5,7 @@ from ..common.ports import MISSION_OUTPUTS
 from .schedule import MissionSchedule, parse_schedule
 
 DEFAULT_SCHEDULE = "0 5 0 0; 20 6 0 0; 60 4 0 0; 100 5 0 0"
+TIME_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a schedule time
 
 
 class MissionScheduleSlave(SlaveBase):
@@ -33,4 +34,7 @@ class MissionScheduleSlave(SlaveBase):
 
     def step(self, current_time, step_size):
         # Commands valid at the start of the step, as the timing contract asks.
-        self._publish(self._schedule.at(current_time))
+        # Hosts that accumulate time in floats reach 20 s as 19.999999999999996 s;
+        # a 1e-6 T tolerance (as every seasquirt FMU uses for sample instants)
+        # keeps a row at 20 s from arriving one step late.
+        self._publish(self._schedule.at(current_time + TIME_TOLERANCE * self.sample_time))

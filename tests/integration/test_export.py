@@ -58,7 +58,7 @@ def test_ssp_passes_fmpys_schema_validation(ssp):
 
 def test_ssp_connections_are_our_masters_expanded_wildcards(autonomous, ssp):
     with Master(autonomous) as master:
-        expected = {(c.source, c.target) for c in master._concrete_connections()}
+        expected = {(c.source, c.target) for c in master.concrete_connections()}
     found = {(f"{c.get('startElement')}.{c.get('startConnector')}",
               f"{c.get('endElement')}.{c.get('endConnector')}")
              for c in _ssd(ssp).iterfind(".//ssd:Connection", NS)}

@@ -268,11 +268,8 @@ def test_fmpy_runner_raw_first_step_zeros_cost(runs):
     assert np.max(np.abs(d[:25])) > 1e-3
 
 
-@pytest.mark.xfail(reason="MissionSchedule reads its table at the float time without the 1e-6 T "
-                          "tolerance: fmpy's accumulated 19.999999999999996 s issues the 20 s "
-                          "command one step late (fix belongs in fmus/mission/slave.py)",
-                   strict=True)
 def test_mission_command_under_float_time(runs):
+    """fmpy's accumulated 19.999999999999996 s still issues the 20 s command at step 100."""
     command = runs["fmpy raw"].discrete["mission.depth_command"]
     assert command[100] == 6.0  # t_100 = 20 s, as fmpy sums it
 
