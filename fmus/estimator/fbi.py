@@ -93,8 +93,13 @@ class FastBuoyancyIdentification:
         self.index = (i + 1) % self.window
         self.filled = min(self.filled + 1, self.window)
 
-    def check(self, position: float, rate: float, c_estimate: float):
-        """Return the corrected c, or None. ``position``, ``rate``: state at N."""
+    def check(self, position: float, rate: float, c_estimate: float, stillness_limit=None):
+        """Return the corrected c, or None. ``position``, ``rate``: state at N.
+
+        ``stillness_limit`` overrides the constructor's bound for this check
+        (the supervisor's stricter bound while the parameters are frozen).
+        """
+        limit = self.stillness_limit if stillness_limit is None else float(stillness_limit)
         if self.filled < self.window:
             return None
         oldest = self.index  # the ring is full: the next slot is the oldest
@@ -104,7 +109,7 @@ class FastBuoyancyIdentification:
         average = float(self.thrust.mean())
         self.last_average = average
         self.last_stillness = stillness
-        if stillness >= self.stillness_limit:
+        if stillness >= limit:
             return None
         c_new = -average
         if abs(c_new - c_estimate) <= self.min_change:

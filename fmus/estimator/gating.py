@@ -25,6 +25,16 @@ class ResidualAverage:
         self.filled = 0
         self.total = 0.0
 
+    def clear(self) -> None:
+        self.buffer[:] = 0.0
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    @property
+    def full(self) -> bool:
+        return self.filled >= self.window
+
     def push(self, residual: float) -> float:
         old = self.buffer[self.index]
         self.buffer[self.index] = residual
@@ -70,13 +80,19 @@ class AdaptationGate:
 
     def __init__(self, sample_time=0.2, hold_time=20.0, average_time=20.0,
                  residual_limit=0.05, excitation=None, enabled=True,
-                 excitation_enabled=True, change_tolerance=1e-9, wrap_period=0.0):
+                 excitation_enabled=True, change_tolerance=1e-9, wrap_period=0.0,
+                 settle_time=0.0):
         if not (hold_time > 0 and average_time > 0):
             raise ValueError(f"t = {hold_time!r} and p = {average_time!r} must be > 0")
         if not (math.isfinite(residual_limit) and residual_limit > 0):
             raise ValueError(f"residual limit = {residual_limit!r} must be > 0")
         self.T = float(sample_time)
         self.hold_samples = max(1, int(round(hold_time / self.T)))
+        if not (math.isfinite(settle_time) and settle_time >= 0):
+            raise ValueError(f"residual settle time = {settle_time!r} must be >= 0")
+        self.settle_samples = int(round(settle_time / self.T))
+        self.settle_start = 0  # the residual average counts from settle_samples after this
+        self.forced_until = -1  # adapt (without excitation) up to this sample (FBI restart)
         self.residual_limit = float(residual_limit)
         self.average = ResidualAverage(max(1, int(round(average_time / self.T))))
         self.excitation = excitation or SquareWaveExcitation(1.0, 1.0, 10.0, self.T)
@@ -102,19 +118,34 @@ class AdaptationGate:
             delta -= half
         return delta
 
+    def _restart_average(self, sample: int) -> None:
+        if self.settle_samples:
+            self.average.clear()
+            self.settle_start = sample
+
+    def force_adaptation(self, sample: int) -> None:
+        """Adapt (no excitation added) for ``hold_time`` from ``sample`` on (FBI restart)."""
+        self.forced_until = max(self.forced_until, sample + self.hold_samples)
+
     def decide(self, sample: int, command: float, residual: float, rng):
         """Return (adapt, exciting, excitation value) for sample N."""
         changed = (math.isnan(self.previous_command)
                    or abs(self._difference(command, self.previous_command)) > self.change_tolerance)
         self.previous_command = command
-        average = self.average.push(residual)
         if changed:
             self.last_change = sample
+            self._restart_average(sample)
+        if (sample - self.settle_start) >= self.settle_samples:
+            self.average.push(residual)
+        average = self.average.mean
         if not self.enabled:
             self.adapting, self.exciting, self.excitation_value = True, False, 0.0
             return self.adapting, self.exciting, self.excitation_value
         recent = (sample - self.last_change) < self.hold_samples
-        too_large = abs(average) > self.residual_limit
+        # With a settle time the average only speaks once it spans a whole
+        # p of settled samples; without one, the mean of what is there.
+        ready = self.average.full or not self.settle_samples
+        too_large = ready and abs(average) > self.residual_limit
         if recent:
             self.exciting = False
             self.adapting = True
@@ -123,11 +154,14 @@ class AdaptationGate:
                 held = (sample - self.excitation_start) >= self.hold_samples
                 if held and not too_large:
                     self.exciting = False
+                    # the reference steps back to the command: a transient
+                    # like a command step's, so the average restarts too
+                    self._restart_average(sample)
             elif too_large and self.excitation_enabled:
                 self.exciting = True
                 self.excitation_start = sample
                 self.excitation_starts += 1
                 self.excitation.start(rng)
-            self.adapting = self.exciting or too_large
+            self.adapting = self.exciting or too_large or sample < self.forced_until
         self.excitation_value = self.excitation.next(rng) if self.exciting else 0.0
         return self.adapting, self.exciting, self.excitation_value

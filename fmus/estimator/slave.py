@@ -19,7 +19,7 @@ from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi import SlaveBase
 from ..common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
-from .supervisor import EstimatorConfig, EstimatorSupervisor, SENTINEL
+from .supervisor import EstimatorConfig, EstimatorSupervisor, RESIDUAL_SOURCES, SENTINEL
 
 __all__ = ["SeaSquirtEstimator"]
 
@@ -72,6 +72,24 @@ _PARAMETERS = {
     "safety_net_limit": ("", "Safety-net envelope |measurement - desired| (depth 1 ft, heading 18 deg)" + _S),
     "safety_net_release_fraction": ("", "Safety net releases below this fraction of the limit"),
     "safety_net_min_hold": ("s", "Safety net stays active at least this long once engaged"),
+    "corruption_restarts_fbi": ("", "The corruption also restarts the FBI window (the pre-change "
+                                    "thrust history is treated as stale)"),
+    "fbi_frozen_stillness_limit": ("", "FBI quiet-window bound while the parameters are frozen "
+                                       "(depth .15 ft, heading 5 deg)" + _S),
+    "fbi_when_frozen": ("", "FBI may correct c while the parameters are frozen (Table 5.1 'do "
+                            "not adapt'), see fbi.py"),
+    "fbi_restarts_adaptation": ("", "An FBI correction (re)starts adaptation for hold_time so "
+                                    "the filter optimises c (Section 4.1)"),
+    "residual_source": ("", "Table 5.1 residual: tracking_output_error (measurement - "
+                            "desired, but measurement - parallel model while exciting), tracking, "
+                            "output_error or innovation (readme)"),
+    "residual_settle_time": ("s", "Residual average counts only samples this long after a "
+                                  "command change and needs a full p of them (-1 = hold_time; "
+                                  "innovation: 0)"),
+    "corruption_time": ("s", "Section 6.2.2 test: overwrite the estimates with "
+                             "corruption_estimates and reset P to P0 at this time (-1 = never)"),
+    "corruption_estimates": ("", "Estimates 'b1 a1 a2 b2 c' written at corruption_time "
+                                 "(Section 6.2.2: 0 0.5 0 0.01 -1)"),
     "parameter_file": ("", "JSON file of learned parameters: read at initialization if it "
                            "exists, written at terminate; empty = none"),
 }
@@ -96,7 +114,8 @@ class SeaSquirtEstimator(SlaveBase):
                 self.add_parameter(field.name, default, description=text, type_="Integer",
                                    bounds=(0, None))
             elif isinstance(default, str):
-                choices = {"channel": _CHANNELS, "method": _METHODS}.get(field.name)
+                choices = {"channel": _CHANNELS, "method": _METHODS,
+                           "residual_source": set(RESIDUAL_SOURCES)}.get(field.name)
                 self.add_parameter(field.name, default, description=text, type_="String",
                                    choices=choices)
             else:
@@ -112,7 +131,8 @@ class SeaSquirtEstimator(SlaveBase):
     def initialize(self):
         values = {field.name: getattr(self, field.name) for field in fields(EstimatorConfig)}
         values["seed"] = int(values["seed"])
-        for name in ("fbi_enable", "gating_enable", "excitation_enable"):
+        for name in ("fbi_enable", "gating_enable", "excitation_enable", "fbi_when_frozen",
+                     "fbi_restarts_adaptation", "corruption_restarts_fbi"):
             values[name] = bool(values[name])
         self.supervisor = EstimatorSupervisor(EstimatorConfig(**values))
         self.last_sample_index = None

@@ -20,9 +20,14 @@ from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
 
-__all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL"]
+__all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
+           "RESIDUAL_SOURCES"]
 
 SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
+# Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
+# while exciting (default); y - desired always; y - parallel model always; the
+# EKF innovation.
+RESIDUAL_SOURCES = ("tracking_output_error", "tracking", "output_error", "innovation")
 
 # Heading defaults are the depth ones carried over by a change of units: with
 # 1 ft of depth ~ 18 deg of heading (the ratio of the safety-net limits, 1 ft
@@ -36,6 +41,12 @@ CHANNEL_DEFAULTS = {
         excitation_amplitude=1.0,  # [ft] Section 5.3
         safety_net_limit=1.0,  # [ft] Section 5.1, Fig. 5.1
         fbi_stillness_limit=0.5,  # [ft + ft/s] Section 4.1
+        # While frozen no filter follows an FBI correction, so the window
+        # must be stiller: at 0.5 the reduced model's +-0.15 ft limit cycle
+        # under the corrupted gains let FBI toggle c by +-0.25 lbf every 16 s,
+        # and on the six-dof plant windows of 0.2-0.4 ft range gave thrust
+        # averages 0.5-0.8 lbf off (fbi.py).
+        fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
     ),
     "heading": dict(
         q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
@@ -50,9 +61,13 @@ CHANNEL_DEFAULTS = {
         # FBI error (dr + (1 - ha1) dpsi / T) / (hb2 n) = (dr + .25 dpsi) / 192
         # lbf: 5 deg + deg/s bounds it by ~.03 lbf, far below the .2 lbf step.
         fbi_stillness_limit=5.0,  # [deg + deg/s]
+        # kept at 5: the heading loop showed no limit cycle to reject, and the
+        # bound gives ~.03 lbf error (above)
+        fbi_frozen_stillness_limit=5.0,  # [deg + deg/s]
     ),
 }
 _WRAP = {"depth": 0.0, "heading": 360.0}
+_PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged beyond this
 
 
 @dataclass
@@ -93,6 +108,9 @@ class EstimatorConfig:
     fbi_window: float = 16.0  # [s] = 80 samples
     fbi_stillness_limit: float = SENTINEL
     fbi_min_change: float = 0.2  # [lbf]
+    fbi_when_frozen: bool = True
+    fbi_frozen_stillness_limit: float = SENTINEL
+    fbi_restarts_adaptation: bool = False
     # Table 5.1
     gating_enable: bool = True
     hold_time: float = 20.0  # [s] t
@@ -110,6 +128,13 @@ class EstimatorConfig:
     safety_net_release_fraction: float = 0.5
     safety_net_min_hold: float = 1.0  # [s]
     parameter_file: str = ""
+    # Table 5.1's residual (Section 5.3; see readme "Residual")
+    residual_source: str = "tracking_output_error"
+    residual_settle_time: float = SENTINEL  # [s] -1 = hold_time
+    # Section 6.2.2's corruption test: overwrite the estimates at this time
+    corruption_time: float = -1.0  # [s] -1 = never
+    corruption_estimates: str = "0 0.5 0 0.01 -1"
+    corruption_restarts_fbi: bool = True
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated."""
@@ -124,9 +149,12 @@ class EstimatorConfig:
             if getattr(self, name) == SENTINEL:
                 changes[name] = value
         for name in ("r", "residual_limit", "excitation_amplitude", "safety_net_limit",
-                     "fbi_stillness_limit"):
+                     "fbi_stillness_limit", "fbi_frozen_stillness_limit"):
             if getattr(self, name) == SENTINEL:
                 changes[name] = defaults[name]
+        if self.residual_settle_time == SENTINEL:
+            changes["residual_settle_time"] = (0.0 if self.residual_source == "innovation"
+                                               else self.hold_time)
         config = replace(self, **changes)
         config.validate()
         return config
@@ -137,7 +165,7 @@ class EstimatorConfig:
             if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"parameter {field.name} = {value!r} is not finite")
         positive = ("sample_time", "r", "p0_scale", "divergence_threshold", "fbi_window",
-                    "fbi_stillness_limit", "hold_time", "average_time", "residual_limit",
+                    "fbi_stillness_limit", "fbi_frozen_stillness_limit", "hold_time", "average_time", "residual_limit",
                     "excitation_amplitude", "excitation_period_min", "safety_net_limit",
                     "rls_p0", "oem_mu", "nlms_epsilon")
         for name in positive:
@@ -165,6 +193,29 @@ class EstimatorConfig:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} is not in [0, 1)")
         if self.seed < 0:
             raise ValueError(f"parameter seed = {self.seed!r} must be >= 0")
+        if self.residual_source not in RESIDUAL_SOURCES:
+            raise ValueError(f"parameter residual_source = {self.residual_source!r} is not one "
+                             f"of {', '.join(map(repr, RESIDUAL_SOURCES))}")
+        if not self.residual_settle_time >= 0:
+            raise ValueError(f"parameter residual_settle_time = {self.residual_settle_time!r} "
+                             "must be >= 0")
+        if not (self.corruption_time == -1.0 or self.corruption_time >= 0):
+            raise ValueError(f"parameter corruption_time = {self.corruption_time!r} must be "
+                             ">= 0 or -1 (never)")
+        self.corruption_parameters  # raises ValueError naming the parameter
+
+    @property
+    def corruption_parameters(self):
+        """(b1, a1, a2, b2, c) parsed from ``corruption_estimates``."""
+        text = self.corruption_estimates.replace(",", " ").replace(";", " ")
+        try:
+            values = tuple(float(v) for v in text.split())
+        except ValueError:
+            values = ()
+        if len(values) != 5 or not all(math.isfinite(v) for v in values):
+            raise ValueError(f"parameter corruption_estimates = {self.corruption_estimates!r} "
+                             "must be five finite numbers 'b1 a1 a2 b2 c'")
+        return values
 
     @property
     def initial_parameters(self):
@@ -227,7 +278,8 @@ class EstimatorSupervisor:
                                    config.residual_limit, excitation,
                                    enabled=config.gating_enable,
                                    excitation_enabled=config.excitation_enable,
-                                   wrap_period=wrap)
+                                   wrap_period=wrap,
+                                   settle_time=config.residual_settle_time)
         self.fbi = FastBuoyancyIdentification(max(2, int(round(config.fbi_window / self.T))),
                                               config.fbi_stillness_limit, config.fbi_min_change)
         self.reference_model = ReferenceModel(config.reference_pole1, config.reference_pole2,
@@ -235,6 +287,21 @@ class EstimatorSupervisor:
         self.safety_net = SafetyNet(config.safety_net_limit, config.safety_net_release_fraction,
                                     int(round(config.safety_net_min_hold / self.T)))
         self.samples = 0
+        self._corruption_sample = (int(round(config.corruption_time / self.T))
+                                   if config.corruption_time >= 0 else -1)
+        if self._corruption_sample == 0:
+            self._corruption_sample = 1  # sample 0 only initialises
+        self.corruptions = 0
+        self.fbi_times = []  # [s] times of the FBI corrections (diagnostics)
+        # parallel model of the "output_error" residual, re-synchronised to the
+        # filter's state at every reference change and at least every p seconds
+        self._resync_samples = max(1, int(round(config.average_time / self.T)))
+        self._uses_parallel_model = config.residual_source in ("output_error",
+                                                               "tracking_output_error")
+        self._parallel_position = 0.0
+        self._parallel_rate = 0.0
+        self._since_resynchronisation = 0
+        self.innovation = 0.0
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
         self._previous_reference = 0.0
@@ -285,26 +352,24 @@ class EstimatorSupervisor:
         identifier = self.identifier
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
-            residual = 0.0
+            self._resynchronise()
+            innovation = residual = 0.0
             self.measurement_rate = 0.0
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
         else:
+            if n == self._corruption_sample:
+                self._corrupt(n)
             start_position, start_rate = identifier.position, identifier.rate
+            if self._uses_parallel_model:
+                self._advance_parallel_model(control)
             identifier.predict(control)
-            residual = self._wrap(measurement - identifier.predicted_measurement)
+            innovation = self._wrap(measurement - identifier.predicted_measurement)
+            residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
             identifier.update(measurement, adapt, n)
             self.fbi.push(control, start_position, start_rate)
-            if self.config.fbi_enable and adapt:
-                c_new = self.fbi.check(identifier.position, identifier.rate,
-                                       float(identifier.theta[4]))
-                if c_new is not None:
-                    c_old = float(identifier.theta[4])
-                    identifier.set_buoyancy(c_new, n)
-                    self.messages.append(
-                        ("info", f"fast buoyancy identification at t = {n * self.T:.1f} s: "
-                                 f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf "
-                                 f"(thrust average {self.fbi.last_average:.3f} lbf)"))
+            if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
+                self._fast_buoyancy_identification(n, adapt)
             self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
         self.previous_measurement = measurement
         for sample, kind, text in identifier.events.drain():
@@ -316,8 +381,9 @@ class EstimatorSupervisor:
         elif self.exciting and not exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: excitation off"))
         reference = command + excitation
-        if n > 0 and reference != self._previous_reference:
-            self.fbi.clear()  # a quiet window has a constant reference
+        reference_changed = n > 0 and reference != self._previous_reference
+        if reference_changed:
+            self.fbi.clear()  # an FBI window has a constant reference (fbi.py)
         self._previous_reference = reference
         if n == 0:
             self.reference_model.reset(measurement, reference)
@@ -325,6 +391,11 @@ class EstimatorSupervisor:
             self.reference_model.advance(reference)
         model = self.reference_model
         self.safety_net_active = self.safety_net.update(self._wrap(measurement - model.position))
+        self._since_resynchronisation += 1
+        if self._uses_parallel_model and (
+                reference_changed or self._since_resynchronisation >= self._resync_samples
+                or not math.isfinite(self._parallel_position + self._parallel_rate)):
+            self._resynchronise()
         # outputs for sample N
         self.state_estimate = self._wrap(identifier.position)
         self.rate_estimate = float(identifier.rate)
@@ -336,10 +407,71 @@ class EstimatorSupervisor:
         self.desired_rate_next = model.next_rate
         self.adapting = bool(adapt)
         self.exciting = bool(exciting)
+        self.innovation = innovation
         self.residual = residual
         self.residual_average = self.gate.average.mean
         self.buoyancy_identifications = self.fbi.count
         self.samples = n + 1
+
+    # -- the parts of a sample -------------------------------------------------
+    def _residual(self, measurement: float, innovation: float) -> float:
+        """Table 5.1's residual for sample N (the reference model is still at N-1's look-ahead)."""
+        source = self.config.residual_source
+        if source == "tracking_output_error":
+            source = "output_error" if self.exciting else "tracking"
+        if source == "tracking":
+            return self._wrap(measurement - self.reference_model.next_position)
+        if source == "output_error":
+            return self._wrap(measurement - self._parallel_position)
+        return innovation
+
+    def _advance_parallel_model(self, control: float) -> None:
+        """One step of the identified model, open loop, driven by the applied control."""
+        if not abs(self._parallel_rate) < _PARALLEL_RATE_BOUND:
+            self._resynchronise()  # a diverging model (poor estimates): start again
+        b1, a1, a2, b2, c = self.identifier.theta
+        d, w = self._parallel_position, self._parallel_rate
+        forcing = control + c
+        self._parallel_position = d + self.T * w + b1 * forcing
+        self._parallel_rate = a1 * w + a2 * w * abs(w) + b2 * forcing
+
+    def _resynchronise(self) -> None:
+        self._parallel_position = float(self.identifier.position)
+        self._parallel_rate = float(self.identifier.rate)
+        self._since_resynchronisation = 0
+
+    def _corrupt(self, n: int) -> None:
+        """Section 6.2.2: overwrite the estimates (and reset P to P0) at corruption_time."""
+        before = self.parameters
+        self.identifier.set_parameters(np.asarray(self.config.corruption_parameters), n)
+        self.identifier.reset_covariance(n, "estimates corrupted (corruption_time)")
+        self.corruptions += 1
+        if self.config.corruption_restarts_fbi:
+            self.fbi.clear()
+        self.messages.append(("info", f"t = {n * self.T:.1f} s: estimates corrupted "
+                                      f"{tuple(round(v, 5) for v in before)} -> "
+                                      f"{self.parameters} (corruption_time), P reset to P0"))
+
+    def _fast_buoyancy_identification(self, n: int, adapting: bool) -> None:
+        identifier = self.identifier
+        limit = (self.config.fbi_stillness_limit if adapting
+                 else self.config.fbi_frozen_stillness_limit)
+        c_new = self.fbi.check(identifier.position, identifier.rate, float(identifier.theta[4]),
+                               limit)
+        if c_new is None:
+            return
+        c_old = float(identifier.theta[4])
+        identifier.set_buoyancy(c_new, n)
+        self.fbi_times.append(n * self.T)
+        restart = ""
+        if self.config.fbi_restarts_adaptation:
+            self.gate.force_adaptation(n + 1)
+            restart = f"; adaptation (re)started for {self.config.hold_time:g} s"
+        self.messages.append(
+            ("info", f"fast buoyancy identification at t = {n * self.T:.1f} s: "
+                     f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf "
+                     f"(thrust average {self.fbi.last_average:.3f} lbf, "
+                     f"{'adapting' if adapting else 'parameters frozen'}){restart}"))
 
     def drain_messages(self):
         drained, self.messages = self.messages, []

@@ -226,42 +226,96 @@ def test_adaptation_stops_20_s_after_last_command_change_and_parameters_freeze()
 
 # -- Section 6.2.2: corrupted estimates start excitation, which stops again -----------------
 
-def test_corrupted_estimates_start_excitation_which_stops_again():
+# The thesis's test: good initial estimates, a long constant command, the
+# estimates overwritten with (0, .5, 0, .01, -1) (Section 6.2.2). The plant's
+# buoyancy is the autonomous scenario's (1.8 lbf set-point error + .25 lbf net
+# buoyancy: c = -2.05), so the corruption is a 1.05 lbf error in c, as it was a
+# ~1 lbf error on the thesis's vehicle whose buoyancy was "very close to zero".
+# With the identified c = -.5 the corruption leaves only .5 lbf: the corrupted
+# loop (K1 = 30 lbf/ft, K2 = 0) then holds the depth within .02-.03 ft on
+# average, i.e. it *does* maintain the trajectory and Table 5.1 rightly stays
+# quiet (measured max |tracking average| .028 ft).
+AUTONOMOUS_BUOYANCY = ReducedParameters(b1=0.002, a1=0.9, a2=-0.2, b2=0.02, c=-2.05)
+CORRUPT_AT = 2000  # sample (400 s): 100 s after the last command change
+GOOD_START = dict(b1_initial=0.002, a1_initial=0.9, a2_initial=-0.2, b2_initial=0.02,
+                  c_initial=-2.05)
+
+
+def _corruption_run(residual_source, corrupt=True, seed=7):
     commands = np.concatenate((random_square(1, 1500, 10, 150), np.full(2000, 2.0)))
-    corrupt_at = 2000  # 400 s: 100 s after adaptation stopped
-    # The thesis's .05 ft limit: measured on the reduced model the corruption
-    # raises |residual average| only to ~.007 ft (the EKF's state noise
-    # Q_d = Q_w = 1 absorbs the model error), while with correct estimates it
-    # stays below ~.001 ft. A limit of .004 ft separates the two here.
-    sup = EstimatorSupervisor(EstimatorConfig(residual_limit=0.004))
+    config = EstimatorConfig(residual_source=residual_source,
+                             corruption_time=CORRUPT_AT * T if corrupt else -1.0, **GOOD_START)
+    sup = EstimatorSupervisor(config)
+    log = Loop(sup, plant=AUTONOMOUS_BUOYANCY, noise=0.02, seed=seed).run(commands)
+    return log, sup
 
-    def corrupt(n, loop):
-        if n == corrupt_at:
-            loop.sup.set_parameters((0.0, 0.5, 0.0, 0.01, -1.0))
 
-    log = Loop(sup).run(commands, hook=corrupt)
+def _ready_average(log, start, stop):
+    """max |residual average| over samples where Table 5.1 consults it (>= 40 s after a change)."""
+    commands = log["command"]
+    changes = np.concatenate(([0], np.nonzero(np.diff(commands))[0] + 1))
+    values = []
+    for n in range(start, stop):
+        last = changes[changes <= n].max()
+        if n - last >= 199 and not log["exciting"][n]:
+            values.append(abs(log["residual_average"][n]))
+    return max(values)
+
+
+def test_residual_choice_tracking_separates_correct_from_corrupted_at_005_ft():
+    # Default: y - desired (y - parallel model while exciting). Correct
+    # estimates: measured .006-.007 ft; corrupted: .07 ft within 20 s.
+    log_ok, sup_ok = _corruption_run("tracking_output_error", corrupt=False)
+    assert not log_ok["exciting"][500:].any()
+    quiet_ok = _ready_average(log_ok, 1700, len(log_ok["command"]))
+    log_bad, _ = _corruption_run("tracking", corrupt=True)
+    after = np.abs(log_bad["residual_average"][CORRUPT_AT:CORRUPT_AT + 300])
+    # The innovation (the colleague's residual): the filter's state noise
+    # (Q_d = Q_w = 1) absorbs the model error, measured .011 ft < .05.
+    log_innovation, _ = _corruption_run("innovation", corrupt=True)
+    innovation = np.abs(log_innovation["residual_average"][CORRUPT_AT:]).max()
+    print(f"tracking residual: correct max |avg| {quiet_ok:.4f} ft, corrupted max |avg| "
+          f"{after.max():.4f} ft (first > .05 at {(CORRUPT_AT + np.argmax(after > 0.05)) * T:.1f} s);"
+          f" innovation after corruption max |avg| {innovation:.4f} ft")
+    assert quiet_ok < 0.02 < 0.05 < after.max()
+    assert np.argmax(after > 0.05) * T < 30.0
+    assert innovation < 0.05  # why the innovation cannot be Table 5.1's residual
+
+
+def test_corrupted_estimates_start_excitation_which_stops_again():
+    log, sup = _corruption_run("tracking_output_error")
     exciting, adapting = log["exciting"], log["adapting"]
-    assert not exciting[:corrupt_at].any()
-    assert not adapting[1600:corrupt_at].any()
-    started = corrupt_at + int(np.argmax(exciting[corrupt_at:]))
-    assert exciting[corrupt_at:].any() and started < corrupt_at + 250
+    true = np.array(AUTONOMOUS_BUOYANCY.as_tuple())
+    assert not exciting[500:CORRUPT_AT].any()
+    assert not adapting[1600:CORRUPT_AT].any()
+    assert sup.corruptions == 1
+    np.testing.assert_array_equal([log[n][CORRUPT_AT] for n in NAMES], [0.0, 0.5, 0.0, 0.01, -1.0])
+    started = CORRUPT_AT + int(np.argmax(exciting[CORRUPT_AT:]))
+    assert exciting[CORRUPT_AT:].any() and started < CORRUPT_AT + 150  # within 30 s
     assert np.all(adapting[exciting])
-    # the reference carries the excitation: +-1 ft around the command
     excitation = log["reference"][exciting] - log["command"][exciting]
     assert set(np.round(np.unique(excitation), 9)) == {-1.0, 1.0}
     stopped = started + int(np.argmax(~exciting[started:]))
-    assert stopped > started + 99  # kept at least t = 20 s
+    assert stopped >= started + 100  # kept at least t = 20 s
     last = len(exciting) - 1 - int(np.argmax(exciting[::-1]))
-    assert last < len(exciting) - 200, "excitation never stopped"
-    assert not adapting[last + 1:].any()
-    assert abs(log["residual_average"][last + 1]) < 0.004
-    error_before = float(np.linalg.norm([log[n][corrupt_at - 1] - v for n, v in zip(NAMES, TRUE)]))
-    error_after = float(np.linalg.norm([log[n][-1] - v for n, v in zip(NAMES, TRUE)]))
-    assert error_after < 0.3 < np.linalg.norm(np.array((0.0, 0.5, 0.0, 0.01, -1.0)) - TRUE)
-    print(f"corrupted at {corrupt_at * T:.1f} s; excitation from {started * T:.1f} s, "
-          f"last excitation sample {last * T:.1f} s, {sup.gate.excitation_starts} excitation "
-          f"start(s); FBI count {sup.buoyancy_identifications}; error norm before "
-          f"{error_before:.3f}, after {error_after:.3f}; final {np.round(sup.parameters, 4)}")
+    assert last < len(exciting) - 500, "excitation never stopped"
+    assert not adapting[last + 200:].any()
+    messages = [text for _, text in sup.drain_messages()]
+    fbi_times = [t for t in sup.fbi_times if t > CORRUPT_AT * T]
+    # FBI (allowed while frozen, on a still window) puts c back after the excitation
+    assert fbi_times and abs(sup.c - true[4]) < 0.15
+    error_before = float(np.linalg.norm([log[n][CORRUPT_AT - 1] - v for n, v in zip(NAMES, true)]))
+    error_after = float(np.linalg.norm(np.array(sup.parameters) - true))
+    error_corrupted = float(np.linalg.norm(np.array((0.0, 0.5, 0.0, 0.01, -1.0)) - true))
+    tracking = np.abs(log["y"][-250:] - log["desired"][-250:]).mean()
+    print(f"corrupted at {CORRUPT_AT * T:.1f} s; excitation {started * T:.1f}-{stopped * T:.1f} s, "
+          f"last excitation sample {last * T:.1f} s, {sup.gate.excitation_starts} start(s); FBI "
+          f"after corruption at {fbi_times} s; error norm before {error_before:.3f}, corrupted "
+          f"{error_corrupted:.3f}, final {error_after:.3f}; final {np.round(sup.parameters, 4)}; "
+          f"mean |y - desired| last 50 s {tracking:.4f} ft")
+    assert error_after < 0.35 < error_corrupted
+    assert tracking < 0.05
+    assert any("estimates corrupted" in text for text in messages)
 
 
 # -- Section 5.1: the safety net ---------------------------------------------------------------

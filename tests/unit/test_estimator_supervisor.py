@@ -246,3 +246,89 @@ def test_every_method_and_channel_runs_finite_with_the_output_conventions(method
         u = float(np.clip(gain * error - gain * 1.5 * sup.measurement_rate
                           + 0.1 * rng.standard_normal(), -5.0, 5.0))
         d, w = reduced_step(d, w, u, plant, 0.2)
+
+
+# -- residual settle rule, corruption, FBI while frozen -------------------------------------------
+
+def test_gate_settle_time_restarts_the_average_at_changes_and_needs_a_full_window():
+    rng = np.random.default_rng(0)
+    # t = 2 s (10 samples), p = 1 s (5 samples), settle 2 s (10 samples)
+    gate = AdaptationGate(T, hold_time=2.0, average_time=1.0, residual_limit=0.05,
+                          excitation=SquareWaveExcitation(1.0, 1.0, 2.0, T), settle_time=2.0)
+    log = [gate.decide(n, 0.0, 1.0 if n < 10 else 0.0, rng) for n in range(30)]
+    # residuals of the first 10 samples (the transient) never enter the average
+    assert gate.average.mean == 0.0 and not any(e for _, e, _ in log)
+    # a large residual after the settle time: counted from sample 10 + 10 = 20 (after the
+    # change at 0, settle ends at 10); window full at 14 -> excitation when it exceeds
+    gate2 = AdaptationGate(T, 2.0, 1.0, 0.05, SquareWaveExcitation(1.0, 1.0, 2.0, T),
+                           settle_time=2.0)
+    out = [gate2.decide(n, 0.0, 0.2, rng) for n in range(20)]
+    first = [e for _, e, _ in out].index(True)
+    assert first == 14  # samples 10..14 fill the 5-sample window
+    # a command change clears the window; excitation ends at once
+    assert gate2.decide(20, 1.0, 0.2, rng) == (True, False, 0.0)
+    assert gate2.average.filled == 0
+
+
+def test_gate_excitation_end_restarts_the_average():
+    rng = np.random.default_rng(0)
+    gate = AdaptationGate(T, 2.0, 1.0, 0.05, SquareWaveExcitation(1.0, 1.0, 2.0, T),
+                          settle_time=2.0)
+    residuals = [0.2] * 30 + [0.0] * 40
+    out = [gate.decide(n, 0.0, r, rng) for n, r in enumerate(residuals)]
+    exciting = [e for _, e, _ in out]
+    stop = 14 + exciting[14:].index(False)
+    assert stop >= 14 + 10  # kept at least t
+    assert gate.settle_start == stop and not any(exciting[stop:])
+
+
+def test_corruption_overwrites_estimates_and_resets_covariance_at_its_sample():
+    config = EstimatorConfig(b1_initial=0.002, a1_initial=0.9, a2_initial=-0.2, b2_initial=0.02,
+                             c_initial=-0.5, corruption_time=1.0)
+    sup = EstimatorSupervisor(config)
+    for n in range(8):
+        sup.sample(3.0, 0.5, 3.0)
+        if n == 4:
+            assert sup.parameters != (0.0, 0.5, 0.0, 0.01, -1.0)
+    assert sup.corruptions == 1
+    # overwritten at sample 5 (t = 1 s), then the filter moved on with P = P0
+    assert abs(sup.c - (-1.0)) < 0.2 and abs(sup.a1 - 0.5) < 0.1
+    assert any("estimates corrupted" in text for _, text in sup.drain_messages())
+    custom = EstimatorConfig(corruption_estimates="0.001, 0.8, -0.1, 0.03, 0.5").resolved()
+    assert custom.corruption_parameters == (0.001, 0.8, -0.1, 0.03, 0.5)
+    for bad in ("0 0.5 0 0.01", "a b c d e", "0 0.5 0 0.01 nan"):
+        with pytest.raises(ValueError, match="corruption_estimates"):
+            EstimatorConfig(corruption_estimates=bad).resolved()
+    with pytest.raises(ValueError, match="corruption_time"):
+        EstimatorConfig(corruption_time=-2.0).resolved()
+    with pytest.raises(ValueError, match="residual_source"):
+        EstimatorConfig(residual_source="bias").resolved()
+
+
+def test_residual_sources_and_settle_defaults():
+    assert EstimatorConfig().resolved().residual_source == "tracking_output_error"
+    assert EstimatorConfig().resolved().residual_settle_time == 20.0
+    assert EstimatorConfig(residual_source="innovation").resolved().residual_settle_time == 0.0
+    # tracking residual = measurement - desired at N (the reference model's look-ahead of N-1)
+    sup = EstimatorSupervisor(EstimatorConfig(residual_source="tracking"))
+    sup.sample(2.0, 0.0, 3.0)
+    expected_desired = sup.desired_next
+    sup.sample(2.1, 0.0, 3.0)
+    assert sup.residual == pytest.approx(2.1 - expected_desired)
+    assert sup.desired == pytest.approx(expected_desired)
+    # innovation residual = the EKF's own
+    sup2 = EstimatorSupervisor(EstimatorConfig(residual_source="innovation"))
+    sup2.sample(2.0, 0.0, 3.0)
+    sup2.sample(2.1, 0.0, 3.0)
+    assert sup2.residual == pytest.approx(sup2.innovation) and sup2.residual == sup2.identifier.y
+
+
+def test_fbi_while_frozen_uses_the_stricter_bound():
+    fbi = FastBuoyancyIdentification(window=80, stillness_limit=0.5, min_change=0.2)
+    for k in range(80):
+        fbi.push(1.0, 3.0 + 0.1 * (k % 2), 0.0)  # 0.1 ft range
+    assert fbi.check(3.0, 0.0, 0.0, stillness_limit=0.05) is None
+    assert fbi.check(3.0, 0.0, 0.0) == pytest.approx(-1.0)
+    depth = EstimatorConfig().resolved()
+    assert (depth.fbi_stillness_limit, depth.fbi_frozen_stillness_limit) == (0.5, 0.15)
+    assert depth.fbi_when_frozen and not depth.fbi_restarts_adaptation
