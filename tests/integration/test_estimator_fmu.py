@@ -179,7 +179,10 @@ def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path):
 
 def test_state_restore_continues_bit_identically(built_fmus, tmp_path):
     rows = _record(300)
-    est = _Estimator(built_fmus[NAME], tmp_path, {"residual_limit": 0.001, "seed": 5})
+    # The innovation residual has no settle time, so excitation starts within
+    # this short record and the RNG is exercised.
+    est = _Estimator(built_fmus[NAME], tmp_path, {"residual_limit": 0.001, "seed": 5,
+                                                  "residual_source": "innovation"})
     try:
         for n, row in enumerate(rows[:150]):
             est.step(n * T, T, *row)
