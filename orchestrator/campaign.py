@@ -62,7 +62,7 @@ import numpy as np
 from .scenario import (Component, Scenario, ScenarioError, _suggest, load_scenario)
 
 __all__ = ["CampaignSpec", "CampaignError", "load_campaign", "builtin_campaigns", "plan_runs",
-           "run_task", "run_campaign", "run_metrics", "scenario_for", "METRIC_COLUMNS", "register",
+           "run_task", "run_campaign", "campaign_from_data", "run_metrics", "scenario_for", "METRIC_COLUMNS", "register",
            "read_rows"]
 
 SPEC_KEYS = {"name", "description", "scenario", "method", "runs", "repeats", "seed",
@@ -175,6 +175,12 @@ def load_campaign(reference: str) -> CampaignSpec:
             data = tomllib.load(stream)
     except tomllib.TOMLDecodeError as error:
         raise CampaignError(f"{source}: not valid TOML: {error}") from None
+    return campaign_from_data(data, source, path.resolve().parent)
+
+
+def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
+    """A spec from parsed TOML; ``base_dir`` resolves a relative scenario path."""
+    path = Path(base_dir) / Path(source).name
     for key in data:
         if key not in SPEC_KEYS:
             raise CampaignError(f"{source}: unknown key {key!r} in the top level"
@@ -368,15 +374,18 @@ def run_metrics(summary: dict) -> dict:
     return row
 
 
-def run_task(spec_source: str, run: dict, fmu_dir: str | None = None) -> dict:
+def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
     """Run one planned run in this process (a dask task); return its table row.
 
-    The spec is re-read from ``spec_source`` here, and the FMUs are loaded by
+    ``spec_payload`` is the spec's parsed TOML with its source (plain data, so a
+    worker on another machine needs no copy of the spec file; a scenario given
+    by path, and the FMU directory, must exist there). The FMUs are loaded by
     this process's own Master: nothing from fmpy is pickled across processes.
     """
     from .run import run_scenario
 
-    spec = load_campaign(spec_source)
+    spec = campaign_from_data(spec_payload["data"], spec_payload["source"],
+                              Path(spec_payload["base_dir"]))
     scenario = scenario_for(spec, run)
     output = run_scenario(scenario, out_dir=None, fmu_dir=Path(fmu_dir) if fmu_dir else None,
                           plot=False)
@@ -539,8 +548,9 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
             if own_client:
                 client, cluster = start_client(None, workers)
             from dask.distributed import as_completed
-            source = str(Path(spec.source).resolve())
-            futures = [client.submit(run_task, source, run,
+            payload = {"data": spec.raw, "source": spec.source,
+                        "base_dir": str(Path(spec.source).resolve().parent)}
+            futures = [client.submit(run_task, payload, run,
                                      str(fmu_dir) if fmu_dir else None,
                                      key=f"seasquirt-{fingerprint}-run-{run['run']}", pure=False)
                        for run in todo]

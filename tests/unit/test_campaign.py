@@ -174,3 +174,20 @@ def test_progress_bar_counts_failures_and_ends_the_line():
     bar.update()
     bar.update()
     assert stream.getvalue().endswith("\n") and "[########] 4/4 runs, 1 failed" in stream.getvalue()
+
+
+def test_scenario_path_is_relative_to_the_spec_and_survives_the_worker_payload(tmp_path):
+    from seasquirt.campaign import campaign_from_data
+
+    (tmp_path / "mine.toml").write_text('extends = "depth-step"\nname = "mine"\n')
+    spec = load_campaign(str(_spec(tmp_path, """\
+        scenario = "mine.toml"
+        runs = 2
+        [parameters]
+        "plant.depth_c" = { uniform = [-0.5, 0.5] }
+        """)))
+    assert spec.scenario == str((tmp_path / "mine.toml").resolve())
+    # What run_campaign ships to a worker: the parsed TOML, not the file.
+    again = campaign_from_data(spec.raw, spec.source, tmp_path)
+    assert plan_runs(again) == plan_runs(spec) and again.fingerprint() == spec.fingerprint()
+    assert scenario_for(again, plan_runs(again)[1]).name == "mine"
