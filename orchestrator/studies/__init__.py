@@ -63,7 +63,8 @@ def _display(path: Path) -> str:
 
 
 def _section_markdown(report, docs: Path, out: Path, number: int) -> str:
-    lines = [f"## {number}. {report.name}: {report.title}", "", report.summary, "",
+    lines = [f'<a id="{report.name}"></a>', "", f"## {number}. {report.name}: {report.title}",
+             "", report.summary, "",
              "| claim (thesis) | where | measured here | holds | explanation |",
              "|---|---|---|---|---|"]
     for claim in report.claims:
@@ -71,6 +72,13 @@ def _section_markdown(report, docs: Path, out: Path, number: int) -> str:
                      f"{_cell(claim.measured_text())} | **{claim.holds}** | "
                      f"{_cell(claim.explanation)} |")
     lines.append("")
+    numbers = {}
+    for claim in report.claims:
+        numbers.update(claim.values)
+    if numbers:
+        listing = ", ".join(f"{key} = {float(value):.6g}" for key, value in numbers.items())
+        lines += [f"<details><summary>Numbers behind the table (<code>{report.name}-claims.csv"
+                  f"</code>)</summary>", "", listing, "", "</details>", ""]
     for figure in report.figures:
         relative = os.path.relpath(figure, docs)
         lines.append(f"![{Path(figure).stem}]({relative})")
@@ -144,7 +152,7 @@ def write_replication(out: Path, docs: Path, total_wall: float | None = None) ->
                               if total_wall is not None else ""), "",
         "| # | study | thesis |", "|---|---|---|"]
     for number, name in enumerate(STUDIES, start=1):
-        header.append(f"| {number} | [{name}](#{number}-{name}) | {STUDY_WHERE[name]} |")
+        header.append(f"| {number} | [{name}](#{name}) | {STUDY_WHERE[name]} |")
     header.append("")
     path = Path(docs) / "replication.md"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -170,6 +178,9 @@ def run_studies(names, out=DEFAULT_OUT, docs=DEFAULT_DOCS, workers=2, fmu_dir=No
     names = [n for n in _SCHEDULE if n in names] + [n for n in names if n not in _SCHEDULE]
     started = wallclock.perf_counter()
     done, failures = 0, []
+    print(f"running {len(names)} stud{'y' if len(names) == 1 else 'ies'} on "
+          f"{max(1, min(workers, len(names)))} process(es); data in {out}", file=stream,
+          flush=True)
 
     def report(name, seconds, holds):
         nonlocal done
@@ -180,7 +191,11 @@ def run_studies(names, out=DEFAULT_OUT, docs=DEFAULT_DOCS, workers=2, fmu_dir=No
 
     if workers <= 1 or len(names) == 1:
         for name in names:
-            report(*run_study(name, out, docs, fmu_dir, quick))
+            try:
+                report(*run_study(name, out, docs, fmu_dir, quick))
+            except Exception as error:  # reported and recorded below, like the pool's
+                failures.append((name, error))
+                print(f"study {name} FAILED: {error!r}", file=stream, flush=True)
     else:
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
@@ -192,6 +207,12 @@ def run_studies(names, out=DEFAULT_OUT, docs=DEFAULT_DOCS, workers=2, fmu_dir=No
                 except Exception as error:  # a failed study must not lose the others
                     failures.append((futures[future], error))
                     print(f"study {futures[future]} FAILED: {error!r}", file=stream, flush=True)
+    for name, error in failures:
+        # never leave an earlier run's table standing for a study that failed now
+        section = _section_path(out, name)
+        section.parent.mkdir(parents=True, exist_ok=True)
+        section.write_text(f'<a id="{name}"></a>\n\n## {name}\n\nFAILED in the last run: '
+                           f"`{error!r}`\n")
     total = wallclock.perf_counter() - started
     path = write_replication(out, docs, total if set(names) == set(STUDIES) else None)
     print(f"wrote {path} ({total:.0f} s)", file=stream)

@@ -117,19 +117,21 @@ def response_bound(context) -> StudyReport:
     axes[0].set_title("Section 3.2: 1 ft move under +-5 lbf, eq. 2.2.2 (a1=.9, a2=-.2, "
                       "b1=.002, b2=.02, c=0)", fontsize=9)
     save_figure(figure, context.figure_path("moves"))
-    values = dict(t_min=n_min * T, t_lin=n_lin * T, d_end=d_thesis[-1], w_end=w_thesis[-1],
+    t_up = float(np.argmax(np.asarray(u_min) < LIMIT - 1e-6)) * T  # full thrust, then braking
+    values = dict(t_min=n_min * T, t_lin=n_lin * T, t_up=t_up, d_end=d_thesis[-1], w_end=w_thesis[-1],
                   d_coast=d_coast[-1], t_band=first_band * T, t_thesis=3.6)
     claims = [
         Claim("the best achievable response time of the vehicle to a 1 foot depth command "
               "change was found to be 3.6 seconds", "Section 3.2",
-              "minimum-time rest-to-rest 1 ft move: {t_min:.1f} s (without the drag a2: "
-              "{t_lin:.1f} s); first entry into the 5 % band: {t_band:.1f} s",
+              "minimum-time rest-to-rest 1 ft move: {t_min:.1f} s ({t_up:.1f} s at +5 lbf, "
+              "then braking; without the drag a2: {t_lin:.1f} s); first entry into the 5 % "
+              "band at full thrust: {t_band:.1f} s",
               "no",
-              "Eq. 2.2.2 with the printed estimates allows a faster move than 3.6 s: terminal "
-              "rate is b2 u / (1 - a1) = 0.5 ft/s (the 'less than 1 ft/s' of the text), and a "
-              "rest-to-rest move needs one switch. The thesis's figure is a lower bound of the "
-              "same order but not the minimum of this model; the published numbers cannot say "
-              "which extra condition (e.g. a settling requirement) it used.",
+              "Eq. 2.2.2 with the printed estimates allows a faster move than 3.6 s (terminal "
+              "rate 0.5 ft/s at 5 lbf, the 'less than 1 ft/s' of the text). The minimum is "
+              "taken over every thrust sequence within +-5 lbf on the 0.2 s grid (exact rest "
+              "at 1 ft); the thesis's 3.6 s is a bound of the same order but not this model's "
+              "minimum, and the text does not say which extra condition it used.",
               values),
         Claim("obtained by applying maximum thrust (5 pounds) for 2.4 seconds and minimum "
               "thrust (-5 pounds) for 1.2 seconds to the reduced order model", "Section 3.2",
