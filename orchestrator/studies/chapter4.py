@@ -406,8 +406,6 @@ def initial_convergence(context) -> StudyReport:
         for p in ("a1", "b2", "c"):
             values[f"{key}_{p}"] = _final(result, p)
     write_columns(context.csv_path("metrics"), rows)
-    for law in LAWS:
-        pass
     _plot_depths(context, "sm", {"SM": results["SM"]}, 0, window,
                  "Fig. 4.9a: SM during initial parameter convergence")
     _plot_depths(context, "pp-lqg", {"PP": results["PP"], "LQG": results["LQG"]}, 0, window,
