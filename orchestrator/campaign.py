@@ -588,9 +588,9 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
 
 
 # -- plot ------------------------------------------------------------------------
-_PLOTTED = ("depth.iae", "heading.iae", "depth.max_overshoot_percent",
-            "heading.max_overshoot_percent", "depth.mean_settling_time",
-            "heading.mean_settling_time")
+_PLOTTED = {"depth.iae": "ft s", "heading.iae": "deg s", "depth.max_overshoot_percent": "%",
+            "heading.max_overshoot_percent": "%", "depth.mean_settling_time": "s",
+            "heading.mean_settling_time": "s"}
 
 
 def _floats(rows, column):
@@ -623,6 +623,8 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
         if len(finite):
             ax.hist(finite, bins=min(30, max(5, len(finite) // 3)), color="tab:blue", alpha=0.8)
         ax.set_title(f"{metric} ({len(finite)}/{len(values)} finite)", fontsize=9)
+        ax.set_xlabel(f"[{_PLOTTED[metric]}]", fontsize=8)
+        ax.set_ylabel("runs", fontsize=8)
     iae = _floats(rows, "depth.iae")
     for ax, column in zip(list(axes.flat)[len(_PLOTTED):], scatter):
         ax.plot(_floats(rows, column), iae, ".", alpha=0.6)
