@@ -34,3 +34,56 @@ def test_thirty_minutes_of_random_missions(built_fmus):
     assert result["heading_error_exceed_steps"] == 0, result["max_heading_error"]
     assert result["fmu_errors"] == 0
     assert result["rss_growth_after_warmup_mb"] < 2.0, result["rss_samples"]
+
+
+def _rss_mb():
+    with open("/proc/self/statm") as stream:
+        return int(stream.read().split()[1]) * 4096 / 2**20
+
+
+def test_quiet_steps_allocate_nothing_that_stays(built_fmus):
+    """20 000 steps of the fault injector without log messages: RSS flat (< 0.5 MB)."""
+    from seasquirt.master import Master
+    from seasquirt.scenario import Component, Experiment, Scenario
+    scenario = Scenario("leak", "", Experiment(stop_time=1e6),
+                        {"x": Component("x", str(built_fmus["SignalFaultInjector"]), {})},
+                        (), ("x",), None, "test")
+    with Master(scenario) as master:
+        master.initialize()
+        fmu = master.instances["x"].fmu
+        step = fmu._functions["fmi2DoStep"]
+        for n in range(2000):  # warm-up
+            step(fmu.component, 0.2 * n, 0.2, 1)
+        before = _rss_mb()
+        for n in range(2000, 22000):
+            step(fmu.component, 0.2 * n, 0.2, 1)
+        assert _rss_mb() - before < 0.5
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "pythonfmu 0.7 (upstream; lead to patch or pin): every message an FMU logs stays "
+    "referenced after pythonfmu's C wrapper forwards it (tracemalloc: the message str from "
+    "common/fmi.py and the category str from pythonfmu/fmi2slave.py:325 are never freed), "
+    "~190 B per message; the 24 h soak's 17 492 estimator/controller messages account for its "
+    "residual 3.6 MB. Workarounds: fewer messages (the estimator's 'clipped to its bound' "
+    "warnings are 15 374 of them)"))
+def test_log_messages_do_not_leak(built_fmus):
+    import math
+    from seasquirt.master import Master
+    from seasquirt.scenario import Component, Experiment, Scenario
+    scenario = Scenario("leak", "", Experiment(stop_time=1e6),
+                        {"x": Component("x", str(built_fmus["SignalFaultInjector"]), {})},
+                        (), ("x",), None, "test")
+    with Master(scenario) as master:
+        master.initialize()
+        fmu = master.instances["x"].fmu
+        vr = [master.instances["x"].ports["signal_in"].value_reference]
+        step = fmu._functions["fmi2DoStep"]
+        before = _rss_mb()
+        for n in range(20000):  # two logged errors per step: the setter's and the Discard's
+            fmu.setReal(vr, [math.nan])
+            step(fmu.component, 0.2 * n, 0.2, 1)
+            if n % 1000 == 0:
+                master.log.clear()  # the master's own list is not the leak
+        master.log.clear()
+        assert _rss_mb() - before < 1.0
