@@ -118,7 +118,8 @@ class AdaptationGate:
             delta -= half
         return delta
 
-    def _restart_average(self, sample: int) -> None:
+    def restart_average(self, sample: int) -> None:
+        """Clear the residual average; count again from ``settle_samples`` after ``sample``."""
         if self.settle_samples:
             self.average.clear()
             self.settle_start = sample
@@ -134,7 +135,7 @@ class AdaptationGate:
         self.previous_command = command
         if changed:
             self.last_change = sample
-            self._restart_average(sample)
+            self.restart_average(sample)
         if (sample - self.settle_start) >= self.settle_samples:
             self.average.push(residual)
         average = self.average.mean
@@ -156,7 +157,7 @@ class AdaptationGate:
                     self.exciting = False
                     # the reference steps back to the command: a transient
                     # like a command step's, so the average restarts too
-                    self._restart_average(sample)
+                    self.restart_average(sample)
             elif too_large and self.excitation_enabled:
                 self.exciting = True
                 self.excitation_start = sample

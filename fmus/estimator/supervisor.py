@@ -463,6 +463,9 @@ class EstimatorSupervisor:
         c_old = float(identifier.theta[4])
         identifier.set_buoyancy(c_new, n)
         self.fbi_times.append(n * self.T)
+        # The controller's -c feedforward steps with c: a transient like a
+        # command step's, so the residual average restarts (settle rule).
+        self.gate.restart_average(n)
         restart = ""
         if self.config.fbi_restarts_adaptation:
             self.gate.force_adaptation(n + 1)

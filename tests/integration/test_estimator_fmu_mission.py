@@ -1,10 +1,10 @@
 """The estimator FMUs in the six-dof autonomous mission (Section 6.2.2), shortened.
 
-Three runs through the orchestrator and the built FMUs (about 15 s of wall time):
+Three runs through the orchestrator and the built FMUs (about 15-25 s of wall time):
 
-* the first 240 s of the ``autonomous`` scenario (poor initial estimates): the
+* the ``autonomous`` scenario itself (480 s, poor initial estimates): the
   heading estimate hc settles near the injected 0.5 lbf thruster deficit and the
-  depth c absorbs most of the 2.05 lbf vertical set-point error;
+  depth c absorbs the 2.05 lbf vertical set-point error, without excitation chatter;
 * a test-local mission at a constant 5 ft (two heading turns, the "arrows" of
   Fig. 6.11) started from good estimates: Table 5.1 never excites;
 * the same with ``corruption_time = 70`` (the thesis's estimate change at 150 s,
@@ -76,22 +76,19 @@ def _edges(flag):
     return rising, falling
 
 
-def test_autonomous_first_240_s_learns_hc_and_c(built_fmus, tmp_path):
-    scenario = tmp_path / "autonomous_240.toml"
-    scenario.write_text('extends = "autonomous"\n[experiment]\nstop_time = 240.0\n')
-    result = _run(built_fmus, scenario)
+def test_autonomous_mission_learns_hc_and_c_without_chatter(built_fmus):
+    result = _run(built_fmus, "autonomous")
     hc = result["estimator_heading.c"][-1]
     c = result["estimator_depth.c"][-1]
     exciting = result["estimator_depth.exciting"]
     starts, _ = _edges(exciting)
-    print(f"240 s: hc {hc:.3f} lbf, depth c {c:.3f} lbf, depth exciting "
+    print(f"autonomous: hc {hc:.3f} lbf, depth c {c:.3f} lbf, depth exciting "
           f"{100 * np.mean(exciting):.1f}% in {len(starts)} episode(s), heading exciting "
           f"{100 * np.mean(result['estimator_heading.exciting']):.1f}%")
     assert abs(hc - 0.5) < 0.15
     assert abs(c + 2.05) < 0.35
-    # No chatter: every excitation episode lasts at least t = 20 s (or until a
-    # command change ends it) and there are at most one per command step.
-    assert len(starts) <= 4
+    # No chatter: measured 1 episode (183-200 s) with seed 1, none with seeds 2 and 3.
+    assert len(starts) <= 2 and np.mean(exciting) < 0.1
     assert result["estimator_depth.safety_net_active"].mean() < 0.05
 
 

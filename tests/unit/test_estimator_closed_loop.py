@@ -241,10 +241,13 @@ GOOD_START = dict(b1_initial=0.002, a1_initial=0.9, a2_initial=-0.2, b2_initial=
                   c_initial=-2.05)
 
 
-def _corruption_run(residual_source, corrupt=True, seed=7):
+def _corruption_run(residual_source, corrupt=True, seed=7, measure_only=False):
+    """Reduced-model 6.2.2 run; ``measure_only``: Table 5.1 and FBI never act (limit 1e9)."""
     commands = np.concatenate((random_square(1, 1500, 10, 150), np.full(2000, 2.0)))
+    quiet = dict(residual_limit=1e9, fbi_enable=False) if measure_only else {}
     config = EstimatorConfig(residual_source=residual_source,
-                             corruption_time=CORRUPT_AT * T if corrupt else -1.0, **GOOD_START)
+                             corruption_time=CORRUPT_AT * T if corrupt else -1.0, **GOOD_START,
+                             **quiet)
     sup = EstimatorSupervisor(config)
     log = Loop(sup, plant=AUTONOMOUS_BUOYANCY, noise=0.02, seed=seed).run(commands)
     return log, sup
@@ -268,11 +271,11 @@ def test_residual_choice_tracking_separates_correct_from_corrupted_at_005_ft():
     log_ok, sup_ok = _corruption_run("tracking_output_error", corrupt=False)
     assert not log_ok["exciting"][500:].any()
     quiet_ok = _ready_average(log_ok, 1700, len(log_ok["command"]))
-    log_bad, _ = _corruption_run("tracking", corrupt=True)
+    log_bad, _ = _corruption_run("tracking", corrupt=True, measure_only=True)
     after = np.abs(log_bad["residual_average"][CORRUPT_AT:CORRUPT_AT + 300])
     # The innovation (the colleague's residual): the filter's state noise
     # (Q_d = Q_w = 1) absorbs the model error, measured .011 ft < .05.
-    log_innovation, _ = _corruption_run("innovation", corrupt=True)
+    log_innovation, _ = _corruption_run("innovation", corrupt=True, measure_only=True)
     innovation = np.abs(log_innovation["residual_average"][CORRUPT_AT:]).max()
     print(f"tracking residual: correct max |avg| {quiet_ok:.4f} ft, corrupted max |avg| "
           f"{after.max():.4f} ft (first > .05 at {(CORRUPT_AT + np.argmax(after > 0.05)) * T:.1f} s);"
