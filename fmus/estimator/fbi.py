@@ -54,7 +54,37 @@ class FastBuoyancyIdentification:
     The window holds (u(k), d(k), w(k)) for the thrust u(k) held over
     [k, k+1] and the state at its start; the window's end state is the
     current estimate. After a correction the window restarts, so each
-    correction uses fresh data. c is only changed while the parameters adapt.
+    correction uses fresh data.
+
+    When FBI may act (Table 5.1 and Fig. 6.12). The thesis's sequence is: t3
+    excitation and adaptation restart, t4 FBI re-adjusts c, t5 both stop. A
+    window that spans excitation half-periods is not quiet (the reference
+    moves +-1 ft), and half-periods are at most 5 s (periods 1-10 s), so no
+    16 s window of constant reference exists during excitation. Two ways out
+    were measured on the six-dof ``autonomous`` plant:
+
+    * accept windows spanning whole excitation cycles whose ends match
+      (|d2 - d1| + |w2 - w1|, the thesis's end-point test): their thrust
+      averages were .83 and 1.09 lbf against the ~1.9 lbf that holds depth,
+      and one such window moved c from -1.41 to -1.04. With a 2 lbf bias and a
+      5 lbf limit the up and down strokes are asymmetric, so the drag sum does
+      not cancel. Rejected. (A 2 s window inside one half-period, with the
+      bound scaled, never found the vehicle still.)
+    * let FBI act on any quiet window, adapting or not. Chosen
+      (``fbi_when_frozen`` in the supervisor): "once the FBI occurs, c is
+      optimized by the Kalman Filter" holds whenever the filter next adapts.
+      The order becomes t3 (excitation) - t4 (FBI, at the start of the
+      adaptation when the preceding window was quiet, as on the reduced model,
+      or on the first still window after t5, as on the six-dof plant, whose
+      effective buoyancy during excitation is ~1 lbf smaller than when holding
+      depth) - t5.
+
+    While frozen, no filter follows a correction, so the supervisor passes a
+    stricter bound (depth .15 instead of .5): at .5 a slow limit cycle of the
+    corrupted loop (+-.15 ft on the reduced model) let FBI toggle c by +-.25
+    lbf every 16 s. An FBI correction restarting adaptation for t seconds was
+    tried too and is off by default: on the six-dof plant the filter then
+    pulled c away from the FBI value (final c -1.60 against -1.89).
 
     References
     ----------

@@ -73,6 +73,15 @@ class AdaptationGate:
       stops at the first sample whose |residual average| is below the limit.
       A command change ends it at once: the table adds no excitation while the
       command itself excites, and adaptation then stays on for t anyway.
+    * ``settle_time`` > 0 (the supervisor's ``residual_settle_time``, default
+      t): the residual average restarts at every command change, at the end
+      of an excitation episode and at :meth:`restart_average` (an FBI
+      correction), counts only samples at least ``settle_time`` later, and
+      can trigger only once it spans a whole p of them. A commanded step's
+      transient (thrust saturation, the controller's zero) is not a parameter
+      error; the thesis's "it takes about 20 seconds ... to settle".
+    * :meth:`force_adaptation` adapts (without excitation) for t from a given
+      sample (the optional FBI restart).
     * With ``enabled`` False the gate always adapts and never excites (for
       Chapter 4 style runs); with ``excitation_enabled`` False (Section 6.1.2)
       the residual condition still turns adaptation on, without excitation.
