@@ -203,7 +203,7 @@ def time_libcosim(scenario: Scenario, fmu_dir=None) -> dict:
     # The scenario's connections with wildcards expanded exactly as our master does.
     probe = Master(scenario, fmu_dir=fmu_dir)
     try:
-        connections = probe._concrete_connections()
+        connections = probe.concrete_connections()
     finally:
         probe.close()
     for c in connections:
@@ -263,7 +263,7 @@ class InProcessSystem:
             self.slaves[name] = slave
         probe = Master(scenario)
         try:
-            connections = probe._concrete_connections()
+            connections = probe.concrete_connections()
         finally:
             probe.close()
         self.wiring = {name: [] for name in scenario.order}
