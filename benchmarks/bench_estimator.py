@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step  # noqa: E402
-from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor  # noqa: E402
+from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
+                                                 RESIDUAL_SOURCES)  # noqa: E402
 
 TABLE_3_1_FLOPS = {"rls": 623, "nlms": 42, "oem": 47, "ekf": 2389}
 T = 0.2
@@ -70,9 +71,10 @@ def bench_identification(method, rows, repeats):
     return _best_of(repeats, run)
 
 
-def bench_supervisor(method, rows, repeats):
+def bench_supervisor(method, rows, repeats, residual_source="tracking_output_error"):
     def run():
-        sup = EstimatorSupervisor(EstimatorConfig(method=method))
+        sup = EstimatorSupervisor(EstimatorConfig(method=method,
+                                                  residual_source=residual_source))
         for row in rows:
             sup.sample(*row)
         return len(rows)
@@ -132,6 +134,11 @@ def main(argv=None):
                                       "identification_step_us": ident,
                                       "supervisor_sample_us": whole}
         print(f"{method:<6} {TABLE_3_1_FLOPS[method]:>16} {ident:>20.1f} {whole:>18.1f}")
+    results["ekf_supervisor_sample_us_by_residual_source"] = {}
+    for source in RESIDUAL_SOURCES:
+        cost = bench_supervisor("ekf", rows, repeats, source)
+        results["ekf_supervisor_sample_us_by_residual_source"][source] = cost
+        print(f"EKF whole sample, residual_source = {source}: {cost:.1f} us")
     fmu = bench_fmu(rows[: min(samples, 2000)], max(1, repeats // 2))
     results["fmu_step_ekf_us"] = fmu
     if fmu is not None:
