@@ -356,6 +356,7 @@ class EstimatorSupervisor:
             innovation = residual = 0.0
             self.measurement_rate = 0.0
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
+            decision_average = self.gate.average.mean
         else:
             if n == self._corruption_sample:
                 self._corrupt(n)
@@ -366,6 +367,7 @@ class EstimatorSupervisor:
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
+            decision_average = self.gate.average.mean  # before an FBI restarts it
             identifier.update(measurement, adapt, n)
             self.fbi.push(control, start_position, start_rate)
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
@@ -376,7 +378,7 @@ class EstimatorSupervisor:
             self.messages.append(("warning", f"t = {sample * self.T:.1f} s: {kind}: {text}"))
         if exciting and not self.exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: |residual average| "
-                                          f"{abs(self.gate.average.mean):.4g} > "
+                                          f"{abs(decision_average):.4g} > "
                                           f"{self.gate.residual_limit:g}: excitation on"))
         elif self.exciting and not exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: excitation off"))
