@@ -37,8 +37,9 @@ from pathlib import Path
 from dataclasses import replace
 from seasquirt.scenario import load_scenario, Component
 from seasquirt.run import run_scenario
-name, stop, controller, checkpoint, out, fmu_dir = sys.argv[1:7]
-scenario = load_scenario(name).with_experiment(stop_time=float(stop))
+name, stop, controller, checkpoint, out, fmu_dir, mode, h = sys.argv[1:9]
+scenario = load_scenario(name).with_experiment(stop_time=float(stop), mode=mode,
+                                               communication_step=float(h))
 if controller != "-":
     components = dict(scenario.components)
     for key in ("controller_depth", "controller_heading"):
@@ -63,8 +64,9 @@ def fmu_dir(built_fmus, tmp_path_factory):
     return folder
 
 
-def _scenario(name, stop, controller=None):
-    scenario = load_scenario(name).with_experiment(stop_time=stop)
+def _scenario(name, stop, controller=None, mode="gauss-seidel", h=0.2):
+    scenario = load_scenario(name).with_experiment(stop_time=stop, mode=mode,
+                                                   communication_step=h)
     if controller:
         components = dict(scenario.components)
         for key in ("controller_depth", "controller_heading"):
@@ -74,25 +76,28 @@ def _scenario(name, stop, controller=None):
     return scenario
 
 
-def _resume_in_fresh_process(tmp_path, name, stop, controller, checkpoint, fmu_dir):
+def _resume_in_fresh_process(tmp_path, name, stop, controller, checkpoint, fmu_dir, mode, h):
     import pickle
     out = tmp_path / "resumed.pickle"
     subprocess.run([sys.executable, "-c", RESUME_CHILD, name, str(stop), controller or "-",
-                    str(checkpoint), str(out), str(fmu_dir)], check=True, cwd=tmp_path,
+                    str(checkpoint), str(out), str(fmu_dir), mode, str(h)], check=True,
+                   cwd=tmp_path,
                    capture_output=True, text=True)
     return pickle.loads(out.read_bytes())
 
 
-@pytest.mark.parametrize("name, stop, every, controller", [
-    ("autonomous", 60.0, 150, None),                       # mid-mission, PP on both channels
-    ("fault-compass-noise", 90.0, 350, None),              # mid-burst: injector RNG state
-    ("autonomous", 40.0, 101, "LQGController"),
-    ("autonomous", 40.0, 101, "SlidingModeController"),
-    ("autonomous", 40.0, 101, "RobustController"),
+@pytest.mark.parametrize("name, stop, every, controller, mode, h", [
+    ("autonomous", 60.0, 150, None, "gauss-seidel", 0.2),  # mid-mission, PP on both channels
+    ("fault-compass-noise", 90.0, 350, None, "gauss-seidel", 0.2),  # mid-burst: injector RNG
+    ("autonomous", 40.0, 101, "LQGController", "gauss-seidel", 0.2),
+    ("autonomous", 40.0, 101, "SlidingModeController", "gauss-seidel", 0.2),
+    ("autonomous", 40.0, 101, "RobustController", "gauss-seidel", 0.2),
+    ("autonomous", 40.0, 101, None, "jacobi", 0.2),        # snapshot data flow
+    ("autonomous", 30.0, 151, None, "gauss-seidel", 0.1),  # h = T/2, cut between samples
 ])
 def test_resume_in_a_fresh_process_is_bit_identical(fmu_dir, tmp_path, name, stop, every,
-                                                    controller):
-    scenario = _scenario(name, stop, controller)
+                                                    controller, mode, h):
+    scenario = _scenario(name, stop, controller, mode, h)
     reference = run_scenario(scenario, plot=False, fmu_dir=fmu_dir)  # Master.run
     checkpoint = tmp_path / "run.checkpoint"
     checkpointed = run_scenario(scenario, plot=False, checkpoint_every=every,
@@ -106,7 +111,7 @@ def test_resume_in_a_fresh_process_is_bit_identical(fmu_dir, tmp_path, name, sto
     assert set(saved.states) == set(scenario.components)
     assert all(isinstance(s, bytes) and len(s) > 100 for s in saved.states.values())
     time_, data, resumed_at = _resume_in_fresh_process(tmp_path, name, stop, controller,
-                                                       checkpoint, fmu_dir)
+                                                       checkpoint, fmu_dir, mode, h)
     assert resumed_at == saved.step
     np.testing.assert_array_equal(time_, reference.result.time)
     # Bit-identical, NaN-free: compare the raw bytes, not the values.
