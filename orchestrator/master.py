@@ -21,6 +21,7 @@ recorded before its step.
 
 from __future__ import annotations
 
+import collections
 import difflib
 import itertools
 from ctypes import POINTER, c_double, c_int, c_uint
@@ -39,6 +40,7 @@ from .scenario import Connection, Scenario, ScenarioError, component_seed
 __all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
 
 STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+LOG_CAPACITY = 100_000  # FMU log messages kept in memory (all are counted)
 _TYPES = ("Real", "Integer", "Boolean")
 _CTYPES = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
 _NUMPY = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
@@ -151,7 +153,10 @@ class Master:
     def __init__(self, scenario: Scenario, fmu_dir: Path | None = None, echo_log: bool = False):
         self.scenario = scenario
         self.experiment = scenario.experiment
-        self.log: list = []
+        # The most recent messages, bounded so a day-long run does not grow
+        # without limit; log_counts counts every message ever received.
+        self.log = collections.deque(maxlen=LOG_CAPACITY)
+        self.log_counts: dict = {}
         self._echo_log = echo_log
         self._callbacks = self._make_callbacks()
         self.instances: dict = {}
@@ -184,6 +189,8 @@ class Master:
 
     def _receive_log(self, record):
         self.log.append(record)
+        key = STATUS_NAMES[record.status]
+        self.log_counts[key] = self.log_counts.get(key, 0) + 1
         if self._echo_log and record.status >= 1:
             print(record, flush=True)
 
@@ -333,7 +340,7 @@ class Master:
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
         if status > 1:
-            reasons = [str(r) for r in self.log[-20:] if r.instance == instance.name
+            reasons = [str(r) for r in list(self.log)[-20:] if r.instance == instance.name
                        and r.status >= 2]
             detail = ("\n  " + "\n  ".join(reasons)) if reasons else ""
             raise SimulationError(f"{instance.name} ({instance.path.name}): {call} at "
@@ -439,14 +446,14 @@ class Master:
             try:
                 instance.fmu.terminate()
             except Exception as error:  # noqa: BLE001 - keep freeing the others
-                self.log.append(LogRecord(instance.name, 3, "master", f"terminate: {error}"))
+                self._receive_log(LogRecord(instance.name, 3, "master", f"terminate: {error}"))
             try:
                 # fmi2FreeInstance only: fmpy's freeInstance() also dlcloses the
                 # library, and re-opening a pythonfmu library after dlclose in the
                 # same process segfaults. The library stays loaded for reuse.
                 instance.fmu.fmi2FreeInstance(instance.fmu.component)
             except Exception as error:  # noqa: BLE001
-                self.log.append(LogRecord(instance.name, 3, "master", f"freeInstance: {error}"))
+                self._receive_log(LogRecord(instance.name, 3, "master", f"freeInstance: {error}"))
 
     def __enter__(self):
         return self

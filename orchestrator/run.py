@@ -103,7 +103,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
         "real_time_factor": simulated / elapsed if elapsed > 0 else None,
         "error": error,
         "resumed_at_step": resumed_at,
-        "log_counts": _log_counts(master.log),
+        "log_counts": dict(master.log_counts),
         "metrics": summarize(result) if len(result.time) > 1 else {},
     }
     files = write_outputs(out_dir, scenario.name, result, summary, master.log, plot) \
@@ -151,14 +151,6 @@ class _StepBoundaryInterrupt:
             signal.signal(signal.SIGINT, self._previous)
             self._previous = None
         return False
-
-
-def _log_counts(log):
-    counts = {}
-    for record in log:
-        key = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")[record.status]
-        counts[key] = counts.get(key, 0) + 1
-    return counts
 
 
 def write_outputs(out_dir: Path, name: str, result: Result, summary: dict, log, plot=True):
