@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, calloc, free)
+from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from seasquirt_fmus.common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from tests.fmu_harness import LogCapture
 
 pytestmark = pytest.mark.integration
 
@@ -25,23 +25,11 @@ REALS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Real"]
 BOOLEANS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Boolean"]
 
 
-class _Logged:
-    def __init__(self):
-        self.messages = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-
-    def _log(self, _env, _instance, status, _category, message):
-        self.messages.append((int(status), message.decode("utf-8", "replace")))
-
-
 class _Estimator:
     """One fmpy instance with name -> value-reference helpers."""
 
     def __init__(self, path, tmp_path, parameters=None, instance="estimator"):
-        self.logged = _Logged()
+        self.logged = LogCapture()
         self.description = read_model_description(str(path))
         unzipped = extract(str(path), unzipdir=str(tmp_path / instance))
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=unzipped,
