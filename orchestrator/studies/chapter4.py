@@ -175,12 +175,16 @@ def fast_buoyancy_id(context) -> StudyReport:
               "{t_all_off:.0f} s vs {t_all_on:.0f} s; final c {c_off:.2f} vs {c_on:.2f} lbf, "
               "b2 {b2_off:.4f} vs {b2_on:.4f}, a1 {a1_off:.3f} vs {a1_on:.3f}",
               holds,
-              "Same final values, yes; half the time, not here: the EKF alone (Q_c = 1) already "
-              "finds c within about 40 s, so FBI has little to speed up, and the slow drift of "
-              "a2 and a1 on the six-dof plant (quadratic heave drag only, a1 -> 1) means no "
-              "run has all five estimates settled within its bands (b1 .002, a1 .05, a2 .1, "
-              "b2 .005, c .2 lbf) before the end. The thesis does not say how it judged "
-              "convergence.", values),
+              ("" if holds == "yes" else
+               f"Same final values, yes; half the time, not here: the EKF alone (Q_c = 1) "
+               f"already finds c within {values['t_c_off']:.0f} s, so FBI has little to speed "
+               f"up. ") + ("The slow drift of a2 and a1 on the six-dof plant (quadratic "
+                           "heave drag only, a1 -> 1) means no run has all five estimates "
+                           "settled within its bands before the end. "
+                           if max(values["t_all_off"], values["t_all_on"]) > 0.9 * stop
+                           else "") +
+              "Bands: b1 .002, a1 .05, a2 .1, b2 .005, c .2 lbf; the thesis does not say how "
+              "it judged convergence.", values),
         Claim("FBI occurs at time t1", "Fig. 4.3b", "first FBI correction at {t1:.1f} s",
               "yes" if math.isfinite(values["t1"]) else "no", "", values),
     ]
@@ -359,6 +363,7 @@ def disturbance_rejection(context) -> StudyReport:
               "SM {sm_p2p:.3f} ft",
               "yes" if lqg_worst else ("partly" if min(p2p["PP"], p2p["SM"]) < p2p["LQG"]
                                        else "no"),
+              "" if max(closed) < 0.5 else
               "All three reject the wave far less than their gains suggest (PP K1 ~ 6 lbf/ft "
               "would hold 1 lbf to ~0.2 ft): the EKF's prediction does not know the "
               "disturbance, and with R = 10 its state estimates follow the measured depth "

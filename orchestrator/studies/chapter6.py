@@ -330,6 +330,7 @@ def autonomous(context) -> StudyReport:
               "{hb2_first:.2f}, hc {hc_first:.2f} lbf",
               "yes" if values["last_overshoot"] < 0.5 * values["first_overshoot"]
               and values["last_overshoot"] < 5 else "partly",
+              "" if values["last_overshoot"] < 0.5 * values["first_overshoot"] else
               "The end state holds (no overshoot at the end), but there is nothing left to "
               "improve: the 0.5 lbf miscalibration keeps the heading off the desired "
               "trajectory while the command is constant, Table 5.1 adds excitation, and the "

@@ -170,9 +170,11 @@ def identification_linear(context) -> StudyReport:
         "Noise is added to the measured output (the thesis's 'measurement noise'); SNR = "
         "std of the noise-free output / noise std. The KF here is the Section 3.1.4 filter "
         "with the two outputs as states; its weights, like the others' step sizes, were "
-        "set once for low SNR. KF is clearly best at low SNR; at high SNR RLS (unbiased "
-        "there) ends closer, because the KF's random-walk weight q_theta = 1e-5, chosen for "
-        "low SNR, keeps it from settling completely.", values)
+        "set once for low SNR." + ("" if kf_best_count == len(snrs) else
+                                   " KF is best at low SNR; at high SNR RLS (unbiased there) "
+                                   "ends closer, because the KF's random-walk weight q_theta "
+                                   "= 1e-5, chosen for low SNR, keeps it from settling "
+                                   "completely."), values)
     return StudyReport("identification-linear", "Identification methods on a linear plant "
                        "(Fig. 4.1)",
                        f"Eq. 4.1.1 driven by a PRBS +-1, Gaussian measurement noise, 500 "
