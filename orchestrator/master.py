@@ -21,7 +21,6 @@ recorded before its step.
 
 from __future__ import annotations
 
-import collections
 import difflib
 import itertools
 from ctypes import POINTER, c_double, c_int, c_uint
@@ -154,8 +153,9 @@ class Master:
         self.scenario = scenario
         self.experiment = scenario.experiment
         # The most recent messages, bounded so a day-long run does not grow
-        # without limit; log_counts counts every message ever received.
-        self.log = collections.deque(maxlen=LOG_CAPACITY)
+        # without limit (the oldest half goes when full); log_counts counts
+        # every message ever received.
+        self.log: list = []
         self.log_counts: dict = {}
         self._echo_log = echo_log
         self._callbacks = self._make_callbacks()
@@ -189,6 +189,8 @@ class Master:
 
     def _receive_log(self, record):
         self.log.append(record)
+        if len(self.log) > LOG_CAPACITY:
+            del self.log[:LOG_CAPACITY // 2]
         key = STATUS_NAMES[record.status]
         self.log_counts[key] = self.log_counts.get(key, 0) + 1
         if self._echo_log and record.status >= 1:
@@ -340,7 +342,7 @@ class Master:
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
         if status > 1:
-            reasons = [str(r) for r in list(self.log)[-20:] if r.instance == instance.name
+            reasons = [str(r) for r in self.log[-20:] if r.instance == instance.name
                        and r.status >= 2]
             detail = ("\n  " + "\n  ".join(reasons)) if reasons else ""
             raise SimulationError(f"{instance.name} ({instance.path.name}): {call} at "
