@@ -157,8 +157,8 @@ def turn_coupling(result, window=15.0, baseline=10.0):
     For every heading command step: the largest signed depth deviation from the
     depth command (positive = deeper) within ``window`` s after the step, and
     the same over the ``baseline`` s before it, so the turn's own effect is
-    ``excursion - baseline``. Windows that contain a depth command change are
-    skipped (their excursion is the depth step, not the coupling).
+    ``excursion - baseline``. Windows that contain a depth command change or
+    depth excitation are skipped (their excursion is not the coupling).
     """
     names = ("plant.depth", "mission.depth_command", "mission.heading_command")
     if not all(n in result for n in names):
@@ -166,6 +166,8 @@ def turn_coupling(result, window=15.0, baseline=10.0):
     time = result.time
     depth_error = result["plant.depth"] - result["mission.depth_command"]
     depth_steps = {i for i, _, _ in command_steps(time, result["mission.depth_command"])}
+    if "estimator_depth.exciting" in result:
+        depth_steps |= set(np.flatnonzero(result["estimator_depth.exciting"] > 0.5).tolist())
     dt = float(time[1] - time[0])
     n_window, n_base = int(round(window / dt)), int(round(baseline / dt))
     report = []
