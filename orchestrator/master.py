@@ -337,8 +337,6 @@ class Master:
                                     "matches no output/input pair of the same name")
         return expanded + explicit
 
-    _concrete_connections = concrete_connections  # old name, until benchmarks/ moves over
-
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
         if status > 1:
