@@ -4,12 +4,13 @@ import math
 
 import numpy as np
 
-from .guards import EventLog, all_finite
+from .guards import all_finite
+from .recursive import RecursiveIdentifier
 
 __all__ = ["NormalizedLeastMeanSquares"]
 
 
-class NormalizedLeastMeanSquares:
+class NormalizedLeastMeanSquares(RecursiveIdentifier):
     """NLMS: K = mu X / (epsilon + X^T X) (eq. 3.1.16), 0 < mu < 2 (3.1.17).
 
     Parameters
@@ -38,21 +39,12 @@ class NormalizedLeastMeanSquares:
             raise ValueError(f"NLMS mu = {mu!r} is not in (0, 2) (eq. 3.1.17)")
         if not (math.isfinite(epsilon) and epsilon > 0):
             raise ValueError(f"NLMS epsilon = {epsilon!r} must be > 0")
-        self.theta = np.array(theta0, dtype=float)
-        self.n = self.theta.size
+        self._start(theta0)
         self.scaling = np.ones(self.n) if scaling is None else np.asarray(scaling, dtype=float)
         if self.scaling.shape != (self.n,) or np.any(self.scaling <= 0):
             raise ValueError(f"NLMS scaling = {self.scaling.tolist()} must be {self.n} values > 0")
         self.mu = float(mu)
         self.epsilon = float(epsilon)
-        self.K = np.zeros(self.n)
-        self.y = 0.0
-        self.S = 1.0
-        self.events = EventLog()
-        self._last_good = self.theta.copy()
-
-    def predict(self, regressor) -> float:
-        return float(regressor @ self.theta)
 
     def update(self, regressor, target: float, sample: int = 0) -> float:
         error = target - float(regressor @ self.theta)

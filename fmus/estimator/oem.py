@@ -4,12 +4,13 @@ import math
 
 import numpy as np
 
-from .guards import EventLog, all_finite
+from .guards import all_finite
+from .recursive import RecursiveIdentifier
 
 __all__ = ["OutputErrorMinimization"]
 
 
-class OutputErrorMinimization:
+class OutputErrorMinimization(RecursiveIdentifier):
     """OEM with gain K = mu Psi (eq. 3.1.19).
 
     The regressor passed to :meth:`update` must be built from the model's own
@@ -50,8 +51,7 @@ class OutputErrorMinimization:
                  normalized=False, epsilon=1e-6):
         if not (math.isfinite(mu) and mu > 0):
             raise ValueError(f"OEM mu = {mu!r} must be finite and > 0")
-        self.theta = np.array(theta0, dtype=float)
-        self.n = self.theta.size
+        self._start(theta0)
         if not (0 <= n_poles < self.n):
             raise ValueError(f"OEM n_poles = {n_poles} is not in [0, {self.n})")
         self.scaling = np.ones(self.n) if scaling is None else np.asarray(scaling, dtype=float)
@@ -63,14 +63,6 @@ class OutputErrorMinimization:
         self.epsilon = float(epsilon)
         self.n_poles = int(n_poles)
         self.psi_history = np.zeros((max(self.n_poles, 1), self.n))
-        self.K = np.zeros(self.n)
-        self.y = 0.0
-        self.S = 1.0
-        self.events = EventLog()
-        self._last_good = self.theta.copy()
-
-    def predict(self, regressor) -> float:
-        return float(regressor @ self.theta)
 
     def update(self, regressor, target: float, sample: int = 0) -> float:
         error = target - float(regressor @ self.theta)

@@ -9,12 +9,13 @@ import math
 
 import numpy as np
 
-from .guards import EventLog, all_finite
+from .guards import all_finite
+from .recursive import RecursiveIdentifier
 
 __all__ = ["RecursiveLeastSquares"]
 
 
-class RecursiveLeastSquares:
+class RecursiveLeastSquares(RecursiveIdentifier):
     """RLS of eqs. 3.1.1, 3.1.7, 3.1.8.
 
     Parameters
@@ -50,20 +51,11 @@ class RecursiveLeastSquares:
             raise ValueError(f"RLS forgetting factor = {forgetting!r} is not in (0, 1]")
         if not (math.isfinite(p0) and p0 > 0):
             raise ValueError(f"RLS p0 = {p0!r} must be finite and > 0")
-        self.theta = np.array(theta0, dtype=float)
-        self.n = self.theta.size
+        self._start(theta0)
         self.p0 = float(p0)
         self.P = np.eye(self.n) * self.p0
         self.forgetting = float(forgetting)
         self.trace_limit = float(trace_limit)
-        self.K = np.zeros(self.n)
-        self.y = 0.0
-        self.S = 1.0
-        self.events = EventLog()
-        self._last_good = self.theta.copy()
-
-    def predict(self, regressor) -> float:
-        return float(regressor @ self.theta)
 
     def update(self, regressor, target: float, sample: int = 0) -> float:
         """One update with X = ``regressor``, y = ``target``; returns the a-priori error."""
