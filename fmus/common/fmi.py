@@ -126,6 +126,10 @@ class SlaveBase(Fmi2Slave):
                 low, high = meta["bounds"]
                 if (low is not None and value < low) or (high is not None and value > high):
                     problem = f"is outside [{low}, {high}]"
+        elif meta["type"] == "Integer" and meta["bounds"] is not None:
+            low, high = meta["bounds"]
+            if (low is not None and value < low) or (high is not None and value > high):
+                problem = f"is outside [{low}, {high}]"
         elif meta["type"] == "String" and meta["choices"] is not None:
             if value not in meta["choices"]:
                 problem = f"is not one of {sorted(meta['choices'])}"

@@ -51,7 +51,7 @@ class ControllerSlave(SlaveBase):
                            type_="String", choices=set(CHANNELS))
         self.add_parameter("sample_time", DEFAULT_STEP_SIZE, "s",
                            "Sampling period T; the law acts at multiples of it",
-                           bounds=(0.0, None))
+                           bounds=(1e-3, 10.0))
         self.add_parameter("thrust_limit", 5.0, "lbf",
                            "Limit on the control T_v or Delta T (Section 3.2.1)")
         self.add_parameter("thruster_limit", 5.0, "lbf",

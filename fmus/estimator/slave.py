@@ -95,6 +95,24 @@ _PARAMETERS = {
 }
 
 
+# Ranges, inclusive, of the Real parameters whose extreme values would overflow
+# a sample count or a covariance (the fuzz found "cannot convert float infinity
+# to integer"): refused at the set with the name and value, then fmi2Discard.
+_BOUNDS = {
+    "sample_time": (1e-3, 10.0),  # [s]
+    "p0_scale": (1e-12, 1e12),
+    "rls_p0": (1e-12, 1e12),
+    "fbi_window": (0.0, 3600.0),  # [s]
+    "hold_time": (0.0, 3600.0),  # [s]
+    "average_time": (0.0, 3600.0),  # [s]
+    "residual_settle_time": (-1.0, 3600.0),  # [s] -1 = hold_time
+    "safety_net_min_hold": (0.0, 3600.0),  # [s]
+    "excitation_period_min": (0.0, 3600.0),  # [s]
+    "excitation_period_max": (0.0, 3600.0),  # [s]
+    "corruption_time": (-1.0, 1e7),  # [s] -1 = never
+}
+
+
 class SeaSquirtEstimator(SlaveBase):
     """EKF (or RLS/NLMS/OEM) with its supervisor for one channel of the Sea Squirt."""
 
@@ -119,7 +137,8 @@ class SeaSquirtEstimator(SlaveBase):
                 self.add_parameter(field.name, default, description=text, type_="String",
                                    choices=choices)
             else:
-                self.add_parameter(field.name, float(default), unit, text)
+                self.add_parameter(field.name, float(default), unit, text,
+                                   bounds=_BOUNDS.get(field.name))
         self.add_ports(ESTIMATOR_INPUTS, "input",
                        bounds={"control": (-100.0, 100.0),  # [lbf] 20 x the thrust limit
                                "measurement": (-1e4, 1e4),

@@ -183,6 +183,9 @@ class SixDofCoefficients:
 
 
 TABLE_A2_1 = SixDofCoefficients()
+# Largest magnitude an override may take: every Table A2.1 entry is below 100 in
+# its English unit; 1e4 leaves any study room and keeps products finite.
+OVERRIDE_LIMIT = 1e4
 
 
 def parse_overrides(text: str, parameter: str = "coefficient_overrides") -> dict:
@@ -200,9 +203,13 @@ def parse_overrides(text: str, parameter: str = "coefficient_overrides") -> dict
                              f"'<coefficient>=<value>' with a coefficient of Table A2.1 "
                              f"(known: {sorted(known)})")
         try:
-            values[name] = float(number)
+            value = float(number)
         except ValueError:
             raise ValueError(f"{parameter} = {text!r}: {number.strip()!r} is not a number") from None
+        if not (math.isfinite(value) and abs(value) <= OVERRIDE_LIMIT):
+            raise ValueError(f"{parameter} = {text!r}: {name} = {value!r} is not a finite "
+                             f"number of magnitude <= {OVERRIDE_LIMIT:g}")
+        values[name] = value
     return values
 
 

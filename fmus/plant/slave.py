@@ -89,6 +89,52 @@ PARAMETERS = (
 )
 
 
+# Physical ranges, inclusive, (low, high); None = unbounded on that side. Wide
+# enough for any study of this 80 lb vehicle, narrow enough that no accepted
+# value overflows the six-dof state: a value outside is refused at the set,
+# logged with its name, and the next doStep returns fmi2Discard.
+PARAMETER_BOUNDS = {
+    "sample_time": (1e-3, 10.0),  # [s]
+    "internal_step": (1e-4, 1.0),  # [s]
+    "mass": (0.1, 100.0),  # [slug]
+    "weight": (1.0, 2000.0),  # [lbf]
+    "net_buoyancy": (-50.0, 50.0),  # [lbf]
+    "initial_depth": (-5.0, 2000.0),  # [ft]
+    "initial_heading": (-1e4, 1e4),  # [deg] wrapped on use
+    "initial_speed": (-10.0, 10.0),  # [ft/s] top speed is about 5
+    "initial_pitch": (-80.0, 80.0),  # [deg] Euler angles singular at 90
+    "initial_roll": (-80.0, 80.0),  # [deg]
+    "depth_a1": (-10.0, 10.0), "depth_a2": (-100.0, 100.0),  # reduced model, generous
+    "depth_b1": (-10.0, 10.0), "depth_b2": (-10.0, 10.0), "depth_c": (-50.0, 50.0),
+    "heading_a1": (-10.0, 10.0), "heading_a2": (-100.0, 100.0),
+    "heading_b1": (-100.0, 100.0), "heading_b2": (-100.0, 100.0), "heading_c": (-50.0, 50.0),
+    "reduced_depth_quantization": (0.0, 60.0),  # [ft]
+    "max_thrust": (0.0, 100.0),  # [lbf]
+    "thruster_dead_zone_forward": (0.0, 20.0), "thruster_dead_zone_reverse": (0.0, 20.0),
+    "vertical_forward_setpoint_error": (-20.0, 20.0),
+    "vertical_reverse_setpoint_error": (-20.0, 20.0),
+    "port_forward_setpoint_error": (-20.0, 20.0), "port_reverse_setpoint_error": (-20.0, 20.0),
+    "starboard_forward_setpoint_error": (-20.0, 20.0),
+    "starboard_reverse_setpoint_error": (-20.0, 20.0),
+    "battery_voltage": (0.1, 100.0), "battery_voltage_nominal": (0.1, 100.0),  # [V]
+    "thrust_time_constant": (0.0, 100.0),  # [s]
+    "depth_gauge_range": (0.0, 1e4),  # [ft]
+    "depth_quantization": (0.0, 60.0),  # [ft]
+    "depth_noise_std": (0.0, 100.0),  # [ft]
+    "heading_quantization": (0.0, 90.0), "heading_noise_std": (0.0, 180.0),  # [deg]
+    "attitude_quantization": (0.0, 90.0),  # [deg]
+    "pitch_noise_std": (0.0, 90.0), "roll_noise_std": (0.0, 90.0),  # [deg]
+    "yaw_rate_quantization": (0.0, 1000.0), "yaw_rate_noise_std": (0.0, 1000.0),  # [deg/s]
+    "yaw_rate_bias": (-1000.0, 1000.0),  # [deg/s]
+    "yaw_rate_drift": (0.0, 100.0),  # [deg/s/sqrt(s)]
+    "thrust_disturbance_amplitude": (0.0, 50.0),  # [lbf]
+    "thrust_disturbance_period": (0.0, 1e6),  # [s]
+    "current_speed": (0.0, 20.0),  # [ft/s]
+    "current_direction": (-1e4, 1e4),  # [deg]
+    "yaw_torque_disturbance": (-50.0, 50.0),  # [ft.lbf]
+}
+
+
 class SeaSquirtPlant(SlaveBase):
     """The Sea Squirt AUV: thrusters, vehicle dynamics, sensors, disturbances."""
 
@@ -102,7 +148,8 @@ class SeaSquirtPlant(SlaveBase):
         super().__init__(**kwargs)
         for name, default, unit, text, type_ in PARAMETERS:
             choices = MODELS if name == "model" else None
-            self.add_parameter(name, default, unit, text, type_, choices=choices)
+            self.add_parameter(name, default, unit, text, type_, choices=choices,
+                               bounds=PARAMETER_BOUNDS.get(name))
         self.add_ports(PLANT_INPUTS, "input")
         self.add_ports(PLANT_OUTPUTS, "output")
         self.start_time = 0.0  # [s] from fmi2SetupExperiment
@@ -269,6 +316,13 @@ class SeaSquirtPlant(SlaveBase):
 
     def _copy_true_outputs(self):
         vehicle = self.vehicle
+        # A diverged state (an extreme but accepted parameter set) must never
+        # reach an output: fail the step, keep the last finite outputs.
+        if not (math.isfinite(vehicle.depth) and math.isfinite(vehicle.heading)
+                and math.isfinite(vehicle.yaw_rate) and math.isfinite(vehicle.depth_rate)):
+            raise FloatingPointError(
+                f"the {self.model} vehicle state is no longer finite (depth {vehicle.depth!r}, "
+                f"heading {vehicle.heading!r}); the parameters drive it out of range")
         self.depth = vehicle.depth
         self.depth_rate = vehicle.depth_rate
         self.heading = vehicle.heading

@@ -238,31 +238,10 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
 # -- tests (parent process) ----------------------------------------------------
 # Defects found in others' FMUs: (model, kind, variable) -> reason. A test whose
 # only failures are listed here is an xfail naming the owner.
-_PLANT_NAN = ("owner plant (fmus/plant): a huge but finite parameter is accepted and the "
-              "six-dof state overflows to NaN/inf outputs; needs a physical range check")
-_PLANT_UNNAMED = ("owner plant (fmus/plant): a huge parameter fails initialization or a step with "
-                  "an OverflowError/ValueError that does not name the parameter")
-_ESTIMATOR_UNNAMED = ("owner estimator (fmus/estimator): a huge time/scale parameter fails "
-                      "initialization with 'cannot convert float infinity to integer' / "
-                      "'Maximum allowed dimension exceeded', not naming the parameter")
-_CONTROLLER_UNNAMED = ("owner controller (fmus/controller): an extreme sample_time fails "
-                       "initialization with a derived quantity's message (robust kd, lambda_slope "
-                       "* sample_time), not sample_time = value")
-KNOWN_DEFECTS: dict = {
-    **{("SeaSquirtPlant", "parameter", name): _PLANT_NAN for name in (
-        "net_buoyancy", "coefficient_overrides", "initial_speed", "thrust_disturbance_amplitude",
-        "current_speed", "yaw_torque_disturbance", "weight", "heading_noise_std",
-        "yaw_rate_drift")},
-    **{("SeaSquirtPlant", "parameter", name): _PLANT_UNNAMED for name in (
-        "initial_pitch", "initial_roll", "battery_voltage", "battery_voltage_nominal",
-        "pitch_noise_std", "roll_noise_std", "yaw_rate_noise_std", "yaw_rate_bias",
-        "attitude_quantization")},
-    **{("SeaSquirtEstimator", "parameter", name): _ESTIMATOR_UNNAMED for name in (
-        "p0_scale", "fbi_window", "hold_time", "average_time", "safety_net_min_hold",
-        "residual_settle_time", "corruption_time", "sample_time")},
-    **{(model, "parameter", "sample_time"): _CONTROLLER_UNNAMED for model in (
-        "PolePlacementController", "LQGController", "SlidingModeController", "RobustController")},
-}
+# Every defect the first fuzz run found (plant parameters overflowing the six-dof
+# state or failing unnamed, estimator and controller time parameters overflowing
+# sample counts) is fixed by range checks at the set; none is expected now.
+KNOWN_DEFECTS: dict = {}
 
 
 @pytest.fixture(scope="module")
