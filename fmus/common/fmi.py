@@ -20,6 +20,7 @@ from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Variability, Fmi2Status
+from pythonfmu.logmsg import LogMsg
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 __all__ = ["SlaveBase", "UNIT_DEFINITIONS", "DEFAULT_STEP_SIZE"]
@@ -40,6 +41,10 @@ UNIT_DEFINITIONS = {
     "slug.ft2": ({"kg": 1, "m": 2}, 1.3558179483),
     "ft.lbf": ({"kg": 1, "m": 2, "s": -2}, 1.3558179483),
 }
+
+_CATEGORY_BY_STATUS = {status: f"logStatus{status.name.capitalize()}"
+                       for status in Fmi2Status
+                       if f"logStatus{status.name.capitalize()}" in Fmi2Slave.log_categories}
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
@@ -114,6 +119,20 @@ class SlaveBase(Fmi2Slave):
     # overrides them with "continuous".
     input_variability = Fmi2Variability.discrete
     output_variability = Fmi2Variability.discrete
+
+    # -- logging -------------------------------------------------------------
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """Queue a message for the host, with a shared category string.
+
+        pythonfmu 0.7's C wrapper never releases the category and message
+        objects it reads from each queued message. pythonfmu builds a new
+        category string per message; one constant string per status makes that
+        part of the leak a reference count on a shared object instead of ~80
+        bytes per message (the message text itself still leaks upstream).
+        """
+        if category is None:
+            category = _CATEGORY_BY_STATUS.get(status, "logAll")
+        self.log_queue.append(LogMsg(status, category, msg))
 
     # -- checked setters -----------------------------------------------------
     def _checked_set(self, name, value):

@@ -263,7 +263,7 @@ class ExtendedKalmanFilter:
             for index in clipped - self._clipped:
                 self.events.record("projection", sample,
                                    f"EKF parameter {('b1', 'a1', 'a2', 'b2', 'c')[index]} "
-                                   f"clipped to its bound {self.x[index]:.6g}")
+                                   f"clipped to its bound {self.x[index]:.6g}", key=index)
         self._clipped = clipped
 
     def _guard(self, sample: int) -> None:

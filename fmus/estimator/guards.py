@@ -75,12 +75,24 @@ class EventLog:
     counters are kept for the whole run (tests and diagnostics read them).
     """
 
-    def __init__(self):
+    def __init__(self, quiet_samples: int = 300):
         self.counts = {}
         self.pending = []
+        # A recurring event (a parameter hitting its bound again and again) is
+        # logged at most once per key every quiet_samples samples (60 s at
+        # T = 0.2 s); the counters still count every one. pythonfmu keeps every
+        # logged message in memory, and one day of unthrottled clipping
+        # warnings was 88 % of a soak's messages.
+        self.quiet_samples = quiet_samples
+        self._last_logged = {}
 
-    def record(self, kind: str, sample: int, message: str) -> None:
+    def record(self, kind: str, sample: int, message: str, key=None) -> None:
         self.counts[kind] = self.counts.get(kind, 0) + 1
+        if key is not None:
+            last = self._last_logged.get((kind, key))
+            if last is not None and sample - last < self.quiet_samples:
+                return
+            self._last_logged[(kind, key)] = sample
         self.pending.append((sample, kind, message))
 
     def drain(self):
