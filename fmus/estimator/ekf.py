@@ -104,7 +104,7 @@ class ExtendedKalmanFilter:
     def __init__(self, theta0, q_diagonal=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
                  sample_time=0.2, p0_diagonal=None, bounds=None, wrap_period=0.0,
                  divergence_window=20, divergence_threshold=3.0,
-                 psd_check_interval=25, eigenvalue_floor=1e-12):
+                 psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf):
         q_diagonal = np.asarray(q_diagonal, dtype=float)
         if q_diagonal.shape != (7,) or np.any(q_diagonal < 0) or not all_finite(q_diagonal):
             raise ValueError(f"Q diagonal = {q_diagonal.tolist()} must be 7 finite values >= 0")
@@ -119,6 +119,12 @@ class ExtendedKalmanFilter:
         if p0.shape != (7,) or np.any(p0 <= 0) or not all_finite(p0):
             raise ValueError(f"P0 diagonal = {p0.tolist()} must be 7 finite values > 0")
         self.P0 = np.diag(p0)
+        # Guards against a burst of bad measurements (a 10 deg compass noise
+        # burst drove the heading rate estimate, then P through F's a2 |w|
+        # terms, to overflow): the rate estimate is kept within rate_limit and a
+        # covariance entry above covariance_ceiling resets P to P0.
+        self.rate_limit = float(rate_limit)
+        self.covariance_ceiling = 1e6 * float(np.max(p0))
         self.bounds = bounds
         self.wrap_period = float(wrap_period)
         self.psd_check_interval = int(psd_check_interval)
@@ -192,17 +198,27 @@ class ExtendedKalmanFilter:
         forcing = control + c
         abs_w = abs(w)
         x[_D] = d + self.T * w + b1 * forcing
-        x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
         G = self.G
         G[0, 0] = forcing
         G[0, 4] = b1
         G[0, 5] = 1.0
         G[0, 6] = self.T
-        G[1, 1] = w
-        G[1, 2] = w * abs_w
         G[1, 3] = forcing
         G[1, 4] = b2
-        G[1, 6] = a1 + 2.0 * a2 * abs_w
+        if -a2 * abs_w <= a1:
+            x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
+            G[1, 1] = w
+            G[1, 2] = w * abs_w
+            G[1, 6] = a1 + 2.0 * a2 * abs_w
+        else:
+            # Eq. 2.2.2 holds for small |w| (Appendix 3's expansion): beyond
+            # |w| = a1 / |a2| its drag term would reverse the rate within one
+            # step and the map diverges (seen after a 10 deg compass burst).
+            # Drag then stops the motion within the step, no more.
+            x[_W] = b2 * forcing
+            G[1, 1] = 0.0
+            G[1, 2] = 0.0
+            G[1, 6] = 0.0
         P = self.P
         M = G @ P
         P[5:7, 5:7] = M @ G.T
@@ -277,6 +293,12 @@ class ExtendedKalmanFilter:
                                "restored, P reset to P0")
             return
         self._project(sample)
+        if abs(x[_W]) > self.rate_limit:
+            x[_W] = math.copysign(self.rate_limit, x[_W])
+            self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
+                               f"+-{self.rate_limit:g}", key="rate")
+        if float(np.max(np.abs(P))) > self.covariance_ceiling:
+            self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
         if np.any(np.diag(P) <= 0.0) or (self.updates % self.psd_check_interval == 0
                                           and not _is_positive_definite(P)):
             values, vectors = np.linalg.eigh(P)

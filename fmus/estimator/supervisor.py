@@ -20,6 +20,9 @@ from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
 
+# Largest rate estimate the EKF keeps: four times the top speeds (about 5 ft/s
+# forward and 1.2 ft/s vertical; turns up to 50 deg/s, Section 6.2.2) rounded up.
+RATE_LIMITS = {"depth": 20.0, "heading": 720.0}  # [ft/s], [deg/s]
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
            "RESIDUAL_SOURCES"]
 
@@ -263,7 +266,8 @@ class EstimatorSupervisor:
             self.identifier = ExtendedKalmanFilter(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
-                wrap_period=wrap, divergence_threshold=config.divergence_threshold)
+                wrap_period=wrap, divergence_threshold=config.divergence_threshold,
+                rate_limit=RATE_LIMITS[config.channel])
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
             self.identifier = make_regression_identifier(

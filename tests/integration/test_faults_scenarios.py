@@ -133,12 +133,6 @@ def test_depth_stuck_reading_is_frozen_and_the_loop_is_not_lost(runs, nominal):
     assert result["plant.depth"].min() > -0.5
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "owner estimator (fmus/estimator): after a 20 s stuck depth reading the EKF's depth "
-    "state_estimate stayed at 0.000 ft for the rest of the run with the 00:05 UTC build (b2 "
-    "pinned at its 0.5 bound, overflow RuntimeWarnings in ekf.py), |depth - desired| up to "
-    "2.1 ft at t > 120 s; one later build passed narrowly (1.48 ft against 1.5), the 00:20 "
-    "build fails again"))
 def test_depth_stuck_estimator_recovers_after_the_fault(runs):
     result = runs("fault-depth-stuck")
     late = _window(result, 125.0)
@@ -205,22 +199,11 @@ def test_compass_noise_burst_is_survived(runs, nominal):
     assert _depth_error(result).max() <= DEPTH_LIMIT + DEPTH_MARGIN
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "owners estimator/controller: with some estimator builds of this session the heading net "
-    "engages on the 110 s 90 deg step after a 5 deg compass burst (parameters re-identified "
-    "from noisy data) and the robust fallback (poles .85/.9, kp = .03 lbf/deg) is slower than "
-    "the desired trajectory: |heading - desired| reaches 30.8 deg (limit 18 + 6 margin), 8.6 s "
-    "above 18 deg; the nominal mission peaks at 16 deg on the same step"))
 def test_compass_noise_burst_heading_stays_within_the_net_on_the_next_step(runs):
     result = runs("fault-compass-noise")
     assert _heading_error(result)[_window(result, 90.0)].max() <= HEADING_LIMIT + HEADING_MARGIN
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "owner estimator (fmus/estimator): a 10 deg standard-deviation compass burst of 20 s "
-    "overflows the heading EKF covariance (RuntimeWarning overflow in ekf.py) and its "
-    "state_estimate freezes (e.g. at 124 deg with 20 deg noise) for the rest of the run; "
-    "only the safety net flies the heading, errors 25-50 deg"))
 def test_compass_noise_burst_of_10_deg_is_survived(runs):
     result = runs("fault-compass-noise", **{"faults_heading.noise_std": 10.0})
     estimate_error = _heading_error(result, "estimator_heading.state_estimate")
