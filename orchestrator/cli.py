@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from pathlib import Path
 
@@ -226,5 +227,21 @@ def main(argv=None) -> int:
         return 2
 
 
+def entry() -> None:
+    """Console-script entry point: run :func:`main`, then leave without finalization.
+
+    pythonfmu 0.7's C++ layer occasionally corrupts the heap while the
+    interpreter finalizes after FMUs have run (glibc's "corrupted
+    double-linked list", seen a handful of times in hundreds of runs, always
+    after every result was written). The command has flushed and closed its
+    files by then, so it ends with ``os._exit`` and its own exit code instead of
+    letting an upstream teardown bug turn a good run into an abort.
+    """
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -16,3 +16,27 @@ import build_fmus  # noqa: E402  (repository script, not an installed module)
 def built_fmus():
     """{model_name: Path} of every registered FMU, built if out of date."""
     return build_fmus.build_all()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """End the test process without interpreter finalization, keeping pytest's exit code.
+
+    pythonfmu 0.7's C++ layer occasionally corrupts the heap during
+    finalization after FMUs have run in the process ("corrupted double-linked
+    list" after the summary line, a handful of times in hundreds of runs),
+    which would turn a green run into exit code 134. Everything pytest reports
+    is written by now; see seasquirt.cli.entry for the same workaround.
+    """
+    import os
+    status = getattr(config, "_seasquirt_exit_status", None)
+    if status is None:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(int(status))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    session.config._seasquirt_exit_status = exitstatus
