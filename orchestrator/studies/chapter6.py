@@ -466,8 +466,9 @@ def excitation_readapt(context) -> StudyReport:
               "yes" if math.isfinite(t3) and t3 > 150.2 else "no", "", values),
         Claim("the fast buoyancy identification re-adjusts the buoyancy estimate, c, to nearly "
               "the correct value at time t4", "Section 6.2.2, Fig. 6.12a",
-              "FBI after the corruption at {t4:.1f} s: c -> {c_after_fbi:.2f} lbf (before the "
-              "corruption {c_before:.2f} lbf)",
+              ("FBI after the corruption at {t4:.1f} s: c -> {c_after_fbi:.2f} lbf (before the "
+               "corruption {c_before:.2f} lbf)") if math.isfinite(t4) else
+              "no FBI correction after the corruption (before it c was {c_before:.2f} lbf)",
               "yes" if math.isfinite(t4) and abs(values["c_after_fbi"] - values["c_before"]) < 0.3
               else ("partly" if math.isfinite(t4) else "no"),
               "" if math.isfinite(t4) else
