@@ -90,6 +90,8 @@ _PARAMETERS = {
                              "corruption_estimates and reset P to P0 at this time (-1 = never)"),
     "corruption_estimates": ("", "Estimates 'b1 a1 a2 b2 c' written at corruption_time "
                                  "(Section 6.2.2: 0 0.5 0 0.01 -1)"),
+    "gauge_range": ("", "Commands are limited to [0, gauge_range - 1] (depth 60 ft, the "
+                        "gauge of Table 2.1; 0 = no limit, heading)" + _S),
     "parameter_file": ("", "JSON file of learned parameters: read at initialization if it "
                            "exists, written at terminate; empty = none"),
 }

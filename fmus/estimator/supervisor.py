@@ -23,6 +23,9 @@ from .safety_net import SafetyNet
 # Largest rate estimate the EKF keeps: four times the top speeds (about 5 ft/s
 # forward and 1.2 ft/s vertical; turns up to 50 deg/s, Section 6.2.2) rounded up.
 RATE_LIMITS = {"depth": 20.0, "heading": 720.0}  # [ft/s], [deg/s]
+# Depth commands stay this far inside the gauge's full scale, so a steady hold
+# never reads the pinned full scale (a 4 ft step may overshoot to it briefly).
+GAUGE_MARGIN = 1.0  # [ft]
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
            "RESIDUAL_SOURCES"]
 
@@ -50,6 +53,7 @@ CHANNEL_DEFAULTS = {
         # and on the six-dof plant windows of 0.2-0.4 ft range gave thrust
         # averages 0.5-0.8 lbf off (fbi.py).
         fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
+        gauge_range=60.0,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
     ),
     "heading": dict(
         q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
@@ -67,6 +71,7 @@ CHANNEL_DEFAULTS = {
         # kept at 5: the heading loop showed no limit cycle to reject, and the
         # bound gives ~.03 lbf error (above)
         fbi_frozen_stillness_limit=5.0,  # [deg + deg/s]
+        gauge_range=0.0,  # the compass has no range to leave
     ),
 }
 _WRAP = {"depth": 0.0, "heading": 360.0}
@@ -138,6 +143,8 @@ class EstimatorConfig:
     corruption_time: float = -1.0  # [s] -1 = never
     corruption_estimates: str = "0 0.5 0 0.01 -1"
     corruption_restarts_fbi: bool = True
+    # Commands are limited to what the sensor can measure (0 = no limit)
+    gauge_range: float = SENTINEL  # [ft] depth 60 (Table 2.1), heading 0
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated."""
@@ -152,7 +159,7 @@ class EstimatorConfig:
             if getattr(self, name) == SENTINEL:
                 changes[name] = value
         for name in ("r", "residual_limit", "excitation_amplitude", "safety_net_limit",
-                     "fbi_stillness_limit", "fbi_frozen_stillness_limit"):
+                     "fbi_stillness_limit", "fbi_frozen_stillness_limit", "gauge_range"):
             if getattr(self, name) == SENTINEL:
                 changes[name] = defaults[name]
         if self.residual_settle_time == SENTINEL:
@@ -291,6 +298,7 @@ class EstimatorSupervisor:
         self.safety_net = SafetyNet(config.safety_net_limit, config.safety_net_release_fraction,
                                     int(round(config.safety_net_min_hold / self.T)))
         self.samples = 0
+        self._command_limited = False
         self._corruption_sample = (int(round(config.corruption_time / self.T))
                                    if config.corruption_time >= 0 else -1)
         if self._corruption_sample == 0:
@@ -351,8 +359,30 @@ class EstimatorSupervisor:
         self.b1, self.a1, self.a2, self.b2, self.c = self.parameters
 
     # -- the sample ------------------------------------------------------------
+    def _limit_command(self, command: float, n: int) -> float:
+        """Keep a depth command inside the gauge's measurable range.
+
+        A reading pinned at the full scale says only "at least 60 ft": a loop
+        asked for 65 ft would push on at full thrust (a fault test saw 126 ft).
+        The estimator cannot track what the sensor cannot measure, so the
+        command, and with it the reference and the desired trajectory, is
+        limited to [0, gauge_range - GAUGE_MARGIN]; the first sample of each
+        limited stretch is logged.
+        """
+        gauge = self.config.gauge_range
+        if gauge <= 0.0:
+            return command
+        limited = min(max(command, 0.0), gauge - GAUGE_MARGIN)
+        if limited != command and not self._command_limited:
+            self.messages.append(("warning", f"t = {n * self.T:.1f} s: command {command:g} is "
+                                  f"outside the gauge's measurable 0-{gauge:g}; limited to "
+                                  f"{limited:g}"))
+        self._command_limited = limited != command
+        return limited
+
     def sample(self, measurement: float, control: float, command: float) -> None:
         n = self.samples
+        command = self._limit_command(command, n)
         identifier = self.identifier
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
@@ -387,6 +417,9 @@ class EstimatorSupervisor:
         elif self.exciting and not exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: excitation off"))
         reference = command + excitation
+        if self.config.gauge_range > 0.0:
+            # Excitation on a limited command must not leave the range either.
+            reference = min(max(reference, 0.0), self.config.gauge_range - GAUGE_MARGIN)
         reference_changed = n > 0 and reference != self._previous_reference
         if reference_changed:
             self.fbi.clear()  # an FBI window has a constant reference (fbi.py)

@@ -211,7 +211,9 @@ def test_compass_noise_burst_of_10_deg_is_survived(runs):
 
 
 def test_depth_beyond_the_gauge_reads_full_scale(runs):
-    result = runs("fault-depth-over-range")
+    # With the estimator's gauge rule off, the loop drives on past 60 ft: the
+    # gauge pins at its full scale and the safety net engages.
+    result = runs("fault-depth-over-range", **{"estimator_depth.gauge_range": 0.0})
     measured, depth = result["plant.depth_measured"], result["plant.depth"]
     assert measured.max() == 60.0 and measured.min() >= 0.0
     beyond = depth > 60.0 + 60.0 / 1023.0
@@ -221,14 +223,15 @@ def test_depth_beyond_the_gauge_reads_full_scale(runs):
     assert result["estimator_depth.safety_net_active"][beyond].mean() > 0.9
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "owners estimator/controller: a full-scale depth reading (60.0 ft) is taken at face "
-    "value; commanded to 65 ft the loop drives the vehicle down at full thrust and it "
-    "reaches ~126 ft before the 150 s command back to 55 ft. Needs a gauge-saturation "
-    "rule (treat the reading as 'at least 60 ft', stop pushing deeper)"))
 def test_depth_beyond_the_gauge_does_not_run_away(runs):
+    # The estimator limits the 65 ft command to 59 ft, what the 0-60 ft gauge can
+    # measure with a 1 ft margin (without the rule the vehicle reached ~126 ft).
     result = runs("fault-depth-over-range")
-    assert result["plant.depth"].max() < 65.0 + 5.0
+    # The 55 -> 59 ft step overshoots by about 1 ft, briefly to the full scale.
+    assert result["plant.depth"].max() < 61.0
+    assert np.all(result["estimator_depth.reference"] <= 59.0 + 1e-12)
+    held = _window(result, 100.0) & (result.time < 150.0)
+    assert abs(np.mean(result["plant.depth"][held]) - 59.0) < 0.3
 
 
 def test_corrupted_estimates_are_overwritten_and_the_net_holds(runs, nominal, fmu_dir):

@@ -332,3 +332,23 @@ def test_fbi_while_frozen_uses_the_stricter_bound():
     depth = EstimatorConfig().resolved()
     assert (depth.fbi_stillness_limit, depth.fbi_frozen_stillness_limit) == (0.5, 0.15)
     assert depth.fbi_when_frozen and not depth.fbi_restarts_adaptation
+
+
+def test_depth_commands_stay_inside_the_gauge_range():
+    """A 65 ft command is limited to 59 ft (0-60 ft gauge, 1 ft margin), logged once."""
+    sup = EstimatorSupervisor(EstimatorConfig())
+    for _ in range(10):
+        sup.sample(58.0, 0.0, 65.0)
+        assert sup.reference == 59.0
+    assert sum("outside the gauge's measurable 0-60" in text for _, text in sup.messages) == 1
+    sup.sample(58.0, 0.0, -3.0)
+    assert sup.reference == 0.0  # the surface: the gauge reads 0 above it
+    unlimited = EstimatorSupervisor(EstimatorConfig(gauge_range=0.0))
+    unlimited.sample(58.0, 0.0, 65.0)
+    assert unlimited.reference == 65.0
+
+
+def test_heading_commands_are_not_limited():
+    sup = EstimatorSupervisor(EstimatorConfig(channel="heading"))
+    sup.sample(100.0, 0.0, 170.0)
+    assert sup.reference == 170.0
