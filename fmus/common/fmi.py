@@ -23,9 +23,25 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Variability, Fmi2Status
 from pythonfmu.logmsg import LogMsg
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["SlaveBase", "UNIT_DEFINITIONS", "DEFAULT_STEP_SIZE"]
+__all__ = ["SlaveBase", "UNIT_DEFINITIONS", "DEFAULT_STEP_SIZE", "SAMPLE_TOLERANCE",
+           "sample_indices"]
 
 DEFAULT_STEP_SIZE = 0.2  # [s] the thesis's sampling period T
+SAMPLE_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a sample instant
+
+
+def sample_indices(current_time, step_size, period):
+    """Indices k of the sample instants k T that lie in [t, t + h) of doStep(t, h).
+
+    A time within ``SAMPLE_TOLERANCE * T`` of an instant counts as that instant,
+    so a host that accumulates time in floats (19.999999999999996 s) acts at the
+    same samples as one that counts steps. Discrete FMUs act once per index and
+    hold their outputs in between, which is what lets a host use h = T / k.
+    """
+    tolerance = SAMPLE_TOLERANCE * period
+    first = math.ceil((current_time - tolerance) / period)
+    last = math.ceil((current_time + step_size - tolerance) / period)
+    return range(first, max(first, last))
 
 # name -> (SI exponents, factor to SI); FMI 2.0 BaseUnit attributes.
 UNIT_DEFINITIONS = {

@@ -24,7 +24,7 @@ import math
 
 from pythonfmu.enums import Fmi2Status
 
-from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE
+from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
 from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from .law_common import validate_limit, validate_pole
 from .mixing import mix_heading
@@ -36,7 +36,6 @@ CHANNELS = ("depth", "heading")
 
 # Fraction of a sample period within which a time counts as the sample instant
 # (communication points are floats from the host).
-_TIME_TOLERANCE = 1e-6  # [-]
 
 
 class ControllerSlave(SlaveBase):
@@ -105,10 +104,10 @@ class ControllerSlave(SlaveBase):
 
     def step(self, current_time, step_size):
         period = self.sample_time
-        tolerance = _TIME_TOLERANCE * period
-        index = math.ceil((current_time - tolerance) / period)
-        if index * period >= current_time + step_size - tolerance:
+        indices = sample_indices(current_time, step_size, period)
+        if not indices:
             return  # no sample instant in [t, t+h): hold the outputs
+        index = indices[0]
         if index <= self.last_sample_index:
             return
         # Samples since the last action: 1 normally; more when the host steps by h > T,

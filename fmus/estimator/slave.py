@@ -12,18 +12,16 @@ initialises from the first measurement (see the supervisor). Outputs never
 change outside doStep (no direct feedthrough).
 """
 
-import math
 from dataclasses import fields
 
 from pythonfmu.enums import Fmi2Status
 
-from ..common.fmi import SlaveBase
+from ..common.fmi import SlaveBase, sample_indices
 from ..common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
 from .supervisor import EstimatorConfig, EstimatorSupervisor, RESIDUAL_SOURCES, SENTINEL
 
 __all__ = ["SeaSquirtEstimator"]
 
-_TIME_TOLERANCE = 1e-6  # [-] fraction of a sample period treated as "at the instant"
 _CHANNELS = {"depth", "heading"}
 _METHODS = {"ekf", "rls", "nlms", "oem"}
 
@@ -161,15 +159,10 @@ class SeaSquirtEstimator(SlaveBase):
         self._log_messages()
 
     def step(self, current_time, step_size):
-        period = self.supervisor.T
-        tolerance = _TIME_TOLERANCE * period
-        index = math.ceil((current_time - tolerance) / period)
-        end = current_time + step_size - tolerance
-        while index * period < end:
+        for index in sample_indices(current_time, step_size, self.supervisor.T):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
                 self.supervisor.sample(self.measurement, self.control, self.command)
-            index += 1
         self._publish()
         self._log_messages()
 

@@ -12,13 +12,12 @@ discarded, the last good value kept.
 
 import math
 
-from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE
+from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
 from .injector import MODES, FaultInjector, FaultSettings
 
 __all__ = ["SignalFaultInjector", "SIGNAL_BOUND"]
 
 SIGNAL_BOUND = 1e9  # [signal unit] |signal_in| above this is a bad input, not a signal
-_TIME_TOLERANCE = 1e-6  # [-] fraction of a sample period treated as "at the instant"
 
 
 class SignalFaultInjector(SlaveBase):
@@ -78,13 +77,9 @@ class SignalFaultInjector(SlaveBase):
 
     def step(self, current_time, step_size):
         period = self.sample_time
-        tolerance = _TIME_TOLERANCE * period
-        index = math.ceil((current_time - tolerance) / period)
-        end = current_time + step_size - tolerance
-        while index * period < end:
+        for index in sample_indices(current_time, step_size, period):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
                 instant = index * period  # [s] from the integer counter, never accumulated
                 self.signal_out = self.injector.apply(instant, self.signal_in)
                 self.fault_active = self.injector.active(instant)
-            index += 1

@@ -1,11 +1,10 @@
 """FMI face of the mission schedule (thin adapter over schedule.MissionSchedule)."""
 
-from ..common.fmi import SlaveBase
+from ..common.fmi import SAMPLE_TOLERANCE, SlaveBase
 from ..common.ports import MISSION_OUTPUTS
 from .schedule import MissionSchedule, parse_schedule
 
 DEFAULT_SCHEDULE = "0 5 0 0; 20 6 0 0; 60 4 0 0; 100 5 0 0"
-TIME_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a schedule time
 
 
 class MissionScheduleSlave(SlaveBase):
@@ -37,4 +36,4 @@ class MissionScheduleSlave(SlaveBase):
         # Hosts that accumulate time in floats reach 20 s as 19.999999999999996 s;
         # a 1e-6 T tolerance (as every seasquirt FMU uses for sample instants)
         # keeps a row at 20 s from arriving one step late.
-        self._publish(self._schedule.at(current_time + TIME_TOLERANCE * self.sample_time))
+        self._publish(self._schedule.at(current_time + SAMPLE_TOLERANCE * self.sample_time))
