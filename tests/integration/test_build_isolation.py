@@ -15,6 +15,7 @@ from fmpy.validation import validate_fmu
 
 import build_fmus
 from seasquirt.master import Master
+from seasquirt.results import Recorder
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from tests.probe import build_probe
 
@@ -44,25 +45,30 @@ def test_variants_validate_clean(probe_variants):
         assert validate_fmu(str(path)) == []
 
 
-def test_both_variants_run_their_own_code_in_one_process(probe_variants, built_fmus):
+def _run_probes(probe_variants, built_fmus, schedule, second_input, stop_time, mode="gauss-seidel"):
+    """mission -> probe(GAIN 1) and probe(GAIN 2), the latter fed by ``second_input``."""
     scenario = Scenario(
-        name="probe", description="", source="test",
-        experiment=Experiment(stop_time=2.0),
+        name="probes", description="", source="test",
+        experiment=Experiment(stop_time=stop_time, mode=mode),
         components={
             "mission": Component("mission", str(built_fmus["MissionSchedule"]),
-                                 {"schedule": "0 3 0 0; 1 5 0 0"}),
+                                 {"schedule": schedule}),
             "one": Component("one", str(probe_variants[1.0])),
             "two": Component("two", str(probe_variants[2.0])),
         },
         connections=(Connection("mission.depth_command", "one.u"),
-                     Connection("mission.depth_command", "two.u")),
+                     Connection(second_input, "two.u")),
         order=("mission", "one", "two"), record=None)
     with Master(scenario) as master:
         master.initialize()
-        from seasquirt.results import Recorder
         recorder = Recorder(master)
         master.run(recorder)
-        result = recorder.result()
+    return recorder.result()
+
+
+def test_both_variants_run_their_own_code_in_one_process(probe_variants, built_fmus):
+    result = _run_probes(probe_variants, built_fmus, "0 3 0 0; 1 5 0 0",
+                         "mission.depth_command", 2.0)
     assert np.all(result["one.gain"] == 1.0)
     assert np.all(result["two.gain"] == 2.0)
     np.testing.assert_array_equal(result["two.y"], 2.0 * result["mission.depth_command"])
@@ -83,24 +89,7 @@ def test_registered_fmus_validate_clean(built_fmus):
 
 
 def _chain(probe_variants, built_fmus, mode):
-    scenario = Scenario(
-        name="chain", description="", source="test",
-        experiment=Experiment(stop_time=3.0, mode=mode),
-        components={
-            "mission": Component("mission", str(built_fmus["MissionSchedule"]),
-                                 {"schedule": "0 0 0 0; 1 1 0 0; 2 3 0 0"}),
-            "one": Component("one", str(probe_variants[1.0])),
-            "two": Component("two", str(probe_variants[2.0])),
-        },
-        connections=(Connection("mission.depth_command", "one.u"),
-                     Connection("one.y", "two.u")),
-        order=("mission", "one", "two"), record=None)
-    from seasquirt.results import Recorder
-    with Master(scenario) as master:
-        master.initialize()
-        recorder = Recorder(master)
-        master.run(recorder)
-    return recorder.result()
+    return _run_probes(probe_variants, built_fmus, "0 0 0 0; 1 1 0 0; 2 3 0 0", "one.y", 3.0, mode)
 
 
 def test_jacobi_delays_every_connection_by_one_step(probe_variants, built_fmus):
