@@ -18,7 +18,8 @@ directory, flushed and fsynced, then os.replace.
 import json
 import math
 import os
-import tempfile
+
+from ..common.files import atomic_write_text
 
 __all__ = ["FORMAT", "VERSION", "load_parameters", "save_parameters"]
 
@@ -65,16 +66,4 @@ def save_parameters(path, channel, method, parameters):
         raise ValueError(f"refusing to write non-finite parameters {values} to {path!r}")
     data = {"format": FORMAT, "version": VERSION, "channel": channel, "method": method,
             "parameters": dict(zip(NAMES, values))}
-    directory = os.path.dirname(os.path.abspath(path))
-    handle, temporary = tempfile.mkstemp(prefix=".parameters-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            json.dump(data, stream, indent=2)
-            stream.write("\n")
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")

@@ -9,6 +9,7 @@ import pytest
 from seasquirt import checkpoint as ck
 from seasquirt import results
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
+from seasquirt_fmus.common import files
 
 
 def _checkpoint(step=3):
@@ -56,7 +57,7 @@ def test_atomic_write_never_leaves_half_a_file(tmp_path, monkeypatch):
 
     def failing_replace(src, dst):
         raise OSError("disk full (simulated)")
-    monkeypatch.setattr(results.os, "replace", failing_replace)
+    monkeypatch.setattr(files.os, "replace", failing_replace)
     with pytest.raises(OSError, match="disk full"):
         results.atomic_write_bytes(path, _checkpoint(5).to_bytes())
     monkeypatch.undo()
