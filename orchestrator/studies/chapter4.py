@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .common import (Claim, StudyReport, first_time_within, plt, random_depth_schedule,
+from .common import (Claim, StudyReport, first_time_within, plot_depths, plt, random_depth_schedule,
                      run, save_figure, schedule_text, segment, variant, write_columns)
 
 __all__ = ["LAWS", "learning_scenario", "step_segment_metrics", "fast_buoyancy_id",
@@ -73,25 +73,6 @@ def step_segment_metrics(result, t0=STEP_AT, t1=STOP, target=6.0, size=1.0, tail
 
 def _final(result, name):
     return float(result[f"estimator_depth.{name}"][-1])
-
-
-def _plot_depths(context, stem, results, t0, t1, title, reference=True, target=None):
-    figure, axis = plt.subplots(figsize=(7, 3.6))
-    first = next(iter(results.values()))
-    mask = segment(first.time, t0, t1)
-    axis.step(first.time[mask], first["mission.depth_command"][mask], "k", where="post",
-              linewidth=0.8, label="command")
-    if reference:
-        axis.plot(first.time[mask], first["estimator_depth.desired"][mask], "k:",
-                  linewidth=0.8, label="reference trajectory")
-    for label, result in results.items():
-        axis.plot(result.time[mask], result["plant.depth"][mask], linewidth=1, label=label)
-    axis.invert_yaxis()
-    axis.set_xlabel("time [s]")
-    axis.set_ylabel("depth [ft]")
-    axis.legend(fontsize=8)
-    axis.set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
 
 
 def _plot_thrusts(context, stem, results, t0, t1, title):
@@ -216,7 +197,7 @@ def controllers_converged(context) -> StudyReport:
     rows = {"controller": list(metrics), **{k: [m[k] for m in metrics.values()]
                                             for k in next(iter(metrics.values()))}}
     write_columns(context.csv_path("metrics"), rows)
-    _plot_depths(context, "depth", {k: results[k] for k in LAWS}, STEP_AT - 5, STOP,
+    plot_depths(context, "depth", {k: results[k] for k in LAWS}, STEP_AT - 5, STOP,
                  "Fig. 4.4: controllers after parameter convergence (quantization only)")
     _plot_thrusts(context, "thrust", results, STEP_AT - 5, STOP,
                   "Fig. 4.5: thrust commands; PP raw = PP fed the measured depth and its "
@@ -281,9 +262,9 @@ def controllers_noise(context) -> StudyReport:
     write_columns(context.csv_path("metrics"), rows)
     mean = {law: {k: float(np.mean([m[law][k] for m in per_seed]))
                   for k in ("depth_std", "thrust_std")} for law in LAWS}
-    _plot_depths(context, "sm", {"SM": first["SM"]}, STEP_AT - 5, STOP,
+    plot_depths(context, "sm", {"SM": first["SM"]}, STEP_AT - 5, STOP,
                  "Fig. 4.6a: SM after convergence, noise std 0.1 ft")
-    _plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, STEP_AT - 5,
+    plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, STEP_AT - 5,
                  STOP, "Fig. 4.6b: PP and LQG after convergence, noise std 0.1 ft",
                  reference=False)
     _plot_thrusts(context, "thrust", first, STEP_AT - 5, STOP,
@@ -349,7 +330,7 @@ def disturbance_rejection(context) -> StudyReport:
     p2p = {k: float(np.ptp(r["plant.depth"][late[k]])) for k, r in results.items()}
     write_columns(context.csv_path("metrics"), {"case": list(p2p), "depth_peak_to_peak [ft]":
                                                 list(p2p.values())})
-    _plot_depths(context, "depth", results, 0, stop,
+    plot_depths(context, "depth", results, 0, stop,
                  f"Fig. 4.8: depth under a 1 lbf sinusoidal thrust disturbance (period "
                  f"{period:.0f} s), adaptation stopped", reference=False)
     values = {f"{k.lower().replace(' ', '_')}_p2p": v for k, v in p2p.items()}
@@ -411,9 +392,9 @@ def initial_convergence(context) -> StudyReport:
         for p in ("a1", "b2", "c"):
             values[f"{key}_{p}"] = _final(result, p)
     write_columns(context.csv_path("metrics"), rows)
-    _plot_depths(context, "sm", {"SM": results["SM"]}, 0, window,
+    plot_depths(context, "sm", {"SM": results["SM"]}, 0, window,
                  "Fig. 4.9a: SM during initial parameter convergence")
-    _plot_depths(context, "pp-lqg", {"PP": results["PP"], "LQG": results["LQG"]}, 0, window,
+    plot_depths(context, "pp-lqg", {"PP": results["PP"], "LQG": results["LQG"]}, 0, window,
                  "Fig. 4.9b: PP and LQG during initial parameter convergence")
     _plot_estimates(context, "estimates", results, window,
                     "Figs. 4.10a-c: parameter estimates (first 80 s)",

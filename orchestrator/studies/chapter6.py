@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..metrics import step_metrics
-from .common import (Claim, StudyReport, plt, run, save_figure, schedule_text, segment,
+from .common import (Claim, StudyReport, plot_depths, plt, run, save_figure, schedule_text, segment,
                      variant, write_columns)
 
 __all__ = ["tethered_comparison", "autonomous", "excitation_readapt", "safety_net_limits",
@@ -117,19 +117,8 @@ def tethered_comparison(context) -> StudyReport:
             values[f"{law.lower()}_{key}"] = value
     write_columns(context.csv_path("metrics"), rows)
     lo = last_step - 5.0
-    figure, axis = plt.subplots(figsize=(7, 3.4))
-    first = results["PP"]
-    mask = segment(first.time, lo, end)
-    axis.step(first.time[mask], first["mission.depth_command"][mask], "k", where="post",
-              linewidth=0.8, label="command")
-    for law, result in results.items():
-        axis.plot(result.time[mask], result["plant.depth"][mask], linewidth=1, label=law)
-    axis.invert_yaxis()
-    axis.set_xlabel("time [s]")
-    axis.set_ylabel("depth [ft]")
-    axis.legend(fontsize=8)
-    axis.set_title("Fig. 6.1: tethered comparison after parameter convergence", fontsize=9)
-    save_figure(figure, context.figure_path("fig6-1"))
+    plot_depths(context, "fig6-1", results, lo, end,
+                "Fig. 6.1: tethered comparison after parameter convergence", reference=False)
     figure, axis = plt.subplots(figsize=(7, 3.0))
     for law, result in results.items():
         axis.plot(result.time[mask], result["plant.thrust_vertical_held"][mask], linewidth=1,

@@ -25,7 +25,7 @@ from ..scenario import Component, Connection, Scenario, load_scenario  # noqa: E
 
 __all__ = ["Claim", "StudyReport", "StudyContext", "write_columns", "read_columns",
            "save_figure", "variant", "run", "schedule_text", "random_depth_schedule",
-           "first_time_within", "FIGURE_DPI", "HOLDS"]
+           "first_time_within", "plot_depths", "FIGURE_DPI", "HOLDS"]
 
 FIGURE_DPI = 100  # [dots/inch] small committed PNGs
 HOLDS = ("yes", "no", "partly", "not run")
@@ -217,3 +217,23 @@ def replace_component_parameters(component: Component, **values) -> Component:
     merged = dict(component.parameters)
     merged.update(values)
     return replace(component, parameters=merged)
+
+
+def plot_depths(context, stem, results, t0, t1, title, reference=True, target=None):
+    """Depth of each run with the command (and the reference trajectory) over [t0, t1)."""
+    figure, axis = plt.subplots(figsize=(7, 3.6))
+    first = next(iter(results.values()))
+    mask = segment(first.time, t0, t1)
+    axis.step(first.time[mask], first["mission.depth_command"][mask], "k", where="post",
+              linewidth=0.8, label="command")
+    if reference:
+        axis.plot(first.time[mask], first["estimator_depth.desired"][mask], "k:",
+                  linewidth=0.8, label="reference trajectory")
+    for label, result in results.items():
+        axis.plot(result.time[mask], result["plant.depth"][mask], linewidth=1, label=label)
+    axis.invert_yaxis()
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("depth [ft]")
+    axis.legend(fontsize=8)
+    axis.set_title(title, fontsize=9)
+    save_figure(figure, context.figure_path(stem))
