@@ -41,14 +41,18 @@ def _rss_mb():
         return int(stream.read().split()[1]) * 4096 / 2**20
 
 
-def test_quiet_steps_allocate_nothing_that_stays(built_fmus):
-    """20 000 steps of the fault injector without log messages: RSS flat (< 0.5 MB)."""
+def _injector_master(built_fmus):
+    """A Master holding one SignalFaultInjector instance, for the memory tests."""
     from seasquirt.master import Master
     from seasquirt.scenario import Component, Experiment, Scenario
-    scenario = Scenario("leak", "", Experiment(stop_time=1e6),
-                        {"x": Component("x", str(built_fmus["SignalFaultInjector"]), {})},
-                        (), ("x",), None, "test")
-    with Master(scenario) as master:
+    return Master(Scenario("leak", "", Experiment(stop_time=1e6),
+                           {"x": Component("x", str(built_fmus["SignalFaultInjector"]), {})},
+                           (), ("x",), None, "test"))
+
+
+def test_quiet_steps_allocate_nothing_that_stays(built_fmus):
+    """20 000 steps of the fault injector without log messages: RSS flat (< 0.5 MB)."""
+    with _injector_master(built_fmus) as master:
         master.initialize()
         fmu = master.instances["x"].fmu
         step = fmu._functions["fmi2DoStep"]
@@ -69,12 +73,7 @@ def test_quiet_steps_allocate_nothing_that_stays(built_fmus):
     "warnings are 15 374 of them)"))
 def test_log_messages_do_not_leak(built_fmus):
     import math
-    from seasquirt.master import Master
-    from seasquirt.scenario import Component, Experiment, Scenario
-    scenario = Scenario("leak", "", Experiment(stop_time=1e6),
-                        {"x": Component("x", str(built_fmus["SignalFaultInjector"]), {})},
-                        (), ("x",), None, "test")
-    with Master(scenario) as master:
+    with _injector_master(built_fmus) as master:
         master.initialize()
         fmu = master.instances["x"].fmu
         vr = [master.instances["x"].ports["signal_in"].value_reference]
