@@ -119,6 +119,7 @@ def tethered_comparison(context) -> StudyReport:
     lo = last_step - 5.0
     plot_depths(context, "fig6-1", results, lo, end,
                 "Fig. 6.1: tethered comparison after parameter convergence", reference=False)
+    mask = segment(results["PP"].time, lo, end)
     figure, axis = plt.subplots(figsize=(7, 3.0))
     for law, result in results.items():
         axis.plot(result.time[mask], result["plant.thrust_vertical_held"][mask], linewidth=1,
