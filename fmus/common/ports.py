@@ -78,13 +78,16 @@ ESTIMATOR_OUTPUTS = (
     Port("residual", "", "Supervisor residual: measurement minus the estimated output (see the estimator readme)"),
     Port("residual_average", "", "Residual averaged over the last p seconds (Table 5.1)"),
     Port("buoyancy_identifications", "", "Count of fast buoyancy identification corrections", "Integer"),
+    Port("forward_setpoint_error", "lbf", "Thrust map: the thruster's forward set-point error e_f (identified on the depth channel)"),
+    Port("reverse_setpoint_error", "lbf", "Thrust map: the thruster's reverse set-point error e_r"),
 )
 
 CONTROLLER_INPUTS = tuple(
     p for p in ESTIMATOR_OUTPUTS
     if p.name in ("state_estimate", "rate_estimate", "b1", "a1", "a2", "b2", "c",
                   "reference", "desired", "desired_rate", "desired_next",
-                  "desired_rate_next", "measurement_rate", "safety_net_active")
+                  "desired_rate_next", "measurement_rate", "safety_net_active",
+                  "forward_setpoint_error", "reverse_setpoint_error")
 ) + (
     Port("measurement", "", "Plant's sensed value: depth [ft] or heading [deg]"),
     Port("speed", "lbf", "Heading channel: forward thrust offset per thruster (eq. 6.2.3)"),

@@ -11,7 +11,12 @@ parameters and builds its law (:meth:`ControllerSlave.build_law`,
 2. while ``safety_net_active`` the robust law acts (Section 5.1); otherwise the
    subclass's law acts, and if it reports a degenerate design (None) the
    robust law acts for this sample; either way ``robust_active`` says so;
-3. depth: ``control`` = T_v, ``thrust_port`` = ``thrust_starboard`` = 0 (the
+   the law's output is the thrust it wants delivered;
+3. that thrust becomes the command the identified thrust map needs
+   (:func:`..common.thrust_map.thrust_command` with the estimator's
+   ``forward_setpoint_error`` and ``reverse_setpoint_error``), so a thruster
+   whose set point is off still delivers what the law asked for;
+4. depth: ``control`` = T_v, ``thrust_port`` = ``thrust_starboard`` = 0 (the
    depth controller does not drive the horizontal thrusters);
    heading: the law's Delta T goes through :func:`.mixing.mix_heading` with
    the ``speed`` input (eq. 6.2.3, heading priority); ``control`` is the
@@ -26,6 +31,7 @@ from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
 from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+from ..common.thrust_map import thrust_command
 from .law_common import validate_limit, validate_pole
 from .mixing import mix_heading
 from .robust import NOMINAL_MODELS, RobustLaw
@@ -63,12 +69,27 @@ class ControllerSlave(SlaveBase):
                            "Adaptive design used only when b2 >= this fraction of the "
                            "channel's nominal b2; else the robust law acts")
         self.add_law_parameters()
-        self.add_ports(CONTROLLER_INPUTS, "input")
+        # [lbf] the plant's own range for set-point errors
+        self.add_ports(CONTROLLER_INPUTS, "input",
+                       bounds={"forward_setpoint_error": (-20.0, 20.0),
+                               "reverse_setpoint_error": (-20.0, 20.0)})
         self.add_ports(CONTROLLER_OUTPUTS, "output")
         self.law = None
         self.robust = None
         self.last_sample_index = -1
         self.degenerate = False
+
+    # -- for the state-feedback laws (pole placement, LQG) -------------------------
+    def add_feedforward_parameter(self):
+        self.add_parameter("feedforward", True, description="Follow the reference model "
+                           "(feedforward + tracking-error feedback, law_common.state_feedback); "
+                           "false: eq. 3.2.5's regulator as the thesis prints it",
+                           type_="Boolean")
+
+    def feedforward_inputs(self) -> dict:
+        """The keyword inputs of a state-feedback law's ``control`` for model following."""
+        return dict(a2=self.a2, desired=self.desired, desired_rate=self.desired_rate,
+                    desired_rate_next=self.desired_rate_next)
 
     # -- subclass hooks --------------------------------------------------------
     def add_law_parameters(self):
@@ -139,6 +160,8 @@ class ControllerSlave(SlaveBase):
         if use_robust:
             command = self.robust.control(self.measurement, self.desired, self.desired_rate)
         self.robust_active = use_robust
+        command = thrust_command(command, self.forward_setpoint_error,
+                                 self.reverse_setpoint_error)
         if self.channel == "heading":
             self.control, self.thrust_port, self.thrust_starboard = mix_heading(
                 command, self.speed, self.thruster_limit)

@@ -14,7 +14,8 @@ import math
 from ..common.angles import wrap_deg
 
 __all__ = ["saturate", "controllability_margin", "design_is_usable",
-           "all_finite", "position_error", "validate_limit", "validate_pole"]
+           "all_finite", "position_error", "validate_limit", "validate_pole",
+           "reference_feedforward", "state_feedback"]
 
 
 def saturate(value: float, limit: float) -> float:
@@ -90,3 +91,50 @@ def validate_pole(name: str, value: float) -> float:
     if not (math.isfinite(value) and abs(value) < 1.0):
         raise ValueError(f"{name} = {value!r} must be finite with |{name}| < 1")
     return float(value)
+
+
+def reference_feedforward(a1: float, a2: float, b2: float, c: float, desired_rate: float,
+                          desired_rate_next: float) -> float:
+    r"""Thrust [lbf] that moves the identified model's rate along the reference model's.
+
+    Notes
+    -----
+    Eq. 2.2.2b on the desired trajectory, solved for the thrust:
+
+    .. math::
+
+        w_d(N+1) = a_1 w_d + a_2 w_d |w_d| + b_2 (u_{ff} + c)
+        \quad\Rightarrow\quad
+        u_{ff} = \frac{w_d(N+1) - a_1 w_d - a_2 w_d |w_d|}{b_2} - c
+
+    With it a state-feedback law acts on the tracking error x_d - x only
+    (:func:`tracking_feedback`): with correct estimates and no saturation
+    the vehicle follows the reference model exactly and the error decays
+    with the law's own poles, instead of the law's step response having to
+    match the reference model's (it does only up to the plant zero that b1
+    puts in it, and not at all once the step saturates the thrust).
+    At rest at the target (w_d = 0) it is -c, the bias term of eq. 3.2.5.
+
+    References
+    ----------
+    Clauberg (1991), eqs. 2.2.2, 3.2.5; the reference model of Fig. 5.1.
+    """
+    return (desired_rate_next - a1 * desired_rate - a2 * desired_rate * abs(desired_rate)) / b2 - c
+
+
+def state_feedback(k1: float, k2: float, *, state: float, rate: float, c: float,
+                   reference: float, wrap: bool, feedforward: bool = False, a1: float = 0.0,
+                   a2: float = 0.0, b2: float = 1.0, desired: float = 0.0,
+                   desired_rate: float = 0.0, desired_rate_next: float = 0.0) -> float:
+    """The unsaturated thrust [lbf] of a state-feedback law with gains (K1, K2).
+
+    Without feedforward, eq. 3.2.5's structure, a regulator about the
+    reference: ``K1 (ref - d) - K2 w - c``. With it, model following:
+    :func:`reference_feedforward` plus ``K1 (d_d - d) + K2 (w_d - w)`` on the
+    tracking error of the reference model's trajectory. The position error is
+    wrapped on the heading channel.
+    """
+    if feedforward:
+        return (reference_feedforward(a1, a2, b2, c, desired_rate, desired_rate_next)
+                + k1 * position_error(desired, state, wrap) + k2 * (desired_rate - rate))
+    return k1 * position_error(reference, state, wrap) - k2 * rate - c

@@ -16,7 +16,7 @@ Everything else in the appendix, including the choice of roots, is right.
 
 import math
 
-from .law_common import design_is_usable, position_error, saturate, validate_limit
+from .law_common import design_is_usable, saturate, state_feedback, validate_limit
 
 __all__ = ["controllable_form_transform", "controllable_form_weights",
            "riccati_controllable_form", "lqr_gains_analytic", "riccati_analytic",
@@ -182,7 +182,7 @@ class LQGLaw:
         deg^2), defaults 4 and 1 (Section 3.2.2); >= 0, not both 0.
     r : float
         Control weight [1/lbf^2], default .15; > 0.
-    sample_time, limit, min_b2, wrap
+    sample_time, limit, min_b2, wrap, feedforward
         As for :class:`.pole_placement.PolePlacementLaw`.
 
     Notes
@@ -193,7 +193,10 @@ class LQGLaw:
                - K_2 \\hat w(N) - \\hat c\\right),\\quad K = \\text{lqr\\_gains\\_analytic}
 
     For the identified depth model K = (4.817, 6.370) and the closed-loop
-    poles are .881 +- .079j: slower than pole placement's .7/.8.
+    poles are .881 +- .079j: slower than pole placement's .7/.8. With
+    ``feedforward`` the same gains act on the tracking error of the
+    reference model (:func:`.law_common.state_feedback`): the response then
+    follows the reference model's .7/.8 and the LQG poles set how errors decay.
 
     References
     ----------
@@ -201,7 +204,7 @@ class LQGLaw:
     """
 
     def __init__(self, q1=4.0, q2=1.0, r=0.15, sample_time=0.2, limit=5.0, min_b2=2e-3,
-                 wrap=False):
+                 wrap=False, feedforward=False):
         for name, value in (("q1", q1), ("q2", q2)):
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} = {value!r} must be finite and >= 0")
@@ -216,10 +219,14 @@ class LQGLaw:
         self.limit = validate_limit("thrust_limit", limit)
         self.min_b2 = float(min_b2)
         self.wrap = bool(wrap)
+        self.feedforward = bool(feedforward)
         self.gains = (math.nan, math.nan)
 
-    def control(self, state, rate, b1, a1, b2, c, reference):
+    def control(self, state, rate, b1, a1, b2, c, reference, *, a2=0.0, desired=0.0,
+                desired_rate=0.0, desired_rate_next=0.0):
         """Thrust u(N) [lbf] within the limit, or None when the design is degenerate.
+
+        The keyword arguments are used only with ``feedforward``.
 
         Degenerate: as for pole placement, and also when the closed form
         under- or overflows (estimates many orders of magnitude off).
@@ -233,7 +240,10 @@ class LQGLaw:
             # closed form: as degenerate as b2 = 0.
             return None
         self.gains = (k1, k2)
-        raw = k1 * position_error(reference, state, self.wrap) - k2 * rate - c
+        raw = state_feedback(k1, k2, state=state, rate=rate, c=c, reference=reference,
+                             wrap=self.wrap, feedforward=self.feedforward, a1=a1, a2=a2, b2=b2,
+                             desired=desired, desired_rate=desired_rate,
+                             desired_rate_next=desired_rate_next)
         if not math.isfinite(raw):
             return None
         return saturate(raw, self.limit)

@@ -16,10 +16,12 @@ class LQGController(ControllerSlave):
         self.add_parameter("q1", 4.0, "", "State weight on the position error (eq. 3.2.7)")
         self.add_parameter("q2", 1.0, "", "State weight on the rate (eq. 3.2.7)")
         self.add_parameter("r", 0.15, "", "Control weight R (eq. 3.2.7), > 0")
+        self.add_feedforward_parameter()
 
     def build_law(self, sample_time, limit, min_b2, wrap):
-        return LQGLaw(self.q1, self.q2, self.r, sample_time, limit, min_b2, wrap)
+        return LQGLaw(self.q1, self.q2, self.r, sample_time, limit, min_b2, wrap,
+                      feedforward=bool(self.feedforward))
 
     def law_control(self):
         return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
-                                 self.b2, self.c, self.reference)
+                                self.b2, self.c, self.reference, **self.feedforward_inputs())

@@ -8,8 +8,8 @@ correct closed form is derived in :func:`pole_placement_gains`.
 
 import math
 
-from .law_common import (design_is_usable, position_error, saturate,
-                         validate_limit, validate_pole)
+from .law_common import (design_is_usable, saturate, state_feedback, validate_limit,
+                         validate_pole)
 
 __all__ = ["pole_placement_gains", "PolePlacementLaw"]
 
@@ -93,9 +93,14 @@ class PolePlacementLaw:
         ``min_b2_fraction``.
     wrap : bool
         Heading channel: wrap the position error to (-180, 180] deg.
+    feedforward : bool
+        True: follow the reference model (model-following form below);
+        False: eq. 3.2.5 as the thesis writes it.
 
     Notes
     -----
+    Eq. 3.2.5 (``feedforward=False``):
+
     .. math::
 
         u(N) = \\operatorname{sat}_{\\pm L}\\left(K_1 (\\mathrm{ref}(N) - \\hat d(N))
@@ -106,13 +111,24 @@ class PolePlacementLaw:
     estimates the steady-state error is zero and the linear closed loop has
     exactly the requested poles.
 
+    Model following (``feedforward=True``), with the reference model's
+    trajectory d_d, w_d and :func:`.law_common.reference_feedforward`:
+
+    .. math::
+
+        u(N) = \\operatorname{sat}_{\\pm L}\\left(u_{ff}(N)
+               + K_1 (d_d(N) - \\hat d(N)) + K_2 (w_d(N) - \\hat w(N))\\right)
+
+    The same gains now place the poles of the tracking error; at rest at
+    the target both forms give the same thrust.
+
     References
     ----------
     Clauberg (1991), eqs. 3.2.5, 6.2.2, Section 3.2.1.
     """
 
     def __init__(self, poles=(0.7, 0.8), sample_time=0.2, limit=5.0, min_b2=2e-3,
-                 wrap=False):
+                 wrap=False, feedforward=False):
         self.poles = (validate_pole("pole_1", poles[0]), validate_pole("pole_2", poles[1]))
         if not (math.isfinite(sample_time) and sample_time > 0.0):
             raise ValueError(f"sample_time = {sample_time!r} must be finite and > 0")
@@ -120,11 +136,15 @@ class PolePlacementLaw:
         self.limit = validate_limit("thrust_limit", limit)
         self.min_b2 = float(min_b2)
         self.wrap = bool(wrap)
+        self.feedforward = bool(feedforward)
         self.gains = (math.nan, math.nan)  # last design, for logging
 
-    def control(self, state, rate, b1, a1, b2, c, reference):
+    def control(self, state, rate, b1, a1, b2, c, reference, *, a2=0.0, desired=0.0,
+                desired_rate=0.0, desired_rate_next=0.0):
         """Thrust u(N) [lbf] within the limit, or None when the design is degenerate.
 
+        ``a2`` and the reference model's ``desired``, ``desired_rate``,
+        ``desired_rate_next`` are used only with ``feedforward``.
         Degenerate (estimates not finite, b2 too small, uncontrollable, or a
         non-finite result): returns None and the caller applies the robust law.
         """
@@ -132,7 +152,10 @@ class PolePlacementLaw:
             return None
         k1, k2 = pole_placement_gains(a1, b1, b2, self.poles, self.sample_time)
         self.gains = (k1, k2)
-        raw = k1 * position_error(reference, state, self.wrap) - k2 * rate - c
+        raw = state_feedback(k1, k2, state=state, rate=rate, c=c, reference=reference,
+                             wrap=self.wrap, feedforward=self.feedforward, a1=a1, a2=a2, b2=b2,
+                             desired=desired, desired_rate=desired_rate,
+                             desired_rate_next=desired_rate_next)
         if not math.isfinite(raw):
             return None
         return saturate(raw, self.limit)

@@ -15,10 +15,12 @@ class PolePlacementController(ControllerSlave):
     def add_law_parameters(self):
         self.add_parameter("pole_1", 0.7, "", "First closed-loop pole (|pole| < 1)")
         self.add_parameter("pole_2", 0.8, "", "Second closed-loop pole (|pole| < 1)")
+        self.add_feedforward_parameter()
 
     def build_law(self, sample_time, limit, min_b2, wrap):
-        return PolePlacementLaw((self.pole_1, self.pole_2), sample_time, limit, min_b2, wrap)
+        return PolePlacementLaw((self.pole_1, self.pole_2), sample_time, limit, min_b2, wrap,
+                                feedforward=bool(self.feedforward))
 
     def law_control(self):
         return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
-                                 self.b2, self.c, self.reference)
+                                self.b2, self.c, self.reference, **self.feedforward_inputs())

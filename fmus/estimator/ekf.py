@@ -9,9 +9,11 @@ import math
 
 import numpy as np
 
+from ..common.thrust_map import delivered_thrust, forward_active
 from .guards import EventLog, InnovationMonitor, all_finite
 
-__all__ = ["ExtendedKalmanFilter", "THESIS_Q_DEPTH", "THESIS_R_DEPTH", "POOR_START"]
+__all__ = ["ExtendedKalmanFilter", "THESIS_Q_DEPTH", "THESIS_R_DEPTH", "POOR_START",
+           "FORWARD_ERROR_BOUNDS"]
 
 # Eq. 4.1.3 order. Section 4.1: "the diagonal elements of Q were chosen to be
 # .01, 1, 0.5, 0.1, 1, 1, 1 corresponding to b1, a1, a2, b2, c, d and w";
@@ -24,8 +26,12 @@ POOR_START = (0.0, 0.5, 0.0, 0.0, 0.0)
 
 _D = 5  # index of the position d in z
 _W = 6  # index of the rate w in z
+_E = 7  # index of the forward set-point error e_f in z, when identified
 _N_THETA = 5
-_DIAG_THETA = (np.arange(5), np.arange(5))
+_NAMES = {0: "b1", 1: "a1", 2: "a2", 3: "b2", 4: "c", _E: "e_f"}
+# Physical range of e_f [lbf]: a driver set point off by more than 5 lbf would
+# leave the 5 lbf thrust limit nothing; -2 allows a driver that overshoots.
+FORWARD_ERROR_BOUNDS = (-2.0, 5.0)
 
 
 class ExtendedKalmanFilter:
@@ -54,6 +60,15 @@ class ExtendedKalmanFilter:
     psd_check_interval : int
         Every this many updates a Cholesky factorisation proves P positive
         definite (cheap diagonal checks run every update).
+    thrust_map : pair of float, optional
+        (e_f, e_r) [lbf] of :mod:`..common.thrust_map`: the initial forward
+        set-point error and the (known) reverse one. The model is driven by the
+        delivered thrust F(u) instead of the command u. Default (0, 0): F(u) = u.
+    q_forward_error : float, optional
+        Q entry of e_f. > 0 appends e_f to the state (z has 8 entries) and
+        identifies it with the other parameters; 0 (default) keeps it fixed.
+    p0_forward_error : float, optional
+        Initial variance of e_f [lbf^2]; default ``q_forward_error``.
 
     Notes
     -----
@@ -61,14 +76,25 @@ class ExtendedKalmanFilter:
     (the parameters' share of Q is added at the start of :meth:`update`, once
     the supervisor knows whether sample N adapts; the result is the same P-)::
 
-        d- = d + T w + b1 (u + c)
-        w- = a1 w + a2 w |w| + b2 (u + c)
+        d- = d + T w + b1 (F(u) + c)
+        w- = a1 w + a2 w |w| + b2 (F(u) + c)
         theta- = theta
 
+    with F the thrust map (identity unless ``thrust_map`` says otherwise).
     F (4.1.12-4.1.14) is the identity except its last two rows
-    G = [[u+c, 0, 0, 0, b1, 1, T], [0, w, w|w|, u+c, b2, 0, a1 + 2 a2 |w|]], so
-    F P F^T only changes the d and w rows and columns: with M = G P (2 x 7),
-    P-[5:7, :5] = M[:, :5], P-[:5, 5:7] = M[:, :5]^T, P-[5:7, 5:7] = M G^T.
+    G = [[F+c, 0, 0, 0, b1, 1, T], [0, w, w|w|, F+c, b2, 0, a1 + 2 a2 |w|]]
+    (plus the column -s [b1, b2] of e_f when it is identified, s = 1 where
+    the command is past the forward dead band, 0 elsewhere), so F P F^T only
+    changes the d and w rows and columns: with M = G P (2 x n),
+    P-[5:7, :] = M, P-[:, 5:7] = M^T, then P-[5:7, 5:7] = M G^T.
+
+    Why e_f and not e_r too: under a controller that inverts the map, the
+    commands are either past the forward edge (forcing u - e_f + c) or
+    reverse (u + e_r + c); the dead band itself is almost never commanded.
+    Two regimes identify two combinations, so with c, e_f and e_r one is
+    always lost. The reverse set point is taken as known (default 0; the
+    thesis found only the forward error, Section 6.1.1), which leaves c the
+    buoyancy and e_f the deficit.
 
     Update (4.1.7-4.1.11) with H = e_d: S = P-_dd + R, K = P-[:, d] / S, and
     the Joseph form P+ = (I - K H) P- (I - K H)^T + K R K^T, which for the
@@ -80,7 +106,7 @@ class ExtendedKalmanFilter:
     eigenvalues at ``eigenvalue_floor`` (logged event ``psd_repair``).
 
     Frozen parameters (``adapt=False``, Table 5.1 "do not adapt"): the parameter
-    gain rows are zeroed (K[:5] = 0) and no process noise is added to them
+    gain rows are zeroed (K[theta] = 0) and no process noise is added to them
     (Q_theta skipped), so
     theta and its covariance block P_theta,theta are held exactly while the
     states still filter. This is the Schmidt "consider" filter: with the Joseph
@@ -104,7 +130,8 @@ class ExtendedKalmanFilter:
     def __init__(self, theta0, q_diagonal=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
                  sample_time=0.2, p0_diagonal=None, bounds=None, wrap_period=0.0,
                  divergence_window=20, divergence_threshold=3.0,
-                 psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf):
+                 psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
+                 thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None):
         q_diagonal = np.asarray(q_diagonal, dtype=float)
         if q_diagonal.shape != (7,) or np.any(q_diagonal < 0) or not all_finite(q_diagonal):
             raise ValueError(f"Q diagonal = {q_diagonal.tolist()} must be 7 finite values >= 0")
@@ -112,12 +139,30 @@ class ExtendedKalmanFilter:
             raise ValueError(f"R = {r!r} must be finite and > 0")
         if not (math.isfinite(sample_time) and sample_time > 0):
             raise ValueError(f"sample_time = {sample_time!r} must be > 0")
+        forward_error, reverse_error = (float(v) for v in thrust_map)
+        if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
+            raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
+        if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
+            raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
         self.T = float(sample_time)
-        self.Q = q_diagonal
-        self.R = float(r)
+        self.reverse_error = reverse_error
+        self.identifies_map = q_forward_error > 0.0
         p0 = q_diagonal if p0_diagonal is None else np.asarray(p0_diagonal, dtype=float)
         if p0.shape != (7,) or np.any(p0 <= 0) or not all_finite(p0):
             raise ValueError(f"P0 diagonal = {p0.tolist()} must be 7 finite values > 0")
+        if self.identifies_map:
+            p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
+            if not (math.isfinite(p0_e) and p0_e > 0):
+                raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
+            q_diagonal = np.append(q_diagonal, q_forward_error)
+            p0 = np.append(p0, p0_e)
+        n = len(q_diagonal)
+        self.n = n
+        # the parameters: b1 a1 a2 b2 c (and e_f), i.e. every entry but d and w
+        self._parameter_index = np.array([i for i in range(n) if i not in (_D, _W)])
+        self._parameter_diagonal = (self._parameter_index, self._parameter_index)
+        self.Q = q_diagonal
+        self.R = float(r)
         self.P0 = np.diag(p0)
         # Guards against a burst of bad measurements (a 10 deg compass noise
         # burst drove the heading rate estimate, then P through F's a2 |w|
@@ -132,8 +177,11 @@ class ExtendedKalmanFilter:
         self.events = EventLog()
         self.monitor = InnovationMonitor(divergence_window, divergence_threshold)
 
-        self.x = np.zeros(7)
+        self.x = np.zeros(n)
         self.x[:_N_THETA] = theta0
+        self._fixed_forward_error = forward_error
+        if self.identifies_map:
+            self.x[_E] = forward_error
         self._project(sample=0, record=False)
         self.P = self.P0.copy()
         self.x_prior = self.x.copy()
@@ -141,10 +189,10 @@ class ExtendedKalmanFilter:
         self.x_post = self.x.copy()
         self.P_post = self.P.copy()
         self._last_good_x = self.x.copy()
-        self.G = np.zeros((2, 7))
+        self.G = np.zeros((2, n))
         self.y = 0.0
         self.S = self.P[_D, _D] + self.R
-        self.K = np.zeros(7)
+        self.K = np.zeros(n)
         self.nis = 0.0
         self.predicted_measurement = float(self.x[_D])
         self.updates = 0
@@ -155,6 +203,15 @@ class ExtendedKalmanFilter:
     def theta(self):
         """(b1, a1, a2, b2, c) as a new array."""
         return self.x[:_N_THETA].copy()
+
+    @property
+    def forward_error(self) -> float:
+        """e_f [lbf]: identified (z[7]) or the fixed value of ``thrust_map``."""
+        return float(self.x[_E]) if self.identifies_map else self._fixed_forward_error
+
+    def delivered_thrust(self, command: float) -> float:
+        """The thrust [lbf] the identified map says ``command`` delivers."""
+        return delivered_thrust(command, self.forward_error, self.reverse_error)
 
     @property
     def position(self) -> float:
@@ -177,10 +234,32 @@ class ExtendedKalmanFilter:
         self._project(sample)
         self._last_good_x[:] = self.x
 
-    def set_buoyancy(self, c: float, sample: int = 0) -> None:
-        """Overwrite c (fast buoyancy identification); P unchanged: once set, c
-        is optimised by the filter again (Section 4.1)."""
-        self.x[4] = c
+    def set_buoyancy(self, c: float, sample: int = 0, forward: bool = False) -> None:
+        """Fast buoyancy identification: make the forcing offset say c; P unchanged.
+
+        Once set, c is optimised by the filter again (Section 4.1). A window
+        of reverse commands (``forward`` False) measures c itself: c is
+        overwritten. A window of commands past the forward dead band measures
+        only c - e_f (its thrust is u - e_f): when e_f is identified, the
+        correction of that combination, Delta = c - c_hat, is shared between
+        c and e_f as their covariance says (the conditional mean of a
+        noiseless measurement of c - e_f), so FBI fixes what it measured
+        and leaves the split to the filter's evidence::
+
+            s = P_cc - 2 P_ce + P_ee
+            c += (P_cc - P_ce) / s * Delta,   e_f += (P_ce - P_ee) / s * Delta
+        """
+        if forward and self.identifies_map:
+            delta = c - self.x[4]
+            P = self.P
+            spread = P[4, 4] - 2.0 * P[4, _E] + P[_E, _E]
+            if spread > 0.0:
+                self.x[4] += (P[4, 4] - P[4, _E]) / spread * delta
+                self.x[_E] += (P[4, _E] - P[_E, _E]) / spread * delta
+            else:
+                self.x[4] = c
+        else:
+            self.x[4] = c
         self._project(sample)
         self._last_good_x[:] = self.x
 
@@ -194,8 +273,9 @@ class ExtendedKalmanFilter:
     def predict(self, control: float) -> None:
         """Eq. 4.1.6 and 4.1.9 (state part) with the control held over the last interval."""
         x = self.x
-        b1, a1, a2, b2, c, d, w = x
-        forcing = control + c
+        b1, a1, a2, b2, c, d, w = x[:7]
+        forward_error = self.forward_error
+        forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)
         x[_D] = d + self.T * w + b1 * forcing
         G = self.G
@@ -205,6 +285,10 @@ class ExtendedKalmanFilter:
         G[0, 6] = self.T
         G[1, 3] = forcing
         G[1, 4] = b2
+        if self.identifies_map:
+            active = 1.0 if forward_active(control, forward_error) else 0.0
+            G[0, _E] = -b1 * active
+            G[1, _E] = -b2 * active
         if -a2 * abs_w <= a1:
             x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
             G[1, 1] = w
@@ -221,9 +305,9 @@ class ExtendedKalmanFilter:
             G[1, 6] = 0.0
         P = self.P
         M = G @ P
+        P[5:7, :] = M
+        P[:, 5:7] = M.T
         P[5:7, 5:7] = M @ G.T
-        P[5:7, :5] = M[:, :5]
-        P[:5, 5:7] = M[:, :5].T
         # The parameters' process noise is added in update(), once the
         # supervisor has decided whether this sample adapts (Table 5.1).
         P[_D, _D] += self.Q[_D]
@@ -235,7 +319,7 @@ class ExtendedKalmanFilter:
         x = self.x
         P = self.P
         if adapt:
-            P[_DIAG_THETA] += self.Q[:_N_THETA]
+            P[self._parameter_diagonal] += self.Q[self._parameter_index]
         self.x_prior[:] = x
         self.P_prior[:] = P
         innovation = measurement - x[_D]
@@ -249,7 +333,7 @@ class ExtendedKalmanFilter:
         S = p[_D] + self.R
         K = p / S
         if not adapt:
-            K[:_N_THETA] = 0.0
+            K[self._parameter_index] = 0.0
         KpT = np.outer(K, p)
         P += S * np.outer(K, K) - KpT - KpT.T
         P[:] = 0.5 * (P + P.T)
@@ -275,10 +359,15 @@ class ExtendedKalmanFilter:
         if self.bounds is None:
             return
         clipped = set(self.bounds.project(self.x))
+        if self.identifies_map:
+            low, high = FORWARD_ERROR_BOUNDS
+            if not low <= self.x[_E] <= high:
+                self.x[_E] = min(max(self.x[_E], low), high)
+                clipped.add(_E)
         if record:
             for index in clipped - self._clipped:
                 self.events.record("projection", sample,
-                                   f"EKF parameter {('b1', 'a1', 'a2', 'b2', 'c')[index]} "
+                                   f"EKF parameter {_NAMES[index]} "
                                    f"clipped to its bound {self.x[index]:.6g}", key=index)
         self._clipped = clipped
 

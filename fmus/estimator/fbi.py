@@ -8,7 +8,7 @@ __all__ = ["FastBuoyancyIdentification"]
 
 
 class FastBuoyancyIdentification:
-    """Set c to minus the thrust average over a quiet window.
+    """Set c to minus the delivered-thrust average over a quiet window.
 
     Parameters
     ----------
@@ -20,6 +20,9 @@ class FastBuoyancyIdentification:
     min_change : float
         Only corrections larger than this are applied (0.2 lbf), "to avoid
         changing the buoyancy estimate too often".
+    thrust_spread_limit : float
+        Windows whose delivered-thrust estimates span more than this [lbf]
+        (max - min) are rejected (see "Dead band" below).
 
     Notes
     -----
@@ -86,22 +89,41 @@ class FastBuoyancyIdentification:
     tried too and is off by default: on the six-dof plant the filter then
     pulled c away from the FBI value (final c -1.60 against -1.89).
 
+    Dead band. The average is of the *delivered* thrust that the identified
+    map (:mod:`..common.thrust_map`) gives for each command, not of the
+    commands: with a 1.8 lbf forward set-point error the commands of a hold
+    near the dead band's edge sit partly inside it (41-64 % of the samples
+    of the windows FBI accepted on the six-dof ``autonomous`` mission before
+    the map existed), so their average said 0.93-1.95 lbf where the thrust
+    delivered plus the deficit was 1.88-2.02 lbf. The delivered thrust is only
+    as good as the map, and the map is least certain where commands cross the
+    dead band, so a window is used only when every command lies on one side
+    of it (all past the forward edge, or all reverse) and the delivered
+    thrust spread stays under ``thrust_spread_limit``: then F = u - e_f (or
+    u + e_r) exactly, and the average states -c in the same terms as the
+    filter's model.
+
     References
     ----------
     Clauberg (1991), Section 4.1 and Figs. 4.3, 6.4, 6.12.
     """
 
-    def __init__(self, window=80, stillness_limit=0.5, min_change=0.2):
+    def __init__(self, window=80, stillness_limit=0.5, min_change=0.2,
+                 thrust_spread_limit=math.inf):
         if window < 2:
             raise ValueError(f"FBI window = {window} must be >= 2 samples")
         if not (math.isfinite(stillness_limit) and stillness_limit > 0):
             raise ValueError(f"FBI stillness limit = {stillness_limit!r} must be > 0")
         if not (math.isfinite(min_change) and min_change >= 0):
             raise ValueError(f"FBI minimum change = {min_change!r} must be >= 0")
+        if not thrust_spread_limit > 0:
+            raise ValueError(f"FBI thrust spread limit = {thrust_spread_limit!r} must be > 0")
         self.window = int(window)
         self.stillness_limit = float(stillness_limit)
         self.min_change = float(min_change)
+        self.thrust_spread_limit = float(thrust_spread_limit)
         self.thrust = np.zeros(self.window)
+        self.regime = np.zeros(self.window, dtype=np.int8)
         self.start_position = np.zeros(self.window)
         self.start_rate = np.zeros(self.window)
         self.index = 0
@@ -109,15 +131,22 @@ class FastBuoyancyIdentification:
         self.count = 0
         self.last_average = math.nan
         self.last_stillness = math.nan
+        self.last_rejection = ""  # why the last full window was not used ("" = used or quiet)
+        self.last_regime = 0  # +1 / -1: the side of the dead band of the last window used
 
     def clear(self) -> None:
         self.index = 0
         self.filled = 0
 
-    def push(self, thrust: float, position: float, rate: float) -> None:
-        """Record u(N-1) with the state estimate at N-1 (the interval's start)."""
+    def push(self, thrust: float, position: float, rate: float, regime: int = 1) -> None:
+        """Record the thrust delivered over [N-1, N] with the state estimate at N-1.
+
+        ``regime``: +1 the command was past the forward dead-band edge, -1
+        reverse, 0 inside the dead band (or zero).
+        """
         i = self.index
         self.thrust[i] = thrust
+        self.regime[i] = regime
         self.start_position[i] = position
         self.start_rate[i] = rate
         self.index = (i + 1) % self.window
@@ -140,7 +169,18 @@ class FastBuoyancyIdentification:
         self.last_average = average
         self.last_stillness = stillness
         if stillness >= limit:
+            self.last_rejection = "not still"
             return None
+        regimes = self.regime
+        first = int(regimes[0])
+        if first == 0 or not bool(np.all(regimes == first)):
+            self.last_rejection = "commands cross the dead band"
+            return None
+        if float(self.thrust.max() - self.thrust.min()) > self.thrust_spread_limit:
+            self.last_rejection = "thrust spread"
+            return None
+        self.last_rejection = ""
+        self.last_regime = first
         c_new = -average
         if abs(c_new - c_estimate) <= self.min_change:
             return None

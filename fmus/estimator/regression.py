@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..common.thrust_map import delivered_thrust
 from .guards import EventLog
 from .nlms import NormalizedLeastMeanSquares
 from .oem import OutputErrorMinimization
@@ -58,11 +59,15 @@ class RegressionIdentifier:
     ``initialize_state``, ``step``, ``position``, ``rate``, ``theta`` (physical
     b1 a1 a2 b2 c), ``set_parameters``, ``set_buoyancy``, ``events``.
     While ``adapt`` is False the parameters (and RLS's P) are not touched.
+    The regressor's u is the delivered thrust F(u) of the fixed ``thrust_map``
+    (e_f, e_r) [lbf] (:mod:`..common.thrust_map`); these methods do not
+    identify it (only the EKF does).
     """
 
     def __init__(self, algorithm, sample_time=0.2, bounds=None, wrap_period=0.0,
-                 output_error=False, increment_limit=2.0):
+                 output_error=False, increment_limit=2.0, thrust_map=(0.0, 0.0)):
         self.algorithm = algorithm
+        self.forward_error, self.reverse_error = (float(v) for v in thrust_map)
         self.T = float(sample_time)
         self.bounds = bounds
         self.wrap_period = float(wrap_period)
@@ -85,6 +90,10 @@ class RegressionIdentifier:
     def theta(self):
         return theta_to_physical(self.algorithm.theta, self.T, self._c)
 
+    def delivered_thrust(self, command: float) -> float:
+        """The thrust [lbf] the (fixed) map says ``command`` delivers."""
+        return delivered_thrust(command, self.forward_error, self.reverse_error)
+
     def initialize_state(self, position: float, rate: float = 0.0) -> None:
         self.position = float(position)
         self._raw_previous = float(position)
@@ -97,7 +106,7 @@ class RegressionIdentifier:
         self._c = float(params[4])
         self._project(sample)
 
-    def set_buoyancy(self, c: float, sample: int = 0) -> None:
+    def set_buoyancy(self, c: float, sample: int = 0, forward: bool = False) -> None:
         params = self.theta
         params[4] = c
         self.set_parameters(params, sample)
@@ -117,6 +126,7 @@ class RegressionIdentifier:
 
     def predict(self, control: float) -> None:
         """Build X(N-1) with u(N-1); y_hat(N) = y(N-1) + X(N-1)^T theta."""
+        control = self.delivered_thrust(control)
         X = self.regressor
         s_previous = self.last_increment
         X[0] = control
@@ -173,7 +183,7 @@ class RegressionIdentifier:
 
 def make_regression_identifier(method, theta0, channel, sample_time, bounds, *,
                                forgetting=1.0, p0=1000.0, mu=None, epsilon=1e-6,
-                               wrap_period=0.0):
+                               wrap_period=0.0, thrust_map=(0.0, 0.0)):
     """Build the identifier for ``method`` in {"rls", "nlms", "oem"}."""
     theta = physical_to_theta(theta0, sample_time)
     scaling = DEPTH_SCALING if channel == "depth" else HEADING_SCALING
@@ -189,6 +199,7 @@ def make_regression_identifier(method, theta0, channel, sample_time, bounds, *,
     else:
         raise ValueError(f"method = {method!r} is not one of ekf, rls, nlms, oem")
     identifier = RegressionIdentifier(algorithm, sample_time, bounds, wrap_period,
-                                      output_error=(method == "oem"), increment_limit=limit)
+                                      output_error=(method == "oem"), increment_limit=limit,
+                                      thrust_map=thrust_map)
     identifier.set_parameters(theta0)
     return identifier

@@ -92,6 +92,16 @@ _PARAMETERS = {
                         "gauge of Table 2.1; 0 = no limit, heading)" + _S),
     "parameter_file": ("", "JSON file of learned parameters: read at initialization if it "
                            "exists, written at terminate; empty = none"),
+    "q_forward_error": ("", "EKF Q entry of the thruster's forward set-point error e_f [lbf^2]; "
+                            "0 = e_f fixed at its initial value (depth 1, heading 0)" + _S),
+    "forward_setpoint_error_initial": ("lbf", "Initial forward set-point error e_f of the "
+                                              "thrust map (identified when q_forward_error > 0)"),
+    "known_reverse_setpoint_error": ("lbf", "Reverse set-point error e_r of the thrust map, known "
+                                      "(not identified: see readme 'Thrust map')"),
+    "fbi_thrust_spread_limit": ("lbf", "FBI rejects windows whose delivered-thrust estimates "
+                                       "span more than this"),
+    "b2_floor_fraction": ("", "b2 is kept >= this fraction of its value when the adaptation "
+                              "window opened (0 = off; readme 'Protected b2')"),
 }
 
 
@@ -110,6 +120,8 @@ _BOUNDS = {
     "excitation_period_min": (0.0, 3600.0),  # [s]
     "excitation_period_max": (0.0, 3600.0),  # [s]
     "corruption_time": (-1.0, 1e7),  # [s] -1 = never
+    "q_forward_error": (-1.0, 1e6),  # [lbf^2] -1 = channel default
+    "fbi_thrust_spread_limit": (0.0, 1e3),  # [lbf]
 }
 
 

@@ -10,7 +10,9 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_deg
-from .ekf import ExtendedKalmanFilter, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
+from ..common.thrust_map import forward_active
+from .ekf import (ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH,
+                  THESIS_R_DEPTH)
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
@@ -54,6 +56,9 @@ CHANNEL_DEFAULTS = {
         # averages 0.5-0.8 lbf off (fbi.py).
         fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
         gauge_range=60.0,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
+        # The vertical thruster's forward set-point error is identified (a
+        # random walk as slow as c's: Q/R = 0.1, Section 4.1's ratio for c).
+        q_forward_error=1.0,  # [lbf^2]
     ),
     "heading": dict(
         q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
@@ -72,6 +77,11 @@ CHANNEL_DEFAULTS = {
         # bound gives ~.03 lbf error (above)
         fbi_frozen_stillness_limit=5.0,  # [deg + deg/s]
         gauge_range=0.0,  # the compass has no range to leave
+        # Both horizontal thrusters run forward at the cruise offset (1.68 lbf
+        # at 2 ft/s, eq. 6.2.3), far past a dead band: a set-point error is a
+        # constant differential that hc absorbs, and the data hold nothing
+        # that tells it apart (readme "Thrust map").
+        q_forward_error=0.0,
     ),
 }
 _WRAP = {"depth": 0.0, "heading": 360.0}
@@ -145,6 +155,14 @@ class EstimatorConfig:
     corruption_restarts_fbi: bool = True
     # Commands are limited to what the sensor can measure (0 = no limit)
     gauge_range: float = SENTINEL  # [ft] depth 60 (Table 2.1), heading 0
+    # Thrust map (common/thrust_map.py): the thruster's set-point errors
+    q_forward_error: float = SENTINEL  # [lbf^2] Q of e_f; 0 = e_f fixed (heading default)
+    forward_setpoint_error_initial: float = 0.0  # [lbf] e_f at start (identified if q > 0)
+    known_reverse_setpoint_error: float = 0.0  # [lbf] e_r, taken as known (ekf.py)
+    fbi_thrust_spread_limit: float = 2.0  # [lbf] FBI rejects windows spreading wider
+    # b2 may not fall below this fraction of its value when the adaptation
+    # window opened (0 = no floor); see EstimatorSupervisor._protect_b2
+    b2_floor_fraction: float = 0.5
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated."""
@@ -159,7 +177,8 @@ class EstimatorConfig:
             if getattr(self, name) == SENTINEL:
                 changes[name] = value
         for name in ("r", "residual_limit", "excitation_amplitude", "safety_net_limit",
-                     "fbi_stillness_limit", "fbi_frozen_stillness_limit", "gauge_range"):
+                     "fbi_stillness_limit", "fbi_frozen_stillness_limit", "gauge_range",
+                     "q_forward_error"):
             if getattr(self, name) == SENTINEL:
                 changes[name] = defaults[name]
         if self.residual_settle_time == SENTINEL:
@@ -177,17 +196,22 @@ class EstimatorConfig:
         positive = ("sample_time", "r", "p0_scale", "divergence_threshold", "fbi_window",
                     "fbi_stillness_limit", "fbi_frozen_stillness_limit", "hold_time", "average_time", "residual_limit",
                     "excitation_amplitude", "excitation_period_min", "safety_net_limit",
-                    "rls_p0", "oem_mu", "nlms_epsilon")
+                    "rls_p0", "oem_mu", "nlms_epsilon", "fbi_thrust_spread_limit")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
         nonnegative = ("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w", "fbi_min_change",
-                       "safety_net_min_hold")
+                       "safety_net_min_hold", "q_forward_error")
         for name in nonnegative:
             if not getattr(self, name) >= 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
         if self.q_d <= 0 or self.q_w <= 0:
             raise ValueError(f"parameters q_d = {self.q_d!r} and q_w = {self.q_w!r} must be > 0")
+        low, high = FORWARD_ERROR_BOUNDS
+        for name in ("forward_setpoint_error_initial", "known_reverse_setpoint_error"):
+            if not low <= getattr(self, name) <= high:
+                raise ValueError(f"parameter {name} = {getattr(self, name)!r} is not in "
+                                 f"[{low:g}, {high:g}] lbf")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")
@@ -195,6 +219,9 @@ class EstimatorConfig:
             raise ValueError(f"parameter rls_forgetting = {self.rls_forgetting!r} is not in (0, 1]")
         if not 0 < self.nlms_mu < 2:
             raise ValueError(f"parameter nlms_mu = {self.nlms_mu!r} is not in (0, 2)")
+        if not 0 <= self.b2_floor_fraction < 1:
+            raise ValueError(f"parameter b2_floor_fraction = {self.b2_floor_fraction!r} is not "
+                             "in [0, 1)")
         if not 0 < self.safety_net_release_fraction <= 1:
             raise ValueError("parameter safety_net_release_fraction = "
                              f"{self.safety_net_release_fraction!r} is not in (0, 1]")
@@ -269,18 +296,21 @@ class EstimatorSupervisor:
                 self.loaded_from_file = True
         q = (config.q_b1, config.q_a1, config.q_a2, config.q_b2, config.q_c, config.q_d,
              config.q_w)
+        thrust_map = (config.forward_setpoint_error_initial, config.known_reverse_setpoint_error)
         if config.method == "ekf":
             self.identifier = ExtendedKalmanFilter(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
                 wrap_period=wrap, divergence_threshold=config.divergence_threshold,
-                rate_limit=RATE_LIMITS[config.channel])
+                rate_limit=RATE_LIMITS[config.channel], thrust_map=thrust_map,
+                q_forward_error=config.q_forward_error,
+                p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12))
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
             self.identifier = make_regression_identifier(
                 config.method, initial, config.channel, self.T, bounds,
                 forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
-                epsilon=config.nlms_epsilon, wrap_period=wrap)
+                epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
         self.rng = np.random.default_rng(config.seed)
         excitation = SquareWaveExcitation(config.excitation_amplitude,
                                           config.excitation_period_min,
@@ -292,7 +322,8 @@ class EstimatorSupervisor:
                                    wrap_period=wrap,
                                    settle_time=config.residual_settle_time)
         self.fbi = FastBuoyancyIdentification(max(2, int(round(config.fbi_window / self.T))),
-                                              config.fbi_stillness_limit, config.fbi_min_change)
+                                              config.fbi_stillness_limit, config.fbi_min_change,
+                                              config.fbi_thrust_spread_limit)
         self.reference_model = ReferenceModel(config.reference_pole1, config.reference_pole2,
                                               self.T, wrap_period=wrap)
         self.safety_net = SafetyNet(config.safety_net_limit, config.safety_net_release_fraction,
@@ -333,6 +364,10 @@ class EstimatorSupervisor:
         self.residual = 0.0
         self.residual_average = 0.0
         self.buoyancy_identifications = 0
+        self.forward_setpoint_error = self.identifier.forward_error
+        self.reverse_setpoint_error = config.known_reverse_setpoint_error
+        self._b2_window_start = self.b2  # b2 when the current adaptation window opened
+        self.b2_floor_hits = 0  # samples at which the floor held b2 (diagnostics)
         if self.loaded_from_file:
             self.messages.append(("info", f"initial parameters loaded from "
                                           f"{config.parameter_file!r}: {self.parameters}"))
@@ -395,15 +430,20 @@ class EstimatorSupervisor:
             if n == self._corruption_sample:
                 self._corrupt(n)
             start_position, start_rate = identifier.position, identifier.rate
+            thrust = identifier.delivered_thrust(control)  # with the map of the interval
             if self._uses_parallel_model:
-                self._advance_parallel_model(control)
+                self._advance_parallel_model(thrust)
             identifier.predict(control)
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
             decision_average = self.gate.average.mean  # before an FBI restarts it
+            if adapt and not self.adapting:
+                self._b2_window_start = self.b2
             identifier.update(measurement, adapt, n)
-            self.fbi.push(control, start_position, start_rate)
+            if adapt:
+                self._protect_b2()
+            self.fbi.push(thrust, start_position, start_rate, self._thrust_regime(control))
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
                 self._fast_buoyancy_identification(n, adapt)
             self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
@@ -450,6 +490,7 @@ class EstimatorSupervisor:
         self.residual = residual
         self.residual_average = self.gate.average.mean
         self.buoyancy_identifications = self.fbi.count
+        self.forward_setpoint_error = identifier.forward_error
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
@@ -464,13 +505,54 @@ class EstimatorSupervisor:
             return self._wrap(measurement - self._parallel_position)
         return innovation
 
-    def _advance_parallel_model(self, control: float) -> None:
-        """One step of the identified model, open loop, driven by the applied control."""
+    def _protect_b2(self) -> None:
+        """Keep b2 >= ``b2_floor_fraction`` of its value when this adaptation window opened.
+
+        On the six-dof vehicle b2 dips during the first seconds after a step
+        and comes back by the window's end (0.059 -> 0.025 -> 0.059 on a
+        Monte Carlo vehicle even with the thruster map known): the heave
+        response to a thrust step starts slower than eq. 2.2.2's first-order
+        rate, through the pitch the thrust induces at speed, which the
+        reduced model lacks. The controller designs its gains from b2 at
+        every sample (K1 ~ 1 / b2), so the dip doubles the gains exactly when
+        the vehicle arrives at the target, and the quantized depth then
+        drives a limit cycle. A floor tied to the estimate the window started
+        from keeps each window's learning (b2 can still halve per window, so
+        a genuine loss of thrust is followed within a few command steps, and
+        rises are unbounded) without the transient collapse.
+        """
+        fraction = self.config.b2_floor_fraction
+        if fraction <= 0.0:
+            return
+        floor = fraction * self._b2_window_start
+        theta = self.identifier.theta
+        if theta[3] < floor:
+            theta[3] = floor
+            self.identifier.set_parameters(theta, self.samples)
+            self.b2_floor_hits += 1
+
+    def _thrust_regime(self, control: float) -> int:
+        """+1 past the forward dead-band edge, -1 reverse, 0 inside the dead band.
+
+        With no dead band (both errors <= 0) every command is one regime.
+        """
+        forward_error = self.identifier.forward_error
+        reverse_error = self.config.known_reverse_setpoint_error
+        if forward_error <= 0.0 and reverse_error <= 0.0:
+            return 1
+        if forward_active(control, forward_error):
+            return 1
+        if control < 0.0 and control < -reverse_error:
+            return -1
+        return 0
+
+    def _advance_parallel_model(self, thrust: float) -> None:
+        """One step of the identified model, open loop, driven by the delivered thrust."""
         if not abs(self._parallel_rate) < _PARALLEL_RATE_BOUND:
             self._resynchronise()  # a diverging model (poor estimates): start again
         b1, a1, a2, b2, c = self.identifier.theta
         d, w = self._parallel_position, self._parallel_rate
-        forcing = control + c
+        forcing = thrust + c
         self._parallel_position = d + self.T * w + b1 * forcing
         self._parallel_rate = a1 * w + a2 * w * abs(w) + b2 * forcing
 
@@ -485,6 +567,7 @@ class EstimatorSupervisor:
         self.identifier.set_parameters(np.asarray(self.config.corruption_parameters), n)
         self.identifier.reset_covariance(n, "estimates corrupted (corruption_time)")
         self.corruptions += 1
+        self._b2_window_start = self.parameters[3]  # the corrupted b2 is the new reference
         if self.config.corruption_restarts_fbi:
             self.fbi.clear()
         self.messages.append(("info", f"t = {n * self.T:.1f} s: estimates corrupted "
@@ -500,7 +583,8 @@ class EstimatorSupervisor:
         if c_new is None:
             return
         c_old = float(identifier.theta[4])
-        identifier.set_buoyancy(c_new, n)
+        e_old = identifier.forward_error
+        identifier.set_buoyancy(c_new, n, forward=self.fbi.last_regime == 1)
         self.fbi_times.append(n * self.T)
         # The controller's -c feedforward steps with c: a transient like a
         # command step's, so the residual average restarts (settle rule).
@@ -511,8 +595,10 @@ class EstimatorSupervisor:
             restart = f"; adaptation (re)started for {self.config.hold_time:g} s"
         self.messages.append(
             ("info", f"fast buoyancy identification at t = {n * self.T:.1f} s: "
-                     f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf "
-                     f"(thrust average {self.fbi.last_average:.3f} lbf, "
+                     f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf"
+                     + (f", e_f {e_old:.3f} -> {identifier.forward_error:.3f} lbf"
+                        if identifier.forward_error != e_old else "")
+                     + f" (delivered-thrust average {self.fbi.last_average:.3f} lbf, "
                      f"{'adapting' if adapting else 'parameters frozen'}){restart}"))
 
     def drain_messages(self):
