@@ -21,7 +21,9 @@ of dithering across the dead band. Both FMUs call these functions, so the map
 and its inverse cannot drift apart.
 """
 
-__all__ = ["delivered_thrust", "thrust_command", "forward_active"]
+__all__ = ["delivered_thrust", "thrust_command", "forward_active", "SETPOINT_ERROR_LIMIT"]
+
+SETPOINT_ERROR_LIMIT = 20.0  # [lbf] largest set-point error magnitude a port accepts (the plant's range)
 
 
 def delivered_thrust(command: float, forward_error: float, reverse_error: float) -> float:

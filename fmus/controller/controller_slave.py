@@ -31,7 +31,7 @@ from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
 from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
-from ..common.thrust_map import thrust_command
+from ..common.thrust_map import SETPOINT_ERROR_LIMIT, thrust_command
 from .law_common import validate_limit, validate_pole
 from .mixing import mix_heading
 from .robust import NOMINAL_MODELS, RobustLaw
@@ -65,19 +65,31 @@ class ControllerSlave(SlaveBase):
                            "Robust fallback: first pole of its design on the nominal model")
         self.add_parameter("robust_pole_2", 0.9, "",
                            "Robust fallback: second pole of its design on the nominal model")
+        self.add_parameter("robust_bias", True, description="The robust fallback cancels the "
+                           "estimator's c (false: the thesis's law, no bias term; robust.py)",
+                           type_="Boolean")
         self.add_parameter("min_b2_fraction", 0.1, "",
                            "Adaptive design used only when b2 >= this fraction of the "
                            "channel's nominal b2; else the robust law acts")
         self.add_law_parameters()
-        # [lbf] the plant's own range for set-point errors
+        limits = (-SETPOINT_ERROR_LIMIT, SETPOINT_ERROR_LIMIT)
         self.add_ports(CONTROLLER_INPUTS, "input",
-                       bounds={"forward_setpoint_error": (-20.0, 20.0),
-                               "reverse_setpoint_error": (-20.0, 20.0)})
+                       bounds={"forward_setpoint_error": limits,
+                               "reverse_setpoint_error": limits})
         self.add_ports(CONTROLLER_OUTPUTS, "output")
         self.law = None
         self.robust = None
         self.last_sample_index = -1
         self.degenerate = False
+
+    def _thrust_map(self):
+        """(e_f, e_r) from the inputs; through FMI an out-of-range value is refused at
+        the set, so the fallback to no map only guards in-process callers."""
+        forward, reverse = self.forward_setpoint_error, self.reverse_setpoint_error
+        if not all(math.isfinite(v) and abs(v) <= SETPOINT_ERROR_LIMIT
+                   for v in (forward, reverse)):
+            return 0.0, 0.0
+        return forward, reverse
 
     # -- for the state-feedback laws (pole placement, LQG) -------------------------
     def add_feedforward_parameter(self):
@@ -158,10 +170,11 @@ class ControllerSlave(SlaveBase):
                              f"usable again; the adaptive law acts")
             use_robust = degenerate
         if use_robust:
-            command = self.robust.control(self.measurement, self.desired, self.desired_rate)
+            bias = self.c if self.robust_bias and abs(self.c) <= self.thrust_limit else 0.0
+            command = self.robust.control(self.measurement, self.desired, self.desired_rate,
+                                          bias)
         self.robust_active = use_robust
-        command = thrust_command(command, self.forward_setpoint_error,
-                                 self.reverse_setpoint_error)
+        command = thrust_command(command, *self._thrust_map())
         if self.channel == "heading":
             self.control, self.thrust_port, self.thrust_starboard = mix_heading(
                 command, self.speed, self.thruster_limit)

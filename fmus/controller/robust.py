@@ -79,8 +79,19 @@ class RobustLaw:
                + k_d (\\dot y_d(N) - \\dot y(N))\\right)
 
     with y the plant's measurement and y_d, y_d' the reference-model
-    trajectory. There is no bias term, so a thrust bias c leaves a
-    steady-state error -c / kp (.14 ft for the identified depth c = -.5 lbf).
+    trajectory. There is no bias term (the thesis's law), so a thrust bias c
+    leaves a steady-state error -c / kp (.14 ft for the identified depth
+    c = -.5 lbf). ``bias`` subtracts a bias estimate from the result
+    (:meth:`control`), which removes that error when the estimate is right.
+
+    Why the controllers pass the estimator's c by default: the safety net
+    releases only below half its envelope (9 deg on heading), and a
+    steady-state error above that keeps it engaged for good. On Monte Carlo
+    vehicles with a 0.7-0.9 lbf starboard deficit the robust heading law
+    held a 30 deg error (hc 0.92 lbf over kp 0.0305 lbf/deg) for the rest of
+    the mission after one turn lagged out of the envelope. c is the
+    estimate the supervisor keeps best (FBI, Section 4.1) and needs no
+    design, so cancelling it keeps the fallback fixed-gain.
     On the first sample (no previous measurement) the rate is taken as 0.
     A non-finite measurement or target gives 0 thrust and leaves the memory
     unchanged (the FMU rejects such inputs before they get here); so does a
@@ -133,12 +144,18 @@ class RobustLaw:
         self.previous_measurement = measurement
         return self.measured_rate
 
-    def control(self, measurement, desired, desired_rate):
-        """Thrust u(N) [lbf] within the limit; call :meth:`observe` first this sample."""
+    def control(self, measurement, desired, desired_rate, bias=0.0):
+        """Thrust u(N) [lbf] within the limit; call :meth:`observe` first this sample.
+
+        ``bias``: an estimate of c to cancel (-c is added); a non-finite one
+        is ignored.
+        """
         if not all_finite(measurement, desired, desired_rate):
             return 0.0
         raw = (self.kp * position_error(desired, measurement, self.wrap)
                + self.kd * (desired_rate - self.measured_rate))
+        if math.isfinite(bias):
+            raw -= bias
         if math.isnan(raw):  # inf - inf from inputs near the float limit: no thrust
             return 0.0
         return saturate(raw, self.limit)

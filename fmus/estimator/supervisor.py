@@ -29,7 +29,7 @@ RATE_LIMITS = {"depth": 20.0, "heading": 720.0}  # [ft/s], [deg/s]
 # never reads the pinned full scale (a 4 ft step may overshoot to it briefly).
 GAUGE_MARGIN = 1.0  # [ft]
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
-           "RESIDUAL_SOURCES"]
+           "RESIDUAL_SOURCES", "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH"]
 
 SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
 # Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
@@ -42,9 +42,20 @@ RESIDUAL_SOURCES = ("tracking_output_error", "tracking", "output_error", "innova
 # and 18 deg, Sections 5.1 and 6.2.2), Q and R entries in position^2 scale by
 # 18^2, b1 and b2 (position per lbf) by 18^2 in Q, a2 (1/position) by 18^-2.
 _K = 18.0  # [deg/ft] depth-to-heading scale
+# Depth Q: the thesis's b1..b2 entries divided by 3 and its c entry by 10.
+# With the thesis's values b2 re-learned almost from scratch in every 20 s
+# window after a step (P_b2 grows by 0.1 per sample on an estimate of ~0.05)
+# and dipped to a third of its value during each transient; c, ten times
+# looser than needed for a constant buoyancy, took the share of the
+# dead-band deficit that belongs to e_f. Measured on 3 nominal missions and
+# 12 Monte Carlo vehicles (late depth steps meeting 5 s / 5 %): thesis Q
+# 9/12 and 26/48, b1..b2 / 3: 10/12 and 33/48, / 10: 10/12 and 32/48,
+# / 100: 4/12 and 8/48 (learning from the poor start too slow); the thesis
+# loop is one parameter set away (THESIS_Q_DEPTH).
+LEARNING_Q_DEPTH = (0.003, 0.3, 0.15, 0.03, 0.1, 1.0, 1.0)
 CHANNEL_DEFAULTS = {
     "depth": dict(
-        q=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
+        q=LEARNING_Q_DEPTH, r=THESIS_R_DEPTH,
         residual_limit=0.05,  # [ft] Section 5.3
         excitation_amplitude=1.0,  # [ft] Section 5.3
         safety_net_limit=1.0,  # [ft] Section 5.1, Fig. 5.1
@@ -56,9 +67,12 @@ CHANNEL_DEFAULTS = {
         # averages 0.5-0.8 lbf off (fbi.py).
         fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
         gauge_range=60.0,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
-        # The vertical thruster's forward set-point error is identified (a
-        # random walk as slow as c's: Q/R = 0.1, Section 4.1's ratio for c).
-        q_forward_error=1.0,  # [lbf^2]
+        # The vertical thruster's forward set-point error is identified. A
+        # loose random walk: e_f must take the forward regime's mismatch
+        # before c and b2 do (with 1.0 and the thesis's c entry the split
+        # settled at c -0.55, e_f 1.43 on the nominal mission; truth -0.18,
+        # 1.8); 10 with c's 0.1 gave c -0.18 to -0.23, e_f 1.75-1.85.
+        q_forward_error=10.0,  # [lbf^2]
     ),
     "heading": dict(
         q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
@@ -84,6 +98,12 @@ CHANNEL_DEFAULTS = {
         q_forward_error=0.0,
     ),
 }
+# The depth estimator as the thesis had it (Section 4.1's Q, no thrust map,
+# FBI on every quiet window): parameters to pass over the defaults, for the
+# replication studies and the baseline row of the learning campaign.
+THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
+                                  THESIS_Q_DEPTH),
+                              q_forward_error=0.0, fbi_thrust_spread_limit=1000.0)
 _WRAP = {"depth": 0.0, "heading": 360.0}
 _PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged beyond this
 
@@ -161,8 +181,8 @@ class EstimatorConfig:
     known_reverse_setpoint_error: float = 0.0  # [lbf] e_r, taken as known (ekf.py)
     fbi_thrust_spread_limit: float = 2.0  # [lbf] FBI rejects windows spreading wider
     # b2 may not fall below this fraction of its value when the adaptation
-    # window opened (0 = no floor); see EstimatorSupervisor._protect_b2
-    b2_floor_fraction: float = 0.5
+    # window opened (0 = no floor, the default); see EstimatorSupervisor._protect_b2
+    b2_floor_fraction: float = 0.0
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated."""
@@ -520,6 +540,13 @@ class EstimatorSupervisor:
         from keeps each window's learning (b2 can still halve per window, so
         a genuine loss of thrust is followed within a few command steps, and
         rises are unbounded) without the transient collapse.
+
+        Measured, and therefore off by default: with the thrust map and the
+        feedforward, 3 nominal missions and 12 Monte Carlo vehicles met the
+        spec on 9/12 and 26/48 late depth steps without a floor, 8/12 and
+        27/48 with 0.5, 8/12 and 22/48 with 0.75. The dip partly fits the
+        transient the reduced model cannot follow; a smaller Q on b2 (the
+        default, CHANNEL_DEFAULTS) protects it better: 10/12 and 33/48.
         """
         fraction = self.config.b2_floor_fraction
         if fraction <= 0.0:

@@ -20,7 +20,7 @@ SLAVES = (PolePlacementController, LQGController, SlidingModeController, RobustC
 ADAPTIVE = SLAVES[:3]
 T = 0.2  # [s]
 COMMON_PARAMETERS = {"channel", "sample_time", "thrust_limit", "thruster_limit",
-                     "robust_pole_1", "robust_pole_2", "min_b2_fraction"}
+                     "robust_pole_1", "robust_pole_2", "min_b2_fraction", "robust_bias"}
 
 
 def make(cls, channel="depth", **parameters):
@@ -58,15 +58,15 @@ def test_identical_ports_on_all_four():
 
 def test_law_parameters_and_defaults():
     expected = {
-        PolePlacementController: {"pole_1": 0.7, "pole_2": 0.8},
-        LQGController: {"q1": 4.0, "q2": 1.0, "r": 0.15},
+        PolePlacementController: {"pole_1": 0.7, "pole_2": 0.8, "feedforward": True},
+        LQGController: {"q1": 4.0, "q2": 1.0, "r": 0.15, "feedforward": True},
         SlidingModeController: {"lambda_slope": 1.0, "mu": 0.9, "eta": 0.1, "phi": 0.5,
                                 "include_b1": False},
         RobustController: {},
     }
     common = {"channel": "depth", "sample_time": 0.2, "thrust_limit": 5.0,
               "thruster_limit": 5.0, "robust_pole_1": 0.85, "robust_pole_2": 0.9,
-              "min_b2_fraction": 0.1}
+              "min_b2_fraction": 0.1, "robust_bias": True}
     for cls, own in expected.items():
         slave = cls(instance_name="defaults")
         names = {p[0] for p in ports(cls, Fmi2Causality.parameter)}
@@ -170,8 +170,8 @@ def test_degenerate_estimates_give_the_robust_law_or_a_limited_thrust(cls, case)
 
 
 @settings(max_examples=300, deadline=None)
-@given(values=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=16,
-                       max_size=16),
+@given(values=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=17,
+                       max_size=17),
        flags=st.booleans(), channel=st.sampled_from(["depth", "heading"]),
        which=st.sampled_from(SLAVES))
 def test_no_input_can_produce_a_non_finite_or_unlimited_output(values, flags, channel, which):
@@ -185,7 +185,11 @@ def test_no_input_can_produce_a_non_finite_or_unlimited_output(values, flags, ch
         slave.step(slave.last_sample_index * T + T, T)
         for name in ("control", "thrust_port", "thrust_starboard"):
             assert math.isfinite(getattr(slave, name)), name
-        assert abs(slave.control) <= 5.0
+        # the law's 5 lbf plus the thrust map's set-point error, when one is accepted
+        map_error = max((abs(v) for v in (slave.forward_setpoint_error,
+                                          slave.reverse_setpoint_error)
+                         if math.isfinite(v) and abs(v) <= 20.0), default=0.0)
+        assert abs(slave.control) <= 5.0 + map_error
         assert abs(slave.thrust_port) <= 5.0 and abs(slave.thrust_starboard) <= 5.0
 
 
@@ -297,3 +301,29 @@ def test_host_step_longer_than_t_acts_once_per_step_with_a_true_rate():
         slave.step(n * 2 * T, 2 * T)
     assert slave.last_sample_index == 4
     assert slave.robust.measured_rate == pytest.approx(0.4 / (2 * T))
+
+
+@pytest.mark.parametrize("cls", SLAVES)
+@pytest.mark.parametrize("channel", ["depth", "heading"])
+def test_every_controller_commands_the_inverse_of_the_thrust_map(cls, channel):
+    """The law's thrust goes through thrust_command: a forward set-point error is added
+    to a positive thrust, the reverse one subtracted from a negative thrust."""
+    nominal = DEPTH_IDENTIFIED if channel == "depth" else HEADING_NOMINAL
+    for offset in (+0.3, -0.3):  # position error that asks for thrust of each sign
+        controls = {}
+        for errors in ((0.0, 0.0), (1.8, 0.6)):
+            slave = make(cls, channel=channel)
+            set_estimates(slave, nominal)
+            slave.c = 0.0
+            slave.speed = 0.0
+            slave.forward_setpoint_error, slave.reverse_setpoint_error = errors
+            slave.reference = slave.desired = slave.desired_next = offset
+            slave.step(0.0, T)
+            controls[errors] = slave.control
+        thrust = controls[(0.0, 0.0)]
+        assert thrust != 0.0
+        expected = thrust + 1.8 if thrust > 0 else thrust - 0.6
+        if channel == "heading":
+            # heading-priority mixing may clip Delta T after the inversion
+            expected = max(-10.0, min(10.0, expected))
+        assert controls[(1.8, 0.6)] == pytest.approx(expected, abs=1e-12), (cls.__name__, offset)

@@ -21,7 +21,9 @@ import pytest
 from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.common.reduced_model import (DEPTH_IDENTIFIED, ReducedParameters,
                                                   reduced_step)
-from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from seasquirt_fmus.common.thrust_map import thrust_command
+from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
+                                                  THESIS_DEPTH_ESTIMATOR)
 
 T = 0.2  # [s]
 QUANTUM = 0.05  # [ft] depth quantization of Section 4.1
@@ -96,6 +98,9 @@ class Loop:
                 u = (gains[0] * self.error(sup.reference - sup.state_estimate)
                      - gains[1] * sup.rate_estimate - sup.c)
         u = min(THRUST_LIMIT, max(-THRUST_LIMIT, u))
+        # the command that delivers u by the estimator's thrust map (identity
+        # unless the map is identified; these plants have no dead band)
+        u = thrust_command(u, sup.forward_setpoint_error, sup.reverse_setpoint_error)
         for key, value in (("d", self.d), ("y", y), ("u", u), ("command", command),
                            ("reference", sup.reference), ("desired", sup.desired),
                            ("adapting", sup.adapting), ("exciting", sup.exciting),
@@ -129,7 +134,8 @@ def convergence_time(log, tolerance, true=TRUE):
 
 def _record(seed, samples=4000, noise=0.0):
     commands = random_square(seed, samples, 10, 150)
-    recorder = EstimatorSupervisor(EstimatorConfig(gating_enable=False, fbi_enable=False))
+    recorder = EstimatorSupervisor(EstimatorConfig(gating_enable=False, fbi_enable=False,
+                                                   **THESIS_DEPTH_ESTIMATOR))
     # The gains pole placement at .7/.8 gives for the identified vehicle
     # (K1 14.29, K2 18.57, DESIGN.md), held fixed. Measured: a softer PD
     # (4, 6) leaves the rates so small that a2 is poorly excited (EKF error
@@ -142,7 +148,7 @@ def _record(seed, samples=4000, noise=0.0):
 def _identify(method, record):
     measurements, controls, commands = record
     sup = EstimatorSupervisor(EstimatorConfig(method=method, gating_enable=False,
-                                              fbi_enable=False))
+                                              fbi_enable=False, **THESIS_DEPTH_ESTIMATOR))
     for y, u, command in zip(measurements, controls, commands):
         sup.sample(y, u, command)
     return np.array(sup.parameters)
@@ -176,7 +182,8 @@ def _fbi_run(seed, fbi):
     # The previous mission's estimates (Section 5.1, footnote 2), but the
     # buoyancy changed by 1 lbf (Section 4.1: a payload change).
     config = EstimatorConfig(fbi_enable=fbi, gating_enable=False, b1_initial=0.002,
-                             a1_initial=0.9, a2_initial=-0.2, b2_initial=0.02, c_initial=-0.5)
+                             a1_initial=0.9, a2_initial=-0.2, b2_initial=0.02, c_initial=-0.5,
+                             **THESIS_DEPTH_ESTIMATOR)
     sup = EstimatorSupervisor(config)
     loop = Loop(sup, plant=BUOYANCY_CHANGED, seed=seed)
     log = loop.run(random_square(seed, 2000, 125, 200))
@@ -241,13 +248,18 @@ GOOD_START = dict(b1_initial=0.002, a1_initial=0.9, a2_initial=-0.2, b2_initial=
                   c_initial=-2.05)
 
 
-def _corruption_run(residual_source, corrupt=True, seed=7, measure_only=False):
-    """Reduced-model 6.2.2 run; ``measure_only``: Table 5.1 and FBI never act (limit 1e9)."""
+def _corruption_run(residual_source, corrupt=True, seed=7, measure_only=False, thesis=True):
+    """Reduced-model 6.2.2 run; ``measure_only``: Table 5.1 and FBI never act (limit 1e9).
+
+    ``thesis``: the thesis's estimator (THESIS_DEPTH_ESTIMATOR); False: the
+    defaults (thrust map identified, smaller parameter Q).
+    """
     commands = np.concatenate((random_square(1, 1500, 10, 150), np.full(2000, 2.0)))
     quiet = dict(residual_limit=1e9, fbi_enable=False) if measure_only else {}
+    loop = THESIS_DEPTH_ESTIMATOR if thesis else {}
     config = EstimatorConfig(residual_source=residual_source,
                              corruption_time=CORRUPT_AT * T if corrupt else -1.0, **GOOD_START,
-                             **quiet)
+                             **quiet, **loop)
     sup = EstimatorSupervisor(config)
     log = Loop(sup, plant=AUTONOMOUS_BUOYANCY, noise=0.02, seed=seed).run(commands)
     return log, sup
@@ -285,8 +297,9 @@ def test_residual_choice_tracking_separates_correct_from_corrupted_at_005_ft():
     assert innovation < 0.05  # why the innovation cannot be Table 5.1's residual
 
 
-def test_corrupted_estimates_start_excitation_which_stops_again():
-    log, sup = _corruption_run("tracking_output_error")
+@pytest.mark.parametrize("thesis", [True, False], ids=["thesis-estimator", "default-estimator"])
+def test_corrupted_estimates_start_excitation_which_stops_again(thesis):
+    log, sup = _corruption_run("tracking_output_error", thesis=thesis)
     exciting, adapting = log["exciting"], log["adapting"]
     true = np.array(AUTONOMOUS_BUOYANCY.as_tuple())
     assert not exciting[500:CORRUPT_AT].any()
@@ -305,10 +318,16 @@ def test_corrupted_estimates_start_excitation_which_stops_again():
     assert not adapting[last + 200:].any()
     messages = [text for _, text in sup.drain_messages()]
     fbi_times = [t for t in sup.fbi_times if t > CORRUPT_AT * T]
-    # FBI (allowed while frozen, on a still window) puts c back after the excitation
-    assert fbi_times and abs(sup.c - true[4]) < 0.15
+    # FBI (allowed while frozen, on a still window) puts c back after the excitation.
+    # The hold is past the forward dead band, where the data say only c - e_f
+    # (thrust_map.py): that offset is what must return (c itself when e_f is
+    # not identified; this plant has no dead band, so the truth is c).
+    offset = sup.c - sup.forward_setpoint_error
+    assert fbi_times and abs(offset - true[4]) < 0.15
+    effective = np.array(sup.parameters)
+    effective[4] = offset
     error_before = float(np.linalg.norm([log[n][CORRUPT_AT - 1] - v for n, v in zip(NAMES, true)]))
-    error_after = float(np.linalg.norm(np.array(sup.parameters) - true))
+    error_after = float(np.linalg.norm(effective - true))
     error_corrupted = float(np.linalg.norm(np.array((0.0, 0.5, 0.0, 0.01, -1.0)) - true))
     tracking = np.abs(log["y"][-250:] - log["desired"][-250:]).mean()
     print(f"corrupted at {CORRUPT_AT * T:.1f} s; excitation {started * T:.1f}-{stopped * T:.1f} s, "

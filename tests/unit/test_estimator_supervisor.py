@@ -12,7 +12,8 @@ from seasquirt_fmus.estimator.fbi import FastBuoyancyIdentification
 from seasquirt_fmus.estimator.gating import AdaptationGate
 from seasquirt_fmus.estimator.reference_model import ReferenceModel
 from seasquirt_fmus.estimator.safety_net import SafetyNet
-from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
+                                                  THESIS_DEPTH_ESTIMATOR)
 
 T = 0.2
 
@@ -208,12 +209,20 @@ def test_config_sentinels_and_validation():
     assert (depth.residual_limit, depth.safety_net_limit, depth.excitation_amplitude) == (0.05, 1.0, 1.0)
     assert heading.safety_net_limit == 18.0 and heading.excitation_amplitude == 10.0
     assert heading.residual_limit == pytest.approx(0.9) and heading.r == pytest.approx(3240.0)
+    # depth: the thesis's Q (Section 4.1) with b1..b2 about / 3 and c / 10 (supervisor.py)
     assert (depth.q_b1, depth.q_a1, depth.q_a2, depth.q_b2, depth.q_c, depth.q_d, depth.q_w) == \
-        (0.01, 1.0, 0.5, 0.1, 1.0, 1.0, 1.0)
+        (0.003, 0.3, 0.15, 0.03, 0.1, 1.0, 1.0)
+    assert (depth.q_forward_error, heading.q_forward_error) == (10.0, 0.0)
+    thesis = EstimatorConfig(**THESIS_DEPTH_ESTIMATOR).resolved()
+    assert (thesis.q_b1, thesis.q_a1, thesis.q_a2, thesis.q_b2, thesis.q_c, thesis.q_d,
+            thesis.q_w, thesis.q_forward_error) == (0.01, 1.0, 0.5, 0.1, 1.0, 1.0, 1.0, 0.0)
     for bad, match in ((dict(channel="roll"), "channel"), (dict(method="lms"), "method"),
                        (dict(r=0.0), "r"), (dict(nlms_mu=2.5), "nlms_mu"),
                        (dict(excitation_period_max=0.5), "excitation_period_max"),
-                       (dict(q_a1=math.nan), "q_a1")):
+                       (dict(q_a1=math.nan), "q_a1"), (dict(q_forward_error=-2.0), "q_forward"),
+                       (dict(forward_setpoint_error_initial=9.0), "forward_setpoint"),
+                       (dict(b2_floor_fraction=1.0), "b2_floor"),
+                       (dict(fbi_thrust_spread_limit=0.0), "fbi_thrust_spread")):
         with pytest.raises(ValueError, match=match):
             EstimatorConfig(**bad).resolved()
 

@@ -98,13 +98,20 @@ def run_reduced_loop(forward_error, seconds=400.0, quantum=0.05, q_forward_error
 def test_ekf_identifies_the_dead_band_and_the_buoyancy_apart():
     # Reduced depth plant (c = -0.5 lbf, b2 = 0.02) behind a 1.5 lbf dead band
     # written in this test; the estimator starts from e_f = 0 and the poor
-    # start of Section 4.2.3. The two offsets are identified apart because
-    # the loop's commands visit both regimes (forward u - e_f + c, reverse u + c).
-    log, _ = run_reduced_loop(forward_error=1.5)
+    # start of Section 4.2.3. Commands past the dead band identify only
+    # c - e_f = -2.0 lbf, at once; reverse commands (u + c) tell the two
+    # apart, slowly here because this vehicle holds depth past the forward
+    # edge and reverses only on the way up (measured: e_f 1.98 at 100 s, 1.81
+    # at 400 s, 1.61 at 1000 s).
+    log, _ = run_reduced_loop(forward_error=1.5, seconds=1200.0)
     late = slice(-500, None)  # the last 100 s
-    assert np.median(log["e_f"][late]) == pytest.approx(1.5, abs=0.2)
-    assert np.median(log["c"][late]) == pytest.approx(DEPTH_IDENTIFIED.c, abs=0.2)
-    assert np.median(log["b2"][late]) == pytest.approx(DEPTH_IDENTIFIED.b2, rel=0.35)
+    offset = log["c"] - log["e_f"]
+    assert np.median(offset[late]) == pytest.approx(DEPTH_IDENTIFIED.c - 1.5, abs=0.05)
+    assert np.median(log["e_f"][late]) == pytest.approx(1.5, abs=0.15)
+    assert np.median(log["c"][late]) == pytest.approx(DEPTH_IDENTIFIED.c, abs=0.15)
+    early = abs(log["e_f"][1000] - 1.5)  # at 200 s
+    assert abs(np.median(log["e_f"][late]) - 1.5) < 0.5 * early  # the split converges
+    assert np.median(log["b2"][late]) == pytest.approx(DEPTH_IDENTIFIED.b2, rel=0.15)
 
 
 def test_map_fixed_at_zero_when_not_identified():
