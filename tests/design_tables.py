@@ -1,0 +1,97 @@
+"""The generated tables of docs/design.md: the port contract and the data flow.
+
+The port tables are rendered from ``fmus/common/ports.py`` (the tables the slave
+classes register their variables from), the connection table from the built-in
+``autonomous`` scenario (the connections the master wires). tests/unit/test_design.py
+checks that docs/design.md holds exactly these blocks; after changing a port or the
+scenario, regenerate them with::
+
+    .venv/bin/python -m tests.design_tables
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+from seasquirt.scenario import load_scenario
+from seasquirt_fmus.common import ports
+
+DESIGN = Path(__file__).resolve().parents[1] / "docs" / "design.md"
+
+# (heading, inputs, outputs) in the order of the data flow
+PORT_TABLES = (
+    ("MissionSchedule", (), ports.MISSION_OUTPUTS),
+    ("SeaSquirtPlant", ports.PLANT_INPUTS, ports.PLANT_OUTPUTS),
+    ("SeaSquirtEstimator (one instance per channel, parameter `channel` = `depth` | `heading`)",
+     ports.ESTIMATOR_INPUTS, ports.ESTIMATOR_OUTPUTS),
+    ("PolePlacementController, LQGController, SlidingModeController, RobustController "
+     "(identical ports, parameter `channel`)", ports.CONTROLLER_INPUTS, ports.CONTROLLER_OUTPUTS),
+)
+
+
+def _rows(kind, table):
+    lines = [f"| {kind} | unit | type | meaning |", "|---|---|---|---|"]
+    for port in table:
+        lines.append(f"| `{port.name}` | {port.unit or '-'} | {port.type} | {port.description} |")
+    return lines
+
+
+def port_tables() -> str:
+    """Markdown tables of every FMU kind's inputs and outputs, from ports.py."""
+    lines = []
+    for heading, inputs, outputs in PORT_TABLES:
+        lines += [f"**{heading}**", ""]
+        if inputs:
+            lines += _rows("input", inputs) + [""]
+        lines += _rows("output", outputs) + [""]
+    return "\n".join(lines).rstrip("\n")
+
+
+def connection_table(scenario_name: str = "autonomous") -> str:
+    """Markdown table of a scenario's connections, wildcards expanded over ports.py."""
+    scenario = load_scenario(scenario_name)
+    estimator_outputs = {p.name for p in ports.ESTIMATOR_OUTPUTS}
+    lines = [f"| from (output) | to (input) | step of `{scenario_name}`'s order |",
+             "|---|---|---|"]
+    position = {name: index + 1 for index, name in enumerate(scenario.order)}
+    for connection in scenario.connections:
+        target = connection.target_component
+        if connection.source_variable == "*":
+            shared = [p.name for p in ports.CONTROLLER_INPUTS if p.name in estimator_outputs]
+            source = f"`{connection.source_component}.*` ({len(shared)} ports: " + \
+                ", ".join(f"`{n}`" for n in shared) + ")"
+            destination = f"`{target}.*` (the same names)"
+        else:
+            source, destination = f"`{connection.source}`", f"`{connection.target}`"
+        lines.append(f"| {source} | {destination} | {position[target]}. {target} |")
+    return "\n".join(lines)
+
+
+BLOCKS = {"ports": port_tables, "connections": connection_table}
+
+
+def block_pattern(name: str):
+    """The text between ``<!-- generated:NAME ... -->`` and ``<!-- /generated:NAME -->``."""
+    return re.compile(rf"(<!-- generated:{name}\b[^>]*-->\n)(.*?)(<!-- /generated:{name} -->)",
+                      re.S)
+
+
+def regenerate(path: Path = DESIGN) -> bool:
+    """Rewrite every generated block of ``path``; return whether anything changed."""
+    text = path.read_text()
+    new = text
+    for name, render in BLOCKS.items():
+        new, count = block_pattern(name).subn(
+            lambda match: match.group(1) + render() + "\n" + match.group(3), new)
+        if count != 1:
+            raise SystemExit(f"{path}: expected one generated:{name} block, found {count}")
+    if new != text:
+        path.write_text(new)
+    return new != text
+
+
+if __name__ == "__main__":
+    print(f"{DESIGN}: {'updated' if regenerate() else 'up to date'}")
+    sys.exit(0)
