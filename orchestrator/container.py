@@ -10,7 +10,7 @@ our master's Gauss-Seidel step of the timing contract, so a single-FMU tool
 thesis's timing and no extra delay. (A Jacobi container would add the one-step
 delay per connection that the SSP hosts have; a hand-written pythonfmu
 wrapper FMU could do Gauss-Seidel too, but would need a second Python layer
-around five pythonfmu FMUs, which the shared-interpreter rule of DESIGN.md makes
+around five pythonfmu FMUs, which the shared-interpreter rule of docs/design.md makes
 fragile.)
 
 What goes in:

@@ -12,7 +12,7 @@ parameter carries its FMI type. The parameters a host must set are those of the
 scenario plus what our master adds: each component's ``seed`` (derived from the
 scenario seed and the component name) and ``sample_time`` (the scenario's T).
 
-Timing (../shared/DESIGN.md): the discrete FMUs act when a sample instant k*T
+Timing (docs/design.md): the discrete FMUs act when a sample instant k*T
 falls in ``[t, t+h)`` of ``doStep(t, h)``, with a tolerance of 1e-6 T, so a host
 may use any communication step h = T/k and may accumulate time in floating point.
 SSP and OSP hosts (libcosim, fmpy) step every FMU with the previous step's

@@ -1,6 +1,6 @@
 """The co-simulation master: Gauss-Seidel at T = 0.2 s, or Jacobi as third-party hosts run.
 
-Timing contract (../shared/DESIGN.md). At each communication point
+Timing contract (docs/design.md). At each communication point
 ``t_n = t0 + n h`` (from the integer counter, never accumulated) the master, in
 the scenario's ``order``, for each component: sets its inputs from the current
 values of the outputs they are connected to, calls ``doStep(t_n, h)``, reads its

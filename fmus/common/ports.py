@@ -1,4 +1,4 @@
-"""The port contract of ../shared/DESIGN.md: names, units, types and descriptions.
+"""The port contract of docs/design.md: names, units, types and descriptions.
 
 One table per FMU kind. The slave classes register their variables from these
 tables and the orchestrator checks connections against them, so a port is

@@ -24,7 +24,7 @@ class FastBuoyancyIdentification:
     Notes
     -----
     Why the ends must satisfy d2 ~ d1 *and* w2 ~ w1 (the thesis prints
-    |w1 + w2|, see DESIGN.md's errata). Summing eq. 2.2.2b over the n samples
+    |w1 + w2|, see docs/design.md's errata). Summing eq. 2.2.2b over the n samples
     of the window and using sum_k T w(k) = d2 - d1 - b1 sum (u + c) ~ d2 - d1::
 
         mean(u) + c = [ (w2 - w1) + (1 - a1)(d2 - d1) / T - a2 sum w|w| ] / (b2 n)

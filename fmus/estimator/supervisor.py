@@ -238,7 +238,7 @@ class EstimatorSupervisor:
 
     Output attributes carry the port names of ESTIMATOR_OUTPUTS.
 
-    Timing (DESIGN.md): ``sample(measurement=y(N), control=u(N-1),
+    Timing (docs/design.md): ``sample(measurement=y(N), control=u(N-1),
     command=cmd(N))`` predicts with u(N-1), updates with y(N) and makes the
     sample-N decisions. The first call (N = 0) only initialises: position
     y(0), rate 0, no update, residual 0; the reference model starts at rest at

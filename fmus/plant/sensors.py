@@ -5,7 +5,7 @@ Notes
 Every sensor reads ``quantize(true + sigma * n)`` with n ~ N(0, 1): the noise is
 added BEFORE the A/D quantization, as on the vehicle (Section 4.2.2), and
 ``sigma`` is a STANDARD DEVIATION (the thesis's "variance of .1 ft" is
-ambiguous; see DESIGN.md). Quantization rounds to the nearest multiple of the
+ambiguous; see docs/design.md). Quantization rounds to the nearest multiple of the
 step (mid-tread A/D: code k reads k * step).
 
 - Depth gauge: the noisy depth is clipped to the gauge range [0, range] and

@@ -212,7 +212,7 @@ def pole_placement_step(context) -> StudyReport:
               "the 5 lbf limit: {settle_nl:.1f} s, {overshoot_nl:.2f} %",
               "yes" if overshoot < 0.5 and settle_lin <= 5.5 else "partly",
               "Gains from the characteristic polynomial (eq. 3.2.6 as printed is wrong, "
-              "DESIGN.md).", values),
+              "docs/design.md).", values),
         Claim("for the poles chosen above this amount [the depth error below which the "
               "response is linear] turned out to be about 2 feet", "Section 3.2.1",
               "10 ft step: thrust leaves the 5 lbf limit {linear_from:.2f} ft from the target",

@@ -244,7 +244,7 @@ def controllers_converged(context) -> StudyReport:
 
 def controllers_noise(context) -> StudyReport:
     seeds = (1,) if context.quick else (1, 2, 3)
-    noise = 0.1  # [ft] standard deviation ("a variance of .1 ft", read as a std, DESIGN.md)
+    noise = 0.1  # [ft] standard deviation ("a variance of .1 ft", read as a std, docs/design.md)
     per_seed = []
     first = None
     for seed in seeds:

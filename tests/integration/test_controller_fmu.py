@@ -162,7 +162,7 @@ ESTIMATOR_TO_CONTROLLER = ("state_estimate", "rate_estimate", "b1", "a1", "a2", 
 
 
 def _adaptive_loop(controller_fmu):
-    """The adaptive depth loop of DESIGN.md: mission, estimator (the thesis's poor initial
+    """The adaptive depth loop of docs/design.md: mission, estimator (the thesis's poor initial
     estimates), controller, reduced plant with 0.02 ft depth noise. Only the controller varies."""
     connections = tuple(Connection(f"estimator.{name}", f"controller.{name}")
                         for name in ESTIMATOR_TO_CONTROLLER) + (

@@ -47,7 +47,7 @@ def test_pole_placement_gains_identified_model_match_design_md_erratum():
 
 
 def test_equation_3_2_6_as_transcribed_gives_595_and_is_not_used():
-    """The printed eq. 3.2.6 gives K1 = 595 (DESIGN.md erratum); ours does not."""
+    """The printed eq. 3.2.6 gives K1 = 595 (docs/design.md erratum); ours does not."""
     p1, p2 = 0.7, 0.8
     det_a = -P.b1 * P.b2 - P.b2 * (T * P.b2 - P.a1 * P.b1)
     printed_k1 = (-P.b2 * (p1 + 1 + P.a1) - P.b2 * (p2 - P.a1)) / det_a

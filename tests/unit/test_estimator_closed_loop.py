@@ -9,7 +9,7 @@ to 0.05 ft (Section 4.1). Two in-test feedback laws of our own:
   method sees exactly the same input/output record (the comparison of
   Fig. 4.2);
 * ``adaptive_pp``: pole placement at .7/.8 on the estimates (the gains from
-  the characteristic polynomial, see DESIGN.md's errata), buoyancy cancelled
+  the characteristic polynomial, see docs/design.md's errata), buoyancy cancelled
   by -c_hat, and a PD on the measurement while the safety net is active or the
   design is degenerate: the loop of Chapters 5 and 6.
 """
@@ -131,7 +131,7 @@ def _record(seed, samples=4000, noise=0.0):
     commands = random_square(seed, samples, 10, 150)
     recorder = EstimatorSupervisor(EstimatorConfig(gating_enable=False, fbi_enable=False))
     # The gains pole placement at .7/.8 gives for the identified vehicle
-    # (K1 14.29, K2 18.57, DESIGN.md), held fixed. Measured: a softer PD
+    # (K1 14.29, K2 18.57, docs/design.md), held fixed. Measured: a softer PD
     # (4, 6) leaves the rates so small that a2 is poorly excited (EKF error
     # norm .32-.37 there, RLS .57-.61, NLMS .79-.92, OEM .04-.20).
     loop = Loop(recorder, law="fixed_pd", noise=noise, seed=seed, pd_gains=(14.29, 18.57))
