@@ -161,7 +161,28 @@ def _distribution(value, where: str, source: str) -> Distribution:
 
 
 def load_campaign(reference: str) -> CampaignSpec:
-    """Load a campaign spec by built-in name or path; every key is checked."""
+    """Load a campaign spec by built-in name or path; every key is checked.
+
+    Examples
+    --------
+    The built-in Monte Carlo campaign: 1000 ten-minute autonomous missions with every
+    Table A2.1 coefficient scaled by a factor drawn from U(0.5, 1.5).
+
+    >>> from seasquirt.campaign import load_campaign
+    >>> spec = load_campaign("autonomous-mc")
+    >>> spec.scenario, spec.method, spec.runs, spec.stop_time
+    ('autonomous', 'monte-carlo', 1000, 600.0)
+    >>> spec.coefficients["*"].kind, spec.coefficients["*"].arguments
+    ('uniform', (0.5, 1.5))
+
+    A misspelt name is an error that suggests the closest one:
+
+    >>> load_campaign("autonomous_mc")
+    Traceback (most recent call last):
+    ...
+    seasquirt.campaign.CampaignError: unknown campaign 'autonomous_mc': not a file and not a
+    built-in campaign; did you mean 'autonomous-mc'?
+    """
     builtins = builtin_campaigns()
     path = Path(reference)
     if not path.exists():

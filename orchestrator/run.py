@@ -40,6 +40,23 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     (default ``out_dir/<name>.checkpoint``) after every N steps, atomically;
     ``resume_from`` continues from such a file (see :mod:`seasquirt.checkpoint`),
     producing the same rows, bit for bit, as the uninterrupted run.
+
+    Examples
+    --------
+    The first 20 s of the built-in depth-step scenario (the FMUs built by ``make fmus``),
+    in memory only: 100 rows at T = 0.2 s, the depth on its way from 5 to the 6 ft
+    commanded at 10 s.
+
+    >>> from seasquirt.run import run_scenario
+    >>> from seasquirt.scenario import load_scenario
+    >>> scenario = load_scenario("depth-step").with_experiment(stop_time=20.0)
+    >>> output = run_scenario(scenario, plot=False)
+    >>> output.error is None, len(output.result.time), round(float(output.result.time[-1]), 6)
+    (True, 100, 19.8)
+    >>> float(output.result["mission.depth_command"][-1])
+    6.0
+    >>> 5.5 < float(output.result["plant.depth"][-1]) < 6.0
+    True
     """
     from .checkpoint import load_checkpoint, restore, run_steps, save_checkpoint
 

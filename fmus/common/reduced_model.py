@@ -62,7 +62,60 @@ HEADING_NOMINAL = ReducedParameters(b1=0.24, a1=0.95, a2=-0.0073, b2=2.4, c=0.0)
 
 def reduced_step(position: float, rate: float, control: float,
                  parameters: ReducedParameters, sample_time: float) -> tuple:
-    """One step of eq. 2.2.2 (or 6.2.1): returns (position, rate) at N+1."""
+    """One step of eq. 2.2.2 (or 6.2.1): returns (position, rate) at N+1.
+
+    Parameters
+    ----------
+    position, rate : float
+        d(N) [ft] and w(N) [ft/s] (heading: [deg], [deg/s]).
+    control : float
+        u(N) [lbf], held over the step.
+    parameters : ReducedParameters
+        b1, a1, a2, b2, c.
+    sample_time : float
+        T [s].
+
+    Returns
+    -------
+    (position, rate) : tuple of float
+        d(N+1), w(N+1).
+
+    Notes
+    -----
+    With :math:`f = u(N) + c`,
+
+    .. math::
+
+        d(N+1) = d(N) + T w(N) + b_1 f, \\qquad
+        w(N+1) = a_1 w(N) + a_2 w(N) |w(N)| + b_2 f
+
+    A constant thrust u drives the rate to the positive root of
+    :math:`a_2 w^2 - (1 - a_1) w + b_2 (u + c) = 0` (for :math:`a_2 < 0`, w > 0).
+
+    References
+    ----------
+    Clauberg (1991), eqs. 2.2.2 (depth) and 6.2.1 (heading).
+
+    Examples
+    --------
+    The identified depth model (c = -.5 lbf: 0.5 lbf of buoyancy): a thrust of
+    0.5 lbf down holds the vehicle still, 5 lbf starts it down.
+
+    >>> from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
+    >>> reduced_step(5.0, 0.0, 0.5, DEPTH_IDENTIFIED, 0.2)
+    (5.0, 0.0)
+    >>> d, w = reduced_step(5.0, 0.0, 5.0, DEPTH_IDENTIFIED, 0.2)
+    >>> round(d, 6), round(w, 6)
+    (5.009, 0.09)
+
+    Held for 40 s, 5 lbf reaches the terminal rate of the quadratic drag,
+    w = (-.1 + sqrt(.01 + .072)) / .4 = 0.466 ft/s:
+
+    >>> for _ in range(200):
+    ...     d, w = reduced_step(d, w, 5.0, DEPTH_IDENTIFIED, 0.2)
+    >>> round(w, 3)
+    0.466
+    """
     forcing = control + parameters.c
     next_position = position + sample_time * rate + parameters.b1 * forcing
     next_rate = (parameters.a1 * rate + parameters.a2 * rate * abs(rate)

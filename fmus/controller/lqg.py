@@ -147,6 +147,26 @@ def lqr_gains_analytic(a1, b1, b2, sample_time=0.2, q1=4.0, q2=1.0, r=0.15) -> t
     References
     ----------
     Clauberg (1991), eqs. 3.2.7-3.2.9, Appendix 4.
+
+    Examples
+    --------
+    The identified depth model with the thesis's weights Q = diag(4, 1), R = .15:
+
+    >>> from seasquirt_fmus.controller.lqg import lqr_gains_analytic
+    >>> k1, k2 = lqr_gains_analytic(a1=0.9, b1=0.002, b2=0.02)
+    >>> round(k1, 3), round(k2, 3)
+    (4.817, 6.37)
+
+    The same gain as the numerical solution of the discrete Riccati equation:
+
+    >>> import numpy as np
+    >>> from scipy.linalg import solve_discrete_are
+    >>> A = np.array([[1.0, 0.2], [0.0, 0.9]])
+    >>> B = np.array([[0.002], [0.02]])
+    >>> X = solve_discrete_are(A, B, np.diag([4.0, 1.0]), np.array([[0.15]]))
+    >>> K = np.linalg.solve(0.15 + B.T @ X @ B, B.T @ X @ A)
+    >>> np.allclose(K, [[k1, k2]], rtol=1e-9)
+    True
     """
     h1, h2, _, h4 = controllable_form_transform(a1, b1, b2, sample_time)
     qc1, qc2, qc = controllable_form_weights(h1, h2, h4, q1, q2)

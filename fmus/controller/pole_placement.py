@@ -65,6 +65,23 @@ def pole_placement_gains(a1: float, b1: float, b2: float, poles=(0.7, 0.8),
     References
     ----------
     Clauberg (1991), eqs. 3.2.4, 3.2.5, 3.2.6 (corrected), 6.2.2.
+
+    Examples
+    --------
+    The identified depth model of Section 3.2 with the poles .7 and .8:
+
+    >>> from seasquirt_fmus.controller.pole_placement import pole_placement_gains
+    >>> k1, k2 = pole_placement_gains(a1=0.9, b1=0.002, b2=0.02)
+    >>> round(k1, 2), round(k2, 2)
+    (14.29, 18.57)
+
+    The closed loop A - B K has exactly the requested eigenvalues:
+
+    >>> import numpy as np
+    >>> A = np.array([[1.0, 0.2], [0.0, 0.9]])
+    >>> B = np.array([[0.002], [0.02]])
+    >>> sorted(np.linalg.eigvals(A - B @ [[k1, k2]]).real.round(12).tolist())
+    [0.7, 0.8]
     """
     p1, p2 = poles
     pole_sum = p1 + p2

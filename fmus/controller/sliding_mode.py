@@ -22,7 +22,17 @@ def sat(value: float) -> float:
 
 
 def boundary_layer_pole(mu: float, eta: float, phi: float) -> float:
-    """The pole of the s dynamics inside the boundary layer, mu - eta / Phi (eq. 3.2.18)."""
+    """The pole of the s dynamics inside the boundary layer, mu - eta / Phi (eq. 3.2.18).
+
+    Examples
+    --------
+    The thesis's constants mu = .9, eta = .1, Phi = .5 give the pole .7 that pole
+    placement also uses:
+
+    >>> from seasquirt_fmus.controller.sliding_mode import boundary_layer_pole
+    >>> round(boundary_layer_pole(mu=0.9, eta=0.1, phi=0.5), 12)
+    0.7
+    """
     return mu - eta / phi
 
 
@@ -71,6 +81,21 @@ class SlidingModeLaw:
     References
     ----------
     Clauberg (1991), eqs. 3.2.10-3.2.24, Section 3.2.3.
+
+    Examples
+    --------
+    On the desired trajectory at rest (s = 0) the law only cancels the estimated
+    buoyancy, u = -c; a desired trajectory that moves on asks for more thrust:
+
+    >>> from seasquirt_fmus.controller.sliding_mode import SlidingModeLaw
+    >>> law = SlidingModeLaw()
+    >>> estimates = dict(b1=0.002, a1=0.9, a2=-0.2, b2=0.02, c=-0.5)
+    >>> round(law.control(5.0, 0.0, **estimates, desired=5.0, desired_rate=0.0,
+    ...                   desired_next=5.0, desired_rate_next=0.0), 12)
+    0.5
+    >>> law.control(5.0, 0.0, **estimates, desired=5.0, desired_rate=0.0,
+    ...             desired_next=5.1, desired_rate_next=0.1)
+    5.0
     """
 
     def __init__(self, lambda_slope=1.0, mu=0.9, eta=0.1, phi=0.5, include_b1=False,
