@@ -237,5 +237,7 @@ def register(subparsers) -> None:
                              "source tree's docs/)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes (default 2)")
-    parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test)")
+    parser.add_argument("--quick", action="store_true",
+                        help="each study's short mode: a few tens of simulated seconds that "
+                             "show it completes (a smoke test; the numbers mean nothing)")
     parser.set_defaults(func=_cmd_study)

@@ -15,7 +15,7 @@ from scipy.optimize import minimize
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.controller.pole_placement import pole_placement_gains
 
-from .common import Claim, StudyReport, first_time_within, plt, save_figure, write_columns
+from .common import Claim, StudyReport, first_time_within, plt, write_columns
 
 __all__ = ["bang_bang", "minimum_time_move", "linear_bang_bang_closed_form",
            "response_bound", "pole_placement_step", "pp_step_response"]
@@ -116,7 +116,7 @@ def response_bound(context) -> StudyReport:
     axes[1].set_xlim(0, 8)
     axes[0].set_title("Section 3.2: 1 ft move under +-5 lbf, eq. 2.2.2 (a1=.9, a2=-.2, "
                       "b1=.002, b2=.02, c=0)", fontsize=9)
-    save_figure(figure, context.figure_path("moves"))
+    context.save_figure(figure, "moves")
     t_up = float(np.argmax(np.asarray(u_min) < LIMIT - 1e-6)) * T  # full thrust, then braking
     values = dict(t_min=n_min * T, t_lin=n_lin * T, t_up=t_up, d_end=d_thesis[-1], w_end=w_thesis[-1],
                   d_coast=d_coast[-1], t_band=first_band * T, t_thesis=3.6)
@@ -200,7 +200,7 @@ def pole_placement_step(context) -> StudyReport:
     axes[1].set_xlabel("time [s]")
     axes[1].set_xlim(0, 20)
     axes[0].set_title("Fig. 3.2: step response, poles at 0.7 and 0.8", fontsize=9)
-    save_figure(figure, context.figure_path("step"))
+    context.save_figure(figure, "step")
     values = dict(k1=gains[0], k2=gains[1], p1=eigenvalues[0], p2=eigenvalues[1],
                   settle=settle_lin, overshoot=overshoot, settle_nl=settle_nl,
                   overshoot_nl=overshoot_nl, linear_from=linear_from)

@@ -14,15 +14,16 @@ convergence shown in Figure 4.4 was obtained by continuing the simulation in Fig
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .common import (Claim, StudyReport, first_time_within, plot_depths, plt, random_depth_schedule,
-                     run, save_figure, schedule_text, segment, variant, write_columns)
+                     run, schedule_text, segment, variant, write_columns)
 
-__all__ = ["LAWS", "learning_scenario", "step_segment_metrics", "fast_buoyancy_id",
-           "controllers_converged", "controllers_noise", "disturbance_rejection",
-           "initial_convergence"]
+__all__ = ["LAWS", "Timeline", "FULL", "SHORT", "learning_scenario", "step_segment_metrics",
+           "fast_buoyancy_id", "controllers_converged", "controllers_noise",
+           "disturbance_rejection", "initial_convergence"]
 
 LAWS = {"PP": "PolePlacementController", "LQG": "LQGController", "SM": "SlidingModeController"}
 LEARN_END = 300.0  # [s] random steps until here
@@ -33,15 +34,28 @@ SIMULATION_PLANT = {"net_buoyancy": 1.0, "vertical_forward_setpoint_error": 0.0,
                     "depth_noise_std": 0.0, "initial_depth": 5.0}
 
 
-def comparison_schedule(seed=4, learn_end=LEARN_END):
+@dataclass(frozen=True)
+class Timeline:
+    """When the Section 4.2 runs stop learning, take the comparison step and end [s]."""
+
+    learn_end: float
+    step_at: float
+    stop: float
+
+
+FULL = Timeline(LEARN_END, STEP_AT, STOP)
+SHORT = Timeline(20.0, 30.0, 50.0)  # the smoke runs of StudyContext.sized
+
+
+def comparison_schedule(seed=4, timeline=FULL):
     rng = np.random.default_rng(seed)
-    rows = random_depth_schedule(rng, learn_end - 10.0, start_depth=5.0)
-    rows += [(learn_end, 5.0, 0.0, 0.0), (STEP_AT, 6.0, 0.0, 0.0)]
+    rows = random_depth_schedule(rng, timeline.learn_end - 10.0, start_depth=5.0)
+    rows += [(timeline.learn_end, 5.0, 0.0, 0.0), (timeline.step_at, 6.0, 0.0, 0.0)]
     return schedule_text(rows)
 
 
 def learning_scenario(law, name, *, stop=STOP, plant=None, estimator=None, raw=False, seed=1,
-                      schedule=None):
+                      schedule=None, timeline=FULL):
     """tethered-base with controller ``law`` and the thesis's simulation settings."""
     connections = []
     if raw:  # PP fed the measured depth and its first difference (Fig. 4.5d)
@@ -51,7 +65,8 @@ def learning_scenario(law, name, *, stop=STOP, plant=None, estimator=None, raw=F
                    fmus={"controller_depth": LAWS[law]},
                    parameters={"plant": {**SIMULATION_PLANT, **(plant or {})},
                                "estimator_depth": dict(estimator or {}),
-                               "mission": {"schedule": schedule or comparison_schedule()}},
+                               "mission": {"schedule": schedule or
+                                           comparison_schedule(timeline=timeline)}},
                    connections=connections)
 
 
@@ -84,7 +99,7 @@ def _plot_thrusts(context, stem, results, t0, t1, title):
         axis.set_ylabel(f"{label}\n[lbf]", fontsize=8)
     axes[-1, 0].set_xlabel("time [s]")
     axes[0, 0].set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
 
 
 def _plot_estimates(context, stem, results, t1, title, marks=None):
@@ -102,7 +117,7 @@ def _plot_estimates(context, stem, results, t1, title, marks=None):
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
 
 
 def _fbi_time(result):
@@ -119,7 +134,7 @@ def _convergence_time(result, name, tolerance):
 
 # -- fast-buoyancy-id -----------------------------------------------------------
 def fast_buoyancy_id(context) -> StudyReport:
-    stop = 200.0 if context.quick else 500.0
+    stop = context.sized(500.0, 40.0)
     rng = np.random.default_rng(11)
     schedule = schedule_text(random_depth_schedule(rng, stop, start_depth=5.0, dwell=(30.0, 50.0)))
     results = {}
@@ -178,28 +193,32 @@ def fast_buoyancy_id(context) -> StudyReport:
 
 # -- the converged / initial comparison runs -------------------------------------
 def _comparison_runs(context, plant=None, seed=1, stem="", laws=("PP", "LQG", "SM"), raw=False):
-    stop = STOP
+    timeline = context.sized(FULL, SHORT)
+    stop = timeline.stop
     results = {}
     for law in laws:
         scenario = learning_scenario(law, f"{law.lower()}{stem}", stop=stop, plant=plant,
-                                     seed=seed)
+                                     seed=seed, timeline=timeline)
         results[law] = run(scenario, context, f"{law.lower()}{stem}")
     if raw:
         scenario = learning_scenario("PP", f"pp-raw{stem}", stop=stop, plant=plant, raw=True,
-                                     seed=seed)
+                                     seed=seed, timeline=timeline)
         results["PP raw"] = run(scenario, context, f"pp-raw{stem}")
     return results
 
 
 def controllers_converged(context) -> StudyReport:
+    timeline = context.sized(FULL, SHORT)
     results = _comparison_runs(context, raw=True)
-    metrics = {law: step_segment_metrics(r) for law, r in results.items()}
+    metrics = {law: step_segment_metrics(r, timeline.step_at, timeline.stop)
+               for law, r in results.items()}
     rows = {"controller": list(metrics), **{k: [m[k] for m in metrics.values()]
                                             for k in next(iter(metrics.values()))}}
     write_columns(context.csv_path("metrics"), rows)
-    plot_depths(context, "depth", {k: results[k] for k in LAWS}, STEP_AT - 5, STOP,
-                 "Fig. 4.4: controllers after parameter convergence (quantization only)")
-    _plot_thrusts(context, "thrust", results, STEP_AT - 5, STOP,
+    plot_depths(context, "depth", {k: results[k] for k in LAWS}, timeline.step_at - 5,
+                timeline.stop,
+                "Fig. 4.4: controllers after parameter convergence (quantization only)")
+    _plot_thrusts(context, "thrust", results, timeline.step_at - 5, timeline.stop,
                   "Fig. 4.5: thrust commands; PP raw = PP fed the measured depth and its "
                   "first difference")
     values = {}
@@ -243,7 +262,8 @@ def controllers_converged(context) -> StudyReport:
 
 
 def controllers_noise(context) -> StudyReport:
-    seeds = (1,) if context.quick else (1, 2, 3)
+    timeline = context.sized(FULL, SHORT)
+    seeds = context.sized((1, 2, 3), (1,))
     noise = 0.1  # [ft] standard deviation ("a variance of .1 ft", read as a std, docs/design.md)
     per_seed = []
     first = None
@@ -251,7 +271,8 @@ def controllers_noise(context) -> StudyReport:
         results = _comparison_runs(context, plant={"depth_noise_std": noise}, seed=seed,
                                    stem=f"-noise-seed{seed}")
         first = first or results
-        per_seed.append({law: step_segment_metrics(r) for law, r in results.items()})
+        per_seed.append({law: step_segment_metrics(r, timeline.step_at, timeline.stop)
+                         for law, r in results.items()})
     rows = {"seed": [], "controller": [], "depth_std": [], "thrust_std": [], "settle": []}
     for seed, metrics in zip(seeds, per_seed):
         for law, m in metrics.items():
@@ -262,12 +283,12 @@ def controllers_noise(context) -> StudyReport:
     write_columns(context.csv_path("metrics"), rows)
     mean = {law: {k: float(np.mean([m[law][k] for m in per_seed]))
                   for k in ("depth_std", "thrust_std")} for law in LAWS}
-    plot_depths(context, "sm", {"SM": first["SM"]}, STEP_AT - 5, STOP,
-                 "Fig. 4.6a: SM after convergence, noise std 0.1 ft")
-    plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, STEP_AT - 5,
-                 STOP, "Fig. 4.6b: PP and LQG after convergence, noise std 0.1 ft",
-                 reference=False)
-    _plot_thrusts(context, "thrust", first, STEP_AT - 5, STOP,
+    lo, hi = timeline.step_at - 5, timeline.stop
+    plot_depths(context, "sm", {"SM": first["SM"]}, lo, hi,
+                "Fig. 4.6a: SM after convergence, noise std 0.1 ft")
+    plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, lo, hi,
+                "Fig. 4.6b: PP and LQG after convergence, noise std 0.1 ft", reference=False)
+    _plot_thrusts(context, "thrust", first, lo, hi,
                   "Fig. 4.7: thrust commands corresponding to Figs. 4.6a and 4.6b")
     values = {f"{law.lower()}_{k}": v for law, m in mean.items() for k, v in m.items()}
     values["seeds"] = len(seeds)
@@ -306,11 +327,13 @@ def controllers_noise(context) -> StudyReport:
 
 def disturbance_rejection(context) -> StudyReport:
     period = 30.0  # [s] a low-frequency wave
-    stop = 150.0
+    timeline = context.sized(FULL, SHORT)
+    stop = context.sized(150.0, 40.0)
     plant = {"net_buoyancy": 0.0}
     results, learned = {}, {}
     for law in LAWS:
-        learn = run(learning_scenario(law, f"{law.lower()}-learn", stop=LEARN_END, plant=plant),
+        learn = run(learning_scenario(law, f"{law.lower()}-learn", stop=timeline.learn_end,
+                                      plant=plant, timeline=timeline),
                     context, f"{law.lower()}-learn")
         learned[law] = {f"{p}_initial": _final(learn, p) for p in PARAMETERS}
         frozen = {**learned[law], "hold_time": 0.2, "residual_limit": 1e3,

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..metrics import step_metrics
-from .common import (Claim, StudyReport, plot_depths, plt, run, save_figure, schedule_text, segment,
+from .common import (Claim, StudyReport, plot_depths, plt, run, schedule_text, segment,
                      variant, write_columns)
 
 __all__ = ["tethered_comparison", "autonomous", "excitation_readapt", "safety_net_limits",
@@ -41,7 +41,7 @@ def _estimates_figure(context, stem, result, estimator, title, t0=0.0, t1=None, 
             axes[0].annotate(label, (when, axes[0].get_ylim()[1]), fontsize=7)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
 
 
 def _channel_figure(context, stem, result, channel, title, t0=0.0, t1=None, envelope=None,
@@ -69,7 +69,7 @@ def _channel_figure(context, stem, result, channel, title, t0=0.0, t1=None, enve
     axis.set_ylabel("depth [ft]" if channel == "depth" else "heading [deg]")
     axis.legend(fontsize=7)
     axis.set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
 
 
 def _fbi_times(result, estimator="estimator_depth"):
@@ -79,12 +79,12 @@ def _fbi_times(result, estimator="estimator_depth"):
 
 # -- tethered-comparison ------------------------------------------------------------------
 def tethered_comparison(context) -> StudyReport:
-    stop = 200.0 if context.quick else None
+    stop = context.sized(None, 40.0)  # None: the scenarios' 480 s
     results = {}
     for law, name in TETHERED.items():
         scenario = variant(name, stop_time=stop) if stop else variant(name)
         results[law] = run(scenario, context, law.lower())
-    last_step = 440.0 if stop is None else 116.0
+    last_step = context.sized(440.0, 20.0)  # [s] the last command step of the run
     end = float(results["PP"].time[-1]) + 0.2
     metrics, values = {}, {}
     initial_window = 100.0
@@ -128,7 +128,7 @@ def tethered_comparison(context) -> StudyReport:
     axis.set_ylabel("vertical thrust [lbf]")
     axis.legend(fontsize=8)
     axis.set_title("Fig. 6.2: thrust commands corresponding to Fig. 6.1", fontsize=9)
-    save_figure(figure, context.figure_path("fig6-2"))
+    context.save_figure(figure, "fig6-2")
     for letter, law in zip("abc", ("PP", "SM", "LQG")):
         _channel_figure(context, f"fig6-3{letter}", results[law], "depth",
                         f"Fig. 6.3{letter}: {law} during initial parameter convergence",
@@ -226,7 +226,7 @@ def _autonomous_scenario(stop=None):
 
 
 def autonomous(context) -> StudyReport:
-    stop = 240.0 if context.quick else None
+    stop = context.sized(None, 60.0)  # None: the scenario's 480 s; 60 s holds one turn
     result = run(_autonomous_scenario(stop), context, "run")
     heading_steps = step_metrics(result.time, result["plant.heading"],
                                  result["mission.heading_command"],
@@ -293,7 +293,7 @@ def autonomous(context) -> StudyReport:
     axis.set_ylabel("thrust [lbf]")
     axis.legend(fontsize=8)
     axis.set_title("Fig. 6.6: port and starboard thrust commands", fontsize=9)
-    save_figure(figure, context.figure_path("fig6-6"))
+    context.save_figure(figure, "fig6-6")
     _estimates_figure(context, "fig6-7", result, "estimator_heading",
                       "Figs. 6.7a, 6.7b: heading parameter estimates")
     _channel_figure(context, "fig6-8", result, "depth",
@@ -307,7 +307,7 @@ def autonomous(context) -> StudyReport:
     axis.set_ylabel("vertical thrust [lbf]")
     axis.set_title("Fig. 6.9: vertical thrust corresponding to Fig. 6.8 (dashes: heading "
                    "changes)", fontsize=9)
-    save_figure(figure, context.figure_path("fig6-9"))
+    context.save_figure(figure, "fig6-9")
     _estimates_figure(context, "fig6-10", result, "estimator_depth",
                       "Figs. 6.10a, 6.10b: depth parameter estimates")
     claims = [
@@ -399,8 +399,9 @@ def excitation_readapt(context) -> StudyReport:
         return StudyReport("excitation-readapt", "Re-adaptation with added excitation "
                            "(Figs. 6.11, 6.12)", "Not run.", [claim], context.figures,
                            context.data)
-    stop = 340.0
-    learn = run(_autonomous_scenario(), context, "learning")
+    stop = context.sized(340.0, 50.0)
+    corrupted_at = context.sized(150.0, 25.0)  # [s] t2
+    learn = run(_autonomous_scenario(context.sized(None, 40.0)), context, "learning")
     good = {f"{p}_initial": float(learn[f"estimator_depth.{p}"][-1]) for p in PARAMETERS}
     good_heading = {f"{p}_initial": float(learn[f"estimator_heading.{p}"][-1])
                     for p in PARAMETERS}
@@ -410,29 +411,30 @@ def excitation_readapt(context) -> StudyReport:
     scenario = variant(_autonomous_scenario(), "excitation-readapt", stop_time=stop,
                        parameters={"mission": {"schedule": schedule},
                                    "plant": {"initial_speed": 2.0},
-                                   "estimator_depth": {**good, "corruption_time": 150.0,
+                                   "estimator_depth": {**good, "corruption_time": corrupted_at,
                                                        "corruption_estimates": corruption},
                                    "estimator_heading": good_heading})
     result = run(scenario, context, "run")
     time = result.time
     adapting = result["estimator_depth.adapting"] > 0.5
     exciting = result["estimator_depth.exciting"] > 0.5
-    after = time >= 150.0
-    t_off = float(time[np.flatnonzero(~adapting & (time < 150.0))[0]]) \
-        if np.any(~adapting & (time < 150.0)) else math.nan
+    after = time >= corrupted_at
+    t_off = float(time[np.flatnonzero(~adapting & (time < corrupted_at))[0]]) \
+        if np.any(~adapting & (time < corrupted_at)) else math.nan
     t3 = float(time[np.flatnonzero(exciting & after)[0]]) if np.any(exciting & after) else math.nan
-    fbi = [t for t in _fbi_times(result) if t > 150.0]
+    fbi = [t for t in _fbi_times(result) if t > corrupted_at]
     t4 = fbi[0] if fbi else math.nan
     stopped = np.flatnonzero(after & (time > (t3 if math.isfinite(t3) else stop)) & ~exciting
                              & ~adapting)
     t5 = float(time[stopped[0]]) if len(stopped) else math.nan
     depth_error = result["plant.depth"] - result["mission.depth_command"]
-    before = segment(time, 100.0, 150.0)
+    before = segment(time, corrupted_at - 50.0, corrupted_at)
     late = segment(time, stop - 40.0, stop)
-    values = dict(t1=t_off, t3=t3, delay=t3 - 150.0, t4=t4, t5=t5,
+    values = dict(t1=t_off, t3=t3, delay=t3 - corrupted_at, t4=t4, t5=t5,
                   c_after_fbi=float(result["estimator_depth.c"][np.searchsorted(time, t4)])
                   if math.isfinite(t4) else math.nan,
-                  c_before=float(result["estimator_depth.c"][np.searchsorted(time, 149.0)]),
+                  c_before=float(result["estimator_depth.c"][np.searchsorted(
+                      time, corrupted_at - 1.0)]),
                   err_before=float(np.std(depth_error[before])),
                   err_late=float(np.std(depth_error[late])))
     write_columns(context.csv_path("events"), {"event": ["t1", "t3", "t4", "t5"],
@@ -442,7 +444,8 @@ def excitation_readapt(context) -> StudyReport:
                     "changes)", marks=(60.0, 110.0, 200.0, 260.0))
     _estimates_figure(context, "fig6-12", result, "estimator_depth",
                       "Figs. 6.12a, 6.12b: depth estimates (t2 = 150 s corruption)",
-                      marks=(("t1", t_off), ("t2", 150.0), ("t3", t3), ("t4", t4), ("t5", t5)))
+                      marks=(("t1", t_off), ("t2", corrupted_at), ("t3", t3), ("t4", t4),
+                             ("t5", t5)))
     claims = [
         Claim("adaptation was turned off (flat region) at time t1 (i.e. 20 seconds after the "
               "last command change)", "Section 6.2.2, Fig. 6.12",
@@ -453,7 +456,7 @@ def excitation_readapt(context) -> StudyReport:
               "parameter estimates were changed and when the excitation was added is due to the "
               "fact that the residual average was used", "Section 6.2.2, Fig. 6.11",
               "estimates corrupted at 150 s; excitation on at {t3:.1f} s (delay {delay:.1f} s)",
-              "yes" if math.isfinite(t3) and t3 > 150.2 else "no", "", values),
+              "yes" if math.isfinite(t3) and t3 > corrupted_at + 0.2 else "no", "", values),
         Claim("the fast buoyancy identification re-adjusts the buoyancy estimate, c, to nearly "
               "the correct value at time t4", "Section 6.2.2, Fig. 6.12a",
               ("FBI after the corruption at {t4:.1f} s: c -> {c_after_fbi:.2f} lbf (before the "
@@ -515,14 +518,15 @@ def safety_net_limits(context) -> StudyReport:
                          "mean_abs_error [deg]": []}
     for start, end, limit in cases:
         key = f"limit-{limit:g}"
-        result = run(_heading_segment_scenario(limit, end - start, key), context, key)
+        duration = context.sized(end - start, 20.0)
+        result = run(_heading_segment_scenario(limit, duration, key), context, key)
         results[limit] = (start, result)
         m = safety_net_segment_metrics(result)
         for column, value in zip(rows, (start, end, limit, m["robust_share"],
                                         m["mean_abs_error"])):
             rows[column].append(value)
-    robust = run(_heading_segment_scenario(18.0, 60.0, "robust-only", robust_only=True),
-                 context, "robust-only")
+    robust = run(_heading_segment_scenario(18.0, context.sized(60.0, 40.0), "robust-only",
+                                           robust_only=True), context, "robust-only")
     steady = segment(robust.time, 25.0, 35.0)
     robust_error = float(np.mean(robust["plant.heading"][steady]
                                  - robust["mission.heading_command"][steady]))
@@ -543,7 +547,7 @@ def safety_net_limits(context) -> StudyReport:
     axes[1].set_xlabel("time [s] (segments run separately, placed at Table 6.1's times)")
     axes[0].set_title("Fig. 6.13: heading control with the safety-net limits of Table 6.1",
                       fontsize=9)
-    save_figure(figure, context.figure_path("fig6-13"))
+    context.save_figure(figure, "fig6-13")
     share = {limit: rows["robust_share"][i] for i, limit in enumerate(rows["limit [deg]"])}
     error = {limit: rows["mean_abs_error [deg]"][i] for i, limit in enumerate(rows["limit [deg]"])}
     values = {f"share_{str(k).replace('.', '_')}": v for k, v in share.items()}

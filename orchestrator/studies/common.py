@@ -67,7 +67,7 @@ class StudyReport:
 
 @dataclass
 class StudyContext:
-    """Where a study writes; ``quick`` shortens runs (tests)."""
+    """Where a study writes; ``quick`` asks for the study's short mode (see :meth:`sized`)."""
 
     name: str
     data_dir: Path
@@ -76,6 +76,15 @@ class StudyContext:
     quick: bool = False
     figures: list = field(default_factory=list)
     data: list = field(default_factory=list)
+
+    def sized(self, full, short):
+        """``full`` for the replication, ``short`` in quick mode.
+
+        The short mode runs a few tens of simulated seconds: it shows that a study
+        completes and writes its table, data and figures (the smoke tests of ``make
+        test``), not what the study finds; its numbers mean nothing.
+        """
+        return short if self.quick else full
 
     def csv_path(self, stem: str) -> Path:
         path = self.data_dir / f"{self.name}-{stem}.csv"
@@ -86,6 +95,11 @@ class StudyContext:
         path = self.figure_dir / f"{self.name}-{stem}.png"
         self.figures.append(path)
         return path
+
+    def save_figure(self, figure, stem: str) -> Path:
+        """Save ``figure`` as this study's PNG ``stem``; the short mode skips the tight
+        layout, the costliest part of drawing, since nobody reads its figures."""
+        return save_figure(figure, self.figure_path(stem), tight=not self.quick)
 
 
 def write_columns(path: Path, columns: dict) -> Path:
@@ -119,9 +133,10 @@ def read_columns(path: Path) -> dict:
     return columns
 
 
-def save_figure(figure, path: Path) -> Path:
+def save_figure(figure, path: Path, tight: bool = True) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
+    if tight:
+        figure.tight_layout()
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
     return path
@@ -236,4 +251,4 @@ def plot_depths(context, stem, results, t0, t1, title, reference=True, target=No
     axis.set_ylabel("depth [ft]")
     axis.legend(fontsize=8)
     axis.set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)

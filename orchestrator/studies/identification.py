@@ -21,7 +21,7 @@ from seasquirt_fmus.estimator.oem import OutputErrorMinimization
 from seasquirt_fmus.estimator.rls import RecursiveLeastSquares
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 
-from .common import Claim, StudyReport, plt, save_figure, write_columns
+from .common import Claim, StudyReport, plt, write_columns
 
 __all__ = ["LINEAR_TRUE", "linear_plant", "prbs", "LinearKalmanIdentifier",
            "identify_linear_all", "identification_linear", "identification_seasquirt",
@@ -115,7 +115,7 @@ def _plot_error_curves(context, stem, snrs, table, methods, title):
     axis.grid(True, which="both", linewidth=0.3)
     axis.legend()
     axis.set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
 
 
 def _quiet(function):
@@ -133,11 +133,12 @@ def _quiet(function):
 @_quiet
 def identification_linear(context) -> StudyReport:
     snrs = np.array([1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0])
-    seeds = range(4 if context.quick else 10)
+    seeds = range(context.sized(10, 1))
+    iterations = context.sized(500, 100)
     rows = {"snr": [], "seed": [], **{m: [] for m in METHODS}}
     for snr in snrs:
         for seed in seeds:
-            errors = identify_linear_all(seed, snr)
+            errors = identify_linear_all(seed, snr, iterations)
             rows["snr"].append(snr)
             rows["seed"].append(seed)
             for method in METHODS:
@@ -147,7 +148,7 @@ def identification_linear(context) -> StudyReport:
     median = {m: np.array([np.median(np.array(rows[m])[snr_column == s]) for s in snrs])
               for m in METHODS}
     _plot_error_curves(context, "errors", snrs, median, METHODS,
-                       f"Fig. 4.1: plant 4.1.1, PRBS +-1, 500 iterations, median of "
+                       f"Fig. 4.1: plant 4.1.1, PRBS +-1, {iterations} iterations, median of "
                        f"{len(seeds)} seeds")
     low = snrs <= 2.0
     kf_best_low = all(median["kf"][i] <= min(median[m][i] for m in ("rls", "nlms", "oem"))
@@ -177,7 +178,7 @@ def identification_linear(context) -> StudyReport:
                                    "completely."), values)
     return StudyReport("identification-linear", "Identification methods on a linear plant "
                        "(Fig. 4.1)",
-                       f"Eq. 4.1.1 driven by a PRBS +-1, Gaussian measurement noise, 500 "
+                       f"Eq. 4.1.1 driven by a PRBS +-1, Gaussian measurement noise, {iterations} "
                        f"iterations from zero estimates, {len(seeds)} seeds per SNR; RLS "
                        f"(lambda = 1), NLMS (mu = .1), OEM (mu = .001) from "
                        f"seasquirt_fmus.estimator, KF as described in the table.",
@@ -217,9 +218,9 @@ def seasquirt_identification_run(method, noise_std, seed, iterations=4000,
 
 @_quiet
 def identification_seasquirt(context) -> StudyReport:
-    noise_levels = [0.3, 0.1, 0.03, 0.01] if context.quick else [1.0, 0.3, 0.1, 0.03, 0.01]
-    seeds = range(1 if context.quick else 2)
-    iterations = 1000 if context.quick else 4000
+    noise_levels = context.sized([1.0, 0.3, 0.1, 0.03, 0.01], [0.3, 0.01])
+    seeds = range(context.sized(2, 1))
+    iterations = context.sized(4000, 200)
     methods = ("ekf", "ekf_r100", "rls", "nlms", "oem")
     truth = np.array(DEPTH_IDENTIFIED.as_tuple())
     rows = {"noise_std [ft]": [], "snr": [], "seed": [], "method": [],
