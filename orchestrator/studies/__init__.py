@@ -30,10 +30,10 @@ STUDIES = {
     "controllers-noise": ("chapter4", "controllers_noise"),
     "disturbance-rejection": ("chapter4", "disturbance_rejection"),
     "initial-convergence": ("chapter4", "initial_convergence"),
-    "tethered-comparison": ("chapter6", "tethered_comparison"),
-    "autonomous": ("chapter6", "autonomous"),
-    "excitation-readapt": ("chapter6", "excitation_readapt"),
-    "safety-net-limits": ("chapter6", "safety_net_limits"),
+    "tethered-comparison": ("tethered_comparison", "tethered_comparison"),
+    "autonomous": ("autonomous", "autonomous"),
+    "excitation-readapt": ("excitation_readapt", "excitation_readapt"),
+    "safety-net-limits": ("safety_net_limits", "safety_net_limits"),
 }
 # Longest first, so two workers finish together.
 _SCHEDULE = ("identification-seasquirt", "identification-linear", "controllers-noise",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -23,9 +24,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..scenario import Component, Connection, Scenario, load_scenario  # noqa: E402
 
-__all__ = ["Claim", "StudyReport", "StudyContext", "write_columns", "read_columns",
-           "save_figure", "variant", "run", "schedule_text", "random_depth_schedule",
-           "first_time_within", "plot_depths", "FIGURE_DPI", "HOLDS"]
+__all__ = ["Claim", "ClaimSpec", "StudyReport", "StudyContext", "write_columns",
+           "read_columns", "save_figure", "variant", "run", "schedule_text",
+           "random_depth_schedule", "first_time_within", "plot_depths", "FIGURE_DPI", "HOLDS"]
 
 FIGURE_DPI = 100  # [dots/inch] small committed PNGs
 HOLDS = ("yes", "no", "partly", "not run")
@@ -52,6 +53,38 @@ class Claim:
     def __post_init__(self):
         if self.holds not in HOLDS:
             raise ValueError(f"holds = {self.holds!r} is not one of {HOLDS}")
+
+
+@dataclass(frozen=True)
+class ClaimSpec:
+    """A claim as data, beside its study: the thesis's words, and how to judge it.
+
+    ``measured`` is the format string of :class:`Claim` (or a function of the values
+    returning one); ``holds`` maps the values to one of HOLDS; ``explanation`` is text
+    or a function of the values returning it. :meth:`evaluate` makes the table row.
+    """
+
+    claim: str  # worded as the thesis words it
+    where: str  # section / figure
+    measured: str | Callable[[dict], str]
+    holds: Callable[[dict], str]
+    explanation: str | Callable[[dict], str] = ""
+
+    @classmethod
+    def test(cls, claim, where, measured, passes, otherwise, why_not):
+        """A claim that holds ("yes") when ``passes(values)``, else ``otherwise``, with the
+        explanation ``why_not`` only when it does not."""
+        return cls(claim, where, measured, lambda v: "yes" if passes(v) else otherwise,
+                   lambda v: "" if passes(v) else why_not)
+
+    def evaluate(self, values: dict, facts: dict | None = None) -> Claim:
+        """The row for ``values`` (written to the claims CSV); ``facts`` are further
+        numbers the verdict or explanation may use but the table does not show."""
+        seen = {**values, **(facts or {})}
+        measured = self.measured(seen) if callable(self.measured) else self.measured
+        explanation = (self.explanation(seen) if callable(self.explanation)
+                       else self.explanation)
+        return Claim(self.claim, self.where, measured, self.holds(seen), explanation, values)
 
 
 @dataclass

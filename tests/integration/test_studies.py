@@ -9,7 +9,7 @@ import pytest
 
 from seasquirt.results import read_csv
 from seasquirt.studies import STUDIES, run_study, write_replication
-from seasquirt.studies.chapter6 import TABLE_6_1
+from seasquirt.studies.safety_net_limits import TABLE_6_1
 from seasquirt.studies.common import HOLDS, read_columns
 
 pytestmark = pytest.mark.integration

@@ -13,7 +13,7 @@ from seasquirt.scenario import load_scenario
 from seasquirt.studies import STUDIES, register, write_replication, run_study
 from seasquirt.studies.chapter3 import (NO_BUOYANCY, bang_bang, linear_bang_bang_closed_form,
                                         minimum_time_move, pp_step_response)
-from seasquirt.studies.chapter6 import TABLE_6_1, safety_net_segment_metrics
+from seasquirt.studies.safety_net_limits import TABLE_6_1, safety_net_segment_metrics
 from seasquirt.studies.common import (Claim, first_time_within, read_columns, variant,
                                       write_columns)
 from seasquirt.studies.identification import (LINEAR_TRUE, LinearKalmanIdentifier,
