@@ -30,10 +30,10 @@ STUDIES = {
     "controllers-noise": ("chapter4", "controllers_noise"),
     "disturbance-rejection": ("chapter4", "disturbance_rejection"),
     "initial-convergence": ("chapter4", "initial_convergence"),
-    "tethered-comparison": ("chapter6", "tethered_comparison"),
-    "autonomous": ("chapter6", "autonomous"),
-    "excitation-readapt": ("chapter6", "excitation_readapt"),
-    "safety-net-limits": ("chapter6", "safety_net_limits"),
+    "tethered-comparison": ("tethered_comparison", "tethered_comparison"),
+    "autonomous": ("autonomous", "autonomous"),
+    "excitation-readapt": ("excitation_readapt", "excitation_readapt"),
+    "safety-net-limits": ("safety_net_limits", "safety_net_limits"),
 }
 # Longest first, so two workers finish together.
 _SCHEDULE = ("identification-seasquirt", "identification-linear", "controllers-noise",
@@ -237,5 +237,7 @@ def register(subparsers) -> None:
                              "source tree's docs/)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes (default 2)")
-    parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test)")
+    parser.add_argument("--quick", action="store_true",
+                        help="each study's short mode: a few tens of simulated seconds that "
+                             "show it completes (a smoke test; the numbers mean nothing)")
     parser.set_defaults(func=_cmd_study)

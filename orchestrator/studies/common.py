@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -23,9 +24,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..scenario import Component, Connection, Scenario, load_scenario  # noqa: E402
 
-__all__ = ["Claim", "StudyReport", "StudyContext", "write_columns", "read_columns",
-           "save_figure", "variant", "run", "schedule_text", "random_depth_schedule",
-           "first_time_within", "plot_depths", "FIGURE_DPI", "HOLDS"]
+__all__ = ["Claim", "ClaimSpec", "StudyReport", "StudyContext", "write_columns",
+           "read_columns", "save_figure", "variant", "run", "schedule_text",
+           "random_depth_schedule", "first_time_within", "plot_depths", "FIGURE_DPI", "HOLDS"]
 
 FIGURE_DPI = 100  # [dots/inch] small committed PNGs
 HOLDS = ("yes", "no", "partly", "not run")
@@ -54,6 +55,38 @@ class Claim:
             raise ValueError(f"holds = {self.holds!r} is not one of {HOLDS}")
 
 
+@dataclass(frozen=True)
+class ClaimSpec:
+    """A claim as data, beside its study: the thesis's words, and how to judge it.
+
+    ``measured`` is the format string of :class:`Claim` (or a function of the values
+    returning one); ``holds`` maps the values to one of HOLDS; ``explanation`` is text
+    or a function of the values returning it. :meth:`evaluate` makes the table row.
+    """
+
+    claim: str  # worded as the thesis words it
+    where: str  # section / figure
+    measured: str | Callable[[dict], str]
+    holds: Callable[[dict], str]
+    explanation: str | Callable[[dict], str] = ""
+
+    @classmethod
+    def test(cls, claim, where, measured, passes, otherwise, why_not):
+        """A claim that holds ("yes") when ``passes(values)``, else ``otherwise``, with the
+        explanation ``why_not`` only when it does not."""
+        return cls(claim, where, measured, lambda v: "yes" if passes(v) else otherwise,
+                   lambda v: "" if passes(v) else why_not)
+
+    def evaluate(self, values: dict, facts: dict | None = None) -> Claim:
+        """The row for ``values`` (written to the claims CSV); ``facts`` are further
+        numbers the verdict or explanation may use but the table does not show."""
+        seen = {**values, **(facts or {})}
+        measured = self.measured(seen) if callable(self.measured) else self.measured
+        explanation = (self.explanation(seen) if callable(self.explanation)
+                       else self.explanation)
+        return Claim(self.claim, self.where, measured, self.holds(seen), explanation, values)
+
+
 @dataclass
 class StudyReport:
     name: str
@@ -67,7 +100,7 @@ class StudyReport:
 
 @dataclass
 class StudyContext:
-    """Where a study writes; ``quick`` shortens runs (tests)."""
+    """Where a study writes; ``quick`` asks for the study's short mode (see :meth:`sized`)."""
 
     name: str
     data_dir: Path
@@ -76,6 +109,15 @@ class StudyContext:
     quick: bool = False
     figures: list = field(default_factory=list)
     data: list = field(default_factory=list)
+
+    def sized(self, full, short):
+        """``full`` for the replication, ``short`` in quick mode.
+
+        The short mode runs a few tens of simulated seconds: it shows that a study
+        completes and writes its table, data and figures (the smoke tests of ``make
+        test``), not what the study finds; its numbers mean nothing.
+        """
+        return short if self.quick else full
 
     def csv_path(self, stem: str) -> Path:
         path = self.data_dir / f"{self.name}-{stem}.csv"
@@ -86,6 +128,11 @@ class StudyContext:
         path = self.figure_dir / f"{self.name}-{stem}.png"
         self.figures.append(path)
         return path
+
+    def save_figure(self, figure, stem: str) -> Path:
+        """Save ``figure`` as this study's PNG ``stem``; the short mode skips the tight
+        layout, the costliest part of drawing, since nobody reads its figures."""
+        return save_figure(figure, self.figure_path(stem), tight=not self.quick)
 
 
 def write_columns(path: Path, columns: dict) -> Path:
@@ -119,9 +166,10 @@ def read_columns(path: Path) -> dict:
     return columns
 
 
-def save_figure(figure, path: Path) -> Path:
+def save_figure(figure, path: Path, tight: bool = True) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
+    if tight:
+        figure.tight_layout()
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
     return path
@@ -236,4 +284,4 @@ def plot_depths(context, stem, results, t0, t1, title, reference=True, target=No
     axis.set_ylabel("depth [ft]")
     axis.legend(fontsize=8)
     axis.set_title(title, fontsize=9)
-    save_figure(figure, context.figure_path(stem))
+    context.save_figure(figure, stem)
