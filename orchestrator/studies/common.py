@@ -231,11 +231,42 @@ def variant(base: str | Scenario, name: str | None = None, *, stop_time=None, se
     return result.with_experiment(**changes) if changes else result
 
 
+# The loop as the thesis had it, for the replication: each FMU's parameters that
+# the learning work (thrust map, smaller depth Q, model following, the robust
+# law's bias term) changed from the thesis's design.
+THESIS_CONTROLLER = {"PolePlacementController": {"feedforward": False, "robust_bias": False},
+                     "LQGController": {"feedforward": False, "robust_bias": False},
+                     "SlidingModeController": {"robust_bias": False},
+                     "RobustController": {"robust_bias": False}}
+
+
+def thesis_loop(scenario: Scenario) -> Scenario:
+    """``scenario`` with the thesis's estimator and laws wherever it does not say otherwise.
+
+    The depth estimator gets THESIS_DEPTH_ESTIMATOR (Section 4.1's Q, no
+    thrust map), the controllers eq. 3.2.5 without feedforward and the robust
+    law without a bias term; parameters a study sets explicitly are kept.
+    """
+    from seasquirt_fmus.estimator.supervisor import THESIS_DEPTH_ESTIMATOR
+
+    components = {}
+    for key, component in scenario.components.items():
+        thesis = dict(THESIS_CONTROLLER.get(component.fmu, {}))
+        if component.fmu == "SeaSquirtEstimator" and \
+                component.parameters.get("channel", "depth") == "depth":
+            thesis.update(THESIS_DEPTH_ESTIMATOR)
+        components[key] = Component(key, component.fmu, {**thesis, **component.parameters})
+    return Scenario(scenario.name, scenario.description, scenario.experiment, components,
+                    scenario.connections, scenario.order, scenario.record, scenario.source)
+
+
 def run(scenario: Scenario, context: StudyContext, stem: str):
-    """Run a scenario through the FMUs; write its CSV into the study's data; return Result."""
+    """Run a scenario's thesis loop (:func:`thesis_loop`) through the FMUs; write its CSV
+    into the study's data; return Result."""
     from ..run import run_scenario
 
-    output = run_scenario(scenario, out_dir=None, fmu_dir=context.fmu_dir, plot=False)
+    output = run_scenario(thesis_loop(scenario), out_dir=None, fmu_dir=context.fmu_dir,
+                          plot=False)
     if output.error:
         raise RuntimeError(f"{context.name}: {scenario.name} failed: {output.error}")
     output.result.write_csv(context.csv_path(stem))

@@ -19,7 +19,8 @@ from seasquirt_fmus.estimator.linear_form import identify_linear
 from seasquirt_fmus.estimator.nlms import NormalizedLeastMeanSquares
 from seasquirt_fmus.estimator.oem import OutputErrorMinimization
 from seasquirt_fmus.estimator.rls import RecursiveLeastSquares
-from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
+                                                  THESIS_DEPTH_ESTIMATOR)
 
 from .common import Claim, StudyReport, plt, write_columns
 
@@ -192,7 +193,7 @@ def seasquirt_identification_run(method, noise_std, seed, iterations=4000,
     extra = {"r": 100.0} if method == "ekf_r100" else {}
     config = EstimatorConfig(method=method.replace("_r100", ""), gating_enable=False, fbi_enable=False,
                              excitation_enable=False, safety_net_limit=1e6, seed=seed,
-                             **extra)
+                             **{**THESIS_DEPTH_ESTIMATOR, **extra})
     estimator = EstimatorSupervisor(config)
     law = PolePlacementLaw()
     # square wave of amplitude 1 about 5 ft, 20 s period, random duty ratio

@@ -8,11 +8,14 @@ channels at 2 ft/s. Tolerances:
   model has no other bias, and 0.15 lbf is 6 % of the 2.4 lbf needed for a
   1 deg/s^2 yaw acceleration, below what the compass (0.35 deg steps) resolves
   over a 20 s adaptation window.
-- depth c absorbs the set-point error: the thrust needed to hold depth is
-  0.25 lbf (B - W) plus the 1.8 lbf dead band, so c -> -2.05 lbf, within
-  0.35 lbf: the quadratic drag and pitch coupling that eq. 2.2.2 lacks bias c
-  by a few tenths (the reduced fit of the six-dof plant gives c within 0.1 of
-  B - W at hover, and 0.1 lbf more at 1.5 ft/s).
+- the depth estimator identifies the thrust map: e_f -> 1.8 lbf within 0.15
+  (measured 1.77-1.86 on seeds 1-5) and c -> minus the thrust the vehicle
+  really needs to hold depth at 2 ft/s (the plant's delivered thrust in the
+  last quiet hold, about 0.18 lbf; B - W is 0.25, the rest is the pitch trim
+  at speed) within 0.1 lbf (measured -0.16 to -0.22).
+- the loop flies to Section 3.2's specification after learning: every depth
+  step after 200 s of the default mission (seed 1) settles within 5 % of the
+  step in 5 s per ft and overshoots under 5 %, on the true depth.
 - learning shows as better tracking of the reference model: the normalised
   tracking IAE of the last step of each channel is below that of the first.
 """
@@ -44,11 +47,42 @@ def test_heading_bias_learns_the_thruster_mismatch(autonomous):
     assert autonomous["estimator_heading.c"][-1] == pytest.approx(0.5, abs=0.15)
 
 
-def test_depth_bias_absorbs_the_set_point_error(autonomous):
-    assert autonomous["estimator_depth.c"][-1] == pytest.approx(-2.05, abs=0.35)
-    # The held thrust at constant depth settles near 2 lbf (Fig. 6.2's 2 lbf).
+def test_depth_estimator_identifies_the_thrust_map_and_the_buoyancy(autonomous):
+    assert autonomous["estimator_depth.forward_setpoint_error"][-1] == pytest.approx(1.8,
+                                                                                      abs=0.15)
     late = autonomous.time > autonomous.time[-1] - 20.0
-    assert np.mean(autonomous["plant.thrust_vertical_held"][late]) == pytest.approx(2.05, abs=0.4)
+    hold = float(np.mean(autonomous["plant.thrust_vertical_actual"][late]))
+    assert autonomous["estimator_depth.c"][-1] == pytest.approx(-hold, abs=0.1)
+    # The held command at constant depth is the delivered thrust plus the
+    # 1.8 lbf dead band: near 2 lbf (Fig. 6.2's 2 lbf).
+    assert np.mean(autonomous["plant.thrust_vertical_held"][late]) == pytest.approx(2.0, abs=0.3)
+
+
+def late_depth_steps(result, start=200.0):
+    """(start, size, settled in time, overshoot %) of every depth step after ``start``,
+    on the true depth: band 5 % of the step, 5 s per ft (Section 3.2)."""
+    steps = []
+    for step in channel_metrics(result, "depth"):
+        if step.start - 0.2 < start - 1e-9:
+            continue
+        limit = 5.0 * max(1.0, abs(step.size))
+        in_time = step.settling_time is not None and step.settling_time <= limit + 1e-9
+        steps.append((step.start, step.size, in_time, step.overshoot_percent))
+    return steps
+
+
+def test_every_depth_step_after_learning_meets_the_specification(autonomous):
+    steps = late_depth_steps(autonomous)
+    assert len(steps) == 4
+    for start, size, in_time, overshoot in steps:
+        assert in_time and overshoot <= 5.0, (start, size, overshoot)
+
+
+def test_fbi_leaves_c_alone_on_a_vehicle_whose_buoyancy_is_constant(autonomous):
+    # The filter identifies c with the map; FBI's windows on this vehicle cross
+    # the dead band or the map is right, so no correction is due (before the
+    # map, FBI fired 9 times and moved c between -1.2 and -2.0 lbf).
+    assert autonomous["estimator_depth.buoyancy_identifications"][-1] == 0
 
 
 @pytest.mark.parametrize("channel", ["depth", "heading"])
