@@ -1,17 +1,23 @@
-"""Cost of one 0.2 s plant step: six-dof against reduced, in-process and through fmpy.
+"""Cost of one 0.2 s plant step: six-dof (today's and the pre-issue-14 oracle) and reduced.
 
-Prints a JSON document (microseconds per 0.2 s step, best of several repeats):
-- ``vehicle``: the bare algorithm objects (SixDofVehicle.advance / ReducedVehicle.sample_step);
+Prints a JSON document, CPU microseconds per 0.2 s step, best of interleaved rounds
+(time.process_time: other processes' load on a shared machine inflates it less than
+wall time; the load average is recorded):
+- ``vehicle``: the bare algorithm objects: SixDofVehicle.advance at its default step,
+  the same at the old 0.02 s, the pre-issue-14 integrator (tests/unit/sixdof_oracle.py)
+  at 0.02 s, ReducedVehicle.sample_step; ``rhs_us``: one right-hand side evaluation,
+  today's and the oracle's;
 - ``slave``: SeaSquirtPlant.do_step in-process (thrusters, sensors, output copies);
 - ``fmu``: one setReal of the 3 inputs, doStep, one getReal of the 19 outputs through
   fmpy's FMU2Slave (only when build/fmus/SeaSquirtPlant.fmu exists or can be built).
-Measurements, not assertions: run ``python benchmarks/bench_plant.py [--steps N]``;
-also writes benchmarks/results/bench_plant.json.
+Measurements, not assertions: ``python benchmarks/bench_plant.py [--steps N]``; writes
+results/bench_plant.json.
 """
 
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import tempfile
@@ -24,45 +30,65 @@ sys.path.insert(0, str(ROOT))
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS  # noqa: E402
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL  # noqa: E402
 from seasquirt_fmus.plant.reduced_vehicle import ReducedVehicle  # noqa: E402
-from seasquirt_fmus.plant.sixdof import SixDofVehicle  # noqa: E402
+from seasquirt_fmus.plant.sixdof import CALIBRATED, SixDofVehicle  # noqa: E402
 from seasquirt_fmus.plant.slave import SeaSquirtPlant  # noqa: E402
+from tests.unit.sixdof_oracle import OracleSixDofVehicle  # noqa: E402
 
 T = 0.2  # [s]
 
 
 def commands(n):
+    """[lbf] T_v, T_p, T_s at sample n: vertical sines, turns at about 2 ft/s."""
     return (2.0 * math.sin(0.15 * n), 1.5 + math.sin(0.05 * n), 1.5 - math.sin(0.05 * n))
 
 
-def best_of(function, steps, repeats):
-    """Best (least disturbed) mean time per call [us] over ``repeats`` runs."""
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function(steps)
-        best = min(best, (time.perf_counter() - start) / steps * 1e6)
+def interleaved_best(functions: dict, steps: int, rounds: int) -> dict:
+    """{name: best CPU us per call} with every function run once per round, in turn."""
+    best = {name: math.inf for name in functions}
+    for _ in range(rounds):
+        for name, function in functions.items():
+            start = time.process_time()
+            function(steps)
+            best[name] = min(best[name], (time.process_time() - start) / steps * 1e6)
     return best
 
 
-def bench_vehicles(steps, repeats):
-    sixdof = SixDofVehicle(initial_depth=10.0)
-    reduced = ReducedVehicle(DEPTH_IDENTIFIED, HEADING_NOMINAL, T, 10.0)
+def vehicle_runs():
+    def advancing(vehicle):
+        def run(count):
+            for n in range(count):
+                vehicle.advance(n * T, T, *commands(n))
+        return run
 
-    def run_sixdof(count):
-        for n in range(count):
-            sixdof.advance(n * T, T, *commands(n))
+    reduced = ReducedVehicle(DEPTH_IDENTIFIED, HEADING_NOMINAL, T, 10.0)
 
     def run_reduced(count):
         for n in range(count):
             reduced.sample_step(n * T, *commands(n))
 
-    return {"sixdof": best_of(run_sixdof, steps, repeats),
-            "reduced": best_of(run_reduced, steps, repeats),
-            "sixdof_internal_step_s": sixdof.internal_step}
+    today = SixDofVehicle(CALIBRATED, initial_depth=10.0)
+    old_step = SixDofVehicle(CALIBRATED, 0.02, initial_depth=10.0)
+    oracle = OracleSixDofVehicle(CALIBRATED, 0.02, initial_depth=10.0)
+    state = [1.2, 0.1, 0.2, 0.01, 0.02, 0.1, 0.0, 0.0, 10.0, 0.02, -0.03, 0.5]
+    u, v, w, p, q, r, _, _, depth, phi, theta, psi = state
+    new_rhs, old_rhs = today._rhs, oracle._rhs
+
+    def rhs_today(count):
+        for _ in range(count):
+            new_rhs(u, v, w, p, q, r, depth, phi, theta, psi, 1.0, 1.5, 1.7, 80.5, 0.0)
+
+    def rhs_oracle(count):
+        for _ in range(count):
+            old_rhs(state, 1.0, 1.5, 1.7, 80.5, 0.0)
+
+    steps = {"sixdof": advancing(today), "sixdof_at_0.02s": advancing(old_step),
+             "sixdof_before_issue_14_at_0.02s": advancing(oracle), "reduced": run_reduced}
+    rhs = {"rhs_today": rhs_today, "rhs_before_issue_14": rhs_oracle}
+    return steps, rhs, today.internal_step
 
 
-def bench_slaves(steps, repeats):
-    result = {}
+def slave_runs():
+    runs = {}
     for model in ("sixdof", "reduced"):
         plant = SeaSquirtPlant(instance_name=model)
         plant.setup_experiment(0.0)
@@ -78,19 +104,18 @@ def bench_slaves(steps, repeats):
                 plant.do_step(n * T, T)
                 counter[0] += 1
 
-        result[model] = best_of(run, steps, repeats)
-    return result
+        runs[model] = run
+    return runs
 
 
-def bench_fmus(steps, repeats):
+def fmu_runs(scratch):
     path = ROOT / "build" / "fmus" / "SeaSquirtPlant.fmu"
     if not path.exists():
         try:
-            sys.path.insert(0, str(ROOT))
             import build_fmus
             path = build_fmus.build_all(only=["SeaSquirtPlant"])["SeaSquirtPlant"]
         except Exception as error:  # noqa: BLE001 - the benchmark reports, never fails
-            return {"skipped": f"no FMU: {error!r}"}
+            return {"skipped": f"no FMU: {error!r}"}, []
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -98,50 +123,72 @@ def bench_fmus(steps, repeats):
     refs = {v.name: v.valueReference for v in description.modelVariables}
     inputs = [refs[p.name] for p in PLANT_INPUTS]
     outputs = [refs[p.name] for p in PLANT_OUTPUTS]
-    result = {}
-    with tempfile.TemporaryDirectory() as scratch:
-        for model in ("sixdof", "reduced"):
-            unzipped = extract(str(path), unzipdir=str(Path(scratch) / model))
-            fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
-                            modelIdentifier=description.coSimulation.modelIdentifier,
-                            instanceName=model)
-            fmu.instantiate()
-            fmu.setupExperiment(startTime=0.0)
-            fmu.enterInitializationMode()
-            fmu.setString([refs["model"]], [model])
-            fmu.exitInitializationMode()
-            counter = [0]
+    runs, instances = {}, []
+    for model in ("sixdof", "reduced"):
+        unzipped = extract(str(path), unzipdir=str(Path(scratch) / model))
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
+                        modelIdentifier=description.coSimulation.modelIdentifier,
+                        instanceName=model)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setString([refs["model"]], [model])
+        fmu.exitInitializationMode()
+        counter = [0]
 
-            def run(count, fmu=fmu, counter=counter):
-                for _ in range(count):
-                    n = counter[0]
-                    fmu.setReal(inputs, list(commands(n)))
-                    fmu.doStep(n * T, T)
-                    fmu.getReal(outputs)
-                    counter[0] += 1
+        def run(count, fmu=fmu, counter=counter):
+            for _ in range(count):
+                n = counter[0]
+                fmu.setReal(inputs, list(commands(n)))
+                fmu.doStep(n * T, T)
+                fmu.getReal(outputs)
+                counter[0] += 1
 
-            result[model] = best_of(run, steps, repeats)
-            fmu.terminate()
-            fmu.freeInstance()
-    return result
+        runs[model] = run
+        instances.append(fmu)
+    return runs, instances
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--steps", type=int, default=1000, help="0.2 s steps per repeat")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=500, help="0.2 s steps per round")
+    parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--no-fmu", action="store_true", help="skip the fmpy measurement")
     args = parser.parse_args(argv)
-    report = {"unit": "microseconds per 0.2 s step (best of repeats)",
+    steps, rhs, internal_step = vehicle_runs()
+    slaves = slave_runs()
+    with tempfile.TemporaryDirectory() as scratch:
+        fmus, instances = ({}, []) if args.no_fmu else fmu_runs(scratch)
+        everything = {**{f"vehicle.{k}": f for k, f in steps.items()},
+                      **{f"slave.{k}": f for k, f in slaves.items()},
+                      **{f"fmu.{k}": f for k, f in fmus.items() if callable(f)}}
+        best = interleaved_best(everything, args.steps, args.rounds)
+        best.update(interleaved_best({f"rhs.{k}": f for k, f in rhs.items()},
+                                     20 * args.steps, args.rounds))
+        for fmu in instances:
+            fmu.terminate()
+            fmu.freeInstance()
+    report = {"unit": "CPU microseconds per 0.2 s step (rhs: per evaluation), best of "
+                      "interleaved rounds",
               "python": platform.python_version(), "machine": platform.machine(),
-              "steps": args.steps, "repeats": args.repeats,
-              "vehicle": bench_vehicles(args.steps, args.repeats),
-              "slave": bench_slaves(args.steps, args.repeats)}
-    if not args.no_fmu:
-        report["fmu"] = bench_fmus(args.steps, args.repeats)
+              "cpus": os.cpu_count(), "load_average_at_end": os.getloadavg(),
+              "steps": args.steps, "rounds": args.rounds,
+              "sixdof_internal_step_s": internal_step}
+    for key, value in best.items():
+        group, name = key.split(".", 1)
+        report.setdefault(group, {})[name] = value
+    if "skipped" in fmus:
+        report["fmu"] = {"skipped": fmus["skipped"]}
+    vehicle = report["vehicle"]
+    report["ratios"] = {
+        "restructured_over_before_at_0.02s": vehicle["sixdof_at_0.02s"]
+        / vehicle["sixdof_before_issue_14_at_0.02s"],
+        "default_over_before_at_0.02s": vehicle["sixdof"]
+        / vehicle["sixdof_before_issue_14_at_0.02s"],
+        "rhs_today_over_before": report["rhs"]["rhs_today"] / report["rhs"]["rhs_before_issue_14"]}
     text = json.dumps(report, indent=2)
     print(text)
-    results = ROOT / "benchmarks" / "results"
+    results = ROOT / "results"
     results.mkdir(exist_ok=True)
     (results / "bench_plant.json").write_text(text + "\n")
     return 0

@@ -60,10 +60,12 @@ falls smoothly (C2 smootherstep of 1 + D / hull_height) to zero over
 ``hull_height``, so a buoyant vehicle floats at the surface instead of flying
 out of the water.
 
-Two properties of Table A2.1 matter for every study (readme.md, "Findings"):
-the Munk moment M_uw u w against the pendulum Z_g W reverses the depth response
-to vertical thrust above u* = sqrt(Z_g W / M_uw) = 2.15 ft/s, and N_uv makes
-straight flight directionally unstable at any speed ahead.
+Two properties of Table A2.1 as printed matter for every study (readme.md,
+"Findings"): the Munk moment M_uw u w against the pendulum Z_g W reverses the
+depth response to vertical thrust above u* = sqrt(Z_g W / M_uw) = 2.15 ft/s, and
+N_uv makes straight flight directionally unstable at any speed ahead. The thesis
+flew 2-4 ft/s with a1 in (0, 1), so the default vehicle is ``CALIBRATED``
+(M_uw = 0.29, N_uv = -0.05); ``TABLE_A2_1`` is the table as printed.
 
 References
 ----------
@@ -75,6 +77,7 @@ Hydrodynamics and Motion Control*, Wiley 2011, Chapters 3, 6 and 8.
 
 from dataclasses import dataclass, fields, replace
 import math
+import re
 
 import numpy as np
 
@@ -83,11 +86,12 @@ from ..common.kinematics import kinematics_from_trig
 from .disturbances import DisturbanceParameters, buoyancy_change_at
 from .thrusters import ThrusterParameters, static_thrust
 
-__all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "GRAVITY",
-           "apply_overrides", "parse_overrides"]
+__all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "CALIBRATED",
+           "GRAVITY", "apply_overrides", "parse_overrides", "make_rhs"]
 
 GRAVITY = 32.174  # [ft/s^2] standard gravity
 SPEED_SMOOTHING = 0.1  # [ft/s] |u| ~ u tanh(u / 0.1): exact to 1e-8 above 1 ft/s
+DEFAULT_INTERNAL_STEP = 0.02  # [s] RK4 step, T/10
 
 
 @dataclass(frozen=True)
@@ -182,7 +186,13 @@ class SixDofCoefficients:
         return rigid + added
 
 
-TABLE_A2_1 = SixDofCoefficients()
+TABLE_A2_1 = SixDofCoefficients()  # Table A2.1 as printed (with mass = W/g, readme)
+# The vehicle the thesis flew (readme, "Findings"): Table A2.1 with the Munk moments
+# calibrated so that the depth response keeps its sign up to the 5 ft/s top speed
+# (u* = sqrt(Z_g W / M_uw) = 5.0 ft/s) and straight flight is directionally stable
+# (C = Y_uv (N_ur - m X_g) - N_uv (Y_ur - m) > 0 needs N_uv > -0.076).
+CALIBRATED = replace(TABLE_A2_1, M_uw=0.29,  # [slug] Munk moment M_uw (table: 1.57)
+                     N_uv=-0.05)  # [slug] Munk moment N_uv (table: -1.57)
 # Largest magnitude an override may take: every Table A2.1 entry is below 100 in
 # its English unit; 1e4 leaves any study room and keeps products finite.
 OVERRIDE_LIMIT = 1e4
@@ -226,8 +236,8 @@ class SixDofVehicle:
     ----------
     coefficients : SixDofCoefficients
     internal_step : float
-        [s] fixed RK4 step; a call of :meth:`advance` uses the largest step
-        <= internal_step that divides its duration evenly.
+        [s] fixed RK4 step, default T/10 = 0.02 s; a call of :meth:`advance` uses
+        the largest step <= internal_step that divides its duration evenly.
     vertical, port, starboard : ThrusterParameters
     disturbances : DisturbanceParameters
     initial_depth, initial_heading, initial_speed, initial_pitch, initial_roll : float
@@ -235,8 +245,8 @@ class SixDofVehicle:
 
     Notes
     -----
-    The state lives in plain float lists (12 rigid-body states, 3 thrusts);
-    :meth:`advance` allocates nothing but Python floats and small lists. The
+    The state is a plain float list (12 rigid-body states) and a tuple of 3
+    thrusts; :meth:`advance` works on local floats and stores them once. The
     thrust lag ``tau dF/dt = F_static - F`` is integrated exactly (the command is
     held over the call), and each RK4 stage sees the lagged thrust and the
     sinusoidal disturbance at its own time. Buoyancy events take effect at the
@@ -244,7 +254,7 @@ class SixDofVehicle:
     """
 
     def __init__(self, coefficients: SixDofCoefficients = TABLE_A2_1,
-                 internal_step: float = 0.02,
+                 internal_step: float = DEFAULT_INTERNAL_STEP,
                  vertical: ThrusterParameters = ThrusterParameters(),
                  port: ThrusterParameters = ThrusterParameters(),
                  starboard: ThrusterParameters = ThrusterParameters(),
@@ -280,71 +290,104 @@ class SixDofVehicle:
         self._build()
 
     def _build(self):
-        self._rhs = _make_rhs(self.coefficients, self.current)
+        self._rhs = make_rhs(self.coefficients, self.current)
+        self._buoyancy = self.coefficients.buoyancy  # [lbf] B = W + (B - W)
+        self._lagged = any(th.time_constant > 0.0 for th in self.thrusters)
 
     # -- integration -------------------------------------------------------------
     def advance(self, time: float, duration: float, thrust_vertical: float,
                 thrust_port: float, thrust_starboard: float) -> None:
-        """Integrate from ``time`` [s] over ``duration`` [s] with the commands [lbf] held."""
+        """Integrate from ``time`` [s] over ``duration`` [s] with the commands [lbf] held.
+
+        Classic RK4 (Fossen 2011, Appendix B.1) written out per state: each stage
+        is the same ``x + h k`` per component as a list of stages would compute,
+        in the same order, so the result is bit-identical to the list form
+        (tests/unit/test_plant_sixdof_oracle.py) without building 4 lists and
+        zips per step.
+        """
         if duration <= 0.0:
             return
         count = max(1, math.ceil(duration / self.internal_step - 1e-9))
-        dt = duration / count
-        half = 0.5 * dt
+        dt = duration / count  # [s]
+        half = 0.5 * dt  # [s]
+        sixth = dt / 6.0  # [s]
         vertical, port, starboard = self.thrusters
-        targets = (static_thrust(thrust_vertical, vertical),
-                   static_thrust(thrust_port, port),
-                   static_thrust(thrust_starboard, starboard))
-        decay_half = tuple(math.exp(-half / th.time_constant) if th.time_constant > 0.0
-                           else 0.0 for th in self.thrusters)
-        decay_full = tuple(d * d for d in decay_half)
-        fv, fp, fs = targets
-        # a thruster without lag jumps to its new thrust at the start of the call
-        tv0, tp0, ts0 = (previous if thruster.time_constant > 0.0 else target
-                         for previous, target, thruster in
-                         zip(self.thrust_actual, targets, self.thrusters))
-        dhv, dhp, dhs = decay_half
-        dfv, dfp, dfs = decay_full
+        fv = static_thrust(thrust_vertical, vertical)  # [lbf] static (lag-free) thrusts
+        fp = static_thrust(thrust_port, port)
+        fs = static_thrust(thrust_starboard, starboard)
+        lagged = self._lagged
+        if lagged:
+            # tau dF/dt = F_static - F, exact over a step: F(t + s) = F_s + (F(t) - F_s) e^(-s/tau)
+            dhv, dhp, dhs = (math.exp(-half / th.time_constant) if th.time_constant > 0.0
+                             else 0.0 for th in self.thrusters)
+            dfv, dfp, dfs = dhv * dhv, dhp * dhp, dhs * dhs
+            # a thruster without lag jumps to its new thrust at the start of the call
+            previous = self.thrust_actual
+            tv0 = previous[0] if vertical.time_constant > 0.0 else fv
+            tp0 = previous[1] if port.time_constant > 0.0 else fp
+            ts0 = previous[2] if starboard.time_constant > 0.0 else fs
+        else:  # every thrust is the static one over the whole call
+            tv0 = tv_h = tv1 = fv
+            tp0 = tp_h = tp1 = fp
+            ts0 = ts_h = ts1 = fs
         dist = self.disturbances
-        amplitude = dist.thrust_amplitude
-        omega = 2.0 * math.pi / dist.thrust_period
+        amplitude = dist.thrust_amplitude  # [lbf]
+        omega = 2.0 * math.pi / dist.thrust_period  # [rad/s]
         events = dist.buoyancy_events
-        base_buoyancy = self.coefficients.buoyancy
-        yaw_torque = dist.yaw_torque
+        buoyancy = self._buoyancy  # [lbf] B without events
+        yaw_torque = dist.yaw_torque  # [ft lbf]
         rhs = self._rhs
-        s = self.state
+        sin = math.sin
+        d0 = dh = d1 = 0.0  # [lbf] sinusoidal disturbance at the stage times
+        u, v, w, p, q, r, n, e, d, phi, theta, psi = self.state
         for i in range(count):
             t0 = time + i * dt
-            buoyancy = base_buoyancy + (buoyancy_change_at(events, t0 + 1e-9 * dt)
-                                        if events else 0.0)
-            # thrusts at the start, middle and end of the step (exact lag)
-            tv_h, tp_h, ts_h = fv + (tv0 - fv) * dhv, fp + (tp0 - fp) * dhp, fs + (ts0 - fs) * dhs
-            tv1, tp1, ts1 = fv + (tv0 - fv) * dfv, fp + (tp0 - fp) * dfp, fs + (ts0 - fs) * dfs
+            if events:
+                buoyancy = self._buoyancy + buoyancy_change_at(events, t0 + 1e-9 * dt)
+            if lagged:  # thrusts at the middle and end of the step (exact lag)
+                tv_h, tp_h, ts_h = fv + (tv0 - fv) * dhv, fp + (tp0 - fp) * dhp, fs + (ts0 - fs) * dhs
+                tv1, tp1, ts1 = fv + (tv0 - fv) * dfv, fp + (tp0 - fp) * dfp, fs + (ts0 - fs) * dfs
             if amplitude != 0.0:
-                d0 = amplitude * math.sin(omega * t0)
-                dh = amplitude * math.sin(omega * (t0 + half))
-                d1 = amplitude * math.sin(omega * (t0 + dt))
-            else:
-                d0 = dh = d1 = 0.0
-            k1 = rhs(s, tv0 + d0, tp0, ts0, buoyancy, yaw_torque)
-            k2 = rhs([a + half * b for a, b in zip(s, k1)], tv_h + dh, tp_h, ts_h,
-                     buoyancy, yaw_torque)
-            k3 = rhs([a + half * b for a, b in zip(s, k2)], tv_h + dh, tp_h, ts_h,
-                     buoyancy, yaw_torque)
-            k4 = rhs([a + dt * b for a, b in zip(s, k3)], tv1 + d1, tp1, ts1,
-                     buoyancy, yaw_torque)
-            sixth = dt / 6.0
-            s = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4)
-                 for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
+                d0 = amplitude * sin(omega * t0)
+                dh = amplitude * sin(omega * (t0 + half))
+                d1 = amplitude * sin(omega * (t0 + dt))
+            # k1 .. k4 of RK4; N and E enter no right-hand side, so their stage values are not formed
+            au, av, aw, ap, aq, ar, an, ae, ad, aph, ath, aps = rhs(
+                u, v, w, p, q, r, d, phi, theta, psi, tv0 + d0, tp0, ts0, buoyancy, yaw_torque)
+            bu, bv, bw, bp, bq, br, bn, be, bd, bph, bth, bps = rhs(
+                u + half * au, v + half * av, w + half * aw, p + half * ap, q + half * aq,
+                r + half * ar, d + half * ad, phi + half * aph, theta + half * ath,
+                psi + half * aps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
+            cu, cv, cw, cp, cq, cr, cn, ce, cd, cph, cth, cps = rhs(
+                u + half * bu, v + half * bv, w + half * bw, p + half * bp, q + half * bq,
+                r + half * br, d + half * bd, phi + half * bph, theta + half * bth,
+                psi + half * bps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
+            gu, gv, gw, gp, gq, gr, gn, ge, gd, gph, gth, gps = rhs(
+                u + dt * cu, v + dt * cv, w + dt * cw, p + dt * cp, q + dt * cq,
+                r + dt * cr, d + dt * cd, phi + dt * cph, theta + dt * cth,
+                psi + dt * cps, tv1 + d1, tp1, ts1, buoyancy, yaw_torque)
+            u = u + sixth * (au + 2.0 * (bu + cu) + gu)
+            v = v + sixth * (av + 2.0 * (bv + cv) + gv)
+            w = w + sixth * (aw + 2.0 * (bw + cw) + gw)
+            p = p + sixth * (ap + 2.0 * (bp + cp) + gp)
+            q = q + sixth * (aq + 2.0 * (bq + cq) + gq)
+            r = r + sixth * (ar + 2.0 * (br + cr) + gr)
+            n = n + sixth * (an + 2.0 * (bn + cn) + gn)
+            e = e + sixth * (ae + 2.0 * (be + ce) + ge)
+            d = d + sixth * (ad + 2.0 * (bd + cd) + gd)
+            phi = phi + sixth * (aph + 2.0 * (bph + cph) + gph)
+            theta = theta + sixth * (ath + 2.0 * (bth + cth) + gth)
+            psi = psi + sixth * (aps + 2.0 * (bps + cps) + gps)
             tv0, tp0, ts0 = tv1, tp1, ts1
-        self.state = s
+        self.state = [u, v, w, p, q, r, n, e, d, phi, theta, psi]
         self.thrust_actual = (tv0, tp0, ts0)
 
     def derivatives(self, thrust_vertical: float = 0.0, thrust_port: float = 0.0,
                     thrust_starboard: float = 0.0, yaw_torque: float = 0.0) -> list:
         """State derivative at the current state for given ACTUAL thrusts [lbf]."""
-        return self._rhs(self.state, thrust_vertical, thrust_port, thrust_starboard,
-                         self.coefficients.buoyancy, yaw_torque)
+        u, v, w, p, q, r, _, _, depth, phi, theta, psi = self.state
+        return list(self._rhs(u, v, w, p, q, r, depth, phi, theta, psi, thrust_vertical,
+                              thrust_port, thrust_starboard, self._buoyancy, yaw_torque))
 
     # -- outputs -----------------------------------------------------------------
     @property
@@ -392,94 +435,127 @@ class SixDofVehicle:
         return self.state[7]
 
 
-def _make_rhs(c: SixDofCoefficients, current: tuple):
-    """Build the right-hand side f(state, T_v, T_p, T_s, B, N_ext) as a closure over floats.
+# The right-hand side f(nu_r, eta, tau) of M nu_r_dot = f, eta_dot = J(eta) nu_r + v_c
+# (Appendix 2; Fossen 2011, eqs. 7.190 and 2.40 in its notation), as source code.
+# A term written [[name: term]] is left out of this vehicle's function when
+# ``name`` is exactly 0.0 for it (Table A2.1: Y_g = Y_b = Z_b = 0, M_w|w| = 0,
+# the vertical thruster at x = 0, no current, the (u, w, q) / (v, p, r) blocks
+# of M^-1 decoupled). Every such term is a +-0.0 added to a finite sum, so the
+# folded function gives the same floats as the full one.
+_RHS_TEMPLATE = """\
+def rhs(u, v, w, p, q, r, depth, phi, theta, psi, t_v, t_p, t_s, buoyancy, yaw_torque):
+    sphi = sin(phi)
+    cphi = cos(phi)
+    sth = sin(theta)
+    cth = cos(theta)
+    spsi = sin(psi)
+    cpsi = cos(psi)
+    if depth < 0.0:  # partly out of the water: buoyancy falls with emersion
+        x = 1.0 + depth * inv_hull  # [-] 1 at the surface, 0 fully out
+        # C2 "smootherstep" 6x^5 - 15x^4 + 10x^3, so RK4 keeps its order at crossings
+        buoyancy *= x * x * x * (10.0 + x * (6.0 * x - 15.0)) if x > 0.0 else 0.0
+    # weight W at r_g, buoyancy B at r_b; (gx, gy, gz) = body components of "down"
+    gx = -sth
+    gy = cth * sphi
+    gz = cth * cphi
+    net = weight - buoyancy  # [lbf] W - B
+    [[wx: wx = weight * xg - buoyancy * xb]]  # [ft lbf] X_g W - X_b B
+    [[wy: wy = weight * yg - buoyancy * yb]]  # [ft lbf] Y_g W - Y_b B
+    [[wz: wz = weight * zg[[zb: - buoyancy * zb]]]]  # [ft lbf] Z_g W - Z_b B
+    # rigid-body Coriolis / centripetal terms of the Appendix 2 left-hand sides [ft/s^2]
+    ax = -v * r + w * q[[xg: - xg * (q * q + r * r)]][[yg: + yg * p * q]][[zg: + zg * p * r]]
+    ay = -w * p + u * r[[yg: - yg * (r * r + p * p)]][[zg: + zg * q * r]][[xg: + xg * q * p]]
+    az = -u * q + v * p[[zg: - zg * (p * p + q * q)]][[xg: + xg * r * p]][[yg: + yg * r * q]]
+    # |u| for the damping-type terms (they must damp astern too), smoothed as
+    # u tanh(u / u_s) so the right-hand side stays smooth through u = 0
+    speed = u * tanh(u * inv_smooth)  # [ft/s]
+    # axial force X [lbf] (Appendix 2, with the table's X_u|u| for the printed X_uq)
+    f_x = (x_uu * u * abs(u) + net * gx + t_p + t_s - m * ax)
+    # lateral force Y [lbf]
+    f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * speed * v + net * gy - m * ay)
+    # vertical force Z [lbf]
+    f_z = (z_ww * w * abs(w) + z_uw * speed * w + z_uq * u * q + net * gz + t_v - m * az)
+    # rolling moment K [ft lbf]
+    f_k = (k_pp * p * abs(p)[[wy: + wy * gz]][[wz: - wz * gy]]
+           - izz_iyy * q * r[[yg: - m_yg * az]][[zg: + m_zg * ay]])
+    # pitching moment M [ft lbf]
+    f_m = (m_uw * u * w + m_uq * speed * q + m_qq * q * abs(q)[[m_ww: + m_ww * w * abs(w)]]
+           [[wz: + wz * gx]][[wx: - wx * gz]][[x_v: - x_v * t_v]][[z_h: + z_h * (t_p + t_s)]]
+           - ixx_izz * r * p[[zg: - m_zg * ax]][[xg: + m_xg * az]])
+    # yawing moment N [ft lbf]
+    f_n = (n_ur * speed * r + n_uv * u * v + n_rr * r * abs(r)[[wx: + wx * gy]][[wy: - wy * gx]]
+           + lever * (t_p - t_s) + yaw_torque
+           - iyy_ixx * p * q[[xg: - m_xg * ay]][[yg: + m_yg * ax]])
+    # Appendix 1 kinematics in their correct form (Fossen 2011, eqs. 2.18, 2.28-2.29)
+    n_dot, e_dot, d_dot, phi_dot, theta_dot, psi_dot = kinematics_from_trig(
+        u, v, w, p, q, r, sphi, cphi, sth, cth, spsi, cpsi)
+    # nu_r_dot = M^-1 (X, Y, Z, K, M, N)
+    return (MASS_INVERSE_ROWS,
+            n_dot[[current_north: + current_north]], e_dot[[current_east: + current_east]],
+            d_dot, phi_dot, theta_dot, psi_dot)
+"""
+_FOLD = re.compile(r"\[\[(\w+): ((?:[^\[\]]|\[\[\w+: [^\[\]]*\]\])*)\]\]")
+_FORCES = ("f_x", "f_y", "f_z", "f_k", "f_m", "f_n")
+_RHS_CODE = {}  # the set of left-out terms -> compiled code, shared by vehicles
 
-    A closure over local floats is the cheapest way to evaluate the equations
-    in CPython (no attribute look-ups, no numpy call overhead for 6x6 work).
+
+def rhs_source(values: dict) -> str:
+    """The right-hand side's source with every [[name: term]] of a zero ``name`` left out."""
+    rows = []
+    for i in range(6):
+        terms = [f"i{i}{j} * {force}" for j, force in enumerate(_FORCES)
+                 if values[f"i{i}{j}"] != 0.0]
+        rows.append(" + ".join(terms))
+    source = _RHS_TEMPLATE.replace("MASS_INVERSE_ROWS", ",\n            ".join(rows))
+
+    def fold(match):
+        return fold_all(match.group(2)) if values[match.group(1)] != 0.0 else ""
+
+    def fold_all(text):
+        return _FOLD.sub(fold, text)
+
+    lines = []
+    for line in source.split("\n"):
+        folded = fold_all(line)
+        # a statement left out entirely would leave its comment behind: drop the line
+        if not (line.lstrip().startswith("[[") and folded.lstrip()[:1] in ("", "#")):
+            lines.append(folded)
+    return "\n".join(lines)
+
+
+def make_rhs(c: SixDofCoefficients, current: tuple):
+    """Build f(u, v, w, p, q, r, D, phi, theta, psi, T_v, T_p, T_s, B, N_ext) for one vehicle.
+
+    Returns the 12 derivatives (nu_r_dot [ft/s^2, rad/s^2], N_dot, E_dot,
+    D_dot [ft/s], Euler rates [rad/s]) as a tuple. The coefficients are bound
+    once, as globals of the compiled function (the cheapest look-up in CPython
+    after locals), and Table A2.1's zero terms are left out of its code.
     """
-    m = c.mass
-    weight = c.weight
-    xg, yg, zg, xb, yb, zb = c.x_g, c.y_g, c.z_g, c.x_b, c.y_b, c.z_b
-    ixx, iyy, izz = c.I_xx, c.I_yy, c.I_zz
-    izz_iyy, ixx_izz, iyy_ixx = izz - iyy, ixx - izz, iyy - ixx  # [slug ft^2]
-    m_xg, m_yg, m_zg = m * xg, m * yg, m * zg  # [slug ft] first mass moments
-    x_uu = c.X_uu
-    y_vv, y_ur, y_uv = c.Y_vv, c.Y_ur, c.Y_uv
-    z_ww, z_uw, z_uq = c.Z_ww, c.Z_uw, c.Z_uq
-    k_pp = c.K_pp
-    m_uw, m_uq, m_qq, m_ww = c.M_uw, c.M_uq, c.M_qq, c.M_ww
-    n_ur, n_uv, n_rr = c.N_ur, c.N_uv, c.N_rr
-    lever = c.Y_T
-    z_h, x_v = c.horizontal_thruster_z, c.vertical_thruster_x
-    inv_hull = 1.0 / c.hull_height
-    inverse = np.linalg.inv(c.mass_matrix())
-    (i00, i01, i02, i03, i04, i05), (i10, i11, i12, i13, i14, i15), \
-        (i20, i21, i22, i23, i24, i25), (i30, i31, i32, i33, i34, i35), \
-        (i40, i41, i42, i43, i44, i45), (i50, i51, i52, i53, i54, i55) = inverse.tolist()
-    # With Y_g = 0 (and no cross added masses, none in Table A2.1) the longitudinal
-    # (u, w, q) and lateral (v, p, r) motions decouple in M, hence in M^-1.
-    lateral, longitudinal = (1, 3, 5), (0, 2, 4)
-    decoupled = all(inverse[i, j] == 0.0 and inverse[j, i] == 0.0
-                    for i in lateral for j in longitudinal)
-    current_north, current_east = current
-    sin, cos, tanh = math.sin, math.cos, math.tanh
-    inv_smooth = 1.0 / SPEED_SMOOTHING
-
-    def rhs(s, t_v, t_p, t_s, buoyancy, yaw_torque):
-        u, v, w, p, q, r, _, _, depth, phi, theta, psi = s
-        sphi, cphi = sin(phi), cos(phi)
-        sth, cth = sin(theta), cos(theta)
-        spsi, cpsi = sin(psi), cos(psi)
-        if depth < 0.0:  # partly out of the water: buoyancy falls with emersion
-            x = 1.0 + depth * inv_hull  # [-] 1 at the surface, 0 fully out
-            # C2 "smootherstep" 6x^5 - 15x^4 + 10x^3, so RK4 keeps its order at crossings
-            buoyancy *= x * x * x * (10.0 + x * (6.0 * x - 15.0)) if x > 0.0 else 0.0
-        # weight at r_g, buoyancy at r_b; g_b = body components of "down"
-        gx, gy, gz = -sth, cth * sphi, cth * cphi
-        net = weight - buoyancy
-        wx, wy, wz = weight * xg - buoyancy * xb, weight * yg - buoyancy * yb, \
-            weight * zg - buoyancy * zb
-        # rigid-body Coriolis / centripetal terms (Appendix 2 left-hand sides)
-        ax = -v * r + w * q - xg * (q * q + r * r) + yg * p * q + zg * p * r
-        ay = -w * p + u * r - yg * (r * r + p * p) + zg * q * r + xg * q * p
-        az = -u * q + v * p - zg * (p * p + q * q) + xg * r * p + yg * r * q
-        f_x = (x_uu * u * abs(u) + net * gx + t_p + t_s - m * ax)
-        # |u| for the damping-type terms (they must damp astern too), smoothed as
-        # u tanh(u / u_s) so the right-hand side stays smooth through u = 0
-        speed = u * tanh(u * inv_smooth)
-        f_y = (y_vv * v * abs(v) + y_ur * u * r + y_uv * speed * v + net * gy - m * ay)
-        f_z = (z_ww * w * abs(w) + z_uw * speed * w + z_uq * u * q + net * gz + t_v - m * az)
-        f_k = (k_pp * p * abs(p) + wy * gz - wz * gy
-               - izz_iyy * q * r - m_yg * az + m_zg * ay)
-        f_m = (m_uw * u * w + m_uq * speed * q + m_qq * q * abs(q) + m_ww * w * abs(w)
-               + wz * gx - wx * gz - x_v * t_v + z_h * (t_p + t_s)
-               - ixx_izz * r * p - m_zg * ax + m_xg * az)
-        f_n = (n_ur * speed * r + n_uv * u * v + n_rr * r * abs(r) + wx * gy - wy * gx
-               + lever * (t_p - t_s) + yaw_torque
-               - iyy_ixx * p * q - m_xg * ay + m_yg * ax)
-        n_dot, e_dot, d_dot, phi_dot, theta_dot, psi_dot = kinematics_from_trig(
-            u, v, w, p, q, r, sphi, cphi, sth, cth, spsi, cpsi)
-        if decoupled:  # (u, w, q) and (v, p, r) blocks of M^-1: half the products
-            return [
-                i00 * f_x + i02 * f_z + i04 * f_m,
-                i11 * f_y + i13 * f_k + i15 * f_n,
-                i20 * f_x + i22 * f_z + i24 * f_m,
-                i31 * f_y + i33 * f_k + i35 * f_n,
-                i40 * f_x + i42 * f_z + i44 * f_m,
-                i51 * f_y + i53 * f_k + i55 * f_n,
-                n_dot + current_north, e_dot + current_east, d_dot,
-                phi_dot, theta_dot, psi_dot,
-            ]
-        return [
-            i00 * f_x + i01 * f_y + i02 * f_z + i03 * f_k + i04 * f_m + i05 * f_n,
-            i10 * f_x + i11 * f_y + i12 * f_z + i13 * f_k + i14 * f_m + i15 * f_n,
-            i20 * f_x + i21 * f_y + i22 * f_z + i23 * f_k + i24 * f_m + i25 * f_n,
-            i30 * f_x + i31 * f_y + i32 * f_z + i33 * f_k + i34 * f_m + i35 * f_n,
-            i40 * f_x + i41 * f_y + i42 * f_z + i43 * f_k + i44 * f_m + i45 * f_n,
-            i50 * f_x + i51 * f_y + i52 * f_z + i53 * f_k + i54 * f_m + i55 * f_n,
-            n_dot + current_north, e_dot + current_east, d_dot,
-            phi_dot, theta_dot, psi_dot,
-        ]
-
-    return rhs
+    inverse = np.linalg.inv(c.mass_matrix())  # [1/slug, 1/(slug ft), 1/(slug ft^2)]
+    values = {
+        "m": c.mass, "weight": c.weight,  # [slug], [lbf]
+        "xg": c.x_g, "yg": c.y_g, "zg": c.z_g, "xb": c.x_b, "yb": c.y_b, "zb": c.z_b,  # [ft]
+        "izz_iyy": c.I_zz - c.I_yy, "ixx_izz": c.I_xx - c.I_zz,  # [slug ft^2]
+        "iyy_ixx": c.I_yy - c.I_xx,
+        "m_xg": c.mass * c.x_g, "m_yg": c.mass * c.y_g, "m_zg": c.mass * c.z_g,  # [slug ft]
+        "x_uu": c.X_uu, "y_vv": c.Y_vv, "y_ur": c.Y_ur, "y_uv": c.Y_uv,
+        "z_ww": c.Z_ww, "z_uw": c.Z_uw, "z_uq": c.Z_uq, "k_pp": c.K_pp,
+        "m_uw": c.M_uw, "m_uq": c.M_uq, "m_qq": c.M_qq, "m_ww": c.M_ww,
+        "n_ur": c.N_ur, "n_uv": c.N_uv, "n_rr": c.N_rr,
+        "lever": c.Y_T, "z_h": c.horizontal_thruster_z, "x_v": c.vertical_thruster_x,  # [ft]
+        "inv_hull": 1.0 / c.hull_height,  # [1/ft]
+        "inv_smooth": 1.0 / SPEED_SMOOTHING,  # [s/ft]
+        "current_north": current[0], "current_east": current[1],  # [ft/s]
+    }
+    values.update({f"i{i}{j}": inverse[i, j].item() for i in range(6) for j in range(6)})
+    # the restoring-moment arms: zero exactly when both of their lengths are
+    values.update(wx=float(c.x_g != 0.0 or c.x_b != 0.0), wy=float(c.y_g != 0.0 or c.y_b != 0.0),
+                  wz=float(c.z_g != 0.0 or c.z_b != 0.0))
+    key = tuple(name for name, value in values.items() if value == 0.0)
+    code = _RHS_CODE.get(key)
+    if code is None:
+        code = _RHS_CODE[key] = compile(rhs_source(values), "<sixdof rhs>", "exec")
+    namespace = dict(values, sin=math.sin, cos=math.cos, tanh=math.tanh,
+                     kinematics_from_trig=kinematics_from_trig)
+    exec(code, namespace)  # noqa: S102 - our own template, no outside input
+    return namespace["rhs"]
