@@ -87,11 +87,14 @@ from .disturbances import DisturbanceParameters, buoyancy_change_at
 from .thrusters import ThrusterParameters, static_thrust
 
 __all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "CALIBRATED",
-           "GRAVITY", "apply_overrides", "parse_overrides", "make_rhs"]
+           "COEFFICIENT_SETS", "DEFAULT_INTERNAL_STEP", "GRAVITY", "apply_overrides", "parse_overrides", "make_rhs"]
 
 GRAVITY = 32.174  # [ft/s^2] standard gravity
 SPEED_SMOOTHING = 0.1  # [ft/s] |u| ~ u tanh(u / 0.1): exact to 1e-8 above 1 ft/s
-DEFAULT_INTERNAL_STEP = 0.02  # [s] RK4 step, T/10
+# [s] RK4 step, T/8: the largest T/n whose worst depth and heading errors on the
+# aggressive manoeuvres stay under 1/1000 of an A/D count with a factor 1.5 to
+# spare (readme, "Integration"; benchmarks/bench_plant_step.py measures it)
+DEFAULT_INTERNAL_STEP = 0.025
 
 
 @dataclass(frozen=True)
@@ -193,6 +196,7 @@ TABLE_A2_1 = SixDofCoefficients()  # Table A2.1 as printed (with mass = W/g, rea
 # (C = Y_uv (N_ur - m X_g) - N_uv (Y_ur - m) > 0 needs N_uv > -0.076).
 CALIBRATED = replace(TABLE_A2_1, M_uw=0.29,  # [slug] Munk moment M_uw (table: 1.57)
                      N_uv=-0.05)  # [slug] Munk moment N_uv (table: -1.57)
+COEFFICIENT_SETS = {"calibrated": CALIBRATED, "table_a2_1": TABLE_A2_1}
 # Largest magnitude an override may take: every Table A2.1 entry is below 100 in
 # its English unit; 1e4 leaves any study room and keeps products finite.
 OVERRIDE_LIMIT = 1e4
@@ -236,7 +240,7 @@ class SixDofVehicle:
     ----------
     coefficients : SixDofCoefficients
     internal_step : float
-        [s] fixed RK4 step, default T/10 = 0.02 s; a call of :meth:`advance` uses
+        [s] fixed RK4 step, default T/8 = 0.025 s; a call of :meth:`advance` uses
         the largest step <= internal_step that divides its duration evenly.
     vertical, port, starboard : ThrusterParameters
     disturbances : DisturbanceParameters

@@ -20,7 +20,7 @@ from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedPar
 from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
-from .sixdof import TABLE_A2_1, SixDofVehicle, apply_overrides
+from .sixdof import DEFAULT_INTERNAL_STEP, TABLE_A2_1, SixDofVehicle, apply_overrides
 from .thrusters import MAX_THRUST, ThrusterParameters
 
 __all__ = ["SeaSquirtPlant", "PARAMETERS"]
@@ -35,7 +35,7 @@ PARAMETERS = (
     ("model", "sixdof", "", "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)", "String"),
     ("sample_time", 0.2, "s", "Sampling period T: sensors sample and the reduced model steps at k T", "Real"),
     ("seed", 0, "", "Seed of the sensor-noise random generator", "Integer"),
-    ("internal_step", 0.02, "s", "Fixed RK4 step of the six-dof model (halving it changes depth < 1e-6 ft)", "Real"),
+    ("internal_step", DEFAULT_INTERNAL_STEP, "s", "Fixed RK4 step of the six-dof model; the default T/8 keeps the depth and heading within 1/1000 of an A/D count (readme)", "Real"),
     ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
     ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
     ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),

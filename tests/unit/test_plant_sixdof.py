@@ -7,7 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from seasquirt_fmus.plant.sixdof import TABLE_A2_1, SixDofVehicle
+from benchmarks.bench_plant_step import (DEPTH_COUNT, FRACTION, HEADING_COUNT, MANOEUVRES as
+                                         STEP_MANOEUVRES, MARGIN, REFERENCE_STEP, worst_errors)
+from benchmarks.bench_plant_step import trajectory as trajectory_at
+from seasquirt_fmus.plant.sixdof import (COEFFICIENT_SETS, DEFAULT_INTERNAL_STEP, TABLE_A2_1,
+                                         SixDofVehicle)
 
 T = 0.2  # [s]
 NEUTRAL = replace(TABLE_A2_1, net_buoyancy=0.0)
@@ -168,10 +172,25 @@ def test_halving_the_internal_step_changes_the_outputs_by_less_than_1e_6_ft(name
         return np.array(depths)
 
     default = SixDofVehicle().internal_step
-    assert default == 0.02
+    assert default == DEFAULT_INTERNAL_STEP == T / 8
     change = np.abs(trajectory(default) - trajectory(default / 2)).max()
     print(f"\n{name}: halving the {default} s step changes the depth by {change:.2e} ft")
     assert change < 1e-6
+
+
+@pytest.mark.parametrize("coefficient_set", sorted(COEFFICIENT_SETS))
+@pytest.mark.parametrize("manoeuvre", sorted(STEP_MANOEUVRES))
+def test_the_default_internal_step_meets_the_readme_criterion_with_margin(coefficient_set,
+                                                                         manoeuvre):
+    """Worst 0.2 s depth and heading errors on issue 14's aggressive manoeuvres, 120 s,
+    against RK4 at 0.005 s: under 1/1000 of an A/D count with a factor 1.5 to spare."""
+    coefficients, command = COEFFICIENT_SETS[coefficient_set], STEP_MANOEUVRES[manoeuvre]
+    reference = trajectory_at(REFERENCE_STEP, command, coefficients)
+    depth_error, heading_error, _ = worst_errors(DEFAULT_INTERNAL_STEP, command, coefficients,
+                                                 reference)
+    print(f"\n{coefficient_set}, {manoeuvre}: {depth_error:.2e} ft, {heading_error:.2e} deg")
+    assert depth_error * MARGIN < FRACTION * DEPTH_COUNT
+    assert heading_error * MARGIN < FRACTION * HEADING_COUNT
 
 
 def test_the_vehicle_drifts_with_a_current():
