@@ -239,6 +239,7 @@ class SixDofVehicle:
     Parameters
     ----------
     coefficients : SixDofCoefficients
+        Default ``CALIBRATED``, the vehicle the thesis flew; ``TABLE_A2_1`` as printed.
     internal_step : float
         [s] fixed RK4 step, default T/8 = 0.025 s; a call of :meth:`advance` uses
         the largest step <= internal_step that divides its duration evenly.
@@ -257,7 +258,7 @@ class SixDofVehicle:
     first internal step starting at or after their time.
     """
 
-    def __init__(self, coefficients: SixDofCoefficients = TABLE_A2_1,
+    def __init__(self, coefficients: SixDofCoefficients = CALIBRATED,
                  internal_step: float = DEFAULT_INTERNAL_STEP,
                  vertical: ThrusterParameters = ThrusterParameters(),
                  port: ThrusterParameters = ThrusterParameters(),

@@ -20,7 +20,8 @@ from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedPar
 from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
-from .sixdof import DEFAULT_INTERNAL_STEP, TABLE_A2_1, SixDofVehicle, apply_overrides
+from .sixdof import (COEFFICIENT_SETS, DEFAULT_INTERNAL_STEP, TABLE_A2_1, SixDofVehicle,
+                     apply_overrides)
 from .thrusters import MAX_THRUST, ThrusterParameters
 
 __all__ = ["SeaSquirtPlant", "PARAMETERS"]
@@ -39,7 +40,8 @@ PARAMETERS = (
     ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
     ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
     ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),
-    ("coefficient_overrides", "", "", "Six-dof coefficient overrides 'Z_ww=-3.2; M_uq=-0.4' (SixDofCoefficients names)", "String"),
+    ("coefficient_set", "calibrated", "", "Six-dof vehicle: calibrated (Table A2.1 with M_uw = 0.29, N_uv = -0.05, the vehicle the thesis flew) or table_a2_1 (as printed)", "String"),
+    ("coefficient_overrides", "", "", "Six-dof coefficient overrides 'Z_ww=-3.2; M_uq=-0.4' (SixDofCoefficients names), applied on top of coefficient_set", "String"),
     ("initial_depth", 5.0, "ft", "Initial depth, positive down", "Real"),
     ("initial_heading", 0.0, "deg", "Initial heading", "Real"),
     ("initial_speed", 0.0, "ft/s", "Initial forward speed u (six-dof)", "Real"),
@@ -140,14 +142,16 @@ class SeaSquirtPlant(SlaveBase):
 
     description = ("Sea Squirt AUV plant (Clauberg 1991): six-degree-of-freedom equations of "
                    "motion or the reduced eqs. 2.2.2/6.2.1, thrusters, sensors, disturbances. "
-                   "Needs numpy in the host Python.")
+                   "Default vehicle: the one the thesis flew, Table A2.1 with the Munk moments "
+                   "calibrated (M_uw = 0.29, N_uv = -0.05); coefficient_set = 'table_a2_1' "
+                   "gives the table as printed. Needs numpy in the host Python.")
     input_variability = Fmi2Variability.continuous
     output_variability = Fmi2Variability.continuous
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         for name, default, unit, text, type_ in PARAMETERS:
-            choices = MODELS if name == "model" else None
+            choices = {"model": MODELS, "coefficient_set": tuple(COEFFICIENT_SETS)}.get(name)
             self.add_parameter(name, default, unit, text, type_, choices=choices,
                                bounds=PARAMETER_BOUNDS.get(name))
         self.add_ports(PLANT_INPUTS, "input")
@@ -189,6 +193,9 @@ class SeaSquirtPlant(SlaveBase):
     def initialize(self):
         if self.model not in MODELS:
             raise ValueError(f"parameter model = {self.model!r} is not one of {list(MODELS)}")
+        if self.coefficient_set not in COEFFICIENT_SETS:
+            raise ValueError(f"parameter coefficient_set = {self.coefficient_set!r} is not one "
+                             f"of {list(COEFFICIENT_SETS)}")
         self._check_finite()
         self._check_positive("sample_time", "reduced_depth_quantization", "max_thrust",
                              "battery_voltage", "battery_voltage_nominal",
@@ -250,8 +257,8 @@ class SeaSquirtPlant(SlaveBase):
 
     def _build_sixdof(self, disturbances, thrusters):
         self._check_positive("internal_step", "mass", "weight")
-        coefficients = replace(TABLE_A2_1, mass=self.mass, weight=self.weight,
-                               net_buoyancy=self.net_buoyancy)
+        coefficients = replace(COEFFICIENT_SETS[self.coefficient_set], mass=self.mass,
+                               weight=self.weight, net_buoyancy=self.net_buoyancy)
         coefficients = apply_overrides(coefficients, self.coefficient_overrides,
                                        "parameter coefficient_overrides")
         try:
@@ -259,6 +266,7 @@ class SeaSquirtPlant(SlaveBase):
         except ValueError as error:
             raise ValueError(f"{error} (parameters mass = {self.mass!r}, weight = "
                              f"{self.weight!r}, net_buoyancy = {self.net_buoyancy!r}, "
+                             f"coefficient_set = {self.coefficient_set!r}, "
                              f"coefficient_overrides = {self.coefficient_overrides!r})") from None
         return SixDofVehicle(coefficients, self.internal_step, disturbances=disturbances,
                              initial_depth=self.initial_depth,

@@ -97,6 +97,11 @@ def test_validates_clean_with_the_contract_ports(built_fmus):
         assert variables[port.name].variability == "continuous"
         assert variables[port.name].unit == port.unit
     assert variables["model"].start == "sixdof"
+    # issue 13 item 5: the default vehicle is the one the thesis flew, the table one value away
+    assert variables["coefficient_set"].start == "calibrated"
+    assert "table_a2_1" in variables["coefficient_set"].description
+    assert "calibrated" in description.description and "table_a2_1" in description.description
+    assert float(variables["internal_step"].start) == 0.025
     assert description.defaultExperiment.stepSize == "0.2"
     assert all(not u.dependencies for u in description.outputs)
 
@@ -142,7 +147,8 @@ def test_state_restore_continues_bit_identically(built_fmus, tmp_path):
 
 
 @pytest.mark.parametrize("name, value", [("mass", -1.0), ("depth_quantization", 0.0),
-                                         ("buoyancy_events", "5:"), ("model", "fivedof")])
+                                         ("buoyancy_events", "5:"), ("model", "fivedof"),
+                                         ("coefficient_set", "table")])
 def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path, name, value):
     plant = _Plant(built_fmus[NAME], tmp_path, {name: value})
     try:

@@ -1,7 +1,9 @@
 """Eq. 2.2.2 / 6.2.1 fitted by least squares to the six-dof plant's own response.
 
 The fitted values are the six-dof plant's "true" reduced parameters for a
-scenario; run with ``-s`` to print them.
+scenario; run with ``-s`` to print them. The findings of the plant readme are
+for Table A2.1 as printed (asked for explicitly); the last test is the default,
+calibrated vehicle.
 """
 
 import math
@@ -10,7 +12,7 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.plant.reduced_fit import fit_reduced_model, one_step_errors
-from seasquirt_fmus.plant.sixdof import SixDofVehicle
+from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1, SixDofVehicle
 
 T = 0.2  # [s]
 DEPTH_STEP = 60.0 / 1023.0  # [ft] A/D step
@@ -28,11 +30,11 @@ def random_steps(rng, count, amplitude):
     return values
 
 
-def excite(speed_each, samples=1500, seed=1):
+def excite(speed_each, samples=1500, seed=1, coefficients=TABLE_A2_1):
     rng = np.random.default_rng(seed)
     vertical = random_steps(rng, samples, 2.0) + 0.5  # around the 0.5 lbf buoyancy
     differential = random_steps(rng, samples, 2.0)
-    vehicle = SixDofVehicle(initial_depth=20.0)
+    vehicle = SixDofVehicle(coefficients, initial_depth=20.0)
     for k in range(100):  # settle at the speed first
         vehicle.advance(-20.0 + k * T, T, 0.5, speed_each, speed_each)
     log = np.zeros((samples, 4))
@@ -87,3 +89,16 @@ def test_heading_at_speed_is_directionally_unstable_with_table_a2_1():
     fit = fit_reduced_model(log[:, 2], log[:, 3], differential, T)
     print(f"\nheading fit at 1.0 lbf per thruster (u = 1.54 ft/s): {fit}")
     assert fit.a1 > 1.0
+
+
+def test_heading_at_speed_is_directionally_stable_on_the_default_calibrated_vehicle():
+    """N_uv = -0.05 > -0.076 makes C > 0: the fitted ha1 at speed is in (0, 1), as the thesis
+    knew it (Section 6.2.1), where Table A2.1 as printed gives 1.15."""
+    m, x_g = CALIBRATED.mass, CALIBRATED.x_g
+    criterion = (CALIBRATED.Y_uv * (CALIBRATED.N_ur - m * x_g)
+                 - CALIBRATED.N_uv * (CALIBRATED.Y_ur - m))
+    assert criterion > 0.0
+    log, _, differential = excite(1.0, coefficients=CALIBRATED)
+    fit = fit_reduced_model(log[:, 2], log[:, 3], differential, T)
+    print(f"\ncalibrated heading fit at 1.0 lbf per thruster: {fit}")
+    assert 0.0 < fit.a1 < 1.0 and fit.b2 > 0.0

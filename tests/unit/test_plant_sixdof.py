@@ -25,7 +25,7 @@ def run(vehicle, seconds, thrust_vertical=0.0, thrust_port=0.0, thrust_starboard
 
 
 def test_zero_thrust_and_positive_buoyancy_rises_at_the_w_abs_w_speed_then_floats():
-    vehicle = run(SixDofVehicle(initial_depth=20.0), 20.0)  # B - W = 0.5 lbf by default
+    vehicle = run(SixDofVehicle(TABLE_A2_1, initial_depth=20.0), 20.0)  # B - W = 0.5 lbf
     terminal = math.sqrt(0.5 / -TABLE_A2_1.Z_ww)  # [ft/s] 0.3785
     assert vehicle.depth < 20.0 - 0.8 * terminal * 20.0
     assert vehicle.depth_rate == pytest.approx(-terminal, rel=0.02)
@@ -47,7 +47,7 @@ def test_terminal_descent_speed_under_5_lbf_is_the_w_abs_w_balance():
     neutral = run(SixDofVehicle(NEUTRAL, initial_depth=5.0), 30.0, thrust_vertical=5.0)
     closed_form = math.sqrt(5.0 / -NEUTRAL.Z_ww)  # [ft/s] 1.197
     assert neutral.depth_rate == pytest.approx(closed_form, rel=2e-3)
-    buoyant = run(SixDofVehicle(initial_depth=5.0), 30.0, thrust_vertical=5.0)
+    buoyant = run(SixDofVehicle(TABLE_A2_1, initial_depth=5.0), 30.0, thrust_vertical=5.0)
     # the 0.5 lbf excess buoyancy at x_b = 0.12 ft pitches the nose up ~2 deg and the
     # vehicle glides forward a little, so the descent is 1 % slower than the balance
     assert buoyant.depth_rate == pytest.approx(math.sqrt(4.5 / 3.49), rel=0.02)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
+from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1
 from seasquirt_fmus.plant.slave import PARAMETERS, SeaSquirtPlant
 
 T = 0.2  # [s]
@@ -39,6 +40,24 @@ def test_default_model_is_sixdof_and_every_port_exists():
     assert {p[0] for p in PARAMETERS} <= names
 
 
+def test_the_default_vehicle_is_the_calibrated_one_and_the_table_one_value_away():
+    """Issue 13 item 5: the default six-dof vehicle is the one the thesis flew; Table A2.1
+    as printed is coefficient_set = 'table_a2_1'; the overrides still apply on top."""
+    default = make_plant().vehicle.coefficients
+    assert (default.M_uw, default.N_uv) == (0.29, -0.05) and default == CALIBRATED
+    assert make_plant(coefficient_set="table_a2_1").vehicle.coefficients == TABLE_A2_1
+    on_top = make_plant(coefficient_set="table_a2_1", coefficient_overrides="M_uw=0.29; N_uv=-0.05")
+    assert on_top.vehicle.coefficients == CALIBRATED
+    # the scenarios' explicit "M_uw=0.29; N_uv=-0.05" on the new default is redundant: same run
+    turning = lambda n: (2.0 * math.sin(n / 7), 1.68 + 0.5 * math.sin(n / 20), 1.68)  # noqa: E731
+    runs = [drive(make_plant(**kwargs), 300, thrusts=turning) for kwargs in (
+        {}, {"coefficient_overrides": "M_uw=0.29; N_uv=-0.05"},
+        {"coefficient_set": "table_a2_1", "coefficient_overrides": "M_uw=0.29; N_uv=-0.05"})]
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
+    table = drive(make_plant(coefficient_set="table_a2_1"), 300, thrusts=turning)
+    assert not np.array_equal(runs[0], table)
+
+
 @pytest.mark.parametrize("name, value, text", [
     ("mass", float("nan"), "mass"),
     ("mass", 0.0, "mass"),
@@ -52,6 +71,7 @@ def test_default_model_is_sixdof_and_every_port_exists():
     ("coefficient_overrides", "Z_foo=1", "coefficient_overrides"),
     ("coefficient_overrides", "I_yy=-2.3", "I_yy"),
     ("model", "fivedof", "model"),
+    ("coefficient_set", "table_a2_2", "coefficient_set"),
     ("weight", -80.0, "weight"),
 ])
 def test_bad_parameters_fail_at_initialization_naming_parameter_and_value(name, value, text):
