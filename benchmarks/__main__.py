@@ -1,7 +1,8 @@
 """Run every benchmarks/bench_*.py as its own process (so none warms another's caches).
 
-Each script prints its own table and writes its JSON next to itself under
-benchmarks/results/. Usage: ``python -m benchmarks [NAME ...]``.
+Each script prints its own table and writes its JSON (bench_system and bench_plant_step
+also a markdown table) under results/ (``make bench``; ``make clean`` removes them).
+Usage: ``python -m benchmarks [NAME ...]``.
 """
 
 import subprocess

@@ -6,7 +6,7 @@ Measured, never asserted:
 - the whole controller slave's sample (robust-law update, law, limits) in-process;
 - one communication step through fmpy (set the 16 inputs, doStep, get the 4 outputs).
 
-Writes benchmarks/results/bench_controller.json and prints a table.
+Writes results/bench_controller.json and prints a table.
 Usage: ``python benchmarks/bench_controller.py [--quick]``.
 """
 
@@ -34,7 +34,7 @@ from seasquirt_fmus.controller.sliding_mode import SlidingModeLaw  # noqa: E402
 from seasquirt_fmus.controller.sliding_mode_slave import SlidingModeController  # noqa: E402
 
 T = 0.2  # [s]
-RESULTS = ROOT / "benchmarks" / "results" / "bench_controller.json"
+RESULTS = ROOT / "results" / "bench_controller.json"
 
 
 def per_call_us(function, number, repeat=7):

@@ -9,7 +9,7 @@ Measured, never asserted:
   outputs), EKF, if build/fmus/SeaSquirtEstimator.fmu exists.
 
 Table 3.1 (Matlab flop counts, unoptimised code, 5 parameters + 2 states): RLS 623,
-NLMS 42, OEM 47, KF 2389. Writes benchmarks/results/bench_estimator.json.
+NLMS 42, OEM 47, KF 2389. Writes results/bench_estimator.json.
 Usage: ``python benchmarks/bench_estimator.py [--quick]``.
 """
 
@@ -143,7 +143,7 @@ def main(argv=None):
     results["fmu_step_ekf_us"] = fmu
     if fmu is not None:
         print(f"FMU communication step through fmpy (EKF, 3 inputs, 19 outputs): {fmu:.1f} us")
-    out = ROOT / "benchmarks" / "results" / "bench_estimator.json"
+    out = ROOT / "results" / "bench_estimator.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"written {out}")

@@ -18,7 +18,7 @@ and every ``rss_interval`` simulated seconds the process's resident set size
 RSS against simulated time after a warm-up, in MB per simulated hour.
 
 Measurements, not assertions: ``python benchmarks/bench_soak.py [--hours 24]``
-prints a JSON document and writes benchmarks/results/bench_soak.json. The
+prints a JSON document and writes results/bench_soak.json. The
 short version is tests/integration/test_fuzz_soak.py.
 """
 
@@ -191,7 +191,7 @@ def main(argv=None) -> int:
     parser.add_argument("--keep-log", action="store_true",
                         help="keep Master.log in memory (its growth then shows in the slope)")
     parser.add_argument("--out", type=Path,
-                        default=Path(__file__).resolve().parent / "results" / "bench_soak.json")
+                        default=Path(__file__).resolve().parents[1] / "results" / "bench_soak.json")
     args = parser.parse_args(argv)
     result = soak(args.hours, args.seed, drain_log=not args.keep_log)
     text = json.dumps(result, indent=2)
