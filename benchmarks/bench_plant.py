@@ -9,7 +9,9 @@ wall time; the load average is recorded):
   today's and the oracle's;
 - ``slave``: SeaSquirtPlant.do_step in-process (thrusters, sensors, output copies);
 - ``fmu``: one setReal of the 3 inputs, doStep, one getReal of the 19 outputs through
-  fmpy's FMU2Slave (only when build/fmus/SeaSquirtPlant.fmu exists or can be built).
+  fmpy's FMU2Slave (only when build/fmus/SeaSquirtPlant.fmu exists or can be built);
+  with ``--before REVISION`` also the plant FMU built from that revision, at its own
+  defaults on the calibrated vehicle, interleaved with today's.
 Measurements, not assertions: ``python benchmarks/bench_plant.py [--steps N]``; writes
 results/bench_plant.json.
 """
@@ -19,6 +21,7 @@ import json
 import math
 import os
 import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -108,7 +111,26 @@ def slave_runs():
     return runs
 
 
-def fmu_runs(scratch):
+def build_plant_at(revision: str, scratch: Path) -> Path:
+    """The SeaSquirtPlant FMU built from ``revision``'s fmus/ (git archive), in a child
+    process (pythonfmu's builder imports the slave), into ``scratch``."""
+    source = scratch / f"src-{revision}"
+    source.mkdir()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "fmus"],
+                             check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(source)], input=archive, check=True)
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import build_fmus; "
+            "from pathlib import Path; print(build_fmus.build_all(dest_dir=Path(sys.argv[2]), "
+            "source_dir=Path(sys.argv[3]), only=['SeaSquirtPlant'])['SeaSquirtPlant'])")
+    output = subprocess.run([sys.executable, "-c", code, str(ROOT), str(scratch / "fmus"),
+                             str(source / "fmus")], check=True, capture_output=True,
+                            text=True).stdout
+    return Path(output.strip().splitlines()[-1])
+
+
+def fmu_runs(scratch, before: str | None = None):
+    """{name: run} through fmpy: today's FMU (six-dof at its default step and at 0.02 s,
+    reduced) and, with ``before``, that revision's FMU at its defaults on the same vehicle."""
     path = ROOT / "build" / "fmus" / "SeaSquirtPlant.fmu"
     if not path.exists():
         try:
@@ -119,24 +141,31 @@ def fmu_runs(scratch):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    description = read_model_description(str(path))
-    refs = {v.name: v.valueReference for v in description.modelVariables}
-    inputs = [refs[p.name] for p in PLANT_INPUTS]
-    outputs = [refs[p.name] for p in PLANT_OUTPUTS]
+    calibrated = {"coefficient_overrides": "M_uw=0.29; N_uv=-0.05"}  # the same vehicle
+    variants = {"sixdof": (path, {}), "sixdof_at_0.02s": (path, {"internal_step": 0.02}),
+                "reduced": (path, {"model": "reduced"})}
+    if before:
+        variants[f"sixdof_{before}"] = (build_plant_at(before, Path(scratch)), calibrated)
     runs, instances = {}, []
-    for model in ("sixdof", "reduced"):
-        unzipped = extract(str(path), unzipdir=str(Path(scratch) / model))
+    for name, (fmu_path, parameters) in variants.items():
+        description = read_model_description(str(fmu_path))
+        variables = {v.name: v for v in description.modelVariables}
+        refs = {n: v.valueReference for n, v in variables.items()}
+        inputs = [refs[p.name] for p in PLANT_INPUTS]
+        outputs = [refs[p.name] for p in PLANT_OUTPUTS]
+        unzipped = extract(str(fmu_path), unzipdir=str(Path(scratch) / name))
         fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
                         modelIdentifier=description.coSimulation.modelIdentifier,
-                        instanceName=model)
+                        instanceName=name)
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
-        fmu.setString([refs["model"]], [model])
+        for parameter, value in parameters.items():
+            getattr(fmu, f"set{variables[parameter].type}")([refs[parameter]], [value])
         fmu.exitInitializationMode()
         counter = [0]
 
-        def run(count, fmu=fmu, counter=counter):
+        def run(count, fmu=fmu, counter=counter, inputs=inputs, outputs=outputs):
             for _ in range(count):
                 n = counter[0]
                 fmu.setReal(inputs, list(commands(n)))
@@ -144,7 +173,7 @@ def fmu_runs(scratch):
                 fmu.getReal(outputs)
                 counter[0] += 1
 
-        runs[model] = run
+        runs[name] = run
         instances.append(fmu)
     return runs, instances
 
@@ -154,11 +183,14 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=500, help="0.2 s steps per round")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--no-fmu", action="store_true", help="skip the fmpy measurement")
+    parser.add_argument("--before", metavar="REVISION",
+                        help="also measure the plant FMU built from this git revision "
+                             "(e.g. the commit before a change), on the same vehicle")
     args = parser.parse_args(argv)
     steps, rhs, internal_step = vehicle_runs()
     slaves = slave_runs()
     with tempfile.TemporaryDirectory() as scratch:
-        fmus, instances = ({}, []) if args.no_fmu else fmu_runs(scratch)
+        fmus, instances = ({}, []) if args.no_fmu else fmu_runs(scratch, args.before)
         everything = {**{f"vehicle.{k}": f for k, f in steps.items()},
                       **{f"slave.{k}": f for k, f in slaves.items()},
                       **{f"fmu.{k}": f for k, f in fmus.items() if callable(f)}}
@@ -186,6 +218,9 @@ def main(argv=None):
         "default_over_before_at_0.02s": vehicle["sixdof"]
         / vehicle["sixdof_before_issue_14_at_0.02s"],
         "rhs_today_over_before": report["rhs"]["rhs_today"] / report["rhs"]["rhs_before_issue_14"]}
+    if args.before and "fmu" in report and f"sixdof_{args.before}" in report["fmu"]:
+        report["ratios"][f"fmu_default_over_{args.before}"] = (
+            report["fmu"]["sixdof"] / report["fmu"][f"sixdof_{args.before}"])
     text = json.dumps(report, indent=2)
     print(text)
     results = ROOT / "results"
