@@ -285,9 +285,9 @@ class SeaSquirtPlant(SlaveBase):
         command = (self.thrust_vertical, self.thrust_port, self.thrust_starboard)
         if self.model == "reduced":
             self._step_reduced(first, last, end, command)
-        else:
-            self._step_sixdof(current_time, step_size, first, last, begin, command)
-        self._copy_true_outputs()
+            self._copy_true_outputs()
+        elif not self._step_sixdof(current_time, step_size, first, last, begin, command):
+            self._copy_true_outputs()
 
     def _step_reduced(self, first, last, end, command):
         """Latch the input at each k T in [t, t+h); update the state at (k+1) T <= t+h."""
@@ -305,9 +305,14 @@ class SeaSquirtPlant(SlaveBase):
         self.thrust_differential_held = self.latched_command[1] - self.latched_command[2]
 
     def _step_sixdof(self, current_time, step_size, first, last, begin, command):
-        """Integrate continuously; sample the sensors at each k T in (t, t+h]."""
+        """Integrate continuously; sample the sensors at each k T in (t, t+h].
+
+        Returns whether the true outputs already hold the state at t + h (the last
+        sample instant was the end of the step, as with h = T), so they need no copy.
+        """
         time = current_time
         stop = current_time + step_size
+        copied = False
         for index in range(first, last + 1):
             if index <= begin + TIME_TOLERANCE:
                 continue  # sampled at the end of the previous step
@@ -317,24 +322,30 @@ class SeaSquirtPlant(SlaveBase):
                 time = instant
             self._copy_true_outputs()
             self._sample_sensors()
+            copied = True
         if stop > time + TIME_TOLERANCE * self.sample_time:
             self.vehicle.advance(time, stop - time, *command)
+            copied = False
         self.thrust_vertical_held = command[0]
         self.thrust_differential_held = command[1] - command[2]
+        return copied
 
     def _copy_true_outputs(self):
         vehicle = self.vehicle
+        # each output property is computed once (depth_rate and heading cost trig calls)
+        depth, heading = vehicle.depth, vehicle.heading
+        yaw_rate, depth_rate = vehicle.yaw_rate, vehicle.depth_rate
         # A diverged state (an extreme but accepted parameter set) must never
         # reach an output: fail the step, keep the last finite outputs.
-        if not (math.isfinite(vehicle.depth) and math.isfinite(vehicle.heading)
-                and math.isfinite(vehicle.yaw_rate) and math.isfinite(vehicle.depth_rate)):
+        if not (math.isfinite(depth) and math.isfinite(heading)
+                and math.isfinite(yaw_rate) and math.isfinite(depth_rate)):
             raise FloatingPointError(
-                f"the {self.model} vehicle state is no longer finite (depth {vehicle.depth!r}, "
-                f"heading {vehicle.heading!r}); the parameters drive it out of range")
-        self.depth = vehicle.depth
-        self.depth_rate = vehicle.depth_rate
-        self.heading = vehicle.heading
-        self.yaw_rate = vehicle.yaw_rate
+                f"the {self.model} vehicle state is no longer finite (depth {depth!r}, "
+                f"heading {heading!r}); the parameters drive it out of range")
+        self.depth = depth
+        self.depth_rate = depth_rate
+        self.heading = heading
+        self.yaw_rate = yaw_rate
         if self.model == "reduced":
             self.pitch = self.roll = self.surge_speed = self.north = self.east = 0.0
         else:
