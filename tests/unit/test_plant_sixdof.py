@@ -7,7 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from seasquirt_fmus.plant.sixdof import TABLE_A2_1, SixDofVehicle
+from benchmarks.bench_plant_step import (DEPTH_COUNT, FRACTION, HEADING_COUNT, MANOEUVRES as
+                                         STEP_MANOEUVRES, MARGIN, REFERENCE_STEP, worst_errors)
+from benchmarks.bench_plant_step import trajectory as trajectory_at
+from seasquirt_fmus.plant.sixdof import (COEFFICIENT_SETS, DEFAULT_INTERNAL_STEP, TABLE_A2_1,
+                                         SixDofVehicle)
 
 T = 0.2  # [s]
 NEUTRAL = replace(TABLE_A2_1, net_buoyancy=0.0)
@@ -21,7 +25,7 @@ def run(vehicle, seconds, thrust_vertical=0.0, thrust_port=0.0, thrust_starboard
 
 
 def test_zero_thrust_and_positive_buoyancy_rises_at_the_w_abs_w_speed_then_floats():
-    vehicle = run(SixDofVehicle(initial_depth=20.0), 20.0)  # B - W = 0.5 lbf by default
+    vehicle = run(SixDofVehicle(TABLE_A2_1, initial_depth=20.0), 20.0)  # B - W = 0.5 lbf
     terminal = math.sqrt(0.5 / -TABLE_A2_1.Z_ww)  # [ft/s] 0.3785
     assert vehicle.depth < 20.0 - 0.8 * terminal * 20.0
     assert vehicle.depth_rate == pytest.approx(-terminal, rel=0.02)
@@ -43,7 +47,7 @@ def test_terminal_descent_speed_under_5_lbf_is_the_w_abs_w_balance():
     neutral = run(SixDofVehicle(NEUTRAL, initial_depth=5.0), 30.0, thrust_vertical=5.0)
     closed_form = math.sqrt(5.0 / -NEUTRAL.Z_ww)  # [ft/s] 1.197
     assert neutral.depth_rate == pytest.approx(closed_form, rel=2e-3)
-    buoyant = run(SixDofVehicle(initial_depth=5.0), 30.0, thrust_vertical=5.0)
+    buoyant = run(SixDofVehicle(TABLE_A2_1, initial_depth=5.0), 30.0, thrust_vertical=5.0)
     # the 0.5 lbf excess buoyancy at x_b = 0.12 ft pitches the nose up ~2 deg and the
     # vehicle glides forward a little, so the descent is 1 % slower than the balance
     assert buoyant.depth_rate == pytest.approx(math.sqrt(4.5 / 3.49), rel=0.02)
@@ -168,10 +172,25 @@ def test_halving_the_internal_step_changes_the_outputs_by_less_than_1e_6_ft(name
         return np.array(depths)
 
     default = SixDofVehicle().internal_step
-    assert default == 0.02
+    assert default == DEFAULT_INTERNAL_STEP == T / 8
     change = np.abs(trajectory(default) - trajectory(default / 2)).max()
     print(f"\n{name}: halving the {default} s step changes the depth by {change:.2e} ft")
     assert change < 1e-6
+
+
+@pytest.mark.parametrize("coefficient_set", sorted(COEFFICIENT_SETS))
+@pytest.mark.parametrize("manoeuvre", sorted(STEP_MANOEUVRES))
+def test_the_default_internal_step_meets_the_readme_criterion_with_margin(coefficient_set,
+                                                                         manoeuvre):
+    """Worst 0.2 s depth and heading errors on issue 14's aggressive manoeuvres, 120 s,
+    against RK4 at 0.005 s: under 1/1000 of an A/D count with a factor 1.5 to spare."""
+    coefficients, command = COEFFICIENT_SETS[coefficient_set], STEP_MANOEUVRES[manoeuvre]
+    reference = trajectory_at(REFERENCE_STEP, command, coefficients)
+    depth_error, heading_error, _ = worst_errors(DEFAULT_INTERNAL_STEP, command, coefficients,
+                                                 reference)
+    print(f"\n{coefficient_set}, {manoeuvre}: {depth_error:.2e} ft, {heading_error:.2e} deg")
+    assert depth_error * MARGIN < FRACTION * DEPTH_COUNT
+    assert heading_error * MARGIN < FRACTION * HEADING_COUNT
 
 
 def test_the_vehicle_drifts_with_a_current():
