@@ -69,6 +69,9 @@ class ExtendedKalmanFilter:
         identifies it with the other parameters; 0 (default) keeps it fixed.
     p0_forward_error : float, optional
         Initial variance of e_f [lbf^2]; default ``q_forward_error``.
+    bias_when_frozen : bool, optional
+        While the parameters are frozen, keep filtering c (its Q and gain row
+        stay on): c acts as the disturbance state of an integral action.
 
     Notes
     -----
@@ -131,7 +134,8 @@ class ExtendedKalmanFilter:
                  sample_time=0.2, p0_diagonal=None, bounds=None, wrap_period=0.0,
                  divergence_window=20, divergence_threshold=3.0,
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
-                 thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None):
+                 thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
+                 bias_when_frozen=False):
         q_diagonal = np.asarray(q_diagonal, dtype=float)
         if q_diagonal.shape != (7,) or np.any(q_diagonal < 0) or not all_finite(q_diagonal):
             raise ValueError(f"Q diagonal = {q_diagonal.tolist()} must be 7 finite values >= 0")
@@ -145,6 +149,7 @@ class ExtendedKalmanFilter:
         if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
             raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
         self.T = float(sample_time)
+        self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
         self.identifies_map = q_forward_error > 0.0
         p0 = q_diagonal if p0_diagonal is None else np.asarray(p0_diagonal, dtype=float)
@@ -320,6 +325,8 @@ class ExtendedKalmanFilter:
         P = self.P
         if adapt:
             P[self._parameter_diagonal] += self.Q[self._parameter_index]
+        elif self.bias_when_frozen:
+            P[4, 4] += self.Q[4]
         self.x_prior[:] = x
         self.P_prior[:] = P
         innovation = measurement - x[_D]
@@ -333,7 +340,10 @@ class ExtendedKalmanFilter:
         S = p[_D] + self.R
         K = p / S
         if not adapt:
+            bias_gain = K[4]
             K[self._parameter_index] = 0.0
+            if self.bias_when_frozen:
+                K[4] = bias_gain
         KpT = np.outer(K, p)
         P += S * np.outer(K, K) - KpT - KpT.T
         P[:] = 0.5 * (P + P.T)

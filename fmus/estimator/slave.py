@@ -100,6 +100,8 @@ _PARAMETERS = {
                                       "(not identified: see readme 'Thrust map')"),
     "fbi_thrust_spread_limit": ("lbf", "FBI rejects windows whose delivered-thrust estimates "
                                        "span more than this"),
+    "bias_when_frozen": ("", "EKF: c keeps being filtered while the other parameters are "
+                             "frozen (Table 5.1 'do not adapt')"),
     "b2_floor_fraction": ("", "b2 is kept >= this fraction of its value when the adaptation "
                               "window opened (0 = off; readme 'Protected b2')"),
 }
@@ -163,7 +165,7 @@ class SeaSquirtEstimator(SlaveBase):
         values = {field.name: getattr(self, field.name) for field in fields(EstimatorConfig)}
         values["seed"] = int(values["seed"])
         for name in ("fbi_enable", "gating_enable", "excitation_enable", "fbi_when_frozen",
-                     "fbi_restarts_adaptation", "corruption_restarts_fbi"):
+                     "fbi_restarts_adaptation", "corruption_restarts_fbi", "bias_when_frozen"):
             values[name] = bool(values[name])
         self.supervisor = EstimatorSupervisor(EstimatorConfig(**values))
         self.last_sample_index = None

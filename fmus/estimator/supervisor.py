@@ -183,6 +183,8 @@ class EstimatorConfig:
     # b2 may not fall below this fraction of its value when the adaptation
     # window opened (0 = no floor, the default); see EstimatorSupervisor._protect_b2
     b2_floor_fraction: float = 0.0
+    # c keeps being filtered while the other parameters are frozen (ekf.py)
+    bias_when_frozen: bool = False
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated."""
@@ -323,7 +325,7 @@ class EstimatorSupervisor:
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
                 wrap_period=wrap, divergence_threshold=config.divergence_threshold,
                 rate_limit=RATE_LIMITS[config.channel], thrust_map=thrust_map,
-                q_forward_error=config.q_forward_error,
+                q_forward_error=config.q_forward_error, bias_when_frozen=config.bias_when_frozen,
                 p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12))
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
