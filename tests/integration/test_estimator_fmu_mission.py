@@ -4,7 +4,9 @@ Three runs through the orchestrator and the built FMUs (about 15-25 s of wall ti
 
 * the ``autonomous`` scenario itself (480 s, poor initial estimates): the
   heading estimate hc settles near the injected 0.5 lbf thruster deficit and the
-  depth c absorbs the 2.05 lbf vertical set-point error, without excitation chatter;
+  depth estimator's forcing offset past the dead band, c - e_f (thrust map,
+  common/thrust_map.py), takes up the 2.05 lbf of buoyancy and set-point error,
+  without excitation chatter;
 * a test-local mission at a constant 5 ft (two heading turns, the "arrows" of
   Fig. 6.11) started from good estimates: Table 5.1 never excites;
 * the same with ``corruption_time = 70`` (the thesis's estimate change at 150 s,
@@ -13,8 +15,8 @@ Three runs through the orchestrator and the built FMUs (about 15-25 s of wall ti
 
 Tolerances come from the measurements reported in the estimator readme
 ("Six-dof findings"): the six-dof plant's effective buoyancy varies between about
-1.2 and 2.0 lbf with the manoeuvre (pitch trim at 2 ft/s), so c is asserted to
-+-0.35 lbf of 2.05, the band the mission's acceptance uses; hc to +-0.15 lbf.
+1.2 and 2.0 lbf with the manoeuvre (pitch trim at 2 ft/s), so c - e_f is asserted
+to +-0.35 lbf of -2.05, the band the mission's acceptance uses; hc to +-0.15 lbf.
 """
 
 from pathlib import Path
@@ -45,7 +47,8 @@ b1_initial = 0.0034
 a1_initial = 0.975
 a2_initial = -0.47
 b2_initial = 0.029
-c_initial = -1.88
+c_initial = -0.2
+forward_setpoint_error_initial = 1.8
 corruption_time = {corruption}
 [components.estimator_heading.parameters]
 b1_initial = 0.237
@@ -79,10 +82,10 @@ def _edges(flag):
 def test_autonomous_mission_learns_hc_and_c_without_chatter(built_fmus):
     result = _run(built_fmus, "autonomous")
     hc = result["estimator_heading.c"][-1]
-    c = result["estimator_depth.c"][-1]
+    c = result["estimator_depth.c"][-1] - result["estimator_depth.forward_setpoint_error"][-1]
     exciting = result["estimator_depth.exciting"]
     starts, _ = _edges(exciting)
-    print(f"autonomous: hc {hc:.3f} lbf, depth c {c:.3f} lbf, depth exciting "
+    print(f"autonomous: hc {hc:.3f} lbf, depth c - e_f {c:.3f} lbf, depth exciting "
           f"{100 * np.mean(exciting):.1f}% in {len(starts)} episode(s), heading exciting "
           f"{100 * np.mean(result['estimator_heading.exciting']):.1f}%")
     assert abs(hc - 0.5) < 0.15
@@ -109,13 +112,14 @@ def test_corrupted_depth_estimates_start_excitation_relearn_and_stop(built_fmus,
     exciting = result["estimator_depth.exciting"] > 0.5
     c = result["estimator_depth.c"]
     assert c[corrupt] == pytest.approx(-1.0, abs=0.05)
+    offset = c - result["estimator_depth.forward_setpoint_error"]
     assert not exciting[:corrupt].any()
     starts, stops = _edges(exciting)
     fbi = time[1:][np.diff(result["estimator_depth.buoyancy_identifications"]) > 0]
     depth = result["plant.depth"]
     tail = time >= time[-1] - 40.0
     print(f"corrupted at 70 s; excitation on {time[starts]} off {time[stops]}; FBI at {fbi}; "
-          f"final c {c[-1]:.3f}; last 40 s depth mean {depth[tail].mean():.3f} ft, "
+          f"final c - e_f {offset[-1]:.3f}; last 40 s depth mean {depth[tail].mean():.3f} ft, "
           f"std {depth[tail].std():.4f} ft")
     # Measured (seed 2): excitation 106.4-127.8 s, FBI 149.6 s, c -1.94.
     assert len(starts) == 1 and len(stops) == 1
@@ -123,6 +127,6 @@ def test_corrupted_depth_estimates_start_excitation_relearn_and_stop(built_fmus,
     assert time[stops[0]] - time[starts[0]] >= 20.0 - T  # kept at least t
     assert not exciting[stops[0]:].any()
     assert len(fbi) >= 1 and fbi[0] > 70.0
-    assert abs(c[-1] + 2.05) < 0.35
+    assert abs(offset[-1] + 2.05) < 0.35
     assert not (result["estimator_depth.adapting"][tail] > 0.5).any()
     assert abs(depth[tail].mean() - 5.0) < 0.1 and depth[tail].std() < 0.1
