@@ -17,10 +17,24 @@ from dataclasses import dataclass, asdict
 import numpy as np
 
 __all__ = ["StepMetrics", "command_steps", "step_metrics", "channel_metrics",
-           "supervisor_metrics", "turn_coupling", "summarize", "CHANNELS", "wrap_deg_array"]
+           "supervisor_metrics", "turn_coupling", "summarize", "CHANNELS", "wrap_deg_array",
+           "SpecCompliance", "allowed_settling_time", "meets_spec", "spec_compliance",
+           "envelope_exceedance", "late_std", "learning_metrics", "LEARNING_COLUMNS",
+           "LATE_START", "SPEC_UNITS", "SAFETY_NET_LIMITS"]
 
 SETTLING_BAND = 0.05  # fraction of the step size (Section 3.2)
 MIN_STEP = 1e-9  # [ft] or [deg]: smaller command changes are not steps
+
+# The learning study (issue 13): the specification of a step, per channel.
+LATE_START = 200.0  # [s] steps whose previous sample is at or after this count as "late"
+SPEC_OVERSHOOT_PERCENT = 5.0  # [%] Section 3.2
+SPEC_SETTLING_PER_UNIT = 5.0  # [s] per unit of step size: 5 s per ft (Section 3.2)
+# One "unit" of step per channel: 1 ft of depth, 18 deg of heading (the project's
+# depth-to-heading scale, fmus/estimator/supervisor.py `_K`).
+SPEC_UNITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]
+# Default safety-net envelope half-widths (the estimator's `safety_net_limit`).
+SAFETY_NET_LIMITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]
+_SPEC_TOLERANCE = 1e-9  # [s] settling times are multiples of T: 25 * 0.2 must equal 5.0
 
 # channel -> (output, command, control, desired) column names in the standard wiring
 CHANNELS = {
@@ -217,3 +231,223 @@ def summarize(result):
     finite = np.isfinite(result.data)
     summary["non_finite_values"] = int(finite.size - np.count_nonzero(finite))
     return summary
+
+
+# -- the learning study's specification ------------------------------------------
+@dataclass
+class SpecCompliance:
+    """Which late command steps of one channel meet the specification.
+
+    Attributes
+    ----------
+    starts : list of float
+        Start time [s] of each counted step (the sample at which the command changed).
+    met : list of bool
+        Whether each counted step meets the specification.
+    """
+
+    starts: list
+    met: list
+
+    @property
+    def steps(self) -> int:
+        """Number of counted steps."""
+        return len(self.met)
+
+    @property
+    def steps_met(self) -> int:
+        """Number of counted steps that meet the specification."""
+        return int(sum(self.met))
+
+    @property
+    def all_met(self) -> float:
+        """1.0 if every counted step meets it, 0.0 if one does not, NaN if there is none."""
+        return math.nan if not self.met else float(all(self.met))
+
+    @property
+    def learned_by(self) -> float:
+        """Start [s] of the first step from which on every step meets the specification.
+
+        NaN if the last counted step fails or there is no step.
+        """
+        first = None
+        for start, met in zip(reversed(self.starts), reversed(self.met)):
+            if not met:
+                break
+            first = start
+        return math.nan if first is None else float(first)
+
+
+def allowed_settling_time(size, unit=1.0):
+    """Settling time [s] the specification allows a step of ``size``.
+
+    Parameters
+    ----------
+    size : float
+        Step size, in the channel's unit (ft or deg).
+    unit : float
+        Step size that is allowed the base 5 s: 1 ft for depth, 18 deg for heading.
+
+    Returns
+    -------
+    float
+        ``5 * max(1, |size| / unit)`` s: 5 s per unit, never less than 5 s.
+    """
+    return SPEC_SETTLING_PER_UNIT * max(1.0, abs(float(size)) / unit)
+
+
+def meets_spec(step, unit=1.0, overshoot_limit=SPEC_OVERSHOOT_PERCENT):
+    """Whether one :class:`StepMetrics` meets Section 3.2's specification.
+
+    Parameters
+    ----------
+    step : StepMetrics
+        Measured with the 5 % band (the default of :func:`step_metrics`).
+    unit : float
+        The channel's step unit (see :func:`allowed_settling_time`).
+    overshoot_limit : float
+        Largest overshoot [% of the step] allowed.
+
+    Returns
+    -------
+    bool
+        True if the output stays in the band from at most
+        :func:`allowed_settling_time` after the step until the next one, and the
+        overshoot is at most ``overshoot_limit``.
+    """
+    return (step.settling_time is not None
+            and step.settling_time <= allowed_settling_time(step.size, unit) + _SPEC_TOLERANCE
+            and step.overshoot_percent <= overshoot_limit)
+
+
+def spec_compliance(time, output, command, angle=False, unit=1.0, after=LATE_START):
+    """Late command steps of one channel and whether each meets the specification.
+
+    Parameters
+    ----------
+    time, output, command : array_like
+        Samples at the communication points; ``output`` should be the true output.
+    angle : bool
+        Heading channel: differences wrapped to (-180, 180] deg.
+    unit : float
+        The channel's step unit: 1 ft (depth), 18 deg (heading).
+    after : float
+        A step at sample i counts if ``time[i - 1] >= after`` [s].
+
+    Returns
+    -------
+    SpecCompliance
+        The counted steps' start times and verdicts.
+    """
+    time = np.asarray(time, dtype=float)
+    steps = command_steps(time, command, angle)
+    metrics = step_metrics(time, output, command, angle=angle)
+    starts, met = [], []
+    for (index, _, _), step in zip(steps, metrics):
+        if time[index - 1] >= after:
+            starts.append(float(time[index]))
+            met.append(bool(meets_spec(step, unit)))
+    return SpecCompliance(starts, met)
+
+
+def envelope_exceedance(output, desired, limit, angle=False):
+    """How far the output left the safety-net envelope, over the whole run.
+
+    Parameters
+    ----------
+    output, desired : array_like
+        True output and the estimator's reference-model trajectory.
+    limit : float
+        The envelope's half-width (the estimator's ``safety_net_limit``).
+    angle : bool
+        Wrap the difference to (-180, 180] deg.
+
+    Returns
+    -------
+    float
+        ``max(0, max |output - desired| - limit)``; NaN if no sample is finite.
+    """
+    difference = np.asarray(output, dtype=float) - np.asarray(desired, dtype=float)
+    if angle:
+        difference = wrap_deg_array(difference)
+    finite = np.abs(difference[np.isfinite(difference)])
+    if not finite.size:
+        return math.nan
+    return max(0.0, float(np.max(finite)) - float(limit))
+
+
+def late_std(time, signal, after=LATE_START):
+    """Standard deviation of ``signal`` over the samples at ``time >= after``.
+
+    Returns
+    -------
+    float
+        Population standard deviation; NaN if no sample is that late.
+    """
+    time = np.asarray(time, dtype=float)
+    values = np.asarray(signal, dtype=float)[time >= after]
+    return float(np.std(values)) if values.size else math.nan
+
+
+# Column names of learning_metrics, in table order.
+LEARNING_COLUMNS = tuple(
+    [f"{channel}.{m}" for channel in ("depth", "heading")
+     for m in ("late_steps", "late_steps_in_spec", "late_all_in_spec", "learned_by",
+               "envelope_exceedance")]
+    + ["depth.thrust_held_std_late", "depth.thrust_actual_std_late",
+       "estimator_depth.final_c", "estimator_depth.final_forward_setpoint_error"])
+
+
+def learning_metrics(result, safety_net_limits=None, after=LATE_START):
+    """The learning study's per-run columns (:data:`LEARNING_COLUMNS`) of a result.
+
+    Parameters
+    ----------
+    result : Result
+        A recorded run with the standard component names (``plant``, ``mission``,
+        ``estimator_depth``, ``estimator_heading``).
+    safety_net_limits : dict, optional
+        {channel: envelope half-width}; default :data:`SAFETY_NET_LIMITS`.
+    after : float
+        Start [s] of the late part of the run (default 200 s).
+
+    Returns
+    -------
+    dict
+        Every column of :data:`LEARNING_COLUMNS`; NaN where the signals it needs
+        were not recorded. Per channel, on the true output: ``late_steps`` (steps
+        whose previous sample is at or after ``after``), ``late_steps_in_spec``,
+        ``late_all_in_spec`` (1/0, NaN without steps), ``learned_by`` [s] (see
+        :attr:`SpecCompliance.learned_by`) and ``envelope_exceedance``
+        (:func:`envelope_exceedance` against ``estimator_<channel>.desired``).
+        Depth thrust: standard deviations after ``after`` of the held command
+        and of the delivered thrust. Final depth estimates of c and of the
+        forward set-point error.
+    """
+    limits = dict(SAFETY_NET_LIMITS, **(safety_net_limits or {}))
+    row = {column: math.nan for column in LEARNING_COLUMNS}
+    if len(result.time) < 2:
+        return row
+    for channel in ("depth", "heading"):
+        output, command, _, desired = CHANNELS[channel]
+        angle = channel == "heading"
+        if output in result and command in result:
+            compliance = spec_compliance(result.time, result[output], result[command], angle,
+                                         SPEC_UNITS[channel], after)
+            row[f"{channel}.late_steps"] = compliance.steps
+            row[f"{channel}.late_steps_in_spec"] = compliance.steps_met
+            row[f"{channel}.late_all_in_spec"] = compliance.all_met
+            row[f"{channel}.learned_by"] = compliance.learned_by
+        if output in result and desired in result:
+            row[f"{channel}.envelope_exceedance"] = envelope_exceedance(
+                result[output], result[desired], limits[channel], angle)
+    for column, name in (("depth.thrust_held_std_late", "plant.thrust_vertical_held"),
+                         ("depth.thrust_actual_std_late", "plant.thrust_vertical_actual")):
+        if name in result:
+            row[column] = late_std(result.time, result[name], after)
+    for column, name in (("estimator_depth.final_c", "estimator_depth.c"),
+                         ("estimator_depth.final_forward_setpoint_error",
+                          "estimator_depth.forward_setpoint_error")):
+        if name in result:
+            row[column] = float(result[name][-1])
+    return row
