@@ -14,6 +14,7 @@ pass a name or a path)::
     repeats = 1                    # grid: runs per grid point (different seeds)
     seed = 7                       # campaign seed: every run's seeds derive from it
     stop_time = 600.0              # [s] optional override of the scenario's stop time
+    ceiling = false                # true: two passes per run (see below)
 
     [parameters]                   # component.parameter -> distribution
     "plant.net_buoyancy" = { uniform = [0.0, 0.5] }       # [lbf]
@@ -32,6 +33,21 @@ parameter; otherwise each run's scenario seed is derived from the campaign seed
 and the run number (so a run's result does not depend on which worker ran it
 or in which order). The parameter draws of run k come from
 ``numpy.random.default_rng([seed, k])``.
+
+``ceiling = true`` makes each run the learning study's ceiling
+(:mod:`seasquirt.ceiling`): an identification run of the vehicle with its
+vertical thruster calibrated and the scenario's adaptive loop, a least-squares
+fit of the reduced depth model to it (c from the quiet holds), then the run
+that is recorded: the same vehicle, thruster calibrated, the depth estimator
+started at the fitted parameters with adaptation off. Its rows add the fit's
+columns (``fit.b1`` ... ``fit.quiet_samples``).
+
+Every row carries, besides the step metrics, the learning study's columns
+(:data:`seasquirt.metrics.LEARNING_COLUMNS`): per channel the command steps
+after 200 s, how many meet Section 3.2's specification on the true output, and
+whether all do, the learned-by time, the safety-net envelope exceedance; the
+depth thrust's standard deviation after 200 s; the final depth c and forward
+set-point error.
 
 Results: ``DIR/runs.csv`` holds one row per finished run (header first,
 appended and fsync'd as each run finishes, so an interrupted campaign keeps its
@@ -59,14 +75,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .metrics import LEARNING_COLUMNS, SAFETY_NET_LIMITS, learning_metrics
 from .scenario import (Component, Scenario, ScenarioError, _suggest, load_scenario)
 
 __all__ = ["CampaignSpec", "CampaignError", "load_campaign", "builtin_campaigns", "plan_runs",
            "run_task", "run_campaign", "campaign_from_data", "run_metrics", "scenario_for", "METRIC_COLUMNS", "register",
-           "read_rows"]
+           "read_rows", "safety_net_limits"]
 
 SPEC_KEYS = {"name", "description", "scenario", "method", "runs", "repeats", "seed",
-             "stop_time", "parameters", "coefficients"}
+             "stop_time", "parameters", "coefficients", "ceiling"}
 DISTRIBUTIONS = {"uniform", "normal", "values"}
 METHODS = ("monte-carlo", "grid")
 COEFFICIENT_COMPONENT_KEY = "component"
@@ -87,6 +104,7 @@ _SUPERVISOR_METRICS = ("buoyancy_identifications", "adapting_share", "exciting_s
 METRIC_COLUMNS = tuple(
     [f"{channel}.{m}" for channel in ("depth", "heading") for m in _CHANNEL_METRICS]
     + [f"estimator_{channel}.{m}" for channel in ("depth", "heading") for m in _SUPERVISOR_METRICS]
+    + list(LEARNING_COLUMNS)
     + ["non_finite_values", "steps_completed", "wall_time_s", "real_time_factor"])
 
 
@@ -122,6 +140,7 @@ class CampaignSpec:
     coefficient_component: str
     source: str
     raw: dict = field(default_factory=dict, compare=False)
+    ceiling: bool = False  # two passes per run: identification, then fixed fitted parameters
 
     def fingerprint(self) -> str:
         """Hash of everything that decides the runs' plan."""
@@ -198,6 +217,9 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
     if method == "grid" and "runs" in data:
         raise CampaignError(f"{source}: runs is for method = 'monte-carlo'; a grid runs every "
                             "point `repeats` times")
+    ceiling = data.get("ceiling", False)
+    if not isinstance(ceiling, bool):
+        raise CampaignError(f"{source}: ceiling = {ceiling!r} must be true or false")
     stop_time = data.get("stop_time")
     if stop_time is not None and (not isinstance(stop_time, (int, float)) or stop_time <= 0):
         raise CampaignError(f"{source}: stop_time = {stop_time!r} must be a number > 0")
@@ -234,8 +256,14 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
         scenario=scenario, method=method, runs=integers["runs"], repeats=integers["repeats"],
         seed=integers["seed"], stop_time=None if stop_time is None else float(stop_time),
         parameters=parameters, coefficients=coefficients, coefficient_component=str(component),
-        source=source, raw=data)
-    _base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
+        source=source, raw=data, ceiling=ceiling)
+    scenario = _base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
+    if ceiling:
+        from .ceiling import ESTIMATOR, PLANT
+        missing = [c for c in (PLANT, ESTIMATOR, "mission") if c not in scenario.components]
+        if missing:
+            raise CampaignError(f"{source}: ceiling = true needs components {missing} in "
+                                f"scenario {scenario.name!r}")
     return spec
 
 
@@ -342,10 +370,39 @@ def scenario_for(spec: CampaignSpec, run: dict, base: Scenario | None = None) ->
 
 
 # -- one run (executes on a worker) -------------------------------------------
-def run_metrics(summary: dict) -> dict:
-    """The fixed scalar columns of :data:`METRIC_COLUMNS` from a run summary."""
+def safety_net_limits(scenario: Scenario) -> dict:
+    """{channel: envelope half-width} of the scenario's estimators (their defaults if unset)."""
+    limits = dict(SAFETY_NET_LIMITS)
+    for channel in limits:
+        component = scenario.components.get(f"estimator_{channel}")
+        value = component.parameters.get("safety_net_limit", -1.0) if component else -1.0
+        if isinstance(value, (int, float)) and value > 0:
+            limits[channel] = float(value)
+    return limits
+
+
+def run_metrics(summary: dict, result=None, limits: dict | None = None) -> dict:
+    """The fixed scalar columns of :data:`METRIC_COLUMNS` from a run summary.
+
+    Parameters
+    ----------
+    summary : dict
+        The run's summary (``run_scenario(...).summary``).
+    result : Result, optional
+        The recorded run, for the learning columns
+        (:func:`seasquirt.metrics.learning_metrics`); NaN without it.
+    limits : dict, optional
+        {channel: safety-net envelope half-width}, see :func:`safety_net_limits`.
+
+    Returns
+    -------
+    dict
+        Every column of :data:`METRIC_COLUMNS`, in order.
+    """
     metrics = summary.get("metrics", {}) or {}
     row = {column: math.nan for column in METRIC_COLUMNS}
+    if result is not None:
+        row.update(learning_metrics(result, limits))
     for channel, steps in metrics.get("channels", {}).items():
         if channel not in ("depth", "heading"):
             continue
@@ -387,18 +444,30 @@ def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
     spec = campaign_from_data(spec_payload["data"], spec_payload["source"],
                               Path(spec_payload["base_dir"]))
     scenario = scenario_for(spec, run)
-    output = run_scenario(scenario, out_dir=None, fmu_dir=Path(fmu_dir) if fmu_dir else None,
-                          plot=False)
+    fmu_path = Path(fmu_dir) if fmu_dir else None
     row = {"run": run["run"], "seed": run["seed"], **run["values"]}
-    row.update(run_metrics(output.summary))
+    if spec.ceiling:
+        from .ceiling import run_ceiling
+        output, fit_columns, error = run_ceiling(scenario, fmu_path)
+        row.update(fit_columns)
+        if error:
+            row["error"] = error
+            return row
+    else:
+        output = run_scenario(scenario, out_dir=None, fmu_dir=fmu_path, plot=False)
+    row.update(run_metrics(output.summary, output.result, safety_net_limits(scenario)))
     row["error"] = output.error or ""
     return row
 
 
 # -- table ---------------------------------------------------------------------
-def _columns(runs: list) -> list:
+def _columns(runs: list, ceiling: bool = False) -> list:
     value_columns = list(runs[0]["values"]) if runs else []
-    return ["run", "seed"] + value_columns + list(METRIC_COLUMNS) + ["error"]
+    fit_columns = []
+    if ceiling:
+        from .ceiling import FIT_COLUMNS
+        fit_columns = list(FIT_COLUMNS)
+    return ["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS) + ["error"]
 
 
 def _cell(value) -> str:
@@ -539,7 +608,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         todo = todo[:limit]
     report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
               "finished": 0, "failed": 0, "rows": str(rows_path)}
-    table = _Table(rows_path, _columns(runs))
+    table = _Table(rows_path, _columns(runs, spec.ceiling))
     own_client = client is None
     cluster = None
     started = wallclock.perf_counter()
@@ -609,7 +678,8 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in ("run", "seed", "error")]
+    varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in ("run", "seed", "error")
+              and not c.startswith("fit.")]
     scatter = varied[:6]
     panels = len(_PLOTTED) + len(scatter)
     columns = 3

@@ -191,3 +191,39 @@ def test_scenario_path_is_relative_to_the_spec_and_survives_the_worker_payload(t
     again = campaign_from_data(spec.raw, spec.source, tmp_path)
     assert plan_runs(again) == plan_runs(spec) and again.fingerprint() == spec.fingerprint()
     assert scenario_for(again, plan_runs(again)[1]).name == "mine"
+
+
+def test_ceiling_option_is_checked(tmp_path):
+    with pytest.raises(CampaignError, match="'cieling'.*did you mean 'ceiling'"):
+        load_campaign(str(_spec(tmp_path, 'scenario = "autonomous"\ncieling = true\n')))
+    with pytest.raises(CampaignError, match="ceiling = 'yes' must be true or false"):
+        load_campaign(str(_spec(tmp_path, 'scenario = "autonomous"\nceiling = "yes"\n')))
+    with pytest.raises(CampaignError, match="ceiling = true needs components"):
+        load_campaign(str(_spec(tmp_path, 'scenario = "depth-step"\nceiling = true\n')))
+    spec = load_campaign(str(_spec(tmp_path, 'scenario = "autonomous"\nceiling = true\n')))
+    assert spec.ceiling and not load_campaign("autonomous-mc").ceiling
+
+
+def test_learning_columns_come_from_the_result_with_the_scenarios_envelope():
+    from seasquirt.campaign import safety_net_limits
+    from seasquirt.metrics import LEARNING_COLUMNS
+    from seasquirt.results import Result
+    from seasquirt.scenario import load_scenario
+
+    assert set(LEARNING_COLUMNS) <= set(METRIC_COLUMNS)
+    time = np.round(np.arange(0.0, 300.0, 0.2), 10)
+    command = np.where(time >= 250.0, 6.0, 5.0)
+    desired = np.where(time >= 250.0, 6.0, 5.0)
+    depth = desired + np.where((time > 100.0) & (time < 101.0), 1.25, 0.0)  # 1.25 ft off
+    columns = {"plant.depth": depth, "mission.depth_command": command,
+               "estimator_depth.desired": desired}
+    result = Result(time, list(columns), [""] * 3, np.column_stack(list(columns.values())))
+    limits = safety_net_limits(load_scenario("autonomous"))
+    assert limits == {"depth": 1.0, "heading": 18.0}  # the estimators' defaults
+    row = run_metrics({}, result, limits)
+    assert list(row) == list(METRIC_COLUMNS)
+    assert row["depth.late_steps"] == 1 and row["depth.late_all_in_spec"] == 1.0
+    assert row["depth.learned_by"] == 250.0
+    assert row["depth.envelope_exceedance"] == pytest.approx(0.25)
+    assert run_metrics({}, result, {"depth": 2.0})["depth.envelope_exceedance"] == 0.0
+    assert math.isnan(row["heading.late_steps"]) and math.isnan(row["depth.thrust_held_std_late"])
