@@ -16,10 +16,14 @@ t >= 100 s: u(N), the command held over [N T, (N+1) T), is the plant's
 ``thrust_vertical_held`` recorded at row N+1 (with the thruster calibrated it
 is the delivered thrust up to saturation). c is not the fit's intercept: with a1
 near 1 an intercept c off by 0.01 lbf already gives a 0.05 ft steady error.
-It is minus the median held thrust over quiet holds, the samples whose true
+It is minus the mean held thrust over quiet holds, the samples whose true
 |depth rate| < 0.01 ft/s with no depth command change within the previous
-20 s, where u + c = 0 holds by eq. 2.2.2 (the intercept is the fallback when
-there is no quiet sample).
+20 s, where u + c = 0 holds on average by eq. 2.2.2 (the intercept is the
+fallback when there is no quiet sample). The mean, not the median: the
+adaptive loop dithers between a few thrust levels during a hold, and the
+median picks one of them. Measured on vehicle 0 of the learning specs: c from
+the median 0.108 lbf, from the mean 0.130, the intercept 0.140; the fixed run's
+mean steady error 0.127, 0.007 and 0.064 ft.
 """
 
 from __future__ import annotations
@@ -60,7 +64,7 @@ class CeilingFit:
     b1, a1, a2, b2 : float
         Least-squares fit of eq. 2.2.2 (units of the depth channel).
     c : float
-        [lbf] Minus the median held thrust over quiet holds.
+        [lbf] Minus the mean held thrust over quiet holds.
     c_intercept : float
         [lbf] The fit's own c (intercept / b2), for comparison.
     quiet_samples : int
@@ -122,7 +126,7 @@ def fit_ceiling(time, depth, depth_rate, held, command, fit_start=FIT_START,
         index = np.searchsorted(changes, time, side="right") - 1
         last_change = np.where(index >= 0, changes[np.clip(index, 0, None)], -math.inf)
     quiet = (np.abs(rate[rows]) < quiet_rate) & (time[rows] - last_change[rows] > quiet_hold)
-    c = -float(np.median(u[quiet])) if np.any(quiet) else float(fit.c)
+    c = -float(np.mean(u[quiet])) if np.any(quiet) else float(fit.c)
     return CeilingFit(b1=float(fit.b1), a1=float(fit.a1), a2=float(fit.a2), b2=float(fit.b2),
                       c=c, c_intercept=float(fit.c), quiet_samples=int(np.count_nonzero(quiet)))
 

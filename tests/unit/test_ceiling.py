@@ -14,12 +14,13 @@ T = 0.2  # [s]
 TRUE = ReducedParameters(b1=0.003, a1=0.92, a2=-0.15, b2=0.045, c=-0.27)
 
 
-def _record(parameters=TRUE, stop=400.0, seed=4):
+def _record(parameters=TRUE, stop=400.0, seed=4, hold_pattern=(0.0,)):
     """A closed loop on eq. 2.2.2: PD with a known bias, dithered so every regressor varies.
 
     Rows as the plant records them: ``held[N + 1]`` is the command held over
-    [N T, (N+1) T); the dither stops 30 s into each hold, so the last part of every
-    hold is quiet (w -> 0, u -> -c exactly).
+    [N T, (N+1) T); the random dither stops 20 s into each hold, so the last part
+    of every hold is quiet (w -> 0, u -> -c exactly), or carries the repeating
+    thrust offsets ``hold_pattern``.
     """
     rng = np.random.default_rng(seed)
     time = np.round(np.arange(0.0, stop, T), 10)
@@ -30,7 +31,8 @@ def _record(parameters=TRUE, stop=400.0, seed=4):
     for n in range(time.size - 1):
         if n and command[n] != command[n - 1]:
             last_change = time[n]
-        dither = rng.normal(0.0, 0.5) if time[n] - last_change < 30.0 else 0.0
+        dither = (rng.normal(0.0, 0.5) if time[n] - last_change < 20.0
+                  else hold_pattern[n % len(hold_pattern)])
         u = 6.0 * (command[n] - depth[n]) - 12.0 * rate[n] - parameters.c + dither
         u = float(np.clip(u, -5.0, 5.0))
         depth[n + 1], rate[n + 1] = reduced_step(depth[n], rate[n], u, parameters, T)
@@ -60,6 +62,17 @@ def test_c_comes_from_the_holds_not_the_intercept():
     assert fit.c == pytest.approx(TRUE.c, abs=1e-3)
     # The intercept is 0.008 lbf off here: about 0.04 ft of steady error with a1 near 1.
     assert abs(fit.c_intercept - TRUE.c) > 0.005
+
+
+def test_c_is_the_mean_hold_thrust_not_the_median():
+    # A loop that dithers during holds, one sample up by 0.2 lbf and four down by
+    # 0.05 (zero mean), as the adaptive loop toggles between thrust levels: the
+    # median hold thrust is a level, 0.03 lbf off; the mean is the hold thrust.
+    time, depth, rate, held, command = _record(hold_pattern=(0.2, -0.05, -0.05, -0.05, -0.05))
+    fit = fit_ceiling(time, depth, rate, held, command)
+    assert fit.c == pytest.approx(TRUE.c, abs=2e-3)
+    quiet_median = -np.median(held[1:][(np.abs(rate[:-1]) < 0.01) & (time[:-1] >= 100.0)])
+    assert abs(quiet_median - TRUE.c) > 0.02
 
 
 def test_rows_before_fit_start_are_not_used():
