@@ -20,7 +20,7 @@ from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_sc
 __all__ = ["main", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "autonomous"
-_SUBCOMMAND_MODULES = ("studies", "export", "campaign")
+_SUBCOMMAND_MODULES = ("studies", "export", "campaign", "learning")
 
 
 def _progress_printer(stream=sys.stderr):
