@@ -678,8 +678,9 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in ("run", "seed", "error")
-              and not c.startswith("fit.")]
+    from .ceiling import FIT_COLUMNS
+    varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in FIT_COLUMNS
+              and c not in ("run", "seed", "error")]
     scatter = varied[:6]
     panels = len(_PLOTTED) + len(scatter)
     columns = 3

@@ -50,9 +50,13 @@ CALIBRATED_PLANT = {"vertical_forward_setpoint_error": 0.0}  # [lbf]
 FIXED_ESTIMATOR = {"q_b1": 0.0, "q_a1": 0.0, "q_a2": 0.0, "q_b2": 0.0, "q_c": 0.0,
                    "p0_scale": 1e-12, "fbi_enable": False, "excitation_enable": False,
                    "q_forward_error": 0.0}
-# Extra per-run columns of a ceiling campaign.
+# Extra per-run columns of a ceiling campaign: the fit, and how the identification
+# run itself (thruster calibrated, adaptive loop) did on the late depth steps.
+IDENTIFICATION_COLUMNS = ("identification.depth.late_steps",
+                          "identification.depth.late_steps_in_spec",
+                          "identification.depth.late_all_in_spec")
 FIT_COLUMNS = ("fit.b1", "fit.a1", "fit.a2", "fit.b2", "fit.c", "fit.c_intercept",
-               "fit.quiet_samples")
+               "fit.quiet_samples") + IDENTIFICATION_COLUMNS
 
 
 @dataclass(frozen=True)
@@ -160,21 +164,28 @@ def fixed_at(scenario: Scenario, fit: CeilingFit) -> Scenario:
 
 
 def run_ceiling(scenario: Scenario, fmu_dir: Path | None = None):
-    """Both passes of one vehicle: return (the fixed run's RunOutput, fit columns, error).
+    """Both passes of one vehicle: return (the fixed run's RunOutput, extra columns, error).
+
+    The extra columns are :data:`FIT_COLUMNS`: the fit and the identification
+    run's own late depth-step counts.
 
     The error is the identification run's or the fit's, or "" (then the fixed
     run's own error, if any, is in its RunOutput).
     """
     from .run import run_scenario
 
+    from .metrics import learning_metrics
+
     identification = run_scenario(calibrated(scenario), out_dir=None, fmu_dir=fmu_dir,
                                   plot=False)
     if identification.error:
         return identification, {}, f"identification run: {identification.error}"
+    learned = learning_metrics(identification.result)
+    columns = {c: learned[c.split(".", 1)[1]] for c in IDENTIFICATION_COLUMNS}
     try:
         fit = fit_ceiling_result(identification.result)
     except (ValueError, KeyError, np.linalg.LinAlgError) as error:
-        return identification, {}, f"fit: {error}"
+        return identification, columns, f"fit: {error}"
     output = run_scenario(fixed_at(calibrated(scenario), fit), out_dir=None, fmu_dir=fmu_dir,
                           plot=False)
-    return output, fit.columns(), ""
+    return output, {**fit.columns(), **columns}, ""

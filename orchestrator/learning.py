@@ -186,6 +186,13 @@ def row_summary(label: str, spec: str, rows: list) -> dict:
     summary["non_finite_runs"] = int(np.count_nonzero(non_finite > 0))
     summary["thrust_held_std_median"] = _median(_floats(rows, "depth.thrust_held_std_late"))
     summary["thrust_actual_std_median"] = _median(_floats(rows, "depth.thrust_actual_std_late"))
+    if rows and "identification.depth.late_steps" in rows[0]:  # a ceiling row
+        steps = _floats(rows, "identification.depth.late_steps")
+        met = _floats(rows, "identification.depth.late_steps_in_spec")
+        summary["identification"] = {
+            "step_share": _share(np.nansum(met), np.nansum(steps)),
+            "vehicle_share": _share(np.count_nonzero(
+                _floats(rows, "identification.depth.late_all_in_spec") == 1.0), len(rows))}
     every = _floats(rows, "depth.late_all_in_spec")
     summary["by_vehicle"] = {}
     for column, bins in BINS.items():
@@ -275,6 +282,18 @@ def _targets_paragraph(summaries: list) -> str:
     return "\n".join(lines)
 
 
+def _identification_note(summaries: list) -> str:
+    notes = []
+    for s in summaries:
+        if "identification" in s:
+            notes.append(
+                f"The {s['label']} row's identification runs (thruster calibrated, the adaptive "
+                f"PP loop) met the spec on {_percent(s['identification']['step_share'])} of "
+                f"their late depth steps, and {_percent(s['identification']['vehicle_share'])} "
+                "of the vehicles on every one.\n\n")
+    return "".join(notes)
+
+
 def _bins_table(summaries: list) -> str:
     header = ["row"] + [f"`{column.split('.', 1)[1]}` {label}"
                         for column, bins in BINS.items() for _, _, label in bins]
@@ -344,7 +363,7 @@ Thrust std: the depth thrust after 200 s, commanded (held) and delivered.
 
 ![learned-by time per row]({os.path.relpath(figure, docs)})
 
-What limits it: the share of vehicles meeting the spec on every depth step, by the vehicle's
+{_identification_note(summaries)}What limits it: the share of vehicles meeting the spec on every depth step, by the vehicle's
 drawn net buoyancy and vertical forward set-point error (vehicles in the bin in brackets).
 
 {_bins_table(summaries)}

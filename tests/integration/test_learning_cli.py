@@ -30,6 +30,7 @@ def test_learning_command_writes_the_report_and_resumes(built_fmus, tmp_path, ca
             assert float(row["depth.envelope_exceedance"]) >= 0.0
         tables[label] = rows
     assert all(c in tables["ceiling"][0] for c in FIT_COLUMNS)
+    assert int(tables["ceiling"][0]["identification.depth.late_steps"]) == 0
     assert float(tables["ceiling"][0]["estimator_depth.final_forward_setpoint_error"]) == 0.0
     assert float(tables["ceiling"][0]["fit.b2"]) > 0.0
     # Same vehicles in every row: the drawn values agree.

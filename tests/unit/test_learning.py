@@ -83,6 +83,14 @@ def test_row_summary_counts_steps_and_vehicles():
     by_buoyancy = row_summary("PP", "learning-pp", rows)["by_vehicle"]["plant.net_buoyancy"]
     assert by_buoyancy[0][0] == 0 and math.isnan(by_buoyancy[0][1])
     assert by_buoyancy[1] == (2, 0.5) and by_buoyancy[2] == (2, 0.0)
+    ceiling = row_summary("ceiling", "learning-ceiling", [
+        {**rows[0], "identification.depth.late_steps": "4",
+         "identification.depth.late_steps_in_spec": "4",
+         "identification.depth.late_all_in_spec": "1.0"},
+        {**rows[1], "identification.depth.late_steps": "4",
+         "identification.depth.late_steps_in_spec": "2",
+         "identification.depth.late_all_in_spec": "0.0"}])
+    assert ceiling["identification"] == {"step_share": 0.75, "vehicle_share": 0.5}
     quiet = row_summary("PP", "learning-pp", [{"run": "0", "depth.late_steps": "0",
                                                "depth.late_all_in_spec": "nan"}])
     assert math.isnan(quiet["depth"]["vehicle_share"])  # no late step: no verdict
