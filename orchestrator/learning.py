@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .metrics import LATE_START
 from .campaign import (ROWS_FILE, _floats, campaign_from_data, load_campaign, read_rows,
                        run_campaign, start_client)
 
@@ -223,17 +224,25 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, channel, unit in zip(axes, ("depth", "heading"), ("ft", "deg")):
-        for summary in summaries:
+    styles = ("-", "--", "-.", ":", (0, (5, 1)))
+    for ax, channel in zip(axes, ("depth", "heading")):
+        everything = np.concatenate([s[channel]["learned_by"] for s in summaries] + [[]])
+        finite = everything[np.isfinite(everything)]
+        left = LATE_START
+        right = (float(finite.max()) if finite.size else left) + 40.0
+        for k, summary in enumerate(summaries):
             values = summary[channel]["learned_by"]
             runs = summary["runs"]
             learned = np.sort(values[np.isfinite(values)])
-            if runs and learned.size:
-                shares = np.arange(learned.size + 1) / runs
-                ax.step(np.concatenate([[learned[0]], learned]), shares, where="post",
-                        label=f"{summary['label']} ({_percent(learned.size / runs)})")
-            else:
-                ax.plot([], [], label=f"{summary['label']} (0 %)")
+            share = learned.size / runs if runs else math.nan
+            # Share of vehicles learned by t, from 200 s to the right edge: 0 until
+            # the first learned-by time, then one step up per vehicle.
+            x = np.concatenate([[left], learned, [right]])
+            y = np.concatenate([[0.0], np.arange(1, learned.size + 1) / runs if runs else [],
+                                [share if learned.size else 0.0]])
+            ax.step(x, y, where="post", linestyle=styles[k % len(styles)],
+                    linewidth=2.4 - 0.35 * k, label=f"{summary['label']} ({_percent(share)})")
+        ax.set_xlim(left, right)
         ax.set_title(f"{channel}: every later step meets the spec", fontsize=10)
         ax.set_xlabel("learned-by time [s] (start of the first step of the good run)")
         ax.set_ylim(0.0, 1.0)
