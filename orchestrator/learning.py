@@ -353,13 +353,19 @@ set-point error U[0, 2.7] lbf, net buoyancy U[-0.2, 0.5] lbf (some vehicles hold
 band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise (campaign specs
 `orchestrator/campaigns/learning-*.toml`). The rows:
 
-- **PP**: adaptive pole placement with the thrust map (`autonomous` as it is);
+- **PP**: adaptive pole placement with the thrust map identified and inverted, reference-model
+  feedforward, the depth EKF's smaller parameter Q and the robust fallback cancelling c
+  (`autonomous` as it is);
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
-- **baseline**: the thesis's loop before issue 13: no thrust-map identification, no reference
-  feedforward, no b2 floor, FBI accepting every window;
+- **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
+  identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
+  accepting every window;
 - **ceiling**: the vertical thruster calibrated and the depth estimator fixed at the reduced
-  model fitted to an identification run of the same vehicle (c from its quiet holds): what the
-  loop does once it knows the vehicle.
+  model fitted to an identification run of the same vehicle (c from its quiet holds). It is the
+  issue's definition of the ceiling, but not an upper bound here: a fixed reduced model flies
+  the six-dof vehicle's transients worse than the adaptive loop, which re-adapts in each step's
+  window. The identification runs themselves (thruster calibrated, the adaptive loop with the
+  map known to be the identity) are the oracle-actuator reference: see below the table.
 
 A step counts if it starts after 200 s (the sample before it at >= 200 s) and meets the spec if,
 on the true output, it stays within 5 % of the step size of the command after at most 5 s per ft
