@@ -155,7 +155,7 @@ def _stage(spec: FmuSpec, staging: Path) -> tuple[Path, Path]:
         f'"""Vendored code of {spec.model_name} (source hash {spec.content_hash()})."""\n')
     for sub in spec.packages:
         shutil.copytree(spec.source_dir / sub, package_dir / sub,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.toml"))
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.toml", "*.csv"))
     entry = staging / f"{package}_entry.py"
     entry.write_text(ENTRY_TEMPLATE.format(
         model_name=spec.model_name, package=package, module=spec.module,
