@@ -33,6 +33,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2True)
 from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
 
 from .scenario import Connection, Scenario, ScenarioError, component_seed
 
@@ -46,7 +47,25 @@ _NUMPY = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
 
 
 class SimulationError(RuntimeError):
-    """An FMU returned an error status; the message carries its logged reasons."""
+    """An FMU returned an error status; the message carries its logged reasons.
+
+    ``instance``, ``call``, ``time``, ``status`` (the fmi2Status) and ``reasons``
+    (the instance's logged messages of status Discard or worse, oldest first)
+    say what failed; :attr:`brief` is one line of it for a terminal.
+    """
+
+    def __init__(self, message, instance="", call="", time=None, reasons=(), status=None):
+        super().__init__(message)
+        self.instance = instance
+        self.call = call
+        self.time = time
+        self.reasons = tuple(reasons)
+        self.status = status
+
+    @property
+    def brief(self) -> str:
+        first = f": {self.reasons[0]}" if self.reasons else ""
+        return f"{self.args[0].splitlines()[0]}{first}"
 
 
 @dataclass
@@ -114,10 +133,15 @@ _SINK_KEYS = itertools.count(1)
 _KEEP_ALIVE: list = []  # every fmi2CallbackFunctions handed to an FMU, never freed
 
 
+def message_text(message: bytes | None) -> str:
+    """An FMI logger's message argument as text: a format string, so "%%" is "%"."""
+    return message.decode("utf-8", "replace").replace("%%", "%") if message else ""
+
+
 def _log_dispatch(environment, instance_name, status, category, message):
     record = LogRecord(instance_name.decode("utf-8", "replace") if instance_name else "?",
                        int(status), category.decode("utf-8", "replace") if category else "",
-                       message.decode("utf-8", "replace") if message else "")
+                       message_text(message))
     sink = _SINKS.get(environment)
     if sink is not None:
         sink(record)
@@ -216,8 +240,9 @@ class Master:
         if "sample_time" in ports and "sample_time" not in parameters:
             parameters["sample_time"] = self.experiment.step_size
         try:
-            fmu.setupExperiment(startTime=self.experiment.start_time,
-                                stopTime=self.experiment.stop_time)
+            self._guarded(instance, "fmi2SetupExperiment", self.experiment.start_time,
+                          fmu.setupExperiment, None, self.experiment.start_time,
+                          self.experiment.stop_time)
             for name, value in parameters.items():
                 self._set_start(instance, name, value)
         except BaseException:
@@ -235,26 +260,16 @@ class Master:
             raise ScenarioError(f"{self.scenario.source}: component {instance.name!r} "
                                 f"({instance.path.name}) has no parameter {name!r}{hint}")
         vr = [port.value_reference]
-        try:
-            if port.type == "Real":
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise TypeError
-                instance.fmu.setReal(vr, [float(value)])
-            elif port.type == "Integer":
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise TypeError
-                instance.fmu.setInteger(vr, [value])
-            elif port.type == "Boolean":
-                if not isinstance(value, bool):
-                    raise TypeError
-                instance.fmu.setBoolean(vr, [value])
-            else:
-                if not isinstance(value, str):
-                    raise TypeError
-                instance.fmu.setString(vr, [value])
-        except TypeError:
+        accepted = {"Real": (int, float), "Integer": int, "Boolean": bool, "String": str}[port.type]
+        if not isinstance(value, accepted) or (isinstance(value, bool) and port.type != "Boolean"):
             raise ScenarioError(f"{self.scenario.source}: {instance.name}.{name} = {value!r}: "
-                                f"expected a {port.type}") from None
+                                f"expected a {port.type}")
+        if port.type == "Real":
+            value = float(value)
+        setter = {"Real": instance.fmu.setReal, "Integer": instance.fmu.setInteger,
+                  "Boolean": instance.fmu.setBoolean, "String": instance.fmu.setString}[port.type]
+        self._guarded(instance, f"fmi2Set{port.type}({name})", self.experiment.start_time,
+                      setter, vr, [value])
 
     def _wire(self) -> None:
         # One global value array per type; each instance's outputs are a slice.
@@ -340,11 +355,20 @@ class Master:
     # -- running ---------------------------------------------------------------
     def _check(self, instance: _Instance, call: str, status: int, t: float) -> None:
         if status > 1:
-            reasons = [str(r) for r in self.log[-20:] if r.instance == instance.name
+            reasons = [r.message for r in self.log[-20:] if r.instance == instance.name
                        and r.status >= 2]
             detail = ("\n  " + "\n  ".join(reasons)) if reasons else ""
             raise SimulationError(f"{instance.name} ({instance.path.name}): {call} at "
-                                  f"t = {t:g} s returned {STATUS_NAMES[status]}{detail}")
+                                  f"t = {t:g} s returned {STATUS_NAMES[status]}{detail}",
+                                  instance.name, call, t, reasons, status)
+
+    def _guarded(self, instance: _Instance, call: str, t: float, function, *args):
+        """An fmpy call whose failure (FMICallException) becomes a SimulationError."""
+        try:
+            return function(*args)
+        except FMICallException as failure:
+            self._check(instance, call, int(failure.status), t)
+            raise
 
     def _functions(self, instance: _Instance):
         f = instance.fmu._functions
@@ -355,9 +379,12 @@ class Master:
 
     def initialize(self) -> None:
         """Enter and exit initialization mode for every instance, read initial outputs."""
+        t = self.experiment.start_time
         for instance in self.instances.values():
-            instance.fmu.enterInitializationMode()
-            instance.fmu.exitInitializationMode()
+            self._guarded(instance, "fmi2EnterInitializationMode", t,
+                          instance.fmu.enterInitializationMode)
+            self._guarded(instance, "fmi2ExitInitializationMode", t,
+                          instance.fmu.exitInitializationMode)
         for instance in self.instances.values():
             self._read_outputs(instance, self._functions(instance), self.experiment.start_time)
 

@@ -3,6 +3,21 @@
 from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, calloc, free)
 
+from fmpy.fmi1 import FMICallException
+
+from seasquirt.master import message_text
+
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)  # fmi2Status
+
+
+def fmi_status(call, *args):
+    """The fmi2Status of an fmpy call (fmpy raises for anything worse than fmi2Warning)."""
+    try:
+        call(*args)
+    except FMICallException as failure:
+        return failure.status
+    return OK
+
 _KEEP_ALIVE = []  # every callback structure handed to an FMU, never freed
 
 
@@ -23,4 +38,4 @@ class LogCapture:
         _KEEP_ALIVE.append(self)
 
     def _log(self, _env, _instance, status, _category, message):
-        self.messages.append((int(status), message.decode("utf-8", "replace")))
+        self.messages.append((int(status), message_text(message)))

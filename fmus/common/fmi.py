@@ -5,11 +5,25 @@ A slave class derives from :class:`SlaveBase`, declares its variables with
 implements :meth:`initialize` (called at exitInitializationMode, after the
 parameters are set) and :meth:`step` (called once per doStep).
 
-Why the guards: pythonfmu turns any Python exception into ``fmi2Fatal`` and
-destroys the Python instance, after which libcosim segfaults at teardown. So no
-exception leaves an FMI call here. A bad input or parameter is logged with the
-variable's name and value (status Error) and the next ``doStep`` returns
-``False``, which pythonfmu reports as ``fmi2Discard``; the last good value is kept.
+Two binaries can run a slave, and the statuses a host sees depend on which:
+
+* **seasquirt's runtime** (``fmus/runtime/fmi2_runtime.c``, compiled by the FMU
+  build) calls the ``_fmi2_*`` methods below, which return the FMI status of the
+  call. A bad value (NaN, infinite, out of bounds, not one of the choices) is
+  fmi2Error from the ``fmi2Set<Type>`` that received it, logged with the
+  variable's name and value; the last good value is kept. A parameter rejected
+  before initialization also fails ``fmi2ExitInitializationMode`` (fmi2Error),
+  as does a failed ``initialize``; every later ``fmi2DoStep`` is fmi2Error. A
+  call of the wrong type (``fmi2SetReal`` on a Boolean) raises TypeError, which
+  the runtime reports as fmi2Error from that call. Nothing is fmi2Fatal: one
+  instance's error never touches another's.
+* **pythonfmu 0.7's binary** (the fallback where no compiler exists) calls
+  ``set_real``, ``do_step``, ... and turns any Python exception into fmi2Fatal,
+  so no exception leaves those: a bad value is logged and the next ``doStep``
+  returns ``False``, which pythonfmu reports as fmi2Discard.
+
+Reasons are logged in one line without a traceback; an unexpected exception's
+traceback follows as a separate fmi2OK message (visible with logging on).
 """
 
 import math
@@ -58,6 +72,8 @@ UNIT_DEFINITIONS = {
     "ft.lbf": ({"kg": 1, "m": 2, "s": -2}, 1.3558179483),
 }
 
+OK, ERROR = int(Fmi2Status.ok), int(Fmi2Status.error)
+
 _CATEGORY_BY_STATUS = {status: f"logStatus{status.name.capitalize()}"
                        for status in Fmi2Status
                        if f"logStatus{status.name.capitalize()}" in Fmi2Slave.log_categories}
@@ -83,6 +99,7 @@ class SlaveBase(Fmi2Slave):
         self._meta = {}
         self._pending_error = None
         self._failed = None
+        self._initialized = False
         self.step_count = 0
         # (direction, type, value references) -> precompiled accessor: see get_real
         self._access_plans = {}
@@ -191,7 +208,9 @@ class SlaveBase(Fmi2Slave):
         kind = _TYPES[type_]
         names = []
         for vr in key[2]:
-            var = self.vars[vr]
+            var = self.vars.get(vr)
+            if var is None:
+                raise KeyError(f"no variable has valueReference={vr}")
             if not isinstance(var, kind):
                 raise TypeError(f"Variable with valueReference={vr} is not of type {type_}!")
             names.append(var.name)
@@ -268,10 +287,13 @@ class SlaveBase(Fmi2Slave):
             self.initialize()
         except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
             self._failed = f"initialization failed: {error}"
-            self.log(self._failed, Fmi2Status.error)
-            self.log(traceback.format_exc(), Fmi2Status.error, "logStatusError")
+            self.log(f"{self.instance_name}: {self._failed}", Fmi2Status.error)
+            if not isinstance(error, ValueError):  # a bug, not a bad parameter
+                self.log(traceback.format_exc(), Fmi2Status.ok, "logAll")
+        self._initialized = True
 
     def do_step(self, current_time, step_size):
+        """One step; False when it could not be taken (the reason is logged)."""
         if self._failed is not None:
             self.log(f"{self.instance_name}: {self._failed}", Fmi2Status.error)
             return False
@@ -283,11 +305,52 @@ class SlaveBase(Fmi2Slave):
         try:
             self.step(current_time, step_size)
         except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
-            self.log(f"{self.instance_name}: step at t = {current_time} failed: {error!r}\n"
-                     f"{traceback.format_exc()}", Fmi2Status.error)
+            self.log(f"{self.instance_name}: step at t = {current_time} failed: {error!r}",
+                     Fmi2Status.error)
+            self.log(traceback.format_exc(), Fmi2Status.ok, "logAll")
             return False
         self.step_count += 1
         return True
+
+    # -- the seasquirt runtime's calls (fmus/runtime/fmi2_runtime.c) ----------
+    # Each returns the call's fmi2Status; an exception is fmi2Error from the call.
+    def _fmi2_setup_experiment(self, start_time, stop_time, tolerance):
+        self.setup_experiment(start_time, stop_time, tolerance)
+        return OK
+
+    def _fmi2_enter_initialization_mode(self):
+        self.enter_initialization_mode()
+        return OK
+
+    def _fmi2_exit_initialization_mode(self):
+        self.exit_initialization_mode()
+        return ERROR if self._failed is not None else OK
+
+    def _fmi2_do_step(self, current_time, step_size):
+        return OK if self.do_step(current_time, step_size) else ERROR
+
+    def _fmi2_terminate(self):
+        self.terminate()
+        return OK
+
+    _SETTERS = ("set_real", "set_integer", "set_boolean", "set_string")
+    _GETTERS = ("get_real", "get_integer", "get_boolean", "get_string")
+
+    def _fmi2_set(self, kind, vrs, values):
+        """fmi2Set<Type>: fmi2Error when a value was rejected (kept: the last good one)."""
+        earlier = self._pending_error
+        self._pending_error = None
+        getattr(self, self._SETTERS[kind])(vrs, values)
+        rejected = self._pending_error is not None
+        if not rejected or self._initialized:
+            # Reported now, as this call's status; a step never repeats it.
+            self._pending_error = earlier
+        # else: a parameter rejected before initialization also fails
+        # fmi2ExitInitializationMode, which raises the kept message.
+        return ERROR if rejected else OK
+
+    def _fmi2_get(self, kind, vrs):
+        return getattr(self, self._GETTERS[kind])(vrs)
 
     def terminate(self):
         try:

@@ -1,4 +1,4 @@
-"""The four controller FMUs through fmpy: clean descriptions, identical ports, Discard on NaN,
+"""The four controller FMUs through fmpy: clean descriptions, identical ports, Error on NaN,
 and one closed loop in which only the controller FMU path changes."""
 
 import math
@@ -12,13 +12,12 @@ from fmpy.validation import validate_fmu
 from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
-from tests.fmu_harness import LogCapture
+from tests.fmu_harness import ERROR, LogCapture, fmi_status
 
 pytestmark = pytest.mark.integration
 
 CONTROLLERS = ("PolePlacementController", "LQGController", "SlidingModeController",
                "RobustController")
-FMI2_DISCARD = 2  # fmi2Status
 
 
 def _do_step_status(fmu, time, step):
@@ -68,7 +67,7 @@ def _instantiate(path, tmp_path, logged, channel="depth"):
 
 
 @pytest.mark.parametrize("model_name", CONTROLLERS)
-def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, model_name, tmp_path):
+def test_nan_input_is_an_error_with_a_message_naming_it(built_fmus, model_name, tmp_path):
     logged = LogCapture()
     fmu, refs = _instantiate(built_fmus[model_name], tmp_path, logged)
     try:
@@ -78,8 +77,7 @@ def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, model_name,
         fmu.doStep(0.0, 0.2)
         good = fmu.getReal([refs["control"]])[0]
         assert 0.0 < good <= 5.0
-        fmu.setReal([refs["b2"]], [math.nan])
-        assert _do_step_status(fmu, 0.2, 0.2) == FMI2_DISCARD
+        assert fmi_status(fmu.setReal, [refs["b2"]], [math.nan]) == ERROR
         assert any("b2" in text and "nan" in text for _, text in logged.messages), logged.messages
         assert fmu.getReal([refs["control"]])[0] == good  # held, not NaN
         # The last good b2 was kept: the next step runs normally.
@@ -103,9 +101,9 @@ def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path):
     try:
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
-        fmu.setReal([refs["pole_2"]], [1.5])
-        fmu.exitInitializationMode()
-        assert _do_step_status(fmu, 0.0, 0.2) == FMI2_DISCARD
+        fmi_status(fmu.setReal, [refs["pole_2"]], [1.5])  # rejected here or at initialization
+        assert fmi_status(fmu.exitInitializationMode) == ERROR
+        assert _do_step_status(fmu, 0.0, 0.2) == ERROR
         assert any("pole_2 = 1.5" in text for _, text in logged.messages), logged.messages
     finally:
         fmu.terminate()

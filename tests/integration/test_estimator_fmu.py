@@ -1,4 +1,4 @@
-"""SeaSquirtEstimator through fmpy: clean description, Discard on NaN, FMU run = in-process
+"""SeaSquirtEstimator through fmpy: clean description, Error on NaN, FMU run = in-process
 run (also with a communication step of T/2), state save/restore, parameter persistence."""
 
 import json
@@ -14,12 +14,12 @@ from fmpy.validation import validate_fmu
 from seasquirt_fmus.common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
-from tests.fmu_harness import LogCapture
+from tests.fmu_harness import LogCapture, fmi_status
 
 pytestmark = pytest.mark.integration
 
 NAME = "SeaSquirtEstimator"
-FMI2_DISCARD = 2
+FMI2_ERROR = 3  # fmi2Status
 T = 0.2
 REALS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Real"]
 BOOLEANS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Boolean"]
@@ -40,18 +40,22 @@ class _Estimator:
         self.fmu.instantiate(callbacks=self.logged.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
+        statuses = []  # a rejected parameter is fmi2Error from its setter or initialization
         for name, value in (parameters or {}).items():
             kind = self.types[name]
             setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
                       "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[kind]
-            setter([self.refs[name]], [value])
-        self.fmu.exitInitializationMode()
+            statuses.append(fmi_status(setter, [self.refs[name]], [value]))
+        statuses.append(fmi_status(self.fmu.exitInitializationMode))
+        self.initialization_status = max(statuses)
         self._out_reals = [self.refs[n] for n in REALS]
         self._out_bools = [self.refs[n] for n in BOOLEANS]
         self._inputs = [self.refs[n] for n in ("measurement", "control", "command")]
 
     def step(self, time, step, measurement, control, command):
-        self.fmu.setReal(self._inputs, [measurement, control, command])
+        status = fmi_status(self.fmu.setReal, self._inputs, [measurement, control, command])
+        if status > 1:
+            return status
         try:
             self.fmu.doStep(time, step)
         except FMICallException as failure:
@@ -141,13 +145,13 @@ def test_fmu_run_equals_in_process_run_also_at_half_the_step(built_fmus, tmp_pat
           "(h = T and h = T/2)")
 
 
-def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, tmp_path):
+def test_nan_input_is_an_error_with_a_message_naming_it(built_fmus, tmp_path):
     est = _Estimator(built_fmus[NAME], tmp_path)
     try:
         assert est.step(0.0, T, 3.0, 0.0, 3.0) == 0
         assert est.step(T, T, 3.0, 0.5, 3.0) == 0
         held = est.outputs()
-        assert est.step(2 * T, T, math.nan, 0.5, 3.0) == FMI2_DISCARD
+        assert est.step(2 * T, T, math.nan, 0.5, 3.0) == FMI2_ERROR  # from fmi2SetReal
         assert any("measurement" in text and "nan" in text for _, text in est.logged.messages)
         assert est.outputs() == held
         assert est.step(3 * T, T, 3.0, 0.5, 3.0) == 0  # the last good value was kept
@@ -159,7 +163,8 @@ def test_nan_input_is_discarded_with_a_message_naming_it(built_fmus, tmp_path):
 def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path):
     est = _Estimator(built_fmus[NAME], tmp_path, {"nlms_mu": 2.5, "method": "nlms"})
     try:
-        assert est.step(0.0, T, 3.0, 0.0, 3.0) == FMI2_DISCARD
+        assert est.initialization_status == FMI2_ERROR
+        assert est.step(0.0, T, 3.0, 0.0, 3.0) == FMI2_ERROR
         assert any("nlms_mu = 2.5" in text for _, text in est.logged.messages)
     finally:
         est.close()
@@ -211,7 +216,8 @@ def test_parameter_file_written_at_terminate_and_read_back(built_fmus, tmp_path)
     path.write_text("{ corrupt")
     est = _Estimator(built_fmus[NAME], tmp_path, {"parameter_file": str(path)}, "third")
     try:
-        assert est.step(0.0, T, 3.0, 0.0, 3.0) == FMI2_DISCARD
+        assert est.initialization_status == FMI2_ERROR
+        assert est.step(0.0, T, 3.0, 0.0, 3.0) == FMI2_ERROR
         assert any(str(path) in text and "cannot be read" in text
                    for _, text in est.logged.messages)
     finally:

@@ -17,12 +17,16 @@ A case is one variable set to one bad value:
 
 Outcome of a case:
 
-``discard``  the doStep returned fmi2Discard and the log names the variable
-             (and, for numbers, the value): rejected as DESIGN asks;
+``rejected`` fmi2Error from the call that received the value (its fmi2Set<Type>)
+             or, for a parameter that fails only in combination, from
+             fmi2ExitInitializationMode, with a log message naming the variable
+             (and, for numbers, the value); a rejected parameter's instance then
+             answers every doStep with fmi2Error, a rejected input's instance kept
+             its last good value and steps on normally once the input is good;
 ``accepted`` every doStep OK and every Real/Integer output finite: a value the
              FMU handles (thrusts saturate, angles wrap, ...);
-``failure``  anything else: fmi2Error/Fatal, an exception in the host, a
-             non-finite output, a Discard whose message does not name the variable.
+``failure``  anything else: fmi2Fatal or fmi2Discard, an exception in the host, a
+             non-finite output, an error whose message does not name the variable.
 
 No NaN reaches an output in either good outcome: outputs are read and checked
 after every case.
@@ -62,11 +66,13 @@ WORKER_TIMEOUT = 240  # [s]
 # -- worker (child process) ----------------------------------------------------
 def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
     sys.path.insert(0, str(ROOT))
+    from ctypes import byref, c_double, c_int, c_uint
+
     import numpy as np
     from fmpy import read_model_description
     from hypothesis import HealthCheck, given, settings, strategies as st
 
-    from seasquirt.master import Master
+    from seasquirt.master import Master, SimulationError
     from seasquirt.scenario import Component, Experiment, Scenario
 
     os.chdir(scratch)
@@ -95,8 +101,8 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
                                            values) if not math.isfinite(v)]
         return bad
 
-    def names_it(log, name, value):
-        text = "\n".join(r.message for r in log)
+    def names_it(messages, name, value):
+        text = "\n".join(messages)
         if name not in text:
             return False
         if isinstance(value, float):
@@ -113,27 +119,46 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
         cases.append({"kind": kind, "variable": name, "value": repr(value),
                       "outcome": outcome, "detail": detail[:300]})
 
+    def rejected(kind, name, value, error, calls):
+        """Record a SimulationError: fmi2Error from one of ``calls`` naming the variable."""
+        if error.status != 3 or not error.call.startswith(calls):
+            record(kind, name, value, "failure", f"{error.call} returned {error.status}")
+        elif not names_it(error.reasons, name, value):
+            record(kind, name, value, "failure", "error without naming it: "
+                   + " | ".join(error.reasons)[:200])
+        else:
+            return True
+        return False
+
     def parameter_case(variable, value):
         name = variable.name
         try:
             master = Master(scenario({name: value}))
+        except SimulationError as error:  # the setter rejected it (and freed the instance)
+            if rejected("parameter", name, value, error, "fmi2Set"):
+                record("parameter", name, value, "rejected")
+            return
         except Exception as error:  # noqa: BLE001 - the host must survive: record it
             record("parameter", name, value, "failure", f"instantiate raised {error!r}")
             return
         try:
-            master.initialize()
+            try:
+                master.initialize()
+            except SimulationError as error:
+                if rejected("parameter", name, value, error, "fmi2ExitInitializationMode"):
+                    statuses = [do_step(master, 0.2 * n) for n in range(2)]
+                    if statuses == [3, 3]:
+                        record("parameter", name, value, "rejected")
+                    else:
+                        record("parameter", name, value, "failure",
+                               f"steps after a failed initialization: {statuses}")
+                return
             statuses = [do_step(master, 0.2 * n) for n in range(5)]
             bad = finite_outputs(master.instances["x"].fmu)
             if bad:
                 record("parameter", name, value, "failure", f"non-finite outputs {bad[:3]}")
             elif all(s <= 1 for s in statuses):
                 record("parameter", name, value, "accepted")
-            elif all(s == 2 for s in statuses):
-                if names_it(master.log, name, value):
-                    record("parameter", name, value, "discard")
-                else:
-                    record("parameter", name, value, "failure", "Discard without naming it: "
-                           + " | ".join(r.message for r in master.log if r.status >= 2)[:200])
             else:
                 record("parameter", name, value, "failure", f"statuses {statuses}")
         except Exception as error:  # noqa: BLE001
@@ -157,11 +182,15 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
         name = variable.name
         vr = [variable.valueReference]
         mark = len(input_master.log)
+        functions = input_fmu._functions
         try:
             setter = input_fmu.setReal if variable.type == "Real" else input_fmu.setInteger
-            setter(vr, [value])
-            status = do_step(input_master, 0.2 * clock[0])
-            clock[0] += 1
+            raw = functions["fmi2SetReal" if variable.type == "Real" else "fmi2SetInteger"]
+            array = (c_double if variable.type == "Real" else c_int)(value)
+            status = raw(input_fmu.component, (c_uint * 1)(*vr), 1, byref(array))
+            if status <= 1:
+                status = do_step(input_master, 0.2 * clock[0])
+                clock[0] += 1
             bad = finite_outputs(input_fmu)
             setter(vr, [good_value(variable)])
             after = [do_step(input_master, 0.2 * (clock[0] + k)) for k in range(2)]
@@ -174,8 +203,8 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
                 record("input", name, value, "failure", f"no recovery: statuses {after}")
             elif status <= 1:
                 record("input", name, value, "accepted")
-            elif status == 2 and names_it(log, name, value):
-                record("input", name, value, "discard")
+            elif status == 3 and names_it([r.message for r in log], name, value):
+                record("input", name, value, "rejected")
             else:
                 record("input", name, value, "failure",
                        f"status {status}: " + " | ".join(r.message for r in log)[:200])
@@ -298,7 +327,7 @@ def test_fuzz_every_variable(fuzz_results, model):
     for case in cases:
         if case["value"] in ("nan", "inf", "-inf") and case["outcome"] == "accepted":
             case["outcome"] = "failure"
-            case["detail"] = "non-finite value accepted without Discard"
+            case["detail"] = "non-finite value accepted without an error"
     failures = [c for c in cases if c["outcome"] == "failure"]
     unknown = [c for c in failures
                if (model, c["kind"], c["variable"]) not in KNOWN_DEFECTS]

@@ -79,7 +79,7 @@ def test_without_libpython_the_binary_does_not_load(host, built_fmus, tmp_path):
     completed = _run(host, built_fmus["MissionSchedule"], tmp_path, ["depth_command"],
                      preload=False)
     assert completed.returncode != 0
-    assert "undefined symbol: _Py" in completed.stderr
+    assert "undefined symbol: " in completed.stderr and "Py" in completed.stderr
 
 
 def test_c_host_runs_the_plant_bit_identically_to_fmpy(host, built_fmus, tmp_path):

@@ -43,7 +43,7 @@ def test_failure_mid_run_keeps_the_finished_rows(built_fmus, failing_probe, tmp_
     scenario = _scenario(built_fmus["MissionSchedule"], failing_probe)
     output = run_scenario(scenario, out_dir=tmp_path, plot=False)
     assert output.error is not None
-    assert "probe" in output.error and "DISCARD" in output.error
+    assert "probe" in output.error and "fmi2DoStep at t = 1.6 s returned ERROR" in output.error
     assert "probe failure injected at t = 1.6" in output.error
     # Steps at t = 0.0 ... 1.4 completed (t = 1.6 > 1.5 failed): 8 rows.
     assert len(output.result.time) == 8
@@ -53,17 +53,21 @@ def test_failure_mid_run_keeps_the_finished_rows(built_fmus, failing_probe, tmp_
     assert summary["steps_completed"] == 8 and summary["error"] == output.error
 
 
-def test_out_of_range_parameter_is_named(built_fmus, probe):
+def test_out_of_range_parameter_is_named_by_the_call_that_set_it(built_fmus, probe):
     scenario = _scenario(built_fmus["MissionSchedule"], probe, probe_parameters={"offset": 1e6})
-    with Master(scenario) as master:
-        master.initialize()
-        with pytest.raises(SimulationError, match=r"offset = 1000000\.0 is outside \[-100\.0, 100\.0\]"):
-            master.run(Recorder(master))
+    with pytest.raises(SimulationError, match=r"offset = 1000000\.0 is outside "
+                                              r"\[-100\.0, 100\.0\]") as raised:
+        Master(scenario)
+    failure = raised.value
+    assert (failure.instance, failure.call, failure.time) == ("probe", "fmi2SetReal(offset)", 0.0)
+    assert failure.brief.startswith("probe (Probe.fmu): fmi2SetReal(offset) at t = 0 s returned "
+                                    "ERROR: parameter offset = 1000000.0 is outside")
 
 
-def test_out_of_range_input_discards_with_its_name(built_fmus, probe):
+def test_out_of_range_input_is_an_error_with_its_name(built_fmus, probe):
     scenario = _scenario(built_fmus["MissionSchedule"], probe, schedule="0 1 0 0; 1 5000 0 0")
     output = run_scenario(scenario, plot=False)
+    assert "fmi2SetReal at t = 1 s returned ERROR" in output.error
     assert "input u = 5000.0 is outside [-1000.0, 1000.0]" in output.error
     assert output.result["probe.y"][-1] == 3.0  # the last good input, never 5000
 

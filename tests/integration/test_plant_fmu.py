@@ -12,12 +12,11 @@ from fmpy.validation import validate_fmu
 
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
-from tests.fmu_harness import LogCapture
+from tests.fmu_harness import ERROR, LogCapture, fmi_status
 
 pytestmark = pytest.mark.integration
 
 NAME = "SeaSquirtPlant"
-FMI2_DISCARD = 2
 T = 0.2  # [s]
 OUTPUTS = [p.name for p in PLANT_OUTPUTS]
 INPUTS = [p.name for p in PLANT_INPUTS]
@@ -46,11 +45,13 @@ class _Plant:
         self.fmu.instantiate(callbacks=self.logged.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
+        statuses = []  # a rejected parameter is fmi2Error from its setter or initialization
         for name, value in (parameters or {}).items():
             setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
                       "String": self.fmu.setString}[types[name]]
-            setter([refs[name]], [value])
-        self.fmu.exitInitializationMode()
+            statuses.append(fmi_status(setter, [refs[name]], [value]))
+        statuses.append(fmi_status(self.fmu.exitInitializationMode))
+        self.initialization_status = max(statuses)
         self._inputs = [refs[n] for n in INPUTS]
         self._outputs = [refs[n] for n in OUTPUTS]
 
@@ -146,7 +147,8 @@ def test_state_restore_continues_bit_identically(built_fmus, tmp_path):
 def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path, name, value):
     plant = _Plant(built_fmus[NAME], tmp_path, {name: value})
     try:
-        assert plant.step(0.0, T, (0.0, 0.0, 0.0)) == FMI2_DISCARD
+        assert plant.initialization_status == ERROR
+        assert plant.step(0.0, T, (0.0, 0.0, 0.0)) == ERROR
         assert any(name in text and str(value) in text for _, text in plant.logged.messages)
     finally:
         plant.close()
