@@ -28,13 +28,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2True)
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 
+from .extraction import extracted
 from .scenario import Connection, Scenario, ScenarioError, component_seed
 
 __all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
@@ -126,7 +127,7 @@ class _Instance:
     outputs: dict = field(default_factory=dict)  # type -> (vr array, slice of global)
 
 
-_EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir): one extraction per file
+_EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir in the per-user cache)
 
 _SINKS: dict = {}  # componentEnvironment key -> the Master method receiving its log records
 _SINK_KEYS = itertools.count(1)
@@ -156,7 +157,7 @@ def _load(path: Path):
     key = str(path.resolve())
     if key not in _EXTRACTED:
         description = read_model_description(key)
-        _EXTRACTED[key] = (description, extract(key))
+        _EXTRACTED[key] = (description, str(extracted(key)))
     return _EXTRACTED[key]
 
 
