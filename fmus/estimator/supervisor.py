@@ -338,7 +338,7 @@ class EstimatorSupervisor:
                                           f"{config.parameter_file!r}: {self.parameters}"))
         for name, given, used in zip(("b1", "a1", "a2", "b2", "c"), initial, self.parameters):
             if given != used:
-                self.messages.append(("warning", f"initial {name} = {given!r} is outside its "
+                self.messages.append(("info", f"initial {name} = {given!r} is outside its "
                                                  f"bounds: projected to {used!r}"))
 
     # -- helpers ---------------------------------------------------------------
