@@ -23,15 +23,21 @@ DEFAULT_SCENARIO = "autonomous"
 _SUBCOMMAND_MODULES = ("studies", "export", "campaign")
 
 
-def _progress_printer(stream=sys.stderr):
+def _progress_printer(stream=None):
+    """Progress per tenth of the run: one line rewritten on a terminal, else a line each."""
+    stream = stream or sys.stderr
+    terminal = stream.isatty()
     last = [-1]
 
     def progress(done, total):
         percent = done * 100 // total
         if percent != last[0] and (percent % 10 == 0 or done == total):
             last[0] = percent
-            print(f"\r  {percent:3d}% ({done}/{total} steps)", end="" if done < total else "\n",
-                  file=stream, flush=True)
+            text = f"  {percent:3d}% ({done}/{total} steps)"
+            if terminal:
+                print(f"\r{text}", end="" if done < total else "\n", file=stream, flush=True)
+            else:
+                print(text, file=stream, flush=True)
     return progress
 
 
@@ -114,6 +120,10 @@ def cmd_run(args) -> int:
     print(_format_summary(output.summary))
     for kind, path in output.files.items():
         print(f"wrote {kind}: {path}")
+    if output.error:
+        reason = output.failure.brief if output.failure is not None else output.error
+        print(f"seasquirt: run stopped after {output.summary['steps_completed']} of "
+              f"{output.summary['steps_planned']} steps: {reason}", file=sys.stderr)
     return 1 if output.error else 0
 
 
@@ -223,6 +233,8 @@ def main(argv=None) -> int:
         return args.func(args)
     except (ScenarioError, SimulationError, KeyError, FileNotFoundError) as error:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        if isinstance(error, SimulationError):  # before the first step: a rejected parameter
+            message = error.brief
         print(f"seasquirt: error: {message}", file=sys.stderr)
         return 2
 

@@ -25,6 +25,7 @@ class RunOutput:
     error: str | None
     log: list
     files: dict  # kind -> Path of what was written
+    failure: SimulationError | None = None  # what stopped the run, if an FMU did
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path | None = None,
@@ -52,6 +53,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     checkpoint = load_checkpoint(resume_from) if resume_from is not None else None
     master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log)
     error = None
+    failed = None
     resumed_at = None
     started = wallclock.perf_counter()
     try:
@@ -72,6 +74,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
                               checkpoint_path)
         except SimulationError as failure:
             error = str(failure)
+            failed = failure
         except KeyboardInterrupt:
             error = "interrupted"
             if interrupt.at_boundary and checkpoint_path is not None:
@@ -108,7 +111,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     }
     files = write_outputs(out_dir, scenario.name, result, summary, master.log, plot) \
         if out_dir is not None else {}
-    return RunOutput(result, summary, error, master.log, files)
+    return RunOutput(result, summary, error, master.log, files, failed)
 
 
 class _StepBoundaryInterrupt:

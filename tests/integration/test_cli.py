@@ -51,3 +51,53 @@ def test_scenarios_and_plot(tmp_path, capsys, built_fmus):
     png = tmp_path / "again.png"
     assert main(["plot", str(tmp_path / "depth-step.csv"), "--out", str(png)]) == 0
     assert png.stat().st_size > 10_000
+
+
+def test_rejected_parameter_names_the_fmu_parameter_and_value_on_stderr(tmp_path, capsys,
+                                                                        built_fmus):
+    code = main(["run", "autonomous", "--out", str(tmp_path), "--quiet",
+                 "--set", "plant.net_buoyancy=1e308"])
+    assert code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith("seasquirt: error: plant (SeaSquirtPlant.fmu): "
+                            "fmi2SetReal(net_buoyancy) at t = 0 s returned ERROR: ")
+    assert "net_buoyancy = 1e+308 is outside" in error
+
+
+def test_run_stopped_by_an_fmu_says_which_when_and_why_on_stderr(tmp_path, capsys, built_fmus):
+    # The mission commands 20000 ft at 1 s, outside the estimator's command input range.
+    scenario = tmp_path / "deep.toml"
+    scenario.write_text('extends = "autonomous"\nname = "deep"\n'
+                        '[components.mission.parameters]\nschedule = "0 5 0 0; 1 20000 0 0"\n')
+    code = main(["run", str(scenario), "--out", str(tmp_path), "--quiet", "--no-plot",
+                 "--stop-time", "5"])
+    captured = capsys.readouterr()
+    assert code == 1
+    stopped = [line for line in captured.err.splitlines() if "run stopped" in line]
+    assert len(stopped) == 1, captured.err
+    assert stopped[0].startswith("seasquirt: run stopped after 5 of 25 steps: ")
+    assert stopped[0].endswith("estimator_depth (SeaSquirtEstimator.fmu): fmi2SetReal at "
+                               "t = 1 s returned ERROR: input command = 20000.0 is outside "
+                               "[-10000.0, 10000.0]; keeping 5.0")
+
+
+def test_progress_is_a_line_per_tenth_when_not_a_terminal(tmp_path, capsys, built_fmus):
+    assert main(["run", "depth-step", "--out", str(tmp_path), "--stop-time", "10",
+                 "--no-plot"]) == 0
+    error = capsys.readouterr().err
+    assert "\r" not in error
+    lines = [line.strip() for line in error.splitlines() if "steps)" in line]
+    # 50 steps: a line at 10 %, 20 %, ... 100 %, each on its own line.
+    assert lines == [f"{p}% ({p // 2}/50 steps)" for p in range(10, 101, 10)]
+
+
+def test_the_documented_poor_start_is_logged_at_info_not_as_a_warning(tmp_path, built_fmus):
+    assert main(["run", "autonomous", "--out", str(tmp_path), "--stop-time", "4", "--quiet",
+                 "--no-plot"]) == 0
+    log = (tmp_path / "autonomous.log").read_text().splitlines()
+    projected = [line for line in log if "is outside its bounds: projected to" in line]
+    # The scenario's initial estimates (0, .5, 0, 0, 0) start b2 below its bound, on purpose.
+    assert any(line.startswith("[OK] estimator_depth: ") and
+               line.endswith("initial b2 = 0.0 is outside its bounds: projected to 0.001")
+               for line in projected), projected
+    assert all(line.startswith("[OK]") for line in projected)
