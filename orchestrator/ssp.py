@@ -11,7 +11,9 @@ The archive::
 Why both bindings: libcosim applies only component-level bindings; fmpy's runner
 applies no binding from the file at all and takes one system-wide parameter set
 (names "component.parameter") as an argument, which ``parameters.ssv`` is. A tool
-that applies both sets the same values twice.
+that applies both sets the same values twice. Ecos ignores the system-level file
+and applies the component sets of the name it is given: every component set is
+named after the scenario (:func:`parameter_set_name`).
 
 Connectors: every output, and the inputs that are connected. An unconnected input
 gets no connector on purpose: fmpy's runner writes every input connector's value
@@ -59,7 +61,8 @@ import shutil
 import tempfile
 import zipfile
 from pathlib import Path
-from xml.etree.ElementTree import Element, SubElement, ElementTree, indent, register_namespace
+from xml.etree.ElementTree import (Element, ElementTree, SubElement, fromstring, indent,
+                                    register_namespace)
 
 import numpy as np
 from fmpy import read_model_description
@@ -85,6 +88,16 @@ def _xml_bytes(root: Element) -> bytes:
     buffer = io.BytesIO()
     ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
     return buffer.getvalue()
+
+
+def parameter_set_name(plan: ExportPlan) -> str:
+    """The name of every component's parameter set in the SSP: the scenario's name.
+
+    Ecos applies the sets of one name (``EcosSimulation.init(parameter_set=NAME)``,
+    ``ecos simulate --parameterSet NAME``); libcosim applies every component-level
+    binding whatever its name; fmpy's runner takes ``parameters.ssv`` instead.
+    """
+    return plan.scenario.name
 
 
 def _parameter_set(name: str, values: dict) -> Element:
@@ -192,8 +205,12 @@ def write_ssp(plan: ExportPlan, out: Path) -> Path:
             everything = {}
             for name in plan.components:
                 if plan.parameters[name]:
-                    archive.writestr(f"resources/{name}.ssv",
-                                     _xml_bytes(_parameter_set(name, plan.parameters[name])))
+                    # Every component's set carries the scenario's name: Ecos turns
+                    # each .ssv into a parameter set of that name and applies one
+                    # name at init(parameter_set=...), so per-component names would
+                    # leave all but one component on its defaults.
+                    archive.writestr(f"resources/{name}.ssv", _xml_bytes(
+                        _parameter_set(parameter_set_name(plan), plan.parameters[name])))
                 for parameter, typed in plan.parameters[name].items():
                     everything[f"{name}.{parameter}"] = typed
             archive.writestr("resources/parameters.ssv",
@@ -279,11 +296,63 @@ def run_libcosim(config: Path, stop_time: float, variables: list, step_size: flo
     return time, values
 
 
+def load_ecospy():
+    """Import ecospy, first loading the TBB library its binary needs from this environment.
+
+    ecospy's libecosc.so needs libtbb.so.12, which the ``tbb`` wheel installs in
+    ``<prefix>/lib``: outside the loader's search path unless LD_LIBRARY_PATH
+    names it. Loading it globally first lets the dependency resolve without that.
+    """
+    import ctypes
+    import sys
+
+    for prefix in (sys.prefix, sys.base_prefix):
+        tbb = Path(prefix) / "lib" / "libtbb.so.12"
+        if tbb.exists():
+            ctypes.CDLL(str(tbb), mode=ctypes.RTLD_GLOBAL)
+            break
+    import ecospy
+    return ecospy
+
+
+def run_ecos(ssp: Path, stop_time: float, variables: list, step_size: float | None = None,
+             parameter_set: str | None = None, log_level: str = "warn"):
+    """Run an .ssp in Ecos (ecospy) in this process, as :func:`run_libcosim` does.
+
+    ``parameter_set`` defaults to the SSP's system name (the scenario's name),
+    which every component's parameter set carries (:func:`parameter_set_name`);
+    Ecos applies only the sets of the name it is given. Returns ``(time,
+    values)`` with the same meaning as :func:`run_libcosim`'s.
+    """
+    ecospy = load_ecospy()
+    ssp = Path(ssp)
+    if parameter_set is None:
+        with zipfile.ZipFile(ssp) as archive:
+            root = fromstring(archive.read("SystemStructure.ssd"))
+        parameter_set = root.get("name")
+    ecospy.EcosLib.set_log_level(log_level)
+    base = _base_step(ssp, step_size)
+    simulation = ecospy.EcosSimulation(ssp_path=str(ssp), step_size=base)
+    try:
+        if not simulation.init(parameter_set=parameter_set):
+            raise RuntimeError(f"Ecos: init failed: {ecospy.EcosLib.get_last_error()}")
+        steps = int(round(stop_time / base))
+        time = np.arange(1, steps + 1) * base
+        identifiers = {key: "::".join(key.split(".", 1)) for key in variables}
+        values = {key: np.zeros(steps) for key in variables}
+        for n in range(steps):
+            simulation.step()
+            for key, identifier in identifiers.items():
+                values[key][n] = simulation.get_real(identifier)
+        simulation.terminate()
+    finally:
+        simulation.free()
+    return time, values
+
+
 def _base_step(config: Path, step_size: float | None) -> float:
     if step_size is not None:
         return step_size
-    from xml.etree.ElementTree import fromstring
-
     if config.suffix == ".ssp":
         with zipfile.ZipFile(config) as archive:
             root = fromstring(archive.read("SystemStructure.ssd"))

@@ -1,7 +1,8 @@
 """The autonomous mission in third-party hosts, compared with our master.
 
-Hosts: libcosim (libcosimpy) from the SSP and from the OSP-IS file, fmpy's SSP
-runner, and the Gauss-Seidel container FMU through fmpy's simulate_fmu. A 60 s
+Hosts: libcosim (libcosimpy) from the SSP and from the OSP-IS file, Ecos (ecospy)
+from the SSP, fmpy's SSP runner, and the Gauss-Seidel container FMU through
+fmpy's simulate_fmu. A 60 s
 mission (depth step 5 -> 6 ft at 20 s, heading step 0 -> 45 deg at 50 s) at
 h = T = 0.2 s and at h = T/4 = 0.05 s.
 
@@ -12,7 +13,7 @@ What is compared, on the plant's true depth and heading at common instants t_n:
   (a binary of fmu-manipulation-toolbox) to form its internal t_n differently
   from t0 + n h, which the FMUs' 1e-6 T sample tolerance keeps from changing any
   sample decision. Measured: no difference at all.
-* libcosim and fmpy vs our Jacobi run: the same algorithm (every FMU stepped with
+* libcosim, Ecos and fmpy vs our Jacobi run: the same algorithm (every FMU stepped with
   the previous step's outputs, the first step with the outputs after
   initialization), so they must agree to rounding too; libcosim's clock is
   integer nanoseconds, so its t_n differ from n*h by < 1e-15 s and the plant's
@@ -177,6 +178,27 @@ def test_libcosim_matches_our_jacobi_master(runs):
             print(f"{label} vs our jacobi, {key}: max |diff| = {np.max(np.abs(d)):.3g}")
             assert len(d) >= STOP / T - 1
             assert np.max(np.abs(d)) <= EXACT, (label, key)
+
+
+def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs):
+    """Ecos (ecospy) applies the component sets named after the scenario (init(parameter_set=))."""
+    import importlib.util
+
+    if importlib.util.find_spec("ecospy") is None:  # imported by run_ecos, after TBB
+        pytest.skip("Ecos (ecospy) is in the hosts extra")
+    from seasquirt.ssp import run_ecos
+
+    _, values = run_ecos(runs["_files"]["ssp"], STOP, RECORD)
+    ecos = _from_after_step("ecos", T, values)
+    for key in ("plant.depth", "plant.heading", "controller_depth.control",
+                "controller_heading.control"):
+        d = _difference(ecos, runs["jacobi"], key)
+        print(f"ecos vs our jacobi, {key}: max |diff| = {np.max(np.abs(d)):.3g}")
+        assert len(d) >= STOP / T - 1
+        assert np.max(np.abs(d)) <= EXACT, key
+    # Run without the set, the heading estimator and controller would stay on
+    # channel "depth": the heading step would not be followed at all.
+    assert abs(values["plant.heading"][-1] - 45.0) < 2.0
 
 
 def test_libcosim_quarter_step_matches_our_jacobi_master(runs):
