@@ -109,11 +109,11 @@ static char *copy(const char *text) {
 }
 
 static void emit(Instance *c, fmi2Status status, const char *category, const char *text) {
-    /* Errors and warnings always reach the host (as the Reference FMUs do);
-     * fmi2OK messages only with logging on. The message is the logger's format
+    /* Errors always reach the host (as the Reference FMUs' do); other messages
+     * only with logging on. The message is the logger's format
      * argument (a host written in Python cannot read variadic arguments), so
      * a literal '%' goes as "%%". */
-    if (!c->logger || (!c->logging_on && status == fmi2OK)) return;
+    if (!c->logger || (!c->logging_on && status < fmi2Error)) return;
     size_t n = 0;
     for (const char *p = text; *p; p++) n += (*p == '%') ? 2 : 1;
     char *escaped = malloc(n + 1);
