@@ -4,12 +4,13 @@
     seasquirt scenarios
     seasquirt fmus
     seasquirt plot RESULT.csv [--out PNG]
+    seasquirt build [--check] [--force] [--only MODEL] [--dest DIR]
+    seasquirt study | export | campaign ...
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
 from pathlib import Path
@@ -20,7 +21,6 @@ from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_sc
 __all__ = ["main", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "autonomous"
-_SUBCOMMAND_MODULES = ("studies", "export", "campaign")
 
 
 def _progress_printer(stream=None):
@@ -141,10 +141,11 @@ def cmd_scenarios(args) -> int:
 def cmd_fmus(args) -> int:
     from fmpy import read_model_description
 
+    from .build import built_paths
+
     fmu_dir = Path(args.fmu_dir or default_fmu_dir())
-    paths = sorted(p for p in fmu_dir.glob("*.fmu") if not p.name.startswith("."))
+    paths = built_paths(fmu_dir)
     if not paths:
-        print(f"no FMUs in {fmu_dir}: run `python build_fmus.py`", file=sys.stderr)
         return 1
     for path in paths:
         description = read_model_description(str(path))
@@ -178,7 +179,9 @@ def cmd_plot(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="seasquirt", description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmu-dir", type=Path, default=None,
-                        help="directory of built FMUs (default: build/fmus of the source tree)")
+                        help="directory of built FMUs (default: $SEASQUIRT_FMU_DIR, build/fmus of "
+                             "a source checkout, or a per-user cache where they are built on "
+                             "first use)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scenario and write CSV, JSON summary, log and PNG")
@@ -215,22 +218,35 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(func=cmd_plot)
 
     # Larger commands live in their own modules, each with register(subparsers).
-    for module_name in _SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"seasquirt.{module_name}")
-        except ModuleNotFoundError as error:
-            if error.name != f"seasquirt.{module_name}":
-                raise
-            continue
-        if hasattr(module, "register"):
-            module.register(sub)
+    from . import build, campaign, export, studies
+
+    for module in (build, studies, export, campaign):
+        module.register(sub)
     return parser
+
+
+# Third-party modules of the optional extras -> the extra that installs them.
+OPTIONAL_EXTRAS = {"fmu_manipulation_toolbox": "hosts", "libcosimpy": "hosts", "ecospy": "hosts",
+                   "dask": "campaign", "distributed": "campaign"}
+
+
+def missing_extra(error: ModuleNotFoundError) -> str | None:
+    """The pip command that installs the optional extra ``error``'s module belongs to."""
+    extra = OPTIONAL_EXTRAS.get((error.name or "").split(".")[0])
+    return None if extra is None else f"pip install 'seasquirt-fmi[{extra}]'"
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except ModuleNotFoundError as error:
+        command = missing_extra(error)
+        if command is None:
+            raise
+        print(f"seasquirt: error: `seasquirt {args.command}` needs the Python package "
+              f"{error.name.split('.')[0]!r} of an optional extra: {command}", file=sys.stderr)
+        return 2
     except (ScenarioError, SimulationError, KeyError, FileNotFoundError) as error:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error
         if isinstance(error, SimulationError):  # before the first step: a rejected parameter

@@ -22,19 +22,24 @@ import time
 import zipfile
 from pathlib import Path
 
-__all__ = ["cache_dir", "extracted", "KEEP_DAYS"]
+__all__ = ["cache_root", "cache_dir", "extracted", "KEEP_DAYS"]
 
 KEEP_DAYS = 30  # [days] an extraction unused this long is removed
 _CHUNK = 1 << 20
 
 
-def cache_dir() -> Path:
-    """Where extracted FMUs live (see the module docstring)."""
+def cache_root() -> Path:
+    """seasquirt's per-user cache: $SEASQUIRT_CACHE_DIR, $XDG_CACHE_HOME/seasquirt or ~/.cache/seasquirt."""
     explicit = os.environ.get("SEASQUIRT_CACHE_DIR")
     if explicit:
-        return Path(explicit) / "fmus"
+        return Path(explicit)
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "seasquirt" / "fmus"
+    return Path(base) / "seasquirt"
+
+
+def cache_dir() -> Path:
+    """Where extracted FMUs live (see the module docstring)."""
+    return cache_root() / "fmus"
 
 
 def _digest(path: Path) -> str:

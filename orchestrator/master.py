@@ -35,7 +35,9 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 
+from .build import default_fmu_dir, discover, ensure_built
 from .extraction import extracted
+from .fmpy_api import raw_functions
 from .scenario import Connection, Scenario, ScenarioError, component_seed
 
 __all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
@@ -80,18 +82,20 @@ class LogRecord:
         return f"[{STATUS_NAMES[self.status]}] {self.instance}: {self.message}"
 
 
-def default_fmu_dir() -> Path:
-    """build/fmus of the source tree this package runs from."""
-    return Path(__file__).resolve().parents[1] / "build" / "fmus"
-
-
 def resolve_fmu(reference: str, fmu_dir: Path | None = None) -> Path:
-    """A model name in the FMU directory, or a path to an .fmu file."""
+    """A model name in the FMU directory, or a path to an .fmu file.
+
+    Without ``fmu_dir`` the name is looked up in :func:`default_fmu_dir`, where
+    the FMUs are built on first use (:func:`seasquirt.build.ensure_built`).
+    """
     path = Path(reference)
     if path.suffix == ".fmu":
         if not path.exists():
             raise ScenarioError(f"FMU file {reference!r} does not exist")
         return path
+    if fmu_dir is None and not (default_fmu_dir() / f"{reference}.fmu").exists() \
+            and reference in {spec.model_name for spec in discover()}:
+        ensure_built()
     fmu_dir = Path(fmu_dir or default_fmu_dir())
     candidate = fmu_dir / f"{reference}.fmu"
     if not candidate.exists():
@@ -99,7 +103,7 @@ def resolve_fmu(reference: str, fmu_dir: Path | None = None) -> Path:
         close = difflib.get_close_matches(reference, known, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else f"; built: {known}"
         raise ScenarioError(f"unknown FMU {reference!r} in {fmu_dir}{hint} "
-                            "(run `python build_fmus.py` to build the FMUs)")
+                            "(run `seasquirt build` to build the FMUs)")
     return candidate
 
 
@@ -372,7 +376,7 @@ class Master:
             raise
 
     def _functions(self, instance: _Instance):
-        f = instance.fmu._functions
+        f = raw_functions(instance.fmu)
         return {"Real": (f["fmi2SetReal"], f["fmi2GetReal"]),
                 "Integer": (f["fmi2SetInteger"], f["fmi2GetInteger"]),
                 "Boolean": (f["fmi2SetBoolean"], f["fmi2GetBoolean"]),

@@ -54,7 +54,6 @@ tests also run it with only the String patch and measure the difference.
 
 from __future__ import annotations
 
-import contextlib
 import io
 import os
 import shutil
@@ -68,6 +67,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from .export import ExportPlan, format_value
+from .fmpy_api import ssp_runner_fixes
 
 __all__ = ["write_ssp", "run_libcosim", "run_fmpy_ssp", "SSD", "SSC", "SSV", "OSP_SSP"]
 
@@ -364,66 +364,6 @@ def _base_step(config: Path, step_size: float | None) -> float:
     return float(node.text)
 
 
-@contextlib.contextmanager
-def _fmpy_runner_fixes(sources: dict | None, exact_time: bool):
-    """Patch fmpy.ssp.simulation for one run; restore it after.
-
-    * ``set_value`` also sets String variables (fmpy raises on them) and reads an
-      SSV Boolean literal as such (fmpy compares it with 0.0, so "false" is True).
-    * With ``sources`` ({(component, input): (component, output)}), the first
-      ``do_step`` of each component gets the inputs a Jacobi host should give it:
-      every source's output after initialization (snapshot before any step), as
-      libcosim and our master do, instead of the runner's placeholder 0.0.
-    * With ``exact_time``, ``doStep`` gets t_n = n h from the step count (the runner
-      passes the accumulated sum t + h + h ..., e.g. 19.999999999999996 for 20).
-    """
-    from fmpy.ssp import simulation
-
-    original_set_value = simulation.set_value
-    original_instantiate = simulation.instantiate_fmu
-    original_do_step = simulation.do_step
-    instances = {}  # component name -> fmpy's component object
-    snapshot = {}  # (component, output) -> value after initialization
-    stepped = set()
-
-    def set_value(component, name, value):
-        variable = component.variables[name]
-        if variable.type == "String":
-            component.fmu.setString([variable.valueReference], [str(value)])
-        elif variable.type == "Boolean" and isinstance(value, str):
-            component.fmu.setBoolean([variable.valueReference], [value.strip() in ("true", "1")])
-        else:
-            original_set_value(component, name, value)
-
-    def instantiate_fmu(component, *args, **kwargs):
-        original_instantiate(component, *args, **kwargs)
-        instances[component.name] = component
-
-    def do_step(component, time, step_size):
-        if sources is not None and component.name not in stepped:
-            if not snapshot:
-                for source in set(sources.values()):
-                    snapshot[source] = simulation.get_value(instances[source[0]], source[1])
-            for connector in component.connectors:
-                source = sources.get((component.name, connector.name))
-                if connector.kind == "input" and source is not None:
-                    connector.value = snapshot[source]
-            stepped.add(component.name)
-        if exact_time:
-            time = round(time / step_size) * step_size
-        original_do_step(component, time, step_size)
-
-    simulation.set_value = set_value
-    simulation.instantiate_fmu = instantiate_fmu
-    simulation.do_step = do_step
-    try:
-        yield
-    finally:
-        simulation.set_value = original_set_value
-        simulation.instantiate_fmu = original_instantiate
-        simulation.do_step = original_do_step
-
-
 def _ssd_sources(ssp: Path) -> dict:
     """{(component, input): (component, output)} of the connections in an .ssp."""
     from xml.etree.ElementTree import fromstring
@@ -459,7 +399,7 @@ def run_fmpy_ssp(ssp: Path, stop_time: float, step_size: float, initial_inputs: 
 
     steps = int(round(stop_time / step_size))
     parameter_set = read_ssv(str(ssp), resource="resources/parameters.ssv")
-    with _fmpy_runner_fixes(_ssd_sources(ssp) if initial_inputs else None, exact_time):
+    with ssp_runner_fixes(_ssd_sources(ssp) if initial_inputs else None, exact_time):
         return simulate_ssp(str(ssp), stop_time=(steps - 0.5) * step_size, step_size=step_size,
                             parameter_set=parameter_set)
 

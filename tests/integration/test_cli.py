@@ -1,6 +1,7 @@
 """The seasquirt command line: a thin layer whose errors name what is wrong."""
 
 import json
+import sys
 
 import pytest
 
@@ -101,3 +102,18 @@ def test_the_documented_poor_start_is_logged_at_info_not_as_a_warning(tmp_path, 
                line.endswith("initial b2 = 0.0 is outside its bounds: projected to 0.001")
                for line in projected), projected
     assert all(line.startswith("[OK]") for line in projected)
+
+
+@pytest.mark.parametrize("command, module, extra", [
+    (["export", "container", "depth-step"], "fmu_manipulation_toolbox", "hosts"),
+    (["campaign", "autonomous-mc", "--limit", "1", "--no-plot", "--quiet"], "dask", "campaign"),
+])
+def test_a_command_of_an_optional_extra_says_which_to_install(tmp_path, capsys, monkeypatch,
+                                                               built_fmus, command, module, extra):
+    for name in [m for m in sys.modules if m.split(".")[0] == module]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, module, None)  # as if not installed
+    assert main(command + ["--out", str(tmp_path / "out")]) == 2
+    error = capsys.readouterr().err
+    assert f"needs the Python package {module!r}" in error
+    assert f"pip install 'seasquirt-fmi[{extra}]'" in error

@@ -11,6 +11,7 @@ doStep, and fmi2Fatal to a call of the wrong type (test_fallback_binary below).
 
 import math
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -21,13 +22,14 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-import build_fmus
+from seasquirt import build
 from tests.fmu_harness import DISCARD, ERROR, FATAL, OK, LogCapture
 from tests.fmu_harness import fmi_status as status
 
 pytestmark = pytest.mark.integration
 
-MODELS = sorted(spec.model_name for spec in build_fmus.discover())
+ROOT = Path(__file__).resolve().parents[2]
+MODELS = sorted(spec.model_name for spec in build.discover())
 # A Real parameter outside its bounds: every FMU has a positive sample_time; the
 # plant's net_buoyancy = 1e308 is the issue's example.
 OUT_OF_RANGE = {"SeaSquirtPlant": ("net_buoyancy", 1e308, "1e+308")}
@@ -138,12 +140,12 @@ def test_fallback_binary_where_no_compiler_exists(tmp_path):
     """CC naming no compiler: pythonfmu's binary goes in, and its statuses are the old ones."""
     source = tmp_path / "fmus"
     for sub in ("common", "mission"):
-        build_fmus.shutil.copytree(build_fmus.SOURCE_DIR / sub, source / sub)
+        shutil.copytree(build.SOURCE_DIR / sub, source / sub)
     (source / "__init__.py").write_text("")
     environment = {**os.environ, "CC": str(tmp_path / "no-such-compiler")}
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import build_fmus; from pathlib import "
-            "Path; build_fmus.build_all(dest_dir=Path(sys.argv[2]), source_dir=Path(sys.argv[3]))")
-    completed = subprocess.run([sys.executable, "-c", code, str(build_fmus.ROOT),
+    code = ("import sys; from seasquirt.build import build_all; from pathlib import Path; "
+            "build_all(dest_dir=Path(sys.argv[2]), source_dir=Path(sys.argv[3]))")
+    completed = subprocess.run([sys.executable, "-c", code, str(ROOT),
                                 str(tmp_path / "out"), str(source)],
                                capture_output=True, text=True, env=environment, timeout=300)
     assert completed.returncode == 0, completed.stderr
@@ -164,7 +166,7 @@ def test_fallback_binary_where_no_compiler_exists(tmp_path):
              "status(fmu.fmu.setReal, fmu.vr('sample_time'), [-0.2]), "
              "status(fmu.fmu.exitInitializationMode), status(fmu.fmu.doStep, 0.0, 0.2)); "
              "sys.stdout.flush(); import os; os._exit(0)")
-    completed = subprocess.run([sys.executable, "-c", probe, str(build_fmus.ROOT), str(path)],
+    completed = subprocess.run([sys.executable, "-c", probe, str(ROOT), str(path)],
                                capture_output=True, text=True, timeout=120)
     assert completed.stdout.split() == [str(FATAL), str(OK), str(OK), str(DISCARD)], \
         completed.stderr
