@@ -170,3 +170,31 @@ def test_fallback_binary_where_no_compiler_exists(tmp_path):
                                capture_output=True, text=True, timeout=120)
     assert completed.stdout.split() == [str(FATAL), str(OK), str(OK), str(DISCARD)], \
         completed.stderr
+
+
+REOPEN = """
+import sys
+from fmpy import extract
+sys.path.insert(0, sys.argv[1])
+from tests.integration.test_fmi_statuses import Instance, status
+path = sys.argv[2]
+unzipped = extract(path, unzipdir=sys.argv[3])
+library = f"{unzipped}/binaries/linux64/SeaSquirtPlant.so"
+for attempt in range(3):
+    fmu = Instance(path, unzipped, f"plant{attempt}")
+    assert status(fmu.fmu.exitInitializationMode) == 0
+    assert all(status(fmu.fmu.doStep, 0.2 * n, 0.2) == 0 for n in range(5))
+    fmu.fmu.terminate()
+    fmu.fmu.freeInstance()  # fmi2FreeInstance, then fmpy dlcloses the library
+    with open("/proc/self/maps") as maps:
+        print("mapped" if library in maps.read() else "unloaded")
+"""
+
+
+def test_dlclose_never_unloads_the_runtime_and_a_reopen_works(built_fmus, tmp_path):
+    """fmpy's freeInstance dlcloses; the runtime stays mapped, re-opens and exits normally."""
+    completed = subprocess.run([sys.executable, "-c", REOPEN, str(ROOT),
+                                str(built_fmus["SeaSquirtPlant"]), str(tmp_path / "plant")],
+                               capture_output=True, text=True, timeout=300)
+    assert completed.returncode == 0, completed.stderr[-2000:]  # a normal interpreter exit
+    assert completed.stdout.split() == ["mapped"] * 3
