@@ -165,11 +165,16 @@ def test_fallback_binary_where_no_compiler_exists(tmp_path):
              "print(status(fmu.fmu.setReal, fmu.vr('schedule'), [1.0]), "
              "status(fmu.fmu.setReal, fmu.vr('sample_time'), [-0.2]), "
              "status(fmu.fmu.exitInitializationMode), status(fmu.fmu.doStep, 0.0, 0.2)); "
+             # A second instance: pythonfmu's loader re-executes the entry module, whose
+             # reference-count workaround (seasquirt.build.ENTRY_TEMPLATE) keeps it alive.
+             "second = Instance(sys.argv[2], fmu.fmu.unzipDirectory, 'second'); "
+             "print(status(second.fmu.exitInitializationMode), "
+             "status(second.fmu.doStep, 0.0, 0.2)); "
              "sys.stdout.flush(); import os; os._exit(0)")
     completed = subprocess.run([sys.executable, "-c", probe, str(ROOT), str(path)],
                                capture_output=True, text=True, timeout=120)
-    assert completed.stdout.split() == [str(FATAL), str(OK), str(OK), str(DISCARD)], \
-        completed.stderr
+    assert completed.stdout.split() == [str(FATAL), str(OK), str(OK), str(DISCARD),
+                                        str(OK), str(OK)], completed.stderr
 
 
 REOPEN = """
