@@ -258,12 +258,14 @@ def main(argv=None) -> int:
 def entry() -> None:
     """Console-script entry point: run :func:`main`, then leave without finalization.
 
-    pythonfmu 0.7's C++ layer occasionally corrupts the heap while the
-    interpreter finalizes after FMUs have run (glibc's "corrupted
+    FMUs built with pythonfmu 0.7's binary (the fallback where seasquirt's
+    runtime cannot be compiled) occasionally corrupt the heap while the
+    interpreter finalizes after they have run (glibc's "corrupted
     double-linked list", seen a handful of times in hundreds of runs, always
     after every result was written). The command has flushed and closed its
     files by then, so it ends with ``os._exit`` and its own exit code instead of
-    letting an upstream teardown bug turn a good run into an abort.
+    letting an upstream teardown bug turn a good run into an abort. (With the
+    runtime a normal exit is safe: docs/hosts.md.)
     """
     code = main()
     sys.stdout.flush()

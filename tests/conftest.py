@@ -22,11 +22,12 @@ def built_fmus():
 def pytest_unconfigure(config):
     """End the test process without interpreter finalization, keeping pytest's exit code.
 
-    pythonfmu 0.7's C++ layer occasionally corrupts the heap during
-    finalization after FMUs have run in the process ("corrupted double-linked
-    list" after the summary line, a handful of times in hundreds of runs),
-    which would turn a green run into exit code 134. Everything pytest reports
-    is written by now; see seasquirt.cli.entry for the same workaround.
+    pythonfmu 0.7's binary (the fallback where seasquirt's runtime cannot be
+    compiled) occasionally corrupts the heap during finalization after FMUs
+    have run in the process ("corrupted double-linked list" after the summary
+    line, a handful of times in hundreds of runs), which would turn a green
+    run into exit code 134. Everything pytest reports is written by now; see
+    seasquirt.cli.entry for the same workaround.
     """
     import os
     status = getattr(config, "_seasquirt_exit_status", None)
