@@ -72,6 +72,7 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
     from fmpy import read_model_description
     from hypothesis import HealthCheck, given, settings, strategies as st
 
+    from seasquirt.fmpy_api import raw_functions
     from seasquirt.master import Master, SimulationError
     from seasquirt.scenario import Component, Experiment, Scenario
 
@@ -113,7 +114,7 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
 
     def do_step(master, t):
         instance = master.instances["x"]
-        return instance.fmu._functions["fmi2DoStep"](instance.fmu.component, t, 0.2, 1)
+        return raw_functions(instance.fmu)["fmi2DoStep"](instance.fmu.component, t, 0.2, 1)
 
     def record(kind, name, value, outcome, detail=""):
         cases.append({"kind": kind, "variable": name, "value": repr(value),
@@ -182,7 +183,7 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
         name = variable.name
         vr = [variable.valueReference]
         mark = len(input_master.log)
-        functions = input_fmu._functions
+        functions = raw_functions(input_fmu)
         try:
             setter = input_fmu.setReal if variable.type == "Real" else input_fmu.setInteger
             raw = functions["fmi2SetReal" if variable.type == "Real" else "fmi2SetInteger"]
