@@ -41,6 +41,7 @@
 #define Py_LIMITED_API 0x030B0000
 #include <Python.h>
 
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -229,10 +230,15 @@ static void leave(Instance *c, Message *messages, PyGILState_STATE gil) {
 }
 
 /* Call a slave method by name and turn the outcome into a status. */
+/* An instance without a slave (fmi2Reset failed to create one) answers fmi2Error. */
+static int usable(Instance *c) {
+    return c != NULL && c->slave != NULL && c->cls != NULL;
+}
+
 static fmi2Status call_named(Instance *c, const char *function, const char *name, PyObject *(*make_args)(void *), void *data) {
     Message *messages = NULL;
     fmi2Status status;
-    if (!c) return fmi2Error;
+    if (!usable(c)) return fmi2Error;
     PyGILState_STATE gil = PyGILState_Ensure();
     PyObject *args = make_args ? make_args(data) : PyTuple_New(0);
     PyObject *method = PyObject_GetAttrString(c->slave, name);
@@ -246,13 +252,18 @@ static fmi2Status call_named(Instance *c, const char *function, const char *name
 }
 
 /* ---- the interpreter ------------------------------------------------------ */
-static void ensure_interpreter(void) {
+static void start_interpreter(void) {
     if (!Py_IsInitialized()) {
         /* A non-Python host: start an interpreter and keep it for the life of
          * the process; release the GIL so any thread can take it. */
         Py_InitializeEx(0);
         PyEval_SaveThread();
     }
+}
+
+static void ensure_interpreter(void) {
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    pthread_once(&once, start_interpreter);
 }
 
 static char *read_first_line(const char *path) {
@@ -474,7 +485,7 @@ static PyObject *references(const fmi2ValueReference vr[], size_t nvr) {
 
 static fmi2Status set_values(Instance *c, const char *function, int kind, const fmi2ValueReference vr[],
                              size_t nvr, const void *values) {
-    if (!c) return fmi2Error;
+    if (!usable(c)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
     Message *messages = NULL;
     fmi2Status status = fmi2Error;
@@ -506,7 +517,7 @@ static fmi2Status set_values(Instance *c, const char *function, int kind, const 
 
 static fmi2Status get_values(Instance *c, const char *function, int kind, const fmi2ValueReference vr[],
                              size_t nvr, void *values) {
-    if (!c) return fmi2Error;
+    if (!usable(c)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
     Message *messages = NULL;
     fmi2Status status = fmi2OK;
@@ -571,7 +582,7 @@ EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], 
 EXPORT fmi2Status fmi2DoStep(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     Instance *c = component;
-    if (!c) return fmi2Error;
+    if (!usable(c)) return fmi2Error;
     Message *messages = NULL;
     PyGILState_STATE gil = PyGILState_Ensure();
     PyObject *result = PyObject_CallFunction(c->do_step, "dd", t, h);
@@ -651,7 +662,7 @@ EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueR
 /* ---- FMU state: a Python object (the slave's pickled state) --------------- */
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state) {
     Instance *c = component;
-    if (!c || !state) return fmi2Error;
+    if (!usable(c) || !state) return fmi2Error;
     Message *messages = NULL;
     fmi2Status status = fmi2OK;
     PyGILState_STATE gil = PyGILState_Ensure();
@@ -668,7 +679,7 @@ EXPORT fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state) 
 
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
     Instance *c = component;
-    if (!c || !state) return fmi2Error;
+    if (!usable(c) || !state) return fmi2Error;
     Message *messages = NULL;
     PyGILState_STATE gil = PyGILState_Ensure();
     PyObject *result = PyObject_CallMethod(c->slave, "_set_fmu_state", "(O)", (PyObject *)state);
@@ -703,7 +714,7 @@ static PyObject *state_bytes(Instance *c, fmi2FMUstate state, const char *functi
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate state, size_t *size) {
     Instance *c = component;
-    if (!c || !state || !size) return fmi2Error;
+    if (!usable(c) || !state || !size) return fmi2Error;
     Message *messages = NULL;
     PyGILState_STATE gil = PyGILState_Ensure();
     PyObject *bytes = state_bytes(c, state, "fmi2SerializedFMUstateSize", &messages);
@@ -715,7 +726,7 @@ EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUsta
 
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte out[], size_t size) {
     Instance *c = component;
-    if (!c || !state || !out) return fmi2Error;
+    if (!usable(c) || !state || !out) return fmi2Error;
     Message *messages = NULL;
     fmi2Status status = fmi2OK;
     PyGILState_STATE gil = PyGILState_Ensure();
@@ -736,7 +747,7 @@ EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate st
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte serialized[], size_t size,
                                           fmi2FMUstate *state) {
     Instance *c = component;
-    if (!c || !state || (!serialized && size)) return fmi2Error;
+    if (!usable(c) || !state || (!serialized && size)) return fmi2Error;
     Message *messages = NULL;
     PyGILState_STATE gil = PyGILState_Ensure();
     PyObject *bytes = PyBytes_FromStringAndSize(serialized, (Py_ssize_t)size);
