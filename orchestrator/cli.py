@@ -4,12 +4,13 @@
     seasquirt scenarios
     seasquirt fmus
     seasquirt plot RESULT.csv [--out PNG]
+    seasquirt build [--check] [--force] [--only MODEL] [--dest DIR]
+    seasquirt study | export | campaign ...
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
 from pathlib import Path
@@ -20,18 +21,23 @@ from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_sc
 __all__ = ["main", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "autonomous"
-_SUBCOMMAND_MODULES = ("studies", "export", "campaign", "learning")
 
 
-def _progress_printer(stream=sys.stderr):
+def _progress_printer(stream=None):
+    """Progress per tenth of the run: one line rewritten on a terminal, else a line each."""
+    stream = stream or sys.stderr
+    terminal = stream.isatty()
     last = [-1]
 
     def progress(done, total):
         percent = done * 100 // total
         if percent != last[0] and (percent % 10 == 0 or done == total):
             last[0] = percent
-            print(f"\r  {percent:3d}% ({done}/{total} steps)", end="" if done < total else "\n",
-                  file=stream, flush=True)
+            text = f"  {percent:3d}% ({done}/{total} steps)"
+            if terminal:
+                print(f"\r{text}", end="" if done < total else "\n", file=stream, flush=True)
+            else:
+                print(text, file=stream, flush=True)
     return progress
 
 
@@ -114,6 +120,10 @@ def cmd_run(args) -> int:
     print(_format_summary(output.summary))
     for kind, path in output.files.items():
         print(f"wrote {kind}: {path}")
+    if output.error:
+        reason = output.failure.brief if output.failure is not None else output.error
+        print(f"seasquirt: run stopped after {output.summary['steps_completed']} of "
+              f"{output.summary['steps_planned']} steps: {reason}", file=sys.stderr)
     return 1 if output.error else 0
 
 
@@ -131,10 +141,11 @@ def cmd_scenarios(args) -> int:
 def cmd_fmus(args) -> int:
     from fmpy import read_model_description
 
+    from .build import built_paths
+
     fmu_dir = Path(args.fmu_dir or default_fmu_dir())
-    paths = sorted(p for p in fmu_dir.glob("*.fmu") if not p.name.startswith("."))
+    paths = built_paths(fmu_dir)
     if not paths:
-        print(f"no FMUs in {fmu_dir}: run `python build_fmus.py`", file=sys.stderr)
         return 1
     for path in paths:
         description = read_model_description(str(path))
@@ -168,7 +179,9 @@ def cmd_plot(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="seasquirt", description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmu-dir", type=Path, default=None,
-                        help="directory of built FMUs (default: build/fmus of the source tree)")
+                        help="directory of built FMUs (default: $SEASQUIRT_FMU_DIR, build/fmus of "
+                             "a source checkout, or a per-user cache where they are built on "
+                             "first use)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scenario and write CSV, JSON summary, log and PNG")
@@ -205,24 +218,39 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(func=cmd_plot)
 
     # Larger commands live in their own modules, each with register(subparsers).
-    for module_name in _SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"seasquirt.{module_name}")
-        except ModuleNotFoundError as error:
-            if error.name != f"seasquirt.{module_name}":
-                raise
-            continue
-        if hasattr(module, "register"):
-            module.register(sub)
+    from . import build, campaign, export, learning, studies
+
+    for module in (build, studies, export, campaign, learning):
+        module.register(sub)
     return parser
+
+
+# Third-party modules of the optional extras -> the extra that installs them.
+OPTIONAL_EXTRAS = {"fmu_manipulation_toolbox": "hosts", "libcosimpy": "hosts", "ecospy": "hosts",
+                   "dask": "campaign", "distributed": "campaign"}
+
+
+def missing_extra(error: ModuleNotFoundError) -> str | None:
+    """The pip command that installs the optional extra ``error``'s module belongs to."""
+    extra = OPTIONAL_EXTRAS.get((error.name or "").split(".")[0])
+    return None if extra is None else f"pip install 'seasquirt-fmi[{extra}]'"
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except ModuleNotFoundError as error:
+        command = missing_extra(error)
+        if command is None:
+            raise
+        print(f"seasquirt: error: `seasquirt {args.command}` needs the Python package "
+              f"{error.name.split('.')[0]!r} of an optional extra: {command}", file=sys.stderr)
+        return 2
     except (ScenarioError, SimulationError, KeyError, FileNotFoundError) as error:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        if isinstance(error, SimulationError):  # before the first step: a rejected parameter
+            message = error.brief
         print(f"seasquirt: error: {message}", file=sys.stderr)
         return 2
 
@@ -230,12 +258,14 @@ def main(argv=None) -> int:
 def entry() -> None:
     """Console-script entry point: run :func:`main`, then leave without finalization.
 
-    pythonfmu 0.7's C++ layer occasionally corrupts the heap while the
-    interpreter finalizes after FMUs have run (glibc's "corrupted
+    FMUs built with pythonfmu 0.7's binary (the fallback where seasquirt's
+    runtime cannot be compiled) occasionally corrupt the heap while the
+    interpreter finalizes after they have run (glibc's "corrupted
     double-linked list", seen a handful of times in hundreds of runs, always
     after every result was written). The command has flushed and closed its
     files by then, so it ends with ``os._exit`` and its own exit code instead of
-    letting an upstream teardown bug turn a good run into an abort.
+    letting an upstream teardown bug turn a good run into an abort. (With the
+    runtime a normal exit is safe: docs/hosts.md.)
     """
     code = main()
     sys.stdout.flush()
