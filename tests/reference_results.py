@@ -37,16 +37,14 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 
-from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, ESTIMATOR_OUTPUTS
+from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_SOURCES = ROOT / "fmus"
 T = 0.2  # [s] the communication step and sample period
 CONTROLLERS = ("PolePlacementController", "LQGController", "SlidingModeController",
                "RobustController")
-# every controller input that an estimator output of the same name feeds (the wiring)
-ESTIMATOR_TO_CONTROLLER = tuple(p.name for p in CONTROLLER_INPUTS
-                                if p.name in {q.name for q in ESTIMATOR_OUTPUTS})
+
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 __all__ = ["Port", "PLANT_INPUTS", "PLANT_OUTPUTS", "ESTIMATOR_INPUTS",
            "ESTIMATOR_OUTPUTS", "CONTROLLER_INPUTS", "CONTROLLER_OUTPUTS",
-           "MISSION_OUTPUTS", "by_name"]
+           "MISSION_OUTPUTS", "ESTIMATOR_TO_CONTROLLER", "by_name"]
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,11 @@ CONTROLLER_INPUTS = tuple(
     Port("measurement", "", "Plant's sensed value: depth [ft] or heading [deg]"),
     Port("speed", "lbf", "Heading channel: forward thrust offset per thruster (eq. 6.2.3)"),
 )
+
+# The controller inputs an estimator output of the same name feeds (the
+# ``estimator.* -> controller.*`` wiring of the scenarios).
+ESTIMATOR_TO_CONTROLLER = tuple(p.name for p in CONTROLLER_INPUTS
+                                if p.name in {q.name for q in ESTIMATOR_OUTPUTS})
 
 CONTROLLER_OUTPUTS = (
     Port("control", "lbf", "Applied control after limits: T_v, or T_p - T_s after heading-priority mixing"),

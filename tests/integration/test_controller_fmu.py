@@ -11,7 +11,8 @@ from fmpy.validation import validate_fmu
 
 from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
-from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+from seasquirt_fmus.common.ports import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS,
+                                         ESTIMATOR_TO_CONTROLLER)
 from tests.fmu_harness import ERROR, LogCapture, fmi_status
 
 pytestmark = pytest.mark.integration
@@ -153,10 +154,6 @@ def test_one_loop_differs_only_in_the_controller_fmu(built_fmus):
     # Different laws really ran: the trajectories differ.
     assert not np.allclose(depths["PolePlacementController"], depths["LQGController"])
 
-
-ESTIMATOR_TO_CONTROLLER = ("state_estimate", "rate_estimate", "b1", "a1", "a2", "b2", "c",
-                           "reference", "desired", "desired_rate", "desired_next",
-                           "desired_rate_next", "measurement_rate", "safety_net_active")
 
 
 def _adaptive_loop(controller_fmu):

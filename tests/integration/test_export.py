@@ -18,6 +18,7 @@ from seasquirt.osp import OSP_NAMESPACE, write_osp
 from seasquirt.scenario import (Component, Connection, Experiment, Scenario, ScenarioError,
                                 component_seed, load_scenario)
 from seasquirt.ssp import OSP_SSP, SSC, SSD, SSV, write_ssp
+from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
 
 pytestmark = pytest.mark.integration
 
@@ -63,10 +64,14 @@ def test_ssp_connections_are_our_masters_expanded_wildcards(autonomous, ssp):
               f"{c.get('endElement')}.{c.get('endConnector')}")
              for c in _ssd(ssp).iterfind(".//ssd:Connection", NS)}
     assert found == expected
-    # The two wildcards alone give 14 estimator -> controller connections each.
+    # The two wildcards alone give one estimator -> controller connection per
+    # shared port name (16: the 14 of the estimates and reference model, and the
+    # thrust map's two) each.
+    shared = len(ESTIMATOR_TO_CONTROLLER)
+    assert shared == 16
     assert sum(1 for s, t in found if s.startswith("estimator_depth.")
-               and t.startswith("controller_depth.")) == 14
-    assert len(found) == 40  # 2 x 14 + the 12 explicit ones
+               and t.startswith("controller_depth.")) == shared
+    assert len(found) == 2 * shared + 12  # + the 12 explicit ones
 
 
 def test_ssp_connectors_carry_the_fmus_types_and_units(built_fmus, ssp):
@@ -160,7 +165,8 @@ def test_osp_file_is_valid_for_libcosims_own_schema(autonomous, tmp_path):
     values = {v.get("variable"): v[0] for v in plant.iterfind("o:InitialValues/o:InitialValue", ns)}
     assert values["model"].tag == f"{{{OSP_NAMESPACE}}}String"
     assert values["model"].get("value") == "sixdof"
-    assert len(root.findall("o:Connections/o:VariableConnection", ns)) == 40
+    assert len(root.findall("o:Connections/o:VariableConnection", ns)) == \
+        2 * len(ESTIMATOR_TO_CONTROLLER) + 12
 
 
 def test_container_validates_clean_and_exposes_every_output(autonomous, tmp_path):

@@ -257,8 +257,13 @@ def test_jacobi_degradation_is_bounded_and_shrinks_at_a_quarter_step(runs):
         # Stable and close: the delay degrades, it does not destabilise. The bounds
         # are the commanded steps: the depth difference stays below the 1 ft step,
         # the heading difference (peaking in the 45 deg turn at 50 s, where the
-        # delayed loop lags) below half the 45 deg step.
-        assert row["depth max [ft]"] < 1.0 and row["heading max [deg]"] < 22.5, label
+        # delayed loop lags while hb2 is still being learned) below the 45 deg
+        # step. Measured Jacobi - Gauss-Seidel heading maximum: 13.9 deg with the
+        # thesis's heading law, 28.9 deg with the reference-model feedforward and
+        # the robust law's bias term (24.7 with the bias term alone): a feedforward
+        # computed from the estimator's previous-step outputs reaches the plant
+        # two steps after the reference model moved.
+        assert row["depth max [ft]"] < 1.0 and row["heading max [deg]"] < 45.0, label
         assert np.all(np.isfinite([row["depth rms [ft]"], row["heading rms [deg]"]])), label
     gs_iae = {c: table["gs"][f"{c} IAE per step"][0] for c in ("depth", "heading")}
     for fine, coarse in (("jacobi/4", "jacobi"), ("libcosim ssp/4", "libcosim ssp"),
