@@ -13,6 +13,7 @@ from ..common.angles import wrap_deg
 from ..common.thrust_map import forward_active
 from .ekf import (ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH,
                   THESIS_R_DEPTH)
+from .ekf_float import FloatExtendedKalmanFilter
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
@@ -301,7 +302,8 @@ class EstimatorSupervisor:
     are wrapped differences.
     """
 
-    def __init__(self, config: EstimatorConfig):
+    def __init__(self, config: EstimatorConfig, ekf: str = "numpy"):
+        # ekf: "numpy" (ekf.py, the default) or "float" (ekf_float.py)
         self.config = config = config.resolved()
         self.channel = config.channel
         self.method = config.method
@@ -320,7 +322,10 @@ class EstimatorSupervisor:
              config.q_w)
         thrust_map = (config.forward_setpoint_error_initial, config.known_reverse_setpoint_error)
         if config.method == "ekf":
-            self.identifier = ExtendedKalmanFilter(
+            if ekf not in ("float", "numpy"):
+                raise ValueError(f"ekf = {ekf!r} is not 'float' or 'numpy'")
+            filter_class = FloatExtendedKalmanFilter if ekf == "float" else ExtendedKalmanFilter
+            self.identifier = filter_class(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
                 wrap_period=wrap, divergence_threshold=config.divergence_threshold,

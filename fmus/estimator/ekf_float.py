@@ -1,0 +1,521 @@
+"""The EKF of :mod:`.ekf` with plain Python floats: the estimator's per-sample filter.
+
+:class:`FloatExtendedKalmanFilter` has the interface and the behaviour of
+:class:`.ekf.ExtendedKalmanFilter` (the numpy filter stays as the test oracle
+and for the Chapter 4 batch studies) but keeps the state ``x`` as a list of
+floats and the symmetric covariance as its packed upper triangle (28 floats
+for 7 states, 36 for 8), so one sample costs no numpy call: at n = 7 or 8 the
+per-call overhead of numpy is most of the numpy filter's cost.
+"""
+
+import math
+from operator import itemgetter
+
+from ..common.thrust_map import delivered_thrust, forward_active
+from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
+                  _NAMES, _W)
+from .guards import EventLog
+
+__all__ = ["FloatExtendedKalmanFilter", "FloatInnovationMonitor"]
+
+
+class FloatInnovationMonitor:
+    """:class:`.guards.InnovationMonitor` on a list: the windowed mean of the NIS.
+
+    Same window, threshold and decisions; the once-per-window re-summation
+    uses Python's ``sum`` where the numpy monitor uses ``ndarray.sum``, so the
+    mean may differ in its last bits (only a mean within round-off of the
+    threshold could decide differently).
+    """
+
+    def __init__(self, window: int = 20, threshold: float = 3.0):
+        if window < 1:
+            raise ValueError(f"divergence window = {window} must be >= 1")
+        self.window = int(window)
+        self.threshold = float(threshold)
+        self.buffer = [0.0] * self.window
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def reset(self) -> None:
+        self.buffer = [0.0] * self.window
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def push(self, nis: float) -> bool:
+        """Add one NIS value; return True when the full window's mean exceeds the threshold."""
+        buffer, index = self.buffer, self.index
+        old = buffer[index]
+        buffer[index] = nis
+        index += 1
+        if index == self.window:
+            index = 0
+            self.total = sum(buffer)  # once per window: no accumulated round-off
+        else:
+            self.total += nis - old
+        self.index = index
+        if self.filled < self.window:
+            self.filled += 1
+        return self.filled == self.window and self.total / self.filled > self.threshold
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.filled if self.filled else 0.0
+
+
+def _packed_index(n):
+    """index[i][j] of entry (i, j) of a symmetric n x n matrix in its row-major upper triangle."""
+    index = [[0] * n for _ in range(n)]
+    m = 0
+    for i in range(n):
+        for j in range(i, n):
+            index[i][j] = index[j][i] = m
+            m += 1
+    return index
+
+
+def _cholesky_succeeds(packed, index, n) -> bool:
+    """True when the packed symmetric matrix has a Cholesky factor (is positive definite)."""
+    L = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        Lj = L[j]
+        pivot = packed[index[j][j]] - sum(v * v for v in Lj[:j])
+        if not pivot > 0.0:  # also catches NaN
+            return False
+        root = math.sqrt(pivot)
+        Lj[j] = root
+        for i in range(j + 1, n):
+            Li = L[i]
+            Li[j] = (packed[index[i][j]] - sum(a * b for a, b in zip(Li[:j], Lj[:j]))) / root
+    return True
+
+
+class FloatExtendedKalmanFilter:
+    """EKF of eqs. 4.1.3-4.1.14 in plain floats; same interface as :class:`.ekf.ExtendedKalmanFilter`.
+
+    Parameters
+    ----------
+    theta0, q_diagonal, r, sample_time, p0_diagonal, bounds, wrap_period,
+    divergence_window, divergence_threshold, psd_check_interval,
+    eigenvalue_floor, rate_limit, thrust_map, q_forward_error,
+    p0_forward_error, bias_when_frozen
+        As :class:`.ekf.ExtendedKalmanFilter`, with the same validation.
+
+    Attributes
+    ----------
+    x : list of float
+        z = [b1 a1 a2 b2 c d w] (+ e_f), written in place like the numpy ``x``.
+    P : numpy.ndarray
+        The covariance as a new full symmetric n x n array (read: a copy; assign
+        a matrix to set it). The filter works on ``P_packed``, the row-major
+        upper triangle (entry (i, j), i <= j, at ``packed_index[i][j]``);
+        ``P0``, ``P_prior`` and ``P_post`` are views of the same kind.
+    K : list of float
+        The last gain; ``y``, ``S``, ``nis``, ``predicted_measurement`` floats.
+    theta : list of float
+        A new list (b1, a1, a2, b2, c).
+
+    Notes
+    -----
+    Prediction (4.1.6, 4.1.9), F(u) the thrust map, control held over the
+    interval::
+
+        d- = d + T w + b1 (F(u) + c)
+        w- = a1 w + a2 w |w| + b2 (F(u) + c)
+
+    The Jacobian (4.1.12-4.1.14) is the identity except its rows g_d and g_w
+    (the numpy filter's G), which have 5 and 6 nonzero entries::
+
+        g_d = [F+c, 0, 0, 0, b1, 1, T, -s b1],  g_w = [0, w, w|w|, F+c, b2, 0, a1 + 2 a2 |w|, -s b2]
+
+    (the last entry only when e_f is identified; s = 1 past the forward dead
+    band). With m_d = P g_d and m_w = P g_w (sums over the nonzero entries
+    only) the new covariance differs from P only in the d and w rows and
+    columns::
+
+        P-[i, d] = m_d[i], P-[i, w] = m_w[i]   (i not d, w)
+        P-[d, d] = g_d . m_d + Q_d,  P-[d, w] = g_d . m_w,  P-[w, w] = g_w . m_w + Q_w
+
+    Update (4.1.7, 4.1.8, 4.1.10, 4.1.11), H = e_d, p = P-[:, d]::
+
+        S = p_d + R,  K = p / S  (K_theta = 0 while frozen, K_c kept with bias_when_frozen)
+        P+_ij = P-_ij + ((S K_i K_j - K_i p_j) - K_j p_i),   i <= j
+
+    the Joseph form (I - K H) P- (I - K H)^T + K R K^T written as a
+    symmetric rank-1 correction, evaluated on the n (n + 1) / 2 upper-triangle
+    entries only: P stays symmetric by construction (the numpy filter
+    symmetrises a full matrix), and with K_i = K_j = 0 the entry is unchanged
+    exactly, so the frozen parameter block is held bit for bit.
+
+    Guards, in the numpy filter's order with its messages: non-finite x or P
+    (a sum that is not finite) restores the last finite x and P0; projection
+    onto ``bounds`` and the e_f range; the rate limit; an entry above the
+    covariance ceiling resets P to P0; a diagonal entry <= 0, or every
+    ``psd_check_interval`` updates a failed pure-Python Cholesky, floors the
+    eigenvalues (this rare repair uses ``numpy.linalg.eigh``, as the numpy
+    filter does); the windowed NIS mean (:class:`FloatInnovationMonitor`).
+
+    Agreement with the numpy filter is to round-off, not bit for bit: the
+    sums of m_d, m_w and the Joseph update run in a different order than
+    numpy's matrix products (tests/unit/test_estimator_ekf_float.py replays
+    recorded missions through both).
+
+    References
+    ----------
+    Clauberg (1991), eqs. 4.1.6 (prediction), 4.1.7-4.1.8 (gain, innovation
+    covariance), 4.1.9 (covariance prediction), 4.1.10-4.1.11 (update),
+    4.1.12-4.1.14 (the Jacobian F).
+    """
+
+    def __init__(self, theta0, q_diagonal=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
+                 sample_time=0.2, p0_diagonal=None, bounds=None, wrap_period=0.0,
+                 divergence_window=20, divergence_threshold=3.0,
+                 psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
+                 thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
+                 bias_when_frozen=False):
+        q_diagonal = [float(v) for v in q_diagonal]
+        if (len(q_diagonal) != 7 or any(v < 0 for v in q_diagonal)
+                or not all(math.isfinite(v) for v in q_diagonal)):
+            raise ValueError(f"Q diagonal = {q_diagonal} must be 7 finite values >= 0")
+        if not (math.isfinite(r) and r > 0):
+            raise ValueError(f"R = {r!r} must be finite and > 0")
+        if not (math.isfinite(sample_time) and sample_time > 0):
+            raise ValueError(f"sample_time = {sample_time!r} must be > 0")
+        forward_error, reverse_error = (float(v) for v in thrust_map)
+        if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
+            raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
+        if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
+            raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
+        self.T = float(sample_time)
+        self.bias_when_frozen = bool(bias_when_frozen)
+        self.reverse_error = reverse_error
+        self.identifies_map = q_forward_error > 0.0
+        p0 = q_diagonal if p0_diagonal is None else [float(v) for v in p0_diagonal]
+        if len(p0) != 7 or any(not v > 0 for v in p0) or not all(math.isfinite(v) for v in p0):
+            raise ValueError(f"P0 diagonal = {p0} must be 7 finite values > 0")
+        p0 = list(p0)
+        if self.identifies_map:
+            p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
+            if not (math.isfinite(p0_e) and p0_e > 0):
+                raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
+            q_diagonal.append(float(q_forward_error))
+            p0.append(p0_e)
+        n = len(q_diagonal)
+        self.n = n
+        self.packed_index = index = _packed_index(n)
+        self._parameter_index = [i for i in range(n) if i not in (_D, _W)]
+        self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
+        self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
+        self._column_d = itemgetter(*index[_D])
+        # per packed entry m = (i, j): getters of K_i, K_j (and p_i, p_j)
+        pairs = [(i, j) for i in range(n) for j in range(i, n)]
+        self._row_of = itemgetter(*[i for i, _ in pairs])
+        self._col_of = itemgetter(*[j for _, j in pairs])
+        # packed positions of P[k, j] for the k of g_d / g_w's nonzero entries, per j
+        self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
+        self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
+        self._row_e = [index[_E][j] for j in range(n)] if self.identifies_map else None
+        self._others = [i for i in range(n) if i not in (_D, _W)]
+        self.Q = q_diagonal
+        self.R = float(r)
+        self._P0 = [0.0] * (n * (n + 1) // 2)
+        for i, v in enumerate(p0):
+            self._P0[index[i][i]] = v
+        self.rate_limit = float(rate_limit)
+        self.covariance_ceiling = 1e6 * float(max(p0))
+        self.bounds = bounds
+        if bounds is not None:
+            self._low = tuple(float(v) for v in bounds.low)
+            self._high = tuple(float(v) for v in bounds.high)
+        self.wrap_period = float(wrap_period)
+        self.psd_check_interval = int(psd_check_interval)
+        self.eigenvalue_floor = float(eigenvalue_floor)
+        self.events = EventLog()
+        self.monitor = FloatInnovationMonitor(divergence_window, divergence_threshold)
+
+        self.x = [0.0] * n
+        self.x[:_N_THETA] = [float(v) for v in theta0]
+        self._fixed_forward_error = forward_error
+        if self.identifies_map:
+            self.x[_E] = forward_error
+        self._clipped = set()
+        self._project(sample=0, record=False)
+        self.P_packed = self._P0[:]
+        self.x_prior = self.x[:]
+        self._P_prior = self.P_packed[:]
+        self.x_post = self.x[:]
+        self._P_post = self.P_packed[:]
+        self._last_good_x = self.x[:]
+        self._jacobian = (0.0,) * 9
+        self.y = 0.0
+        self.S = self.P_packed[index[_D][_D]] + self.R
+        self.K = [0.0] * n
+        self.nis = 0.0
+        self.predicted_measurement = float(self.x[_D])
+        self.updates = 0
+
+    # -- matrix views (copies, for readers and tests; not on the hot path) ------
+    def _full(self, packed):
+        import numpy as np
+        index = self.packed_index
+        return np.array([[packed[index[i][j]] for j in range(self.n)] for i in range(self.n)])
+
+    def _packed(self, matrix):
+        """Upper triangle of ``matrix`` (n x n), packed."""
+        n = self.n
+        return [float(matrix[i][j]) for i in range(n) for j in range(i, n)]
+
+    @property
+    def P(self):
+        """The covariance as a new full n x n numpy array; assigning a matrix sets its upper triangle."""
+        return self._full(self.P_packed)
+
+    @P.setter
+    def P(self, matrix):
+        self.P_packed = self._packed(matrix)
+
+    @property
+    def P0(self):
+        return self._full(self._P0)
+
+    @property
+    def P_prior(self):
+        return self._full(self._P_prior)
+
+    @property
+    def P_post(self):
+        return self._full(self._P_post)
+
+    @property
+    def G(self):
+        """Rows d and w of the last prediction's Jacobian, as the numpy filter's 2 x n ``G``."""
+        import numpy as np
+        f, b1, T, e_d, w, ww, f66, b2, e_w = self._jacobian
+        G = np.zeros((2, self.n))
+        G[0, [0, 4, 5, 6]] = f, b1, 1.0, T
+        G[1, [1, 2, 3, 4, 6]] = w, ww, f, b2, f66
+        if self.identifies_map:
+            G[:, _E] = e_d, e_w
+        return G
+
+    # -- convenience views -------------------------------------------------------
+    @property
+    def theta(self):
+        """(b1, a1, a2, b2, c) as a new list."""
+        return self.x[:_N_THETA]
+
+    @property
+    def forward_error(self) -> float:
+        """e_f [lbf]: identified (z[7]) or the fixed value of ``thrust_map``."""
+        return self.x[_E] if self.identifies_map else self._fixed_forward_error
+
+    def delivered_thrust(self, command: float) -> float:
+        """The thrust [lbf] the identified map says ``command`` delivers."""
+        return delivered_thrust(command, self.forward_error, self.reverse_error)
+
+    @property
+    def position(self) -> float:
+        return self.x[_D]
+
+    @property
+    def rate(self) -> float:
+        return self.x[_W]
+
+    def initialize_state(self, position: float, rate: float = 0.0) -> None:
+        """Start the states at the first measurement (rate 0), keep theta and P."""
+        self.x[_D] = float(position)
+        self.x[_W] = float(rate)
+        self.x_post[:] = self.x
+        self._last_good_x[:] = self.x
+
+    def set_parameters(self, theta, sample: int = 0) -> None:
+        """Overwrite (b1, a1, a2, b2, c), projected onto the bounds; P unchanged."""
+        self.x[:_N_THETA] = [float(v) for v in theta]
+        self._project(sample)
+        self._last_good_x[:] = self.x
+
+    def set_buoyancy(self, c: float, sample: int = 0, forward: bool = False) -> None:
+        """Fast buoyancy identification (see :meth:`.ekf.ExtendedKalmanFilter.set_buoyancy`)."""
+        x = self.x
+        if forward and self.identifies_map:
+            delta = c - x[4]
+            P, index = self.P_packed, self.packed_index
+            p_cc, p_ce, p_ee = P[index[4][4]], P[index[4][_E]], P[index[_E][_E]]
+            spread = p_cc - 2.0 * p_ce + p_ee
+            if spread > 0.0:
+                x[4] += (p_cc - p_ce) / spread * delta
+                x[_E] += (p_ce - p_ee) / spread * delta
+            else:
+                x[4] = float(c)
+        else:
+            x[4] = float(c)
+        self._project(sample)
+        self._last_good_x[:] = x
+
+    def reset_covariance(self, sample: int = 0, reason: str = "requested") -> None:
+        """Covariance-only reset: P = P0, estimates kept."""
+        self.P_packed = self._P0[:]
+        self.monitor.reset()
+        self.events.record("covariance_reset", sample, f"EKF covariance reset to P0 ({reason})")
+
+    # -- the filter ----------------------------------------------------------------
+    def predict(self, control: float) -> None:
+        """Eq. 4.1.6 and 4.1.9 (state part and the d, w rows of P) with u held over the interval."""
+        x = self.x
+        b1, a1, a2, b2, c, d, w = x[:7]
+        T = self.T
+        forward_error = self.forward_error
+        forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
+        abs_w = abs(w)
+        x[_D] = d + T * w + b1 * forcing
+        if -a2 * abs_w <= a1:
+            x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
+            g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w
+        else:  # the drag cut of ekf.py: the motion stops within the step
+            x[_W] = b2 * forcing
+            g_w = g_ww = g_66 = 0.0
+        P = self.P_packed
+        m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]
+               for i0, i4, i5, i6 in self._rows_d]
+        m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
+               for i1, i2, i3, i4, i6 in self._rows_w]
+        active = self.identifies_map and forward_active(control, forward_error)
+        e_d = e_w = 0.0
+        if active:  # the e_f column of g_d, g_w: -b1, -b2 past the forward dead band
+            e_d, e_w = -b1, -b2
+            row_e = self._row_e
+            m_d = [v + e_d * P[k] for v, k in zip(m_d, row_e)]
+            m_w = [v + e_w * P[k] for v, k in zip(m_w, row_e)]
+        self._jacobian = (forcing, b1, T, e_d, g_w, g_ww, g_66, b2, e_w)
+        index = self.packed_index
+        column_d, column_w = index[_D], index[_W]
+        for i in self._others:
+            P[column_d[i]] = m_d[i]
+            P[column_w[i]] = m_w[i]
+        # g . m over the nonzero entries of g
+        dd = forcing * m_d[0] + b1 * m_d[4] + m_d[_D] + T * m_d[_W]
+        dw = forcing * m_w[0] + b1 * m_w[4] + m_w[_D] + T * m_w[_W]
+        ww = (g_w * m_w[1] + g_ww * m_w[2] + forcing * m_w[3] + b2 * m_w[4]
+              + g_66 * m_w[_W])
+        if active:
+            dd += e_d * m_d[_E]
+            dw += e_d * m_w[_E]
+            ww += e_w * m_w[_E]
+        P[column_d[_D]] = dd + self.Q[_D]
+        P[column_d[_W]] = dw
+        P[column_w[_W]] = ww + self.Q[_W]
+        self.predicted_measurement = x[_D]
+
+    def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:
+        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form, rank-1 on the upper triangle); returns the innovation."""
+        x = self.x
+        P = self.P_packed
+        Q = self.Q
+        if adapt:
+            for i, k in zip(self._parameter_index, self._parameter_diagonal):
+                P[k] += Q[i]
+        elif self.bias_when_frozen:
+            P[self.packed_index[4][4]] += Q[4]
+        self.x_prior[:] = x
+        self._P_prior = P[:]
+        innovation = measurement - x[_D]
+        if self.wrap_period:
+            half = 0.5 * self.wrap_period
+            innovation = math.fmod(innovation + half, self.wrap_period)
+            if innovation <= 0.0:
+                innovation += self.wrap_period
+            innovation -= half
+        p = self._column_d(P)
+        S = p[_D] + self.R
+        K = [v / S for v in p]
+        if not adapt:
+            bias_gain = K[4]
+            for i in self._parameter_index:
+                K[i] = 0.0
+            if self.bias_when_frozen:
+                K[4] = bias_gain
+        rows, cols = self._row_of, self._col_of
+        P = [v + ((S * (ki * kj) - ki * pj) - kj * pi)
+             for v, ki, kj, pi, pj in zip(P, rows(K), cols(K), rows(p), cols(p))]
+        self.P_packed = P
+        x[:] = [v + k * innovation for v, k in zip(x, K)]
+        self.y = innovation
+        self.S = S
+        self.K = K
+        self.nis = innovation * innovation / S
+        self.updates += 1
+        self._guard(sample)
+        self.x_post[:] = x
+        self._P_post = self.P_packed[:]
+        return innovation
+
+    def step(self, measurement: float, control: float, adapt: bool = True,
+             sample: int = 0) -> float:
+        """Predict with u(N-1), update with y(N); returns the innovation."""
+        self.predict(control)
+        return self.update(measurement, adapt, sample)
+
+    # -- guards ----------------------------------------------------------------------
+    def _project(self, sample: int, record: bool = True) -> None:
+        if self.bounds is None:
+            return
+        x = self.x
+        clipped = set()
+        for i, low, high in zip(range(_N_THETA), self._low, self._high):
+            value = x[i]
+            if value < low or value > high:
+                x[i] = min(max(value, low), high)
+                clipped.add(i)
+        if self.identifies_map:
+            low, high = FORWARD_ERROR_BOUNDS
+            if not low <= x[_E] <= high:
+                x[_E] = min(max(x[_E], low), high)
+                clipped.add(_E)
+        if record:
+            for i in clipped - self._clipped:
+                self.events.record("projection", sample,
+                                   f"EKF parameter {_NAMES[i]} "
+                                   f"clipped to its bound {x[i]:.6g}", key=i)
+        self._clipped = clipped
+
+    def _guard(self, sample: int) -> None:
+        x, P = self.x, self.P_packed
+        if not (math.isfinite(sum(x)) and math.isfinite(sum(P))):
+            x[:] = self._last_good_x
+            self.P_packed = self._P0[:]
+            self.monitor.reset()
+            self.events.record("nonfinite", sample,
+                               "EKF estimate or covariance not finite: last finite estimate "
+                               "restored, P reset to P0")
+            return
+        self._project(sample)
+        if abs(x[_W]) > self.rate_limit:
+            x[_W] = math.copysign(self.rate_limit, x[_W])
+            self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
+                               f"+-{self.rate_limit:g}", key="rate")
+        if max(max(P), -min(P)) > self.covariance_ceiling:
+            self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
+            P = self.P_packed
+        if min(self._diagonal(P)) <= 0.0 or (
+                self.updates % self.psd_check_interval == 0
+                and not _cholesky_succeeds(P, self.packed_index, self.n)):
+            self._repair(sample)
+        if self.monitor.push(self.nis):
+            mean = self.monitor.mean
+            self.reset_covariance(sample, f"divergence: NIS window mean {mean:.3g} > "
+                                          f"{self.monitor.threshold:g}")
+            self.events.record("divergence", sample,
+                               f"EKF innovations inconsistent with S (NIS mean {mean:.3g})")
+        self._last_good_x[:] = x
+
+    def _repair(self, sample: int) -> None:
+        """Floor the eigenvalues of P (rare: numpy's eigh, as the numpy filter)."""
+        import numpy as np
+        values, vectors = np.linalg.eigh(self.P)
+        np.maximum(values, self.eigenvalue_floor, out=values)
+        self.P_packed = self._packed((vectors * values) @ vectors.T)
+        self.events.record("psd_repair", sample,
+                           "EKF covariance lost positive definiteness: eigenvalues "
+                           f"floored at {self.eigenvalue_floor:g}")
