@@ -339,6 +339,7 @@ class FloatExtendedKalmanFilter:
     def set_buoyancy(self, c: float, sample: int = 0, forward: bool = False) -> None:
         """Fast buoyancy identification (see :meth:`.ekf.ExtendedKalmanFilter.set_buoyancy`)."""
         x = self.x
+        c = float(c)
         if forward and self.identifies_map:
             delta = c - x[4]
             P, index = self.P_packed, self.packed_index
@@ -348,9 +349,9 @@ class FloatExtendedKalmanFilter:
                 x[4] += (p_cc - p_ce) / spread * delta
                 x[_E] += (p_ce - p_ee) / spread * delta
             else:
-                x[4] = float(c)
+                x[4] = c
         else:
-            x[4] = float(c)
+            x[4] = c
         self._project(sample)
         self._last_good_x[:] = x
 
@@ -367,6 +368,7 @@ class FloatExtendedKalmanFilter:
         b1, a1, a2, b2, c, d, w = x[:7]
         T = self.T
         forward_error = self.forward_error
+        control = float(control)  # a numpy scalar would spread through x and P
         forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)
         x[_D] = d + T * w + b1 * forcing
@@ -420,7 +422,7 @@ class FloatExtendedKalmanFilter:
             P[self.packed_index[4][4]] += Q[4]
         self.x_prior[:] = x
         self._P_prior = P[:]
-        innovation = measurement - x[_D]
+        innovation = float(measurement) - x[_D]
         if self.wrap_period:
             half = 0.5 * self.wrap_period
             innovation = math.fmod(innovation + half, self.wrap_period)

@@ -302,8 +302,8 @@ class EstimatorSupervisor:
     are wrapped differences.
     """
 
-    def __init__(self, config: EstimatorConfig, ekf: str = "numpy"):
-        # ekf: "numpy" (ekf.py, the default) or "float" (ekf_float.py)
+    def __init__(self, config: EstimatorConfig, ekf: str = "float"):
+        # ekf: "float" (ekf_float.py, the default) or "numpy" (ekf.py, its test oracle)
         self.config = config = config.resolved()
         self.channel = config.channel
         self.method = config.method

@@ -322,7 +322,7 @@ def test_pickled_state_restores_bit_identically():
     config = EstimatorConfig()
     rows = record_reduced(config, _depth_commands(14, 1200), plant=DEPTH_PLANT_WITH_BUOYANCY,
                           noise=0.02, position=5.0)
-    sup = EstimatorSupervisor(config, ekf="float")
+    sup = EstimatorSupervisor(config)  # the default: the float filter
     assert isinstance(sup.identifier, FloatExtendedKalmanFilter)
     for row in rows[:600]:
         sup.sample(*row)
@@ -335,6 +335,14 @@ def test_pickled_state_restores_bit_identically():
             assert getattr(restored, port.name) == getattr(sup, port.name), port.name
     assert restored.identifier.P_packed == sup.identifier.P_packed
     assert restored.identifier.x == sup.identifier.x
+
+
+def test_numpy_scalar_inputs_leave_plain_floats():
+    _, b = _pair(q_forward_error=10.0, bounds=DEPTH_BOUNDS)
+    b.initialize_state(np.float64(1.0))
+    b.step(np.float64(1.1), np.float64(2.5), True, 1)
+    b.set_buoyancy(np.float64(-0.5), 1, forward=True)
+    assert all(type(v) is float for v in b.x + b.P_packed + b.K)
 
 
 def test_rejects_what_the_oracle_rejects():
