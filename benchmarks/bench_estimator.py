@@ -8,6 +8,14 @@ Measured, never asserted:
 - one communication step of the built FMU through fmpy (set 3 inputs, doStep, get the 19
   outputs), EKF, if build/fmus/SeaSquirtEstimator.fmu exists.
 
+- the numpy EKF (ekf.py, the oracle) against the plain-float one (ekf_float.py, the
+  supervisor's default), CPU time per sample, best of interleaved rounds (the two
+  variants alternate within each round, so a loaded machine slows both alike; compare
+  the same-run ratios): predict, update (with its guards), the guards alone, the
+  identification step, the whole supervisor sample; with e_f (8 states) and without (7).
+  Each part runs from the states a normal run went through (restored before every
+  call; the cost of the restore is measured alone and subtracted).
+
 Table 3.1 (Matlab flop counts, unoptimised code, 5 parameters + 2 states): RLS 623,
 NLMS 42, OEM 47, KF 2389. Writes results/bench_estimator.json.
 Usage: ``python benchmarks/bench_estimator.py [--quick]``.
@@ -81,6 +89,126 @@ def bench_supervisor(method, rows, repeats, residual_source="tracking_output_err
     return _best_of(repeats, run)
 
 
+def _cpu_per_call(function, calls):
+    start = time.process_time()
+    function()
+    return (time.process_time() - start) / calls * 1e6  # [us]
+
+
+def _ekf_snapshots(ekf, rows, adapts):
+    """The filter's (x, P) before each predict, before each update and before each guard."""
+    float_filter = hasattr(ekf, "P_packed")
+
+    def snapshot():
+        if float_filter:
+            return list(ekf.x), list(ekf.P_packed), ekf.updates
+        return ekf.x.copy(), ekf.P.copy(), ekf.updates
+
+    before_guard = []
+    guard = ekf._guard
+
+    def recording_guard(sample):
+        before_guard.append(snapshot())
+        guard(sample)
+
+    ekf._guard = recording_guard
+    ekf.initialize_state(rows[0][0])
+    before_predict, before_update = [], []
+    for n, ((y, u, _), adapt) in enumerate(zip(rows[1:], adapts[1:]), start=1):
+        before_predict.append(snapshot())
+        ekf.predict(u)
+        before_update.append(snapshot())
+        ekf.update(y, adapt, n)
+    del ekf._guard
+    return before_predict, before_update, before_guard
+
+
+def _ekf_part_runs(kind, config, rows, adapts):
+    """{part: function running it over the record} for one EKF implementation."""
+    sup = EstimatorSupervisor(config, ekf=kind)
+    ekf = sup.identifier
+    before_predict, before_update, before_guard = _ekf_snapshots(ekf, rows, adapts)
+    samples = list(zip(range(1, len(rows)), rows[1:], adapts[1:]))
+    x = ekf.x
+    if kind == "float":
+        def restore(state):
+            x[:] = state[0]
+            ekf.P_packed = state[1][:]
+            ekf.updates = state[2]
+    else:
+        P = ekf.P
+
+        def restore(state):
+            x[:] = state[0]
+            P[:] = state[1]
+            ekf.updates = state[2]
+
+    def restores():
+        for state in before_predict:
+            restore(state)
+
+    def predicts():
+        for state, (_, (_, u, _), _) in zip(before_predict, samples):
+            restore(state)
+            ekf.predict(u)
+
+    def updates():
+        for state, (n, (y, _, _), adapt) in zip(before_update, samples):
+            restore(state)
+            ekf.update(y, adapt, n)
+
+    def guards():
+        for state, (n, _, _) in zip(before_guard, samples):
+            restore(state)
+            ekf._guard(n)
+
+    def steps():
+        fresh = EstimatorSupervisor(config, ekf=kind).identifier
+        fresh.initialize_state(rows[0][0])
+        for n, (y, u, _), adapt in samples:
+            fresh.predict(u)
+            fresh.update(y, adapt, n)
+
+    def whole():
+        supervisor = EstimatorSupervisor(config, ekf=kind)
+        for row in rows:
+            supervisor.sample(*row)
+
+    return {"restore": restores, "predict": predicts, "update": updates, "guard": guards,
+            "identification_step": steps, "whole_sample": whole}
+
+
+def bench_ekf_float_vs_numpy(rows, repeats, config):
+    """CPU time [us] per sample of each part, numpy vs float EKF, best of interleaved rounds."""
+    oracle = EstimatorSupervisor(config, ekf="numpy")
+    adapts = []
+    for row in rows:
+        oracle.sample(*row)
+        adapts.append(oracle.adapting)
+    runs = {kind: _ekf_part_runs(kind, config, rows, adapts) for kind in ("numpy", "float")}
+    calls = {"restore": len(rows) - 1, "predict": len(rows) - 1, "update": len(rows) - 1,
+             "guard": len(rows) - 1, "identification_step": len(rows) - 1,
+             "whole_sample": len(rows)}
+    best = {kind: dict.fromkeys(calls, float("inf")) for kind in runs}
+    for _ in range(repeats):
+        for part in calls:
+            for kind in runs:  # alternate within the round: same load for both
+                cost = _cpu_per_call(runs[kind][part], calls[part])
+                best[kind][part] = min(best[kind][part], cost)
+    result = {}
+    for kind in runs:
+        restore = best[kind].pop("restore")
+        for part in ("predict", "update", "guard"):
+            best[kind][part] = max(best[kind][part] - restore, 0.0)
+        best[kind]["restore_subtracted"] = restore
+        result[kind] = best[kind]
+    result["ratio_numpy_over_float"] = {part: result["numpy"][part] / result["float"][part]
+                                        for part in calls if part != "restore"
+                                        and result["float"][part] > 0}
+    result["adapting_fraction"] = sum(adapts) / len(adapts)
+    return result
+
+
 def bench_fmu(rows, repeats):
     path = ROOT / "build" / "fmus" / "SeaSquirtEstimator.fmu"
     if not path.exists():
@@ -139,6 +267,17 @@ def main(argv=None):
         cost = bench_supervisor("ekf", rows, repeats, source)
         results["ekf_supervisor_sample_us_by_residual_source"][source] = cost
         print(f"EKF whole sample, residual_source = {source}: {cost:.1f} us")
+    results["ekf_float_vs_numpy"] = {}
+    for label, config in (("depth, e_f identified (8 states)", EstimatorConfig()),
+                          ("depth, e_f fixed (7 states)", EstimatorConfig(q_forward_error=0.0))):
+        parts = bench_ekf_float_vs_numpy(rows, repeats, config)
+        results["ekf_float_vs_numpy"][label] = parts
+        print(f"EKF {label}, CPU time per sample [us], best of {repeats} interleaved rounds "
+              f"(adapting {100 * parts['adapting_fraction']:.0f} % of the samples):")
+        print(f"  {'part':<20} {'numpy':>8} {'float':>8} {'numpy / float':>14}")
+        for part, ratio in parts["ratio_numpy_over_float"].items():
+            print(f"  {part:<20} {parts['numpy'][part]:>8.1f} {parts['float'][part]:>8.1f} "
+                  f"{ratio:>14.2f}")
     fmu = bench_fmu(rows[: min(samples, 2000)], max(1, repeats // 2))
     results["fmu_step_ekf_us"] = fmu
     if fmu is not None:
