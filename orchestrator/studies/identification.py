@@ -194,7 +194,7 @@ def seasquirt_identification_run(method, noise_std, seed, iterations=4000,
     config = EstimatorConfig(method=method.replace("_r100", ""), gating_enable=False, fbi_enable=False,
                              excitation_enable=False, safety_net_limit=1e6, seed=seed,
                              **{**THESIS_DEPTH_ESTIMATOR, **extra})
-    estimator = EstimatorSupervisor(config)
+    estimator = EstimatorSupervisor(config, ekf="numpy")  # Chapter 4: the numpy oracle
     law = PolePlacementLaw()
     # square wave of amplitude 1 about 5 ft, 20 s period, random duty ratio
     period = 100  # [samples]
