@@ -189,7 +189,12 @@ def test_adaptive_loop_with_the_estimator_swaps_only_the_controller(built_fmus, 
     result = output.result
     time, depth = result.time, result["plant.depth"]
     control = result["controller.control"]
-    assert np.all(np.isfinite(control)) and np.all(np.abs(control) <= 5.0)
+    # The law's 5 lbf plus the estimated forward set-point error the command
+    # inverts (common/thrust_map.py); this plant has no dead band, the
+    # estimator's map is learned from its data (e_f 0.6-0.8 lbf after 100 s here:
+    # a hold past the forward edge tells c and e_f apart only slowly).
+    limit = 5.0 + np.maximum(result["estimator.forward_setpoint_error"], 0.0)
+    assert np.all(np.isfinite(control)) and np.all(np.abs(control) <= limit + 1e-12)
     for end, command in ((60.0, 6.0), (100.0, 4.0)):
         settled = (time > end - 10.0) & (time < end)
         # Within 0.1 ft (the estimator's excitation, if any, is +-1 ft and would show).
