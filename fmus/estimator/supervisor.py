@@ -18,7 +18,7 @@ from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
 from .guards import bounds_for
-from .persistence import load_parameters, save_parameters
+from .persistence import load_estimates, save_parameters
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
@@ -312,15 +312,19 @@ class EstimatorSupervisor:
         self.wrap = bool(wrap)
         bounds = bounds_for(config.channel)
         initial = config.initial_parameters
+        forward_error = config.forward_setpoint_error_initial
         self.loaded_from_file = False
         if config.parameter_file:
-            stored = load_parameters(config.parameter_file, config.channel)
+            stored = load_estimates(config.parameter_file, config.channel)
             if stored is not None:
-                initial = stored
+                initial, stored_forward_error = stored
+                if stored_forward_error is not None:
+                    low, high = FORWARD_ERROR_BOUNDS
+                    forward_error = min(max(stored_forward_error, low), high)
                 self.loaded_from_file = True
         q = (config.q_b1, config.q_a1, config.q_a2, config.q_b2, config.q_c, config.q_d,
              config.q_w)
-        thrust_map = (config.forward_setpoint_error_initial, config.known_reverse_setpoint_error)
+        thrust_map = (forward_error, config.known_reverse_setpoint_error)
         if config.method == "ekf":
             if ekf not in ("float", "numpy"):
                 raise ValueError(f"ekf = {ekf!r} is not 'float' or 'numpy'")
@@ -642,5 +646,7 @@ class EstimatorSupervisor:
     def save(self) -> None:
         """Write the learned parameters to ``parameter_file`` (if set), atomically."""
         if self.config.parameter_file:
+            # c is the buoyancy only together with the map it was learned with
             save_parameters(self.config.parameter_file, self.channel, self.method,
-                            self.parameters)
+                            self.parameters, self.identifier.forward_error
+                            if self.identifier.forward_error != 0.0 else None)

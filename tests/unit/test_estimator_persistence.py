@@ -58,3 +58,26 @@ def test_corrupt_or_incompatible_file_is_an_error_naming_it(tmp_path, content, m
     assert str(path) in str(error.value)
     with pytest.raises(ValueError, match="bad.json"):
         EstimatorSupervisor(EstimatorConfig(parameter_file=str(path)))
+
+
+def test_the_identified_thrust_map_travels_with_the_parameters(tmp_path):
+    # c is the buoyancy only together with the e_f it was learned with: a file
+    # without e_f would restart the map at 0 and misplace the hold by e_f.
+    path = str(tmp_path / "depth.json")
+    first = EstimatorSupervisor(EstimatorConfig(parameter_file=path,
+                                                forward_setpoint_error_initial=1.8))
+    first.set_parameters((0.003, 0.98, -0.3, 0.05, -0.18))
+    first.save()
+    data = json.loads((tmp_path / "depth.json").read_text())
+    assert data["parameters"]["forward_setpoint_error"] == pytest.approx(1.8)
+    second = EstimatorSupervisor(EstimatorConfig(parameter_file=path))
+    assert second.loaded_from_file
+    assert second.forward_setpoint_error == pytest.approx(1.8)
+    assert second.c == pytest.approx(-0.18)
+    # an older file without the key still loads (e_f from forward_setpoint_error_initial)
+    old = tmp_path / "old.json"
+    del data["parameters"]["forward_setpoint_error"]
+    old.write_text(json.dumps(data))
+    assert load_parameters(str(old), "depth") == pytest.approx((0.003, 0.98, -0.3, 0.05, -0.18))
+    third = EstimatorSupervisor(EstimatorConfig(parameter_file=str(old)))
+    assert third.forward_setpoint_error == 0.0
