@@ -136,31 +136,15 @@ class ExtendedKalmanFilter:
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
                  thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
                  bias_when_frozen=False):
-        q_diagonal = np.asarray(q_diagonal, dtype=float)
-        if q_diagonal.shape != (7,) or np.any(q_diagonal < 0) or not all_finite(q_diagonal):
-            raise ValueError(f"Q diagonal = {q_diagonal.tolist()} must be 7 finite values >= 0")
-        if not (math.isfinite(r) and r > 0):
-            raise ValueError(f"R = {r!r} must be finite and > 0")
-        if not (math.isfinite(sample_time) and sample_time > 0):
-            raise ValueError(f"sample_time = {sample_time!r} must be > 0")
-        forward_error, reverse_error = (float(v) for v in thrust_map)
-        if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
-            raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
-        if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
-            raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
+        q_list, p0_list, forward_error, reverse_error = filter_diagonals(
+            q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
+            p0_forward_error)
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
         self.identifies_map = q_forward_error > 0.0
-        p0 = q_diagonal if p0_diagonal is None else np.asarray(p0_diagonal, dtype=float)
-        if p0.shape != (7,) or np.any(p0 <= 0) or not all_finite(p0):
-            raise ValueError(f"P0 diagonal = {p0.tolist()} must be 7 finite values > 0")
-        if self.identifies_map:
-            p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
-            if not (math.isfinite(p0_e) and p0_e > 0):
-                raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
-            q_diagonal = np.append(q_diagonal, q_forward_error)
-            p0 = np.append(p0, p0_e)
+        q_diagonal = np.asarray(q_list, dtype=float)
+        p0 = np.asarray(p0_list, dtype=float)
         n = len(q_diagonal)
         self.n = n
         # the parameters: b1 a1 a2 b2 c (and e_f), i.e. every entry but d and w
@@ -413,6 +397,40 @@ class ExtendedKalmanFilter:
             self.events.record("divergence", sample,
                                f"EKF innovations inconsistent with S (NIS mean {mean:.3g})")
         self._last_good_x[:] = x
+
+
+def filter_diagonals(q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
+                     p0_forward_error):
+    """Validate a filter's arguments; return (Q diagonal, P0 diagonal, e_f, e_r) as floats.
+
+    The diagonals get e_f's entries appended when ``q_forward_error`` > 0.
+    Shared by :class:`ExtendedKalmanFilter` and the plain-float filter, so both
+    refuse the same arguments with the same messages.
+    """
+    q_list = [float(v) for v in q_diagonal]
+    if len(q_list) != 7 or any(v < 0 for v in q_list) or \
+            not all(math.isfinite(v) for v in q_list):
+        raise ValueError(f"Q diagonal = {q_list} must be 7 finite values >= 0")
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"R = {r!r} must be finite and > 0")
+    if not (math.isfinite(sample_time) and sample_time > 0):
+        raise ValueError(f"sample_time = {sample_time!r} must be > 0")
+    forward_error, reverse_error = (float(v) for v in thrust_map)
+    if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
+        raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
+    if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
+        raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
+    p0_list = list(q_list) if p0_diagonal is None else [float(v) for v in p0_diagonal]
+    if len(p0_list) != 7 or any(not v > 0 for v in p0_list) or \
+            not all(math.isfinite(v) for v in p0_list):
+        raise ValueError(f"P0 diagonal = {p0_list} must be 7 finite values > 0")
+    if q_forward_error > 0.0:
+        p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
+        if not (math.isfinite(p0_e) and p0_e > 0):
+            raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
+        q_list.append(float(q_forward_error))
+        p0_list.append(p0_e)
+    return q_list, p0_list, forward_error, reverse_error
 
 
 def _is_positive_definite(matrix) -> bool:

@@ -13,7 +13,7 @@ from operator import itemgetter
 
 from ..common.thrust_map import delivered_thrust, forward_active
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
-                  _NAMES, _W)
+                  _NAMES, _W, filter_diagonals)
 from .guards import EventLog
 
 __all__ = ["FloatExtendedKalmanFilter", "FloatInnovationMonitor"]
@@ -175,33 +175,13 @@ class FloatExtendedKalmanFilter:
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
                  thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
                  bias_when_frozen=False):
-        q_diagonal = [float(v) for v in q_diagonal]
-        if (len(q_diagonal) != 7 or any(v < 0 for v in q_diagonal)
-                or not all(math.isfinite(v) for v in q_diagonal)):
-            raise ValueError(f"Q diagonal = {q_diagonal} must be 7 finite values >= 0")
-        if not (math.isfinite(r) and r > 0):
-            raise ValueError(f"R = {r!r} must be finite and > 0")
-        if not (math.isfinite(sample_time) and sample_time > 0):
-            raise ValueError(f"sample_time = {sample_time!r} must be > 0")
-        forward_error, reverse_error = (float(v) for v in thrust_map)
-        if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
-            raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
-        if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
-            raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
+        q_diagonal, p0, forward_error, reverse_error = filter_diagonals(
+            q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
+            p0_forward_error)
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
         self.identifies_map = q_forward_error > 0.0
-        p0 = q_diagonal if p0_diagonal is None else [float(v) for v in p0_diagonal]
-        if len(p0) != 7 or any(not v > 0 for v in p0) or not all(math.isfinite(v) for v in p0):
-            raise ValueError(f"P0 diagonal = {p0} must be 7 finite values > 0")
-        p0 = list(p0)
-        if self.identifies_map:
-            p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
-            if not (math.isfinite(p0_e) and p0_e > 0):
-                raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
-            q_diagonal.append(float(q_forward_error))
-            p0.append(p0_e)
         n = len(q_diagonal)
         self.n = n
         self.packed_index = index = _packed_index(n)
