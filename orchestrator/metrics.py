@@ -215,7 +215,8 @@ def supervisor_metrics(result):
         entry["buoyancy_identifications"] = int(result[f"{component}.buoyancy_identifications"][-1])
         entry["final_parameters"] = {
             p: float(result[f"{component}.{p}"][-1])
-            for p in ("b1", "a1", "a2", "b2", "c") if f"{component}.{p}" in result}
+            for p in ("b1", "a1", "a2", "b2", "c", "forward_setpoint_error")
+            if f"{component}.{p}" in result}
         report[component] = entry
     return report
 
