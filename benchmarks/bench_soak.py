@@ -40,7 +40,6 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from seasquirt.checkpoint import run_steps  # noqa: E402
 from seasquirt.master import Master  # noqa: E402
 from seasquirt.scenario import Component, load_scenario  # noqa: E402
 
@@ -129,8 +128,9 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
             if drain_log:
                 master.log.clear()
 
-        def check(done, total):
-            t = done * h
+        total = master.experiment.steps
+
+        def check(done, t):  # the master's on_step hook: t = t0 + done h
             if not (np.isfinite(real).all() and np.isfinite(integer).all()):
                 stats["nonfinite_steps"] += 1
                 if stats["first_nonfinite"] is None:
@@ -157,7 +157,7 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
                 samples.append((t, rss_mb()))
 
         samples.append((0.0, rss_mb()))
-        steps = run_steps(master, None, 0, check)
+        steps = master.run(on_step=check)
         warnings, errors = log_tally["warnings"], log_tally["errors"]
         log_records = log_tally["records"]
         top_kinds = dict(sorted(log_tally["kinds"].items(), key=lambda kv: -kv[1])[:8])

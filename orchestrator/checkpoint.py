@@ -15,9 +15,10 @@ back from the restored instances), puts the rows back into the recorder and
 steps on from ``n`` with the same communication points ``t_n = t0 + n h`` as
 the uninterrupted run: so the resumed CSV is byte-identical to it.
 
-:func:`run_steps` is the master's step loop (:meth:`Master.run`) with a first
-step: ``Master.run`` always starts at step 0. It reproduces ``Master.run``
-operation for operation, and the resume tests compare the two bit for bit.
+Checkpointing is an ``on_step`` hook of the master's one step loop
+(:func:`checkpoint_hook` for :meth:`Master.run`), and resuming is that loop
+started at ``first = n``: a checkpointed or resumed run executes the very
+statements a plain run does, and the resume tests compare them bit for bit.
 
 The file is a pickle (protocol 5) of a plain dict, written atomically
 (temporary file, fsync, rename). The FMU states inside are pickles too, so a
@@ -34,12 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .master import Master, _TYPES
+from .master import Master, chain_hooks, progress_hook
 from .results import atomic_write_bytes, file_sha256
 from .scenario import Scenario
 
 __all__ = ["Checkpoint", "CheckpointError", "scenario_hash", "save_checkpoint",
-           "load_checkpoint", "restore", "run_steps", "FORMAT", "VERSION"]
+           "load_checkpoint", "restore", "checkpoint_hook", "run_steps", "FORMAT", "VERSION"]
 
 FORMAT = "seasquirt-checkpoint"
 VERSION = 1
@@ -145,55 +146,53 @@ def restore(master: Master, recorder, checkpoint: Checkpoint) -> int:
     return step
 
 
+def checkpoint_hook(master: Master, recorder, every: int, path: Path):
+    """An ``on_step`` hook for :meth:`Master.run` that writes a checkpoint every ``every`` steps.
+
+    The checkpoint after steps k N (k >= 1) is taken from the state at the end
+    of that step; none is written after the last step (the run is complete).
+
+    Parameters
+    ----------
+    master : Master
+        The initialized (or restored) master whose run is checkpointed.
+    recorder : Recorder
+        Its rows so far go into each checkpoint.
+    every : int
+        N >= 1, the steps between two checkpoints.
+    path : Path
+        The checkpoint file, replaced atomically each time.
+
+    Returns
+    -------
+    callable
+        ``on_step(done, time)``; it never asks to stop.
+    """
+    if every < 1:
+        raise ValueError(f"checkpoint every {every!r} steps: must be >= 1")
+    digest = master_hash(master)  # once: the FMU files are hashed, not re-read every time
+    steps = master.experiment.steps
+
+    def on_step(done, time):
+        if done % every == 0 and done < steps:
+            save_checkpoint(path, master, recorder, done, digest)
+    return on_step
+
+
 def run_steps(master: Master, recorder=None, first: int = 0, progress=None,
               checkpoint_every: int | None = None, checkpoint_path: Path | None = None) -> int:
-    """:meth:`Master.run` from step ``first``; a checkpoint every ``checkpoint_every`` steps.
+    """:meth:`Master.run` from step ``first`` with a checkpoint every ``checkpoint_every`` steps.
 
-    The loop body is Master.run's, statement for statement (same communication
-    points t0 + n h, same Gauss-Seidel / Jacobi data flow, same recording), so
-    a run through here is bit-identical to one through Master.run. A checkpoint
-    is written after steps k N (k >= 1) short of the last, from the state at the
-    end of that step. Returns the number of the last step completed + 1.
+    A convenience over the master's step loop for callers that count progress
+    as ``progress(done, total)``; :func:`seasquirt.run.run_scenario` builds its
+    hooks itself.
+
+    Returns
+    -------
+    int
+        The number of steps finished, counted from step 0.
     """
-    experiment = master.experiment
-    h = experiment.communication_step
-    t0 = experiment.start_time
-    jacobi = experiment.mode == "jacobi"
-    digest = master_hash(master) if checkpoint_every else None
-    plan = []
-    for name in master.scenario.order:
-        instance = master.instances[name]
-        plan.append((instance, master._functions(instance), instance.fmu.component,
-                     list(instance.inputs.items())))
-    record_before = [p[0].name for p in plan if p[0].continuous]
-    record_after = [p[0].name for p in plan if not p[0].continuous]
-    for n in range(first, experiment.steps):
-        t = t0 + n * h
-        if jacobi:
-            for type_ in _TYPES:
-                np.copyto(master._snapshot[type_], master.values[type_])
-        sources = master._snapshot if jacobi else master.values
-        if recorder is not None:
-            recorder.record_components(n, record_before, master.values)
-        for instance, functions, component, inputs in plan:
-            for type_, (vrs, buffer, pointer, indices) in inputs:
-                np.take(sources[type_], indices, out=buffer)
-                status = functions[type_][0](component, vrs, len(vrs), pointer)
-                if status > 1:
-                    master._check(instance, f"fmi2Set{type_}", status, t)
-            status = functions["doStep"](component, t, h, 1)
-            if status > 1:
-                master._check(instance, "fmi2DoStep", status, t)
-            if not jacobi:
-                master._read_outputs(instance, functions, t)
-        if jacobi:
-            for instance, functions, _, _ in plan:
-                master._read_outputs(instance, functions, t)
-        if recorder is not None:
-            recorder.record_components(n, record_after, master.values)
-            recorder.rows_done = n + 1
-        if checkpoint_every and (n + 1) % checkpoint_every == 0 and n + 1 < experiment.steps:
-            save_checkpoint(checkpoint_path, master, recorder, n + 1, digest)
-        if progress is not None:
-            progress(n + 1, experiment.steps)
-    return experiment.steps
+    saving = (checkpoint_hook(master, recorder, checkpoint_every, checkpoint_path)
+              if checkpoint_every else None)
+    counting = progress_hook(progress, master.experiment.steps)
+    return master.run(recorder, first=first, on_step=chain_hooks(saving, counting))

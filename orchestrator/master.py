@@ -17,6 +17,12 @@ Recording: row n holds every recorded output valid at ``t_n``. A discrete FMU's
 outputs after ``doStep(t_n)`` are its sample-n values; a continuous FMU's (the
 plant's) outputs after ``doStep(t_n)`` belong to ``t_n + h``, so they are
 recorded before its step.
+
+One step loop, :meth:`Master.run`, serves every kind of run: it starts at any
+step ``first`` (a resumed run) and calls an ``on_step(done, time)`` hook after
+each step, which may stop the run between two steps; progress lines,
+checkpoints (:mod:`seasquirt.checkpoint`) and Ctrl-C (:mod:`seasquirt.run`) are
+such hooks.
 """
 
 from __future__ import annotations
@@ -40,7 +46,8 @@ from .extraction import extracted
 from .fmpy_api import raw_functions
 from .scenario import Connection, Scenario, ScenarioError, component_seed
 
-__all__ = ["Master", "SimulationError", "LogRecord", "default_fmu_dir", "resolve_fmu"]
+__all__ = ["Master", "SimulationError", "LogRecord", "chain_hooks", "progress_hook",
+           "default_fmu_dir", "resolve_fmu"]
 
 STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 LOG_CAPACITY = 100_000  # FMU log messages kept in memory (all are counted)
@@ -80,6 +87,50 @@ class LogRecord:
 
     def __str__(self):
         return f"[{STATUS_NAMES[self.status]}] {self.instance}: {self.message}"
+
+
+def chain_hooks(*hooks):
+    """One ``on_step`` hook of several (None entries left out), called in the given order.
+
+    Every hook is called after every step, even after one of them asked to stop,
+    so a progress line still shows the step the run stopped at; the chain asks
+    to stop (returns False) when any of them did.
+
+    Parameters
+    ----------
+    *hooks : callable or None
+        ``hook(done, time)`` as :meth:`Master.run` calls ``on_step``.
+
+    Returns
+    -------
+    callable or None
+        None when no hook is left, so the loop skips the call altogether.
+    """
+    active = tuple(hook for hook in hooks if hook is not None)
+    if not active:
+        return None
+    if len(active) == 1:
+        return active[0]
+
+    def on_step(done, time):
+        stop = False
+        for hook in active:
+            stop |= hook(done, time) is False
+        return False if stop else None
+    return on_step
+
+
+def progress_hook(progress, total: int):
+    """``progress(done, total)``, the terminal's progress callback, as an ``on_step`` hook.
+
+    Returns None without ``progress``; the hook never asks to stop.
+    """
+    if progress is None:
+        return None
+
+    def on_step(done, time):
+        progress(done, total)
+    return on_step
 
 
 def resolve_fmu(reference: str, fmu_dir: Path | None = None) -> Path:
@@ -398,13 +449,47 @@ class Master:
             status = functions[type_][1](instance.fmu.component, vrs, len(vrs), pointer)
             self._check(instance, f"fmi2Get{type_}", status, t)
 
-    def run(self, recorder=None, progress=None):
-        """Step from start to stop; ``recorder.record(row, values)`` gets each row.
+    def run(self, recorder=None, *, first: int = 0, on_step=None) -> int:
+        """The step loop: steps ``first`` ... N - 1 of the experiment, N = ``experiment.steps``.
 
-        Returns the number of steps completed. A :class:`SimulationError` is raised
-        after the rows completed so far have been recorded.
+        This is the master's only step loop: a plain run, a checkpointed run
+        (:func:`seasquirt.checkpoint.checkpoint_hook`), a resumed run and
+        Ctrl-C between steps all go through it, so they cannot drift apart.
+
+        Parameters
+        ----------
+        recorder : Recorder, optional
+            Gets row n of every step n (``record_components``) and ``rows_done``.
+        first : int
+            Index of the first step to run: 0 after :meth:`initialize`, a
+            checkpoint's step after :meth:`set_state`. Step n is at the
+            communication point ``t0 + n h`` whatever ``first`` is, so a resumed
+            run is bit-identical to the uninterrupted one.
+        on_step : callable, optional
+            ``on_step(done, time)``, called after each complete communication
+            step, as fmpy's ``simulate_fmu(step_finished=...)``: ``done`` steps
+            are finished (also the index of the next step, and the rows recorded),
+            ``time = t0 + done h`` is the communication point reached. Returning
+            ``False`` stops the run there, between two steps, with every FMU
+            intact; any other return value (None) goes on. :func:`chain_hooks`
+            makes one hook of several.
+
+        Returns
+        -------
+        int
+            The number of steps finished, counted from step 0: N, or ``done`` of
+            the step after which ``on_step`` stopped the run.
+
+        Raises
+        ------
+        SimulationError
+            When an FMU returns fmi2Error or worse; the rows finished before it
+            have been recorded.
         """
         experiment = self.experiment
+        steps = experiment.steps
+        if not 0 <= first <= steps:
+            raise ValueError(f"first = {first!r}: the experiment has steps 0 ... {steps - 1}")
         h = experiment.communication_step
         t0 = experiment.start_time
         jacobi = experiment.mode == "jacobi"
@@ -429,7 +514,7 @@ class Master:
         record_after = [p[0].name for p in plan if not p[0].continuous]
         snapshot_pairs = [(self._snapshot[t], self.values[t]) for t in _TYPES]
         copyto = np.copyto
-        for n in range(experiment.steps):
+        for n in range(first, steps):
             t = t0 + n * h
             if jacobi:
                 for snapshot, values in snapshot_pairs:
@@ -459,9 +544,10 @@ class Master:
             if recorder is not None:
                 recorder.record_components(n, record_after, self.values)
                 recorder.rows_done = n + 1
-            if progress is not None:
-                progress(n + 1, experiment.steps)
-        return experiment.steps
+            # The time handed to the hook comes from the counter too, never from t + h.
+            if on_step is not None and on_step(n + 1, t0 + (n + 1) * h) is False:
+                return n + 1
+        return steps
 
     def close(self) -> None:
         """Terminate and free every instance (safe to call twice)."""

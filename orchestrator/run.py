@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import __version__
-from .master import Master, SimulationError
+from .master import Master, SimulationError, chain_hooks, progress_hook
 from .metrics import summarize
 from .results import Recorder, Result, file_sha256, write_summary, atomic_write_text
 from .scenario import Scenario
@@ -59,7 +59,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     >>> 5.5 < float(output.result["plant.depth"][-1]) < 6.0
     True
     """
-    from .checkpoint import load_checkpoint, restore, run_steps, save_checkpoint
+    from .checkpoint import checkpoint_hook, load_checkpoint, restore, save_checkpoint
 
     if checkpoint_every is not None and checkpoint_every < 1:
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} must be >= 1")
@@ -78,23 +78,27 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
         fmus = {name: {"fmu": str(i.path), "sha256": file_sha256(i.path)}
                 for name, i in master.instances.items()}
         interrupt = _StepBoundaryInterrupt()
-        guarded = interrupt.wrap(progress)
         try:
             with interrupt:
                 master.initialize()
-                if checkpoint is None and not checkpoint_every:
-                    master.run(recorder, guarded)
-                else:
-                    first = 0 if checkpoint is None else restore(master, recorder, checkpoint)
-                    resumed_at = first if checkpoint is not None else None
-                    run_steps(master, recorder, first, guarded, checkpoint_every,
-                              checkpoint_path)
+                first = 0
+                if checkpoint is not None:
+                    first = resumed_at = restore(master, recorder, checkpoint)
+                # In this order after each step: the checkpoint, the progress line,
+                # then a pending Ctrl-C stops the loop.
+                saving = (checkpoint_hook(master, recorder, checkpoint_every, checkpoint_path)
+                          if checkpoint_every else None)
+                hooks = chain_hooks(saving, progress_hook(progress, scenario.experiment.steps),
+                                    interrupt.on_step)
+                master.run(recorder, first=first, on_step=hooks)
         except SimulationError as failure:
             error = str(failure)
             failed = failure
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # a second Ctrl-C, which does not wait for the step's end
             error = "interrupted"
-            if interrupt.at_boundary and checkpoint_path is not None:
+        if interrupt.at_boundary:
+            error = "interrupted"
+            if checkpoint_path is not None:
                 # Stopped between two steps: every FMU is intact, so the state
                 # here is a valid checkpoint and --resume continues from this row.
                 save_checkpoint(checkpoint_path, master, recorder, recorder.rows_done)
@@ -136,9 +140,10 @@ class _StepBoundaryInterrupt:
 
     A KeyboardInterrupt raised while a pythonfmu FMU runs its Python code
     becomes that FMU's fmi2Fatal (its instance is then unusable), so the
-    handler only sets a flag; the progress hook, called after each complete
-    step, raises KeyboardInterrupt there. A second SIGINT interrupts at once.
-    Installed only in the main thread and only over Python's default handler.
+    handler only sets a flag; the ``on_step`` hook, called by the master after
+    each complete step, then stops the loop there and sets ``at_boundary``. A
+    second SIGINT interrupts at once. Installed only in the main thread and
+    only over Python's default handler.
     """
 
     def __init__(self):
@@ -151,14 +156,11 @@ class _StepBoundaryInterrupt:
             raise KeyboardInterrupt
         self.requested = True
 
-    def wrap(self, progress):
-        def guarded(done, total):
-            if progress is not None:
-                progress(done, total)
-            if self.requested:
-                self.at_boundary = True
-                raise KeyboardInterrupt
-        return guarded
+    def on_step(self, done, time):
+        if self.requested:
+            self.at_boundary = True
+            return False
+        return None
 
     def __enter__(self):
         if (threading.current_thread() is threading.main_thread()

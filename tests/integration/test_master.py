@@ -105,3 +105,30 @@ def test_same_scenario_and_seed_are_bit_identical(built_fmus):
     assert np.array_equal(first.data, second.data)
     other_seed = run_scenario(scenario.with_experiment(seed=2), plot=False).result
     assert not np.array_equal(first["plant.depth_measured"], other_seed["plant.depth_measured"])
+
+
+def test_on_step_sees_every_step_and_stops_the_one_loop_between_steps(built_fmus):
+    """Master.run's hook: (done, t0 + done h) after each step; False stops; `first` goes on."""
+    scenario = load_scenario("depth-step").with_experiment(stop_time=10.0)
+    with Master(scenario) as master:
+        master.initialize()
+        reference = Recorder(master)
+        assert master.run(reference) == scenario.experiment.steps == 50
+    seen = []
+
+    def stop_after_twenty(done, time):
+        seen.append((done, time))
+        return False if done == 20 else None
+    with Master(scenario) as master:
+        master.initialize()
+        recorder = Recorder(master)
+        assert master.run(recorder, on_step=stop_after_twenty) == 20
+        assert recorder.rows_done == 20
+        # The same master goes on from the step it stopped at: the same loop, the same bits.
+        assert master.run(recorder, first=20, on_step=lambda done, time: seen.append(
+            (done, time))) == 50
+        with pytest.raises(ValueError, match="first = 51"):
+            master.run(recorder, first=51)
+    assert [done for done, _ in seen] == list(range(1, 51))
+    assert [time for _, time in seen] == [0.0 + done * 0.2 for done in range(1, 51)]
+    assert recorder.result().data.tobytes() == reference.result().data.tobytes()

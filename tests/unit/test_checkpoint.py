@@ -63,3 +63,24 @@ def test_atomic_write_never_leaves_half_a_file(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert ck.load_checkpoint(path).step == 3  # the old checkpoint is intact
     assert sorted(os.listdir(tmp_path)) == ["run.checkpoint"]  # no temporary left
+
+
+def test_chained_hooks_all_run_and_any_of_them_stops_the_loop():
+    from seasquirt.master import chain_hooks, progress_hook
+
+    calls = []
+
+    def stop_at_two(done, time):
+        calls.append(("a", done))
+        return False if done == 2 else None
+
+    def progress(done, total):
+        calls.append(("p", done, total))
+
+    assert chain_hooks(None, None) is None  # the loop then skips the call
+    assert chain_hooks(None, stop_at_two) is stop_at_two
+    hooks = chain_hooks(stop_at_two, progress_hook(progress, 5))
+    assert hooks(1, 0.2) is None
+    assert hooks(2, 0.4) is False  # the first hook asked to stop ...
+    assert calls == [("a", 1), ("p", 1, 5), ("a", 2), ("p", 2, 5)]  # ... the second still ran
+    assert progress_hook(None, 5) is None
