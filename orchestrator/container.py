@@ -46,7 +46,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .export import ExportPlan, format_value
+from .export_plan import ExportPlan, format_value
 
 __all__ = ["write_container", "container_output_names"]
 

@@ -4,13 +4,9 @@
     seasquirt export osp SCENARIO [--out DIR]          OspSystemStructure.xml + the FMUs (libcosim)
     seasquirt export container SCENARIO [--out PATH]   one FMU holding the closed loop
 
-All three start from one :class:`ExportPlan`: the scenario resolved against the
-built FMUs' modelDescriptions, so every wildcard connection (``a.*`` -> ``b.*``)
-is expanded to concrete, typed connections, exactly as :class:`seasquirt.master.Master`
-expands them (an explicit connection to an input wins over a wildcard), and every
-parameter carries its FMI type. The parameters a host must set are those of the
-scenario plus what our master adds: each component's ``seed`` (derived from the
-scenario seed and the component name) and ``sample_time`` (the scenario's T).
+All three start from one :class:`~seasquirt.export_plan.ExportPlan`, the
+scenario resolved against the built FMUs (:mod:`seasquirt.export_plan`); this
+module is the command that builds the plan and hands it to the writer asked for.
 
 Timing (docs/design.md): the discrete FMUs act when a sample instant k*T
 falls in ``[t, t+h)`` of ``doStep(t, h)``, with a tolerance of 1e-6 T, so a host
@@ -24,177 +20,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from fmpy import read_model_description
+# The plan's names stay importable from here, where they were first defined.
+from .export_plan import ExportPlan, PlannedConnection, Variable, build_plan, format_value
+from .scenario import Scenario, load_scenario
 
-from .master import resolve_fmu
-from .scenario import Scenario, ScenarioError, component_seed, load_scenario
-
-__all__ = ["ExportPlan", "PlannedConnection", "Variable", "build_plan", "register"]
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One FMU variable as the exports need it."""
-
-    name: str
-    type: str  # Real | Integer | Boolean | String
-    causality: str
-    variability: str
-    unit: str
-    description: str
-    value_reference: int
-
-
-@dataclass(frozen=True)
-class PlannedConnection:
-    source_component: str
-    source_variable: str
-    target_component: str
-    target_variable: str
-    type: str
-
-
-@dataclass
-class ExportPlan:
-    """A scenario resolved against the FMUs: concrete connections, typed parameters.
-
-    ``components`` keeps the scenario's Gauss-Seidel ``order``.
-    """
-
-    scenario: Scenario
-    fmu_paths: dict  # component -> Path of its .fmu
-    variables: dict  # component -> {name: Variable}
-    connections: list  # PlannedConnection, explicit ones after the wildcard ones
-    parameters: dict  # component -> {name: (type, value)}
-    model_names: dict = field(default_factory=dict)  # component -> modelName
-
-    @property
-    def components(self) -> tuple:
-        return tuple(self.scenario.order)
-
-    @property
-    def step_size(self) -> float:
-        """T [s], the sample period of the discrete FMUs."""
-        return self.scenario.experiment.step_size
-
-    @property
-    def communication_step(self) -> float:
-        """h [s], the host's step (T/k)."""
-        return self.scenario.experiment.communication_step
-
-    def connected_inputs(self, component: str) -> list:
-        return [c.target_variable for c in self.connections if c.target_component == component]
-
-    def outputs(self, component: str) -> list:
-        return [v for v in self.variables[component].values() if v.causality == "output"]
-
-    def fmu_files(self) -> dict:
-        """{file name: Path} of the distinct FMU files (two instances may share one)."""
-        files = {}
-        for component in self.components:
-            path = self.fmu_paths[component]
-            name = path.name
-            if name in files and files[name].resolve() != path.resolve():
-                raise ScenarioError(f"two different FMU files are both named {name!r}: "
-                                    f"{files[name]} and {path}")
-            files[name] = path
-        return files
-
-
-def _variables(description) -> dict:
-    return {v.name: Variable(v.name, v.type, v.causality, v.variability or "", v.unit or "",
-                             v.description or "", v.valueReference)
-            for v in description.modelVariables}
-
-
-def _typed(scenario: Scenario, component: str, variable: Variable | None, name: str, value):
-    if variable is None or variable.causality not in ("parameter", "input"):
-        raise ScenarioError(f"{scenario.source}: component {component!r} has no parameter "
-                            f"{name!r}")
-    checks = {"Real": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
-              "Integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
-              "Boolean": lambda v: isinstance(v, bool),
-              "String": lambda v: isinstance(v, str)}
-    if not checks[variable.type](value):
-        raise ScenarioError(f"{scenario.source}: {component}.{name} = {value!r}: expected a "
-                            f"{variable.type}")
-    if variable.type == "Real":
-        value = float(value)
-    return (variable.type, value)
-
-
-def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
-    """Resolve ``scenario`` against the built FMUs (no FMU is instantiated)."""
-    fmu_paths, variables, model_names = {}, {}, {}
-    for name in scenario.order:
-        path = resolve_fmu(scenario.components[name].fmu, fmu_dir)
-        description = read_model_description(str(path))
-        fmu_paths[name] = path
-        variables[name] = _variables(description)
-        model_names[name] = description.modelName
-    parameters = {}
-    for name in scenario.order:
-        component = scenario.components[name]
-        values = dict(component.parameters)
-        # What our master adds, so every host runs the same random streams and T.
-        if "seed" in variables[name] and "seed" not in values:
-            values["seed"] = component_seed(scenario.experiment.seed, name)
-        if "sample_time" in variables[name] and "sample_time" not in values:
-            values["sample_time"] = scenario.experiment.step_size
-        parameters[name] = {p: _typed(scenario, name, variables[name].get(p), p, v)
-                            for p, v in values.items()}
-    connections = _expand(scenario, variables)
-    return ExportPlan(scenario, fmu_paths, variables, connections, parameters, model_names)
-
-
-def _expand(scenario: Scenario, variables: dict) -> list:
-    """Concrete connections; 'a.*' -> 'b.*' pairs every output of a with b's input of that name."""
-    explicit = [c for c in scenario.connections if not c.source.endswith(".*")]
-    explicit_targets = {c.target for c in explicit}
-    pairs = []
-    for c in scenario.connections:
-        if not c.source.endswith(".*"):
-            continue
-        source, target = variables[c.source_component], variables[c.target_component]
-        matched = 0
-        for variable in source.values():
-            peer = target.get(variable.name)
-            if variable.causality == "output" and peer is not None and peer.causality == "input":
-                matched += 1
-                if f"{c.target_component}.{variable.name}" not in explicit_targets:
-                    pairs.append((c.source_component, variable.name, c.target_component,
-                                  variable.name))
-        if matched == 0:
-            raise ScenarioError(f"{scenario.source}: {c.source!r} -> {c.target!r} matches no "
-                                "output/input pair of the same name")
-    for c in explicit:
-        pairs.append((c.source_component, c.source_variable, c.target_component,
-                      c.target_variable))
-    connections = []
-    for sc, sv, tc, tv in pairs:
-        source = variables[sc].get(sv)
-        target = variables[tc].get(tv)
-        if source is None or source.causality != "output":
-            raise ScenarioError(f"{scenario.source}: {sc}.{sv} is not an output")
-        if target is None or target.causality != "input":
-            raise ScenarioError(f"{scenario.source}: {tc}.{tv} is not an input")
-        if source.type != target.type:
-            raise ScenarioError(f"{scenario.source}: cannot connect {source.type} {sc}.{sv} "
-                                f"to {target.type} {tc}.{tv}")
-        connections.append(PlannedConnection(sc, sv, tc, tv, source.type))
-    return connections
-
-
-def format_value(type_: str, value) -> str:
-    """An XML attribute value: repr for reals (round-trips), lower-case booleans."""
-    if type_ == "Real":
-        return repr(float(value))
-    if type_ == "Boolean":
-        return "true" if value else "false"
-    return str(value)
+__all__ = ["ExportPlan", "PlannedConnection", "Variable", "build_plan", "format_value",
+           "cmd_export", "register"]
 
 
 # -- command line --------------------------------------------------------------

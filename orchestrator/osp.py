@@ -16,7 +16,7 @@ import shutil
 from pathlib import Path
 from xml.etree.ElementTree import Element, ElementTree, SubElement, indent
 
-from .export import ExportPlan, format_value
+from .export_plan import ExportPlan, format_value
 from .results import atomic_write_bytes
 
 __all__ = ["write_osp", "OSP_NAMESPACE"]

@@ -66,7 +66,7 @@ from xml.etree.ElementTree import (Element, ElementTree, SubElement, fromstring,
 import numpy as np
 from fmpy import read_model_description
 
-from .export import ExportPlan, format_value
+from .export_plan import ExportPlan, format_value
 from .fmpy_api import ssp_runner_fixes
 
 __all__ = ["write_ssp", "run_libcosim", "run_fmpy_ssp", "SSD", "SSC", "SSV", "OSP_SSP"]
