@@ -326,6 +326,42 @@ def built_paths(fmu_dir: Path) -> list:
     return paths
 
 
+def describe_fmus(paths) -> str:
+    """The ``seasquirt fmus`` listing: each FMU with its parameters, inputs and outputs.
+
+    Parameters
+    ----------
+    paths : list of Path
+        Built .fmu files (:func:`built_paths`).
+
+    Returns
+    -------
+    str
+        Per FMU its model name and file, its description, and per causality
+        every variable with its unit, type and (parameters) start value; a
+        blank line after each FMU.
+    """
+    from fmpy import read_model_description
+
+    lines = []
+    for path in paths:
+        description = read_model_description(str(path))
+        lines.append(f"{description.modelName}  ({path})")
+        if description.description:
+            lines.append(f"  {description.description}")
+        for causality in ("parameter", "input", "output"):
+            variables = [v for v in description.modelVariables if v.causality == causality]
+            if not variables:
+                continue
+            lines.append(f"  {causality}s:")
+            for v in variables:
+                unit = f" [{v.unit}]" if v.unit else ""
+                start = f" = {v.start}" if v.start is not None and causality == "parameter" else ""
+                lines.append(f"    {v.name}{unit} ({v.type}){start}")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def check_all(dest_dir: Path | None = None) -> int:
     """Validate every FMU in ``dest_dir`` with fmpy; return the number of problems."""
     from fmpy.validation import validate_fmu

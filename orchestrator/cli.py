@@ -5,7 +5,7 @@
     seasquirt fmus
     seasquirt plot RESULT.csv [--out PNG]
     seasquirt build [--check] [--force] [--only MODEL] [--dest DIR]
-    seasquirt study | export | campaign ...
+    seasquirt study | export | campaign | learning ...
 """
 
 from __future__ import annotations
@@ -15,82 +15,20 @@ import os
 import sys
 from pathlib import Path
 
+from . import build, campaign, export, learning, studies
 from .master import SimulationError, default_fmu_dir
-from .scenario import ScenarioError, apply_overrides, builtin_scenarios, load_scenario
+from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 
-__all__ = ["main", "DEFAULT_SCENARIO"]
+__all__ = ["main", "build_parser", "COMMANDS", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "autonomous"
-
-
-def _progress_printer(stream=None):
-    """Progress per tenth of the run: one line rewritten on a terminal, else a line each."""
-    stream = stream or sys.stderr
-    terminal = stream.isatty()
-    last = [-1]
-
-    def progress(done, total):
-        percent = done * 100 // total
-        if percent != last[0] and (percent % 10 == 0 or done == total):
-            last[0] = percent
-            text = f"  {percent:3d}% ({done}/{total} steps)"
-            if terminal:
-                print(f"\r{text}", end="" if done < total else "\n", file=stream, flush=True)
-            else:
-                print(text, file=stream, flush=True)
-    return progress
-
-
-def _format_summary(summary: dict) -> str:
-    lines = [f"scenario {summary['scenario']}: {summary['steps_completed']} of "
-             f"{summary['steps_planned']} steps, seed {summary['seed']}, {summary['mode']}, "
-             f"{summary['wall_time_s']:.2f} s wall"
-             + (f" ({summary['real_time_factor']:.0f}x real time)"
-                if summary.get("real_time_factor") else "")]
-    channels = summary.get("metrics", {}).get("channels", {})
-    for channel, steps in channels.items():
-        if not steps:
-            continue
-        lines.append(f"\n{channel}: {len(steps)} command step(s)")
-        lines.append(f"  {'t [s]':>7} {'from':>8} {'to':>8} {'settle [s]':>10} {'over [%]':>9} "
-                     f"{'ss err':>8} {'IAE':>8} {'track/step':>10} {'out var':>9} "
-                     f"{'thr var':>9} {'thr mean':>9}")
-        for s in steps:
-            settle = "never" if s["settling_time"] is None else f"{s['settling_time']:.1f}"
-            tracking = ("-" if s.get("tracking_iae") is None
-                        else f"{s['tracking_iae'] / abs(s['size']):.3f}")
-            lines.append(f"  {s['start']:7.1f} {s['initial']:8.2f} {s['target']:8.2f} "
-                         f"{settle:>10} {s['overshoot_percent']:9.1f} "
-                         f"{s['steady_state_error']:8.3f} {s['iae']:8.2f} {tracking:>10} "
-                         f"{s['output_variance']:9.4f} {s['control_variance']:9.4f} "
-                         f"{s['control_mean']:9.3f}")
-        if len(steps) > 1 and steps[0].get("tracking_iae") is not None:
-            first, last = (steps[k]["tracking_iae"] / abs(steps[k]["size"]) for k in (0, -1))
-            lines.append(f"  tracking of the reference model, IAE per unit step: first "
-                         f"{first:.3f}, last {last:.3f} ({(1 - last / first) * 100:.0f}% better)")
-    for estimator, entry in summary.get("metrics", {}).get("supervisors", {}).items():
-        shares = ", ".join(f"{k.replace('_share', '')} {v * 100:.0f}%"
-                           for k, v in entry.items() if k.endswith("_share"))
-        parameters = ", ".join(f"{k} = {v:.4g}" for k, v in entry["final_parameters"].items())
-        lines.append(f"\n{estimator}: FBI events {entry['buoyancy_identifications']}; {shares}")
-        lines.append(f"  final estimates: {parameters}")
-    coupling = summary.get("metrics", {}).get("turn_coupling", [])
-    if coupling:
-        lines.append("\ndepth excursion during turns (Fig. 6.8; + = deeper), 15 s after each "
-                     "heading step, against the 10 s before:")
-        for turn in coupling:
-            lines.append(f"  t {turn['time']:6.1f} s, turn {turn['heading_step']:+6.1f} deg: "
-                         f"{turn['depth_excursion']:+.3f} ft (before: {turn['baseline']:.3f} ft)")
-    counts = summary.get("log_counts", {})
-    if any(k != "OK" for k in counts):
-        lines.append(f"\nFMU log: {counts}")
-    if summary.get("error"):
-        lines.append(f"\nERROR: {summary['error']}")
-    return "\n".join(lines)
+# Every sub-command, in the order of `seasquirt --help`.
+COMMANDS = ("run", "scenarios", "fmus", "plot", "build", "study", "export", "campaign",
+            "learning")
 
 
 def cmd_run(args) -> int:
-    from .run import run_scenario
+    from .run import format_summary, progress_printer, run_scenario
 
     scenario = load_scenario(args.scenario)
     if args.set:
@@ -110,14 +48,14 @@ def cmd_run(args) -> int:
 
     try:
         output = run_scenario(scenario, out_dir=out_dir, fmu_dir=args.fmu_dir,
-                              progress=None if args.quiet else _progress_printer(),
+                              progress=None if args.quiet else progress_printer(),
                               echo_log=args.verbose, plot=not args.no_plot,
                               checkpoint_every=args.checkpoint_every,
                               checkpoint_path=args.checkpoint, resume_from=args.resume)
     except CheckpointError as error:
         print(f"seasquirt: error: {error}", file=sys.stderr)
         return 2
-    print(_format_summary(output.summary))
+    print(format_summary(output.summary))
     for kind, path in output.files.items():
         print(f"wrote {kind}: {path}")
     if output.error:
@@ -128,40 +66,15 @@ def cmd_run(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    for name, path in sorted(builtin_scenarios().items()):
-        try:
-            scenario = load_scenario(name)
-            description = scenario.description
-        except ScenarioError as error:
-            description = f"(invalid: {error})"
-        print(f"{name:28s} {description}")
+    print(format_builtin_scenarios())
     return 0
 
 
 def cmd_fmus(args) -> int:
-    from fmpy import read_model_description
-
-    from .build import built_paths
-
-    fmu_dir = Path(args.fmu_dir or default_fmu_dir())
-    paths = built_paths(fmu_dir)
+    paths = build.built_paths(Path(args.fmu_dir or default_fmu_dir()))
     if not paths:
         return 1
-    for path in paths:
-        description = read_model_description(str(path))
-        print(f"{description.modelName}  ({path})")
-        if description.description:
-            print(f"  {description.description}")
-        for causality in ("parameter", "input", "output"):
-            variables = [v for v in description.modelVariables if v.causality == causality]
-            if not variables:
-                continue
-            print(f"  {causality}s:")
-            for v in variables:
-                unit = f" [{v.unit}]" if v.unit else ""
-                start = f" = {v.start}" if v.start is not None and causality == "parameter" else ""
-                print(f"    {v.name}{unit} ({v.type}){start}")
-        print()
+    print(build.describe_fmus(paths))
     return 0
 
 
@@ -217,11 +130,14 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", help="PNG path (default: next to the CSV)")
     plot.set_defaults(func=cmd_plot)
 
-    # Larger commands live in their own modules, each with register(subparsers).
-    from . import build, campaign, export, learning, studies
-
-    for module in (build, studies, export, campaign, learning):
-        module.register(sub)
+    # The larger commands live in their own modules, each with register(subparsers),
+    # named here one by one, never discovered: a module that is missing or renamed
+    # fails at import, loudly, instead of its command quietly leaving the CLI.
+    build.register(sub)
+    studies.register(sub)
+    export.register(sub)
+    campaign.register(sub)
+    learning.register(sub)
     return parser
 
 

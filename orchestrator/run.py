@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import platform
 import signal
+import sys
 import threading
 import time as wallclock
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ from .metrics import summarize
 from .results import Recorder, Result, file_sha256, write_summary, atomic_write_text
 from .scenario import Scenario
 
-__all__ = ["RunOutput", "run_scenario", "write_outputs"]
+__all__ = ["RunOutput", "run_scenario", "write_outputs", "format_summary", "progress_printer"]
 
 
 @dataclass
@@ -187,3 +188,93 @@ def write_outputs(out_dir: Path, name: str, result: Result, summary: dict, log, 
         files["png"] = out_dir / f"{name}.png"
         plot_result(result, files["png"], title=f"{name} (seed {summary['seed']})")
     return files
+
+
+def progress_printer(stream=None):
+    """A ``progress(done, total)`` for :func:`run_scenario` that prints the run's progress.
+
+    Per tenth of the run: one line rewritten on a terminal, else a line each
+    (a log file gets no carriage returns).
+
+    Parameters
+    ----------
+    stream : file, optional
+        Where the lines go (default: ``sys.stderr``, so stdout keeps the report).
+    """
+    stream = stream or sys.stderr
+    terminal = stream.isatty()
+    last = [-1]
+
+    def progress(done, total):
+        percent = done * 100 // total
+        if percent != last[0] and (percent % 10 == 0 or done == total):
+            last[0] = percent
+            text = f"  {percent:3d}% ({done}/{total} steps)"
+            if terminal:
+                print(f"\r{text}", end="" if done < total else "\n", file=stream, flush=True)
+            else:
+                print(text, file=stream, flush=True)
+    return progress
+
+
+def format_summary(summary: dict) -> str:
+    """The run summary of :func:`run_scenario` as the terminal's table.
+
+    Parameters
+    ----------
+    summary : dict
+        ``RunOutput.summary``, or a run's JSON summary read back.
+
+    Returns
+    -------
+    str
+        The scenario line, per channel a row per command step (settling time,
+        overshoot, steady-state error, IAE, tracking of the reference model,
+        variances), the supervisors' shares and final estimates, the depth
+        excursion during turns, the FMU log counts and the error, if any.
+    """
+    lines = [f"scenario {summary['scenario']}: {summary['steps_completed']} of "
+             f"{summary['steps_planned']} steps, seed {summary['seed']}, {summary['mode']}, "
+             f"{summary['wall_time_s']:.2f} s wall"
+             + (f" ({summary['real_time_factor']:.0f}x real time)"
+                if summary.get("real_time_factor") else "")]
+    channels = summary.get("metrics", {}).get("channels", {})
+    for channel, steps in channels.items():
+        if not steps:
+            continue
+        lines.append(f"\n{channel}: {len(steps)} command step(s)")
+        lines.append(f"  {'t [s]':>7} {'from':>8} {'to':>8} {'settle [s]':>10} {'over [%]':>9} "
+                     f"{'ss err':>8} {'IAE':>8} {'track/step':>10} {'out var':>9} "
+                     f"{'thr var':>9} {'thr mean':>9}")
+        for s in steps:
+            settle = "never" if s["settling_time"] is None else f"{s['settling_time']:.1f}"
+            tracking = ("-" if s.get("tracking_iae") is None
+                        else f"{s['tracking_iae'] / abs(s['size']):.3f}")
+            lines.append(f"  {s['start']:7.1f} {s['initial']:8.2f} {s['target']:8.2f} "
+                         f"{settle:>10} {s['overshoot_percent']:9.1f} "
+                         f"{s['steady_state_error']:8.3f} {s['iae']:8.2f} {tracking:>10} "
+                         f"{s['output_variance']:9.4f} {s['control_variance']:9.4f} "
+                         f"{s['control_mean']:9.3f}")
+        if len(steps) > 1 and steps[0].get("tracking_iae") is not None:
+            first, last = (steps[k]["tracking_iae"] / abs(steps[k]["size"]) for k in (0, -1))
+            lines.append(f"  tracking of the reference model, IAE per unit step: first "
+                         f"{first:.3f}, last {last:.3f} ({(1 - last / first) * 100:.0f}% better)")
+    for estimator, entry in summary.get("metrics", {}).get("supervisors", {}).items():
+        shares = ", ".join(f"{k.replace('_share', '')} {v * 100:.0f}%"
+                           for k, v in entry.items() if k.endswith("_share"))
+        parameters = ", ".join(f"{k} = {v:.4g}" for k, v in entry["final_parameters"].items())
+        lines.append(f"\n{estimator}: FBI events {entry['buoyancy_identifications']}; {shares}")
+        lines.append(f"  final estimates: {parameters}")
+    coupling = summary.get("metrics", {}).get("turn_coupling", [])
+    if coupling:
+        lines.append("\ndepth excursion during turns (Fig. 6.8; + = deeper), 15 s after each "
+                     "heading step, against the 10 s before:")
+        for turn in coupling:
+            lines.append(f"  t {turn['time']:6.1f} s, turn {turn['heading_step']:+6.1f} deg: "
+                         f"{turn['depth_excursion']:+.3f} ft (before: {turn['baseline']:.3f} ft)")
+    counts = summary.get("log_counts", {})
+    if any(k != "OK" for k in counts):
+        lines.append(f"\nFMU log: {counts}")
+    if summary.get("error"):
+        lines.append(f"\nERROR: {summary['error']}")
+    return "\n".join(lines)

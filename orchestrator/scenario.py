@@ -45,7 +45,8 @@ from importlib import resources
 from pathlib import Path
 
 __all__ = ["ScenarioError", "Scenario", "Component", "Connection", "Experiment",
-           "load_scenario", "builtin_scenarios", "component_seed", "apply_overrides"]
+           "load_scenario", "builtin_scenarios", "format_builtin_scenarios", "component_seed",
+           "apply_overrides"]
 
 TOP_LEVEL_KEYS = {"name", "description", "extends", "experiment", "components",
                   "connections", "order", "record"}
@@ -138,6 +139,22 @@ def builtin_scenarios() -> dict:
     folder = resources.files("seasquirt") / "scenarios"
     return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir()
             if str(p).endswith(".toml")}
+
+
+def format_builtin_scenarios() -> str:
+    """The ``seasquirt scenarios`` listing: each built-in scenario and its description.
+
+    A scenario that does not load is listed with its error, so one broken file
+    does not hide the others.
+    """
+    lines = []
+    for name in sorted(builtin_scenarios()):
+        try:
+            description = load_scenario(name).description
+        except ScenarioError as error:
+            description = f"(invalid: {error})"
+        lines.append(f"{name:28s} {description}")
+    return "\n".join(lines)
 
 
 def _read(reference: str, seen: tuple = ()) -> tuple[dict, str]:
