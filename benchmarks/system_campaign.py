@@ -13,7 +13,8 @@ import textwrap
 from pathlib import Path
 
 def campaign_throughput(missions: int, mission_time: float, tmp: Path) -> dict:
-    from seasquirt.campaign import load_campaign, run_campaign, start_client
+    from seasquirt.campaign.runner import run_campaign, start_client
+    from seasquirt.campaign.spec import load_campaign
 
     spec_path = tmp / "bench-campaign.toml"
     spec_path.write_text(textwrap.dedent(f"""\

@@ -30,8 +30,9 @@ from pathlib import Path
 import numpy as np
 
 from .metrics import LATE_START
-from .campaign import (ROWS_FILE, _floats, campaign_from_data, load_campaign, read_rows,
-                       run_campaign, start_client)
+from .campaign.report import float_column
+from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
+from .campaign.spec import campaign_from_data, load_campaign
 
 __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "row_summary", "write_report",
            "plot_learned_by", "register"]
@@ -168,36 +169,36 @@ def row_summary(label: str, spec: str, rows: list) -> dict:
     summary = {"label": label, "spec": spec, "runs": runs,
                "failed": sum(1 for r in rows if r.get("error"))}
     for channel in ("depth", "heading"):
-        steps = _floats(rows, f"{channel}.late_steps")
-        met = _floats(rows, f"{channel}.late_steps_in_spec")
-        every = _floats(rows, f"{channel}.late_all_in_spec")
-        envelope = _floats(rows, f"{channel}.envelope_exceedance")
+        steps = float_column(rows, f"{channel}.late_steps")
+        met = float_column(rows, f"{channel}.late_steps_in_spec")
+        every = float_column(rows, f"{channel}.late_all_in_spec")
+        envelope = float_column(rows, f"{channel}.envelope_exceedance")
         total = float(np.nansum(steps)) if runs else 0.0
         summary[channel] = {
             "steps": int(total), "steps_in_spec": int(np.nansum(met)) if runs else 0,
             "step_share": _share(np.nansum(met), total),
             "vehicle_share": (_share(np.count_nonzero(every == 1.0), runs) if total
                               else math.nan),
-            "learned_by": _floats(rows, f"{channel}.learned_by"),
+            "learned_by": float_column(rows, f"{channel}.learned_by"),
             "envelope_max": float(np.nanmax(envelope)) if np.isfinite(envelope).any() else math.nan,
             "envelope_over_share": _share(np.count_nonzero(envelope > TARGETS["envelope_limit"]),
                                           runs)}
-    non_finite = _floats(rows, "non_finite_values")
+    non_finite = float_column(rows, "non_finite_values")
     summary["non_finite"] = int(np.nansum(non_finite)) if runs else 0
     summary["non_finite_runs"] = int(np.count_nonzero(non_finite > 0))
-    summary["thrust_held_std_median"] = _median(_floats(rows, "depth.thrust_held_std_late"))
-    summary["thrust_actual_std_median"] = _median(_floats(rows, "depth.thrust_actual_std_late"))
+    summary["thrust_held_std_median"] = _median(float_column(rows, "depth.thrust_held_std_late"))
+    summary["thrust_actual_std_median"] = _median(float_column(rows, "depth.thrust_actual_std_late"))
     if rows and "identification.depth.late_steps" in rows[0]:  # a ceiling row
-        steps = _floats(rows, "identification.depth.late_steps")
-        met = _floats(rows, "identification.depth.late_steps_in_spec")
+        steps = float_column(rows, "identification.depth.late_steps")
+        met = float_column(rows, "identification.depth.late_steps_in_spec")
         summary["identification"] = {
             "step_share": _share(np.nansum(met), np.nansum(steps)),
             "vehicle_share": _share(np.count_nonzero(
-                _floats(rows, "identification.depth.late_all_in_spec") == 1.0), len(rows))}
-    every = _floats(rows, "depth.late_all_in_spec")
+                float_column(rows, "identification.depth.late_all_in_spec") == 1.0), len(rows))}
+    every = float_column(rows, "depth.late_all_in_spec")
     summary["by_vehicle"] = {}
     for column, bins in BINS.items():
-        values = _floats(rows, column)
+        values = float_column(rows, column)
         shares = []
         for low, high, _ in bins:
             inside = (values >= low) & (values < high)

@@ -227,3 +227,24 @@ def test_learning_columns_come_from_the_result_with_the_scenarios_envelope():
     assert row["depth.envelope_exceedance"] == pytest.approx(0.25)
     assert run_metrics({}, result, {"depth": 2.0})["depth.envelope_exceedance"] == 0.0
     assert math.isnan(row["heading.late_steps"]) and math.isnan(row["depth.thrust_held_std_late"])
+
+
+def test_the_split_package_keeps_every_name_of_the_old_module():
+    """campaign.py became campaign/{spec,plan,runner,report,command}.py: the names stay."""
+    import seasquirt.campaign as campaign
+    from seasquirt.campaign import command, plan, report, runner, spec
+
+    before = ["ALL_COEFFICIENTS", "COEFFICIENT_COMPONENT_KEY", "CampaignError", "CampaignSpec",
+              "DISTRIBUTIONS", "Distribution", "HYDRODYNAMIC_PREFIXES", "METHODS",
+              "METRIC_COLUMNS", "NOT_HYDRODYNAMIC", "PLOT_FILE", "ProgressBar", "ROWS_FILE",
+              "SPEC_FILE", "SPEC_KEYS", "builtin_campaigns", "campaign_from_data",
+              "cmd_campaign", "derived_seed", "load_campaign", "plan_runs", "plot_summary",
+              "read_rows", "register", "run_campaign", "run_metrics", "run_task",
+              "safety_net_limits", "scenario_for", "start_client"]
+    assert sorted(campaign.__all__) == sorted(before)
+    homes = {}
+    for module in (spec, plan, runner, report, command):
+        for name in module.__all__:
+            homes.setdefault(name, module)
+    for name in before:
+        assert getattr(campaign, name) is getattr(homes[name], name), name

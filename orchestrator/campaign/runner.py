@@ -1,0 +1,264 @@
+"""Running a campaign: its runs as dask tasks, the table they fill, and resuming it.
+
+Results: ``DIR/runs.csv`` holds one row per finished run (header first,
+appended and fsync'd as each run finishes, so an interrupted campaign keeps its
+rows); ``--resume`` runs only the runs not in it. ``DIR/campaign.json`` records
+the spec and its fingerprint (a resumed campaign must have the same plan);
+``DIR/summary.png`` plots the metric distributions. Each dask worker loads the
+FMUs itself (nothing from fmpy crosses a process boundary); the local cluster
+listens on 127.0.0.1 only, one single-threaded process per worker.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import sys
+import time as wallclock
+from pathlib import Path
+
+from .plan import plan_runs, scenario_for
+from .report import METRIC_COLUMNS, plot_summary, run_metrics, safety_net_limits
+from .spec import CampaignError, CampaignSpec, campaign_from_data
+
+__all__ = ["run_campaign", "run_task", "start_client", "read_rows", "ProgressBar", "ROWS_FILE",
+           "SPEC_FILE", "PLOT_FILE"]
+
+ROWS_FILE = "runs.csv"
+SPEC_FILE = "campaign.json"
+PLOT_FILE = "summary.png"
+
+
+def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
+    """Run one planned run in this process (a dask task); return its table row.
+
+    ``spec_payload`` is the spec's parsed TOML with its source (plain data, so a
+    worker on another machine needs no copy of the spec file; a scenario given
+    by path, and the FMU directory, must exist there). The FMUs are loaded by
+    this process's own Master: nothing from fmpy is pickled across processes.
+    """
+    from ..run import run_scenario
+
+    spec = campaign_from_data(spec_payload["data"], spec_payload["source"],
+                              Path(spec_payload["base_dir"]))
+    scenario = scenario_for(spec, run)
+    fmu_path = Path(fmu_dir) if fmu_dir else None
+    row = {"run": run["run"], "seed": run["seed"], **run["values"]}
+    if spec.ceiling:
+        from ..ceiling import run_ceiling
+        output, fit_columns, error = run_ceiling(scenario, fmu_path)
+        row.update(fit_columns)
+        if error:
+            row["error"] = error
+            return row
+    else:
+        output = run_scenario(scenario, out_dir=None, fmu_dir=fmu_path, plot=False)
+    row.update(run_metrics(output.summary, output.result, safety_net_limits(scenario)))
+    row["error"] = output.error or ""
+    return row
+
+
+def _columns(runs: list, ceiling: bool = False) -> list:
+    value_columns = list(runs[0]["values"]) if runs else []
+    fit_columns = []
+    if ceiling:
+        from ..ceiling import FIT_COLUMNS
+        fit_columns = list(FIT_COLUMNS)
+    return ["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS) + ["error"]
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def read_rows(path: Path) -> list:
+    """Rows of a campaign table as dicts of strings (complete lines only)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    text = path.read_text()
+    if not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]  # a run cut off mid-line is not done
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+    except StopIteration:
+        return []
+    return [dict(zip(header, row)) for row in reader if len(row) == len(header)]
+
+
+class _Table:
+    """Append-only CSV: header once, one fsync'd line per finished run."""
+
+    def __init__(self, path: Path, columns: list):
+        self.path = Path(path)
+        self.columns = columns
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.exists():
+            data = self.path.read_bytes()
+            if data and not data.endswith(b"\n"):  # drop a half-written last line
+                with open(self.path, "r+b") as stream:
+                    stream.truncate(data.rfind(b"\n") + 1)
+            first = data.split(b"\n", 1)[0].decode() if data else ""
+            if first and next(csv.reader([first])) != columns:
+                raise CampaignError(f"{self.path}: its columns differ from this campaign's")
+        self.stream = open(self.path, "a", newline="")
+        if self.stream.tell() == 0:
+            self._write(columns)
+
+    def _write(self, cells):
+        buffer = io.StringIO()
+        csv.writer(buffer, lineterminator="\n").writerow(cells)
+        self.stream.write(buffer.getvalue())
+        self.stream.flush()
+        os.fsync(self.stream.fileno())
+
+    def append(self, row: dict):
+        self._write([_cell(row.get(c, "")) for c in self.columns])
+
+    def close(self):
+        self.stream.close()
+
+
+class ProgressBar:
+    """``[#####-----] 12/20 runs, 1 failed, 0:42 elapsed, ETA 0:30`` on one line.
+
+    Written here rather than taken from a package, on purpose.
+    ``dask.distributed.progress`` does not fit the loop below: it blocks until
+    every future is done, while the loop appends and fsyncs each row as its run
+    finishes; it stops at the first task that raised, while a campaign records
+    the failure and goes on; it writes to stdout, which carries the command's
+    report; and it shows the share done and the time elapsed, not the runs,
+    the failures or the time left. tqdm could show all of it, but would be a
+    new dependency to replace these thirty lines.
+    """
+
+    def __init__(self, total: int, stream=sys.stderr, width: int = 30):
+        self.total, self.stream, self.width = total, stream, width
+        self.done = self.failed = 0
+        self.started = wallclock.perf_counter()
+
+    @staticmethod
+    def _clock(seconds: float) -> str:
+        seconds = int(round(seconds))
+        return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+    def update(self, failed: bool = False):
+        self.done += 1
+        self.failed += bool(failed)
+        self.show()
+
+    def show(self):
+        fraction = self.done / self.total if self.total else 1.0
+        filled = int(round(fraction * self.width))
+        elapsed = wallclock.perf_counter() - self.started
+        eta = elapsed / self.done * (self.total - self.done) if self.done else math.nan
+        text = (f"\r[{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} runs"
+                + (f", {self.failed} failed" if self.failed else "")
+                + f", {self._clock(elapsed)} elapsed"
+                + (f", ETA {self._clock(eta)}" if self.done and self.done < self.total else ""))
+        print(text, end="\n" if self.done >= self.total else "", file=self.stream, flush=True)
+
+
+def start_client(scheduler: str | None = None, workers: int = 2):
+    """A dask Client: of ``scheduler``, or of a new loopback LocalCluster.
+
+    Every socket of the local cluster (scheduler, its always-on HTTP server on a
+    free port, nannies, workers) listens on 127.0.0.1 only.
+    """
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                           worker_dashboard_address=None, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 2,
+                 resume: bool = False, limit: int | None = None, fmu_dir: Path | None = None,
+                 progress: bool = True, plot: bool = True) -> dict:
+    """Run the runs of ``spec`` not yet in ``out_dir/runs.csv``; return a short report.
+
+    ``limit`` caps the runs started in this call (an interruption on purpose).
+    """
+    out_dir = Path(out_dir)
+    runs = plan_runs(spec)
+    rows_path = out_dir / ROWS_FILE
+    spec_path = out_dir / SPEC_FILE
+    fingerprint = spec.fingerprint()
+    done_rows = read_rows(rows_path)
+    if done_rows or spec_path.exists():
+        if not resume:
+            raise CampaignError(f"{out_dir} already holds a campaign ({len(done_rows)} runs "
+                                "done): pass --resume to continue it, or choose another --out")
+        if spec_path.exists():
+            previous = json.loads(spec_path.read_text()).get("fingerprint")
+            if previous != fingerprint:
+                raise CampaignError(f"{spec_path}: the campaign there has another plan "
+                                    f"(fingerprint {previous}, this spec {fingerprint}); "
+                                    "use another --out")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from ..results import atomic_write_text
+    atomic_write_text(spec_path, json.dumps({"name": spec.name, "source": spec.source,
+                                             "fingerprint": fingerprint, "runs": len(runs),
+                                             "spec": spec.raw}, indent=2, sort_keys=True,
+                                            default=str) + "\n")
+    done = {int(r["run"]) for r in done_rows if r.get("run", "").isdigit()}
+    todo = [r for r in runs if r["run"] not in done]
+    if limit is not None:
+        todo = todo[:limit]
+    report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
+              "finished": 0, "failed": 0, "rows": str(rows_path)}
+    table = _Table(rows_path, _columns(runs, spec.ceiling))
+    own_client = client is None
+    cluster = None
+    started = wallclock.perf_counter()
+    try:
+        if todo:
+            if own_client:
+                client, cluster = start_client(None, workers)
+            from dask.distributed import as_completed
+            payload = {"data": spec.raw, "source": spec.source,
+                        "base_dir": str(Path(spec.source).resolve().parent)}
+            futures = [client.submit(run_task, payload, run,
+                                     str(fmu_dir) if fmu_dir else None,
+                                     key=f"seasquirt-{fingerprint}-run-{run['run']}", pure=False)
+                       for run in todo]
+            bar = ProgressBar(len(todo)) if progress else None
+            try:
+                for future in as_completed(futures):
+                    try:
+                        row = future.result()
+                    except Exception as error:  # noqa: BLE001 - record and go on
+                        run = todo[futures.index(future)]
+                        row = {"run": run["run"], "seed": run["seed"], **run["values"],
+                               "error": f"{type(error).__name__}: {error}".replace("\n", " ")}
+                    table.append(row)
+                    failed = bool(row.get("error"))
+                    report["finished"] += 1
+                    report["failed"] += failed
+                    if bar is not None:
+                        bar.update(failed)
+            except KeyboardInterrupt:
+                for future in futures:
+                    future.cancel()
+                report["interrupted"] = True
+    finally:
+        table.close()
+        if own_client and client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    report["wall_time_s"] = wallclock.perf_counter() - started
+    if plot:
+        rows = read_rows(rows_path)
+        if rows:
+            report["plot"] = str(plot_summary(rows, out_dir / PLOT_FILE, spec))
+    return report
