@@ -224,6 +224,8 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .plot import save_png
+
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     styles = ("-", "--", "-.", ":", (0, (5, 1)))
     for ax, channel in zip(axes, ("depth", "heading")):
@@ -254,13 +256,7 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
                     "row (a vehicle that never learns stays below its row's final share)",
                     fontsize=10)
     figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.name}.tmp.png")
-    figure.savefig(temporary, dpi=90, metadata={"Software": None})
-    plt.close(figure)
-    os.replace(temporary, path)
-    return path
+    return save_png(figure, path, dpi=90, metadata={"Software": None})
 
 
 def _gap(value, target) -> str:

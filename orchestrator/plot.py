@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display on servers and CI
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plot_result"]
+__all__ = ["plot_result", "save_png"]
 
 _PARAMETERS = ("b1", "a1", "a2", "b2", "c")
 
@@ -66,10 +66,35 @@ def plot_result(result, path: Path, title: str = "") -> Path:
     if title:
         axes[0, 0].set_title(title)
     figure.tight_layout()
+    return save_png(figure, path, dpi=110)
+
+
+def save_png(figure, path: Path, dpi: int, **savefig) -> Path:
+    """Write ``figure`` to ``path`` as PNG atomically, then close it.
+
+    The figure goes to a hidden temporary beside ``path`` and is renamed over
+    it, so a reader (or an interrupted run) never sees half a PNG.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The finished figure (laid out by the caller).
+    path : Path
+        The PNG; its folder is created if missing.
+    dpi : int
+        Resolution.
+    **savefig
+        Further keyword arguments of ``Figure.savefig`` (e.g. ``metadata``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    figure.savefig(tmp, dpi=110)
+    temporary = path.with_name(f".{path.name}.tmp.png")
+    figure.savefig(temporary, dpi=dpi, **savefig)
     plt.close(figure)
-    tmp.replace(path)
+    temporary.replace(path)
     return path

@@ -14,7 +14,6 @@ before the first run finishes and its rows never change shape.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -125,6 +124,7 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     import matplotlib.pyplot as plt
 
     from ..ceiling import FIT_COLUMNS
+    from ..plot import save_png
     varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in FIT_COLUMNS
               and c not in ("run", "seed", "error")]
     scatter = varied[:6]
@@ -150,10 +150,4 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     failed = sum(1 for r in rows if r.get("error"))
     figure.suptitle(f"campaign {spec.name}: {len(rows)} runs, {failed} failed", fontsize=11)
     figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    figure.savefig(tmp, dpi=90)
-    plt.close(figure)
-    os.replace(tmp, path)
-    return path
+    return save_png(figure, path, dpi=90)
