@@ -39,7 +39,8 @@ __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "row_summary", "w
 
 # Report row label -> campaign spec, in the report's order.
 ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
-        ("baseline", "learning-baseline"), ("ceiling", "learning-ceiling"))
+        ("baseline", "learning-baseline"), ("ceiling", "learning-ceiling"),
+        ("ideal sensor", "learning-ideal-sensor"))
 # Issue 13's targets for the 1000 Monte Carlo vehicles (stated for pole placement).
 TARGETS = {"depth_step_share": 0.90, "heading_step_share": 0.95, "depth_vehicle_share": 0.70,
            "moonshot_vehicle_share": 0.95, "envelope_limit": 0.5}
@@ -362,7 +363,10 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
   issue's definition of the ceiling, but not an upper bound here: a fixed reduced model flies
   the six-dof vehicle's transients worse than the adaptive loop, which re-adapts in each step's
   window. The identification runs themselves (thruster calibrated, the adaptive loop with the
-  map known to be the identity) are the oracle-actuator reference: see below the table.
+  map known to be the identity) are the oracle-actuator reference: see below the table;
+- **ideal sensor**: PP as it is, on the same vehicles, with the depth gauge ideal (no noise, no
+  A/D quantization): the sensor ceiling. The gap between PP and this row is what the loop loses
+  to the sensor (noise up to 0.05 ft and the 0.0587 ft A/D step against a 0.05 ft band).
 
 A step counts if it starts after 200 s (the sample before it at >= 200 s) and meets the spec if,
 on the true output, it stays within 5 % of the step size of the command after at most 5 s per ft

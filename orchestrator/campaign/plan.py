@@ -23,7 +23,7 @@ import numpy as np
 from ..scenario import Component, Scenario
 from .spec import ALL_COEFFICIENTS, CampaignSpec, base_scenario
 
-__all__ = ["plan_runs", "scenario_for", "derived_seed", "HYDRODYNAMIC_PREFIXES",
+__all__ = ["plan_runs", "scenario_for", "recorded_values", "derived_seed", "HYDRODYNAMIC_PREFIXES",
            "NOT_HYDRODYNAMIC"]
 
 HYDRODYNAMIC_PREFIXES = ("X_", "Y_", "Z_", "K_", "M_", "N_")  # hydrodynamic derivatives
@@ -83,8 +83,17 @@ def plan_runs(spec: CampaignSpec) -> list:
     return runs
 
 
+def recorded_values(spec: CampaignSpec, run: dict) -> dict:
+    """The values one run flies with, for its table row: the draws, then ``spec.fixed``.
+
+    A fixed value that replaces a draw is recorded in the draw's column, so a
+    row never states a value the run did not use.
+    """
+    return {**run["values"], **spec.fixed}
+
+
 def scenario_for(spec: CampaignSpec, run: dict, base: Scenario | None = None) -> Scenario:
-    """The scenario of one planned run: parameters, coefficient string, seed applied."""
+    """The scenario of one planned run: parameters, fixed values, coefficient string, seed."""
     base = base or base_scenario(spec)
     components = {n: Component(c.name, c.fmu, dict(c.parameters))
                   for n, c in base.components.items()}
@@ -95,6 +104,9 @@ def scenario_for(spec: CampaignSpec, run: dict, base: Scenario | None = None) ->
         elif column != "experiment.seed":
             component, parameter = column.split(".", 1)
             components[component].parameters[parameter] = value
+    for column, value in spec.fixed.items():
+        component, parameter = column.split(".", 1)
+        components[component].parameters[parameter] = value
     if factors:
         target = components[spec.coefficient_component]
         nominal = _nominal_coefficients(base, spec.coefficient_component)

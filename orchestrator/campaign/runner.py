@@ -20,7 +20,7 @@ import sys
 import time as wallclock
 from pathlib import Path
 
-from .plan import plan_runs, scenario_for
+from .plan import plan_runs, recorded_values, scenario_for
 from .report import METRIC_COLUMNS, plot_summary, run_metrics, safety_net_limits
 from .spec import CampaignError, CampaignSpec, campaign_from_data
 
@@ -46,7 +46,7 @@ def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
                               Path(spec_payload["base_dir"]))
     scenario = scenario_for(spec, run)
     fmu_path = Path(fmu_dir) if fmu_dir else None
-    row = {"run": run["run"], "seed": run["seed"], **run["values"]}
+    row = {"run": run["run"], "seed": run["seed"], **recorded_values(spec, run)}
     if spec.ceiling:
         from ..ceiling import run_ceiling
         output, fit_columns, error = run_ceiling(scenario, fmu_path)
@@ -61,8 +61,9 @@ def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
     return row
 
 
-def _columns(runs: list, ceiling: bool = False) -> list:
+def _columns(runs: list, ceiling: bool = False, fixed=None) -> list:
     value_columns = list(runs[0]["values"]) if runs else []
+    value_columns += [key for key in (fixed or {}) if key not in value_columns]
     fit_columns = []
     if ceiling:
         from ..ceiling import FIT_COLUMNS
@@ -216,7 +217,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         todo = todo[:limit]
     report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
               "finished": 0, "failed": 0, "rows": str(rows_path)}
-    table = _Table(rows_path, _columns(runs, spec.ceiling))
+    table = _Table(rows_path, _columns(runs, spec.ceiling, spec.fixed))
     own_client = client is None
     cluster = None
     started = wallclock.perf_counter()
@@ -238,7 +239,8 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
                         row = future.result()
                     except Exception as error:  # noqa: BLE001 - record and go on
                         run = todo[futures.index(future)]
-                        row = {"run": run["run"], "seed": run["seed"], **run["values"],
+                        row = {"run": run["run"], "seed": run["seed"],
+                               **recorded_values(spec, run),
                                "error": f"{type(error).__name__}: {error}".replace("\n", " ")}
                     table.append(row)
                     failed = bool(row.get("error"))

@@ -18,6 +18,9 @@ pass a name or a path)::
     "plant.depth_noise_std" = { values = [0.0, 0.02] }    # grid axis / random choice
     "plant.vertical_forward_setpoint_error" = { normal = [1.8, 0.3] }
 
+    [fixed]                        # component.parameter -> one value, set after the draws:
+    "plant.depth_noise_std" = 0.0  # the same vehicles (the draws are unchanged), one thing held
+
     [coefficients]                 # six-dof coefficient -> FACTOR on its nominal value
     component = "plant"            # optional, default "plant"
     "*" = { uniform = [0.5, 1.5] } # every hydrodynamic coefficient independently
@@ -53,7 +56,7 @@ __all__ = ["CampaignSpec", "CampaignError", "Distribution", "load_campaign", "ca
            "COEFFICIENT_COMPONENT_KEY", "ALL_COEFFICIENTS"]
 
 SPEC_KEYS = {"name", "description", "scenario", "method", "runs", "repeats", "seed",
-             "stop_time", "parameters", "coefficients", "ceiling"}
+             "stop_time", "parameters", "fixed", "coefficients", "ceiling"}
 DISTRIBUTIONS = {"uniform", "normal", "values"}
 METHODS = ("monte-carlo", "grid")
 COEFFICIENT_COMPONENT_KEY = "component"
@@ -93,6 +96,9 @@ class CampaignSpec:
     source: str
     raw: dict = field(default_factory=dict, compare=False)
     ceiling: bool = False  # two passes per run: identification, then fixed fitted parameters
+    # "component.parameter" -> value set in every run after the draws: the same
+    # vehicles (the draws are unchanged) with one thing held, e.g. an ideal sensor
+    fixed: dict = field(default_factory=dict)
 
     def fingerprint(self) -> str:
         """Hash of everything that decides the runs' plan."""
@@ -206,6 +212,14 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
         if "." not in key:
             raise CampaignError(f"{source}: parameters key {key!r} must be 'component.parameter'")
         parameters[key] = _distribution(value, f"parameters.{key!r}", source)
+    fixed = {}
+    for key, value in dict(data.get("fixed", {})).items():
+        if "." not in key:
+            raise CampaignError(f"{source}: fixed key {key!r} must be 'component.parameter'")
+        if isinstance(value, (dict, list)):
+            raise CampaignError(f"{source}: fixed.{key!r} = {value!r} must be one value, not a "
+                                "table or list (a distribution belongs in [parameters])")
+        fixed[key] = value
     coefficients_table = dict(data.get("coefficients", {}))
     component = coefficients_table.pop(COEFFICIENT_COMPONENT_KEY, "plant")
     coefficients = {}
@@ -228,7 +242,7 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
         scenario=scenario, method=method, runs=integers["runs"], repeats=integers["repeats"],
         seed=integers["seed"], stop_time=None if stop_time is None else float(stop_time),
         parameters=parameters, coefficients=coefficients, coefficient_component=str(component),
-        source=source, raw=data, ceiling=ceiling)
+        source=source, raw=data, ceiling=ceiling, fixed=fixed)
     scenario = base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
     if ceiling:
         from ..ceiling import ESTIMATOR, PLANT
@@ -244,15 +258,17 @@ def base_scenario(spec: CampaignSpec) -> Scenario:
     scenario = load_scenario(spec.scenario)
     if spec.stop_time is not None:
         scenario = scenario.with_experiment(stop_time=spec.stop_time)
-    for key in spec.parameters:
+    for key, table in [(k, "parameters") for k in spec.parameters] + \
+            [(k, "fixed") for k in spec.fixed]:
         component = key.split(".", 1)[0]
         if component != "experiment" and component not in scenario.components:
-            raise CampaignError(f"{spec.source}: parameters.{key!r}: scenario {scenario.name!r} "
+            raise CampaignError(f"{spec.source}: {table}.{key!r}: scenario {scenario.name!r} "
                                 f"has no component {component!r}"
                                 f"{_suggest(component, scenario.components)}")
-        if component == "experiment" and key != "experiment.seed":
-            raise CampaignError(f"{spec.source}: parameters.{key!r}: of the experiment only "
-                                "'experiment.seed' can vary")
+        if component == "experiment" and (table == "fixed" or key != "experiment.seed"):
+            raise CampaignError(f"{spec.source}: {table}.{key!r}: of the experiment only "
+                                "'experiment.seed' can vary (and not be fixed: the scenario "
+                                "or the spec's stop_time sets the rest)")
     if spec.coefficients and spec.coefficient_component not in scenario.components:
         raise CampaignError(f"{spec.source}: coefficients.component = "
                             f"{spec.coefficient_component!r} is not a component of "

@@ -248,3 +248,29 @@ def test_the_split_package_keeps_every_name_of_the_old_module():
             homes.setdefault(name, module)
     for name in before:
         assert getattr(campaign, name) is getattr(homes[name], name), name
+
+
+def test_fixed_values_hold_one_thing_on_the_same_vehicles(tmp_path):
+    drawn = load_campaign(str(_spec(tmp_path, MC)))
+    held = load_campaign(str(_spec(tmp_path, MC.replace(
+        "[coefficients]", '[fixed]\n    "plant.depth_noise_std" = 0.0\n'
+        '    "plant.depth_quantization" = 1e-6\n    [coefficients]'), name="held.toml")))
+    assert plan_runs(held) == plan_runs(drawn)  # the same draws: the same vehicles
+    noisy = [run for run in plan_runs(drawn) if run["values"]["plant.depth_noise_std"] > 0][0]
+    plant = scenario_for(held, noisy).components["plant"].parameters
+    assert plant["depth_noise_std"] == 0.0 and plant["depth_quantization"] == 1e-6
+    assert plant["net_buoyancy"] == noisy["values"]["plant.net_buoyancy"]
+    assert scenario_for(drawn, noisy).components["plant"].parameters["depth_noise_std"] == 0.02
+    from seasquirt.campaign.plan import recorded_values
+    assert recorded_values(held, noisy)["plant.depth_noise_std"] == 0.0  # the table tells the truth
+
+
+@pytest.mark.parametrize("table, message", [
+    ('"plnt.depth_noise_std" = 0.0', "fixed.'plnt.depth_noise_std'.*no component 'plnt'"),
+    ('"plant.depth_noise_std" = { uniform = [0, 1] }', "must be one value"),
+    ('"experiment.stop_time" = 10.0', "fixed.'experiment.stop_time'"),
+    ('depth_noise_std = 0.0', "fixed key 'depth_noise_std' must be 'component.parameter'"),
+])
+def test_a_bad_fixed_value_fails_naming_it(tmp_path, table, message):
+    with pytest.raises(CampaignError, match=message):
+        load_campaign(str(_spec(tmp_path, f'scenario = "autonomous"\n[fixed]\n{table}\n')))
