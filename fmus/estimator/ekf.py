@@ -158,7 +158,7 @@ class ExtendedKalmanFilter:
         # terms, to overflow): the rate estimate is kept within rate_limit and a
         # covariance entry above covariance_ceiling resets P to P0.
         self.rate_limit = float(rate_limit)
-        self.covariance_ceiling = 1e6 * float(np.max(p0))
+        self.covariance_ceiling = covariance_ceiling(p0_list, q_list)
         self.bounds = bounds
         self.wrap_period = float(wrap_period)
         self.psd_check_interval = int(psd_check_interval)
@@ -431,6 +431,17 @@ def filter_diagonals(q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forw
         q_list.append(float(q_forward_error))
         p0_list.append(p0_e)
     return q_list, p0_list, forward_error, reverse_error
+
+
+def covariance_ceiling(p0_diagonal, q_diagonal) -> float:
+    """The covariance entry above which P is reset to P0: 1e6 times its scale.
+
+    The scale is the larger of P0's and Q's largest entry: P grows by Q every
+    sample, so with a P0 far below Q (adaptation off: P0 ~ 1e-12) a ceiling
+    tied to P0 alone reset P at every update and left the states' gains at
+    their first-sample values (K_w = 0).
+    """
+    return 1e6 * float(max(max(p0_diagonal), max(q_diagonal)))
 
 
 def _is_positive_definite(matrix) -> bool:

@@ -13,7 +13,7 @@ from operator import itemgetter
 
 from ..common.thrust_map import delivered_thrust, forward_active
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
-                  _NAMES, _W, filter_diagonals)
+                  _NAMES, _W, covariance_ceiling, filter_diagonals)
 from .guards import EventLog
 
 __all__ = ["FloatExtendedKalmanFilter", "FloatInnovationMonitor"]
@@ -204,7 +204,7 @@ class FloatExtendedKalmanFilter:
         for i, v in enumerate(p0):
             self._P0[index[i][i]] = v
         self.rate_limit = float(rate_limit)
-        self.covariance_ceiling = 1e6 * float(max(p0))
+        self.covariance_ceiling = covariance_ceiling(p0, q_diagonal)
         self.bounds = bounds
         if bounds is not None:
             self._low = tuple(float(v) for v in bounds.low)

@@ -385,3 +385,24 @@ def test_sixdof_mission_records_replay_identically(built_fmus, scenario):
                           for name in (measured, control, command))))
         worst, counts = replay(EstimatorConfig(channel=channel), rows)
         _report(f"six-dof {scenario} {channel} ({len(rows)} samples)", worst, counts)
+
+
+@pytest.mark.parametrize("filter_class", [ExtendedKalmanFilter, FloatExtendedKalmanFilter])
+def test_known_parameters_give_the_steady_state_kalman_gain(filter_class):
+    """Adaptation off (P0 ~ 0, no parameter Q): the states' gain converges to the
+    two-state Kalman filter's, from scipy's Riccati solution, and P is never reset.
+    (A ceiling tied to P0 alone once reset P at every update: K_w stayed 0.)"""
+    import scipy.linalg
+    T, a1, b1, b2, c = 0.2, 0.9, 0.002, 0.02, -0.5
+    ekf = filter_class((b1, a1, 0.0, b2, c), q_diagonal=(0, 0, 0, 0, 0, 1.0, 1.0), r=10.0,
+                       sample_time=T, p0_diagonal=(1e-12,) * 7)
+    for n in range(300):
+        ekf.predict(0.5)  # holds: u + c = 0, the model at rest
+        ekf.update(0.0, adapt=False, sample=n)
+    A = np.array([[1.0, T], [0.0, a1]])
+    H = np.array([[1.0, 0.0]])
+    P = scipy.linalg.solve_discrete_are(A.T, H.T, np.diag([1.0, 1.0]), np.array([[10.0]]))
+    gain = (P @ H.T / (H @ P @ H.T + 10.0)).ravel()
+    assert np.allclose([ekf.K[5], ekf.K[6]], gain, rtol=1e-9)
+    assert gain[1] > 0.05  # the rate is corrected by the measurement
+    assert ekf.events.count("covariance_reset") == 0
