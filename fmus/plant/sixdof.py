@@ -87,7 +87,7 @@ from .disturbances import DisturbanceParameters, buoyancy_change_at
 from .thrusters import ThrusterParameters, static_thrust
 
 __all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "CALIBRATED",
-           "COEFFICIENT_SETS", "DEFAULT_INTERNAL_STEP", "GRAVITY", "apply_overrides", "parse_overrides", "make_rhs"]
+           "DEFAULT_COEFFICIENT_SET", "COEFFICIENT_SETS", "DEFAULT_INTERNAL_STEP", "GRAVITY", "apply_overrides", "parse_overrides", "make_rhs"]
 
 GRAVITY = 32.174  # [ft/s^2] standard gravity
 SPEED_SMOOTHING = 0.1  # [ft/s] |u| ~ u tanh(u / 0.1): exact to 1e-8 above 1 ft/s
@@ -197,6 +197,7 @@ TABLE_A2_1 = SixDofCoefficients()  # Table A2.1 as printed (with mass = W/g, rea
 CALIBRATED = replace(TABLE_A2_1, M_uw=0.29,  # [slug] Munk moment M_uw (table: 1.57)
                      N_uv=-0.05)  # [slug] Munk moment N_uv (table: -1.57)
 COEFFICIENT_SETS = {"calibrated": CALIBRATED, "table_a2_1": TABLE_A2_1}
+DEFAULT_COEFFICIENT_SET = "calibrated"  # the plant FMU's default (coefficient_set)
 # Largest magnitude an override may take: every Table A2.1 entry is below 100 in
 # its English unit; 1e4 leaves any study room and keeps products finite.
 OVERRIDE_LIMIT = 1e4

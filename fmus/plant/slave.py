@@ -20,8 +20,8 @@ from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedPar
 from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
-from .sixdof import (COEFFICIENT_SETS, DEFAULT_INTERNAL_STEP, TABLE_A2_1, SixDofVehicle,
-                     apply_overrides)
+from .sixdof import (COEFFICIENT_SETS, DEFAULT_COEFFICIENT_SET, DEFAULT_INTERNAL_STEP,
+                     TABLE_A2_1, SixDofVehicle, apply_overrides)
 from .thrusters import MAX_THRUST, ThrusterParameters
 
 __all__ = ["SeaSquirtPlant", "PARAMETERS"]
@@ -40,7 +40,7 @@ PARAMETERS = (
     ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
     ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
     ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),
-    ("coefficient_set", "calibrated", "", "Six-dof vehicle: calibrated (Table A2.1 with M_uw = 0.29, N_uv = -0.05, the vehicle the thesis flew) or table_a2_1 (as printed)", "String"),
+    ("coefficient_set", DEFAULT_COEFFICIENT_SET, "", "Six-dof vehicle: calibrated (Table A2.1 with M_uw = 0.29, N_uv = -0.05, the vehicle the thesis flew) or table_a2_1 (as printed)", "String"),
     ("coefficient_overrides", "", "", "Six-dof coefficient overrides 'Z_ww=-3.2; M_uq=-0.4' (SixDofCoefficients names), applied on top of coefficient_set", "String"),
     ("initial_depth", 5.0, "ft", "Initial depth, positive down", "Real"),
     ("initial_heading", 0.0, "deg", "Initial heading", "Real"),

@@ -21,7 +21,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..scenario import Component, Scenario
-from .spec import ALL_COEFFICIENTS, CampaignSpec, base_scenario
+from .spec import ALL_COEFFICIENTS, CampaignError, CampaignSpec, base_scenario
 
 __all__ = ["plan_runs", "scenario_for", "recorded_values", "derived_seed", "HYDRODYNAMIC_PREFIXES",
            "NOT_HYDRODYNAMIC"]
@@ -36,9 +36,22 @@ def derived_seed(campaign_seed: int, run: int) -> int:
 
 
 def _nominal_coefficients(scenario: Scenario, component: str) -> dict:
-    from seasquirt_fmus.plant.sixdof import TABLE_A2_1, parse_overrides
-    nominal = {f.name: getattr(TABLE_A2_1, f.name) for f in fields(TABLE_A2_1)}
-    text = scenario.components[component].parameters.get("coefficient_overrides", "")
+    """The component's six-dof coefficients: its ``coefficient_set``, then its overrides.
+
+    The set defaults to the plant's own default (``calibrated``), so a factor
+    scales the vehicle the scenario flies, never Table A2.1 as printed unless
+    the scenario asks for it.
+    """
+    from seasquirt_fmus.plant.sixdof import (COEFFICIENT_SETS, DEFAULT_COEFFICIENT_SET,
+                                             parse_overrides)
+    parameters = scenario.components[component].parameters
+    name = parameters.get("coefficient_set", DEFAULT_COEFFICIENT_SET)
+    if name not in COEFFICIENT_SETS:
+        raise CampaignError(f"component {component!r}: coefficient_set = {name!r} is not one of "
+                            f"{sorted(COEFFICIENT_SETS)}")
+    base = COEFFICIENT_SETS[name]
+    nominal = {f.name: getattr(base, f.name) for f in fields(base)}
+    text = parameters.get("coefficient_overrides", "")
     nominal.update(parse_overrides(text, "coefficient_overrides"))
     return nominal
 

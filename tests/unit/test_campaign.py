@@ -124,6 +124,28 @@ def test_coefficient_factors_scale_the_scenarios_own_nominal(tmp_path):
     assert scenario.experiment.seed == run["seed"] and scenario.experiment.stop_time == 30.0
 
 
+@pytest.mark.parametrize("plant_parameters, m_uw", [
+    ("", 0.29),  # the plant's default set: calibrated, the vehicle the thesis flew
+    ('coefficient_set = "table_a2_1"', 1.57),  # Table A2.1 as printed, when asked for
+    ('coefficient_set = "table_a2_1"\ncoefficient_overrides = "M_uw=0.5"', 0.5)])
+def test_factors_scale_the_coefficient_set_the_plant_flies(tmp_path, plant_parameters, m_uw):
+    scenario = _spec(tmp_path, f"""\
+        name = "bare"
+        extends = "depth-step"
+        [components.plant.parameters]
+        model = "sixdof"
+        {plant_parameters}
+        """, name="bare.toml")
+    spec = load_campaign(str(_spec(tmp_path, f"""\
+        scenario = "{scenario.name}"
+        runs = 2
+        [coefficients]
+        M_uw = {{ values = [2.0] }}
+        """)))
+    plant = scenario_for(spec, plan_runs(spec)[0]).components["plant"].parameters
+    assert parse_overrides(plant["coefficient_overrides"])["M_uw"] == pytest.approx(2.0 * m_uw)
+
+
 def test_run_metrics_flatten_a_summary():
     step = dict(settling_time=4.0, overshoot_percent=3.0, steady_state_error=-0.1, iae=2.0,
                 output_variance=0.01, control_variance=0.2)
