@@ -32,6 +32,7 @@ import numpy as np
 from .metrics import LATE_START
 from .campaign.report import float_column
 from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
+from .campaign.plan import plan_runs
 from .campaign.spec import campaign_from_data, load_campaign
 
 __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "row_summary", "write_report",
@@ -53,7 +54,12 @@ BINS = {"plant.net_buoyancy": ((-math.inf, -0.03, "< -0.03 lbf (reverse hold)"),
                                (0.17, math.inf, ">= 0.17 lbf (forward hold)")),
         "plant.vertical_forward_setpoint_error": ((-math.inf, 0.9, "< 0.9 lbf"),
                                                   (0.9, 1.8, "0.9 to 1.8 lbf"),
-                                                  (1.8, math.inf, ">= 1.8 lbf"))}
+                                                  (1.8, math.inf, ">= 1.8 lbf")),
+        # The 1 ft steps' 0.05 ft band against the depth gauge's noise (the A/D
+        # step is 0.0587 ft): the ideal-sensor row shows what the noise costs.
+        "plant.depth_noise_std": ((-math.inf, 0.02, "< 0.02 ft"),
+                                  (0.02, 0.035, "0.02 to 0.035 ft"),
+                                  (0.035, math.inf, ">= 0.035 ft"))}
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DOCS = SOURCE_ROOT / "docs"
 DEFAULT_OUT = Path("results") / "learning"
@@ -134,7 +140,8 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
             client.close()
             own.close()
     summaries = [row_summary(label, spec.name,
-                             _selected_rows(out / spec.name / ROWS_FILE, counts[spec.name]))
+                             _selected_rows(out / spec.name / ROWS_FILE, counts[spec.name]),
+                             draws={run["run"]: run["values"] for run in plan_runs(spec)})
                  for label, spec in specs]
     path = write_report(summaries, docs, stop_time=stop_time)
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
@@ -151,8 +158,12 @@ def _median(values) -> float:
     return float(np.median(finite)) if finite.size else math.nan
 
 
-def row_summary(label: str, spec: str, rows: list) -> dict:
+def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) -> dict:
     """Aggregate one row's campaign table (dicts of strings, see :func:`read_rows`).
+
+    ``draws`` (run number -> the plan's drawn values) bins the vehicles by what
+    was drawn for them rather than by the table's columns, which record a
+    ``[fixed]`` value where one replaced the draw (the ideal-sensor row's noise).
 
     Returns
     -------
@@ -199,7 +210,10 @@ def row_summary(label: str, spec: str, rows: list) -> dict:
     every = float_column(rows, "depth.late_all_in_spec")
     summary["by_vehicle"] = {}
     for column, bins in BINS.items():
-        values = float_column(rows, column)
+        if draws is None:
+            values = float_column(rows, column)
+        else:
+            values = np.array([float(draws[int(r["run"])].get(column, math.nan)) for r in rows])
         shares = []
         for low, high, _ in bins:
             inside = (values >= low) & (values < high)
@@ -380,7 +394,8 @@ Thrust std: the depth thrust after 200 s, commanded (held) and delivered.
 ![learned-by time per row]({os.path.relpath(figure, docs)})
 
 {_identification_note(summaries)}What limits it: the share of vehicles meeting the spec on every depth step, by the vehicle's
-drawn net buoyancy and vertical forward set-point error (vehicles in the bin in brackets).
+drawn net buoyancy, vertical forward set-point error and depth noise (vehicles in the bin in
+brackets; every row bins the same vehicles by their draws).
 
 {_bins_table(summaries)}
 

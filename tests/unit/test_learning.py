@@ -83,6 +83,17 @@ def test_row_summary_counts_steps_and_vehicles():
     by_buoyancy = row_summary("PP", "learning-pp", rows)["by_vehicle"]["plant.net_buoyancy"]
     assert by_buoyancy[0][0] == 0 and math.isnan(by_buoyancy[0][1])
     assert by_buoyancy[1] == (2, 0.5) and by_buoyancy[2] == (2, 0.0)
+    # Binned by the draws when given: the ideal-sensor row records noise 0 for every
+    # vehicle, but bins them by the noise drawn for them, as the other rows do.
+    for row in rows:
+        row["plant.depth_noise_std"] = "0.0"
+    draws = {k: {"plant.depth_noise_std": noise} for k, noise in enumerate((0.01, 0.04, 0.04, 0.03))}
+    by_noise = row_summary("ideal sensor", "learning-ideal-sensor", rows,
+                           draws=draws)["by_vehicle"]["plant.depth_noise_std"]
+    assert [count for count, _ in by_noise] == [1, 1, 2]
+    assert by_noise[0][1] == 1.0 and by_noise[2] == (2, 0.0)
+    assert [c for c, _ in row_summary("PP", "learning-pp", rows)["by_vehicle"][
+        "plant.depth_noise_std"]] == [4, 0, 0]
     ceiling = row_summary("ceiling", "learning-ceiling", [
         {**rows[0], "identification.depth.late_steps": "4",
          "identification.depth.late_steps_in_spec": "4",
