@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..common.angles import wrap_period
 from ..common.thrust_map import delivered_thrust, forward_active
 from .guards import EventLog, InnovationMonitor, all_finite
 
@@ -315,11 +316,7 @@ class ExtendedKalmanFilter:
         self.P_prior[:] = P
         innovation = measurement - x[_D]
         if self.wrap_period:
-            half = 0.5 * self.wrap_period
-            innovation = math.fmod(innovation + half, self.wrap_period)
-            if innovation <= 0.0:
-                innovation += self.wrap_period
-            innovation -= half
+            innovation = wrap_period(innovation, self.wrap_period)
         p = P[:, _D].copy()
         S = p[_D] + self.R
         K = p / S

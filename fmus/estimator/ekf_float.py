@@ -11,6 +11,7 @@ per-call overhead of numpy is most of the numpy filter's cost.
 import math
 from operator import itemgetter
 
+from ..common.angles import wrap_period
 from ..common.thrust_map import delivered_thrust, forward_active
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
                   _NAMES, _W, covariance_ceiling, filter_diagonals)
@@ -404,11 +405,7 @@ class FloatExtendedKalmanFilter:
         self._P_prior = P[:]
         innovation = float(measurement) - x[_D]
         if self.wrap_period:
-            half = 0.5 * self.wrap_period
-            innovation = math.fmod(innovation + half, self.wrap_period)
-            if innovation <= 0.0:
-                innovation += self.wrap_period
-            innovation -= half
+            innovation = wrap_period(innovation, self.wrap_period)
         p = self._column_d(P)
         S = p[_D] + self.R
         K = [v / S for v in p]

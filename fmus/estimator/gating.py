@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+from ..common.angles import wrap_period
 from .excitation import SquareWaveExcitation
 
 __all__ = ["ResidualAverage", "AdaptationGate"]
@@ -120,11 +121,7 @@ class AdaptationGate:
     def _difference(self, a: float, b: float) -> float:
         delta = a - b
         if self.wrap_period:
-            half = 0.5 * self.wrap_period
-            delta = math.fmod(delta + half, self.wrap_period)
-            if delta <= 0.0:
-                delta += self.wrap_period
-            delta -= half
+            delta = wrap_period(delta, self.wrap_period)
         return delta
 
     def restart_average(self, sample: int) -> None:

@@ -2,6 +2,8 @@
 
 import math
 
+from ..common.angles import wrap_period
+
 __all__ = ["ReferenceModel"]
 
 
@@ -48,11 +50,7 @@ class ReferenceModel:
     def _local(self, reference: float) -> float:
         if not self.wrap_period:
             return reference
-        half = 0.5 * self.wrap_period
-        delta = math.fmod(reference - self.position + half, self.wrap_period)
-        if delta <= 0.0:
-            delta += self.wrap_period
-        return self.position + delta - half
+        return self.position + wrap_period(reference - self.position, self.wrap_period)
 
     def reset(self, position: float, reference: float) -> None:
         """Start at rest at ``position``; compute N+1 from ``reference`` = r(0)."""

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..common.angles import wrap_period
 from ..common.thrust_map import delivered_thrust
 from .guards import EventLog
 from .nlms import NormalizedLeastMeanSquares
@@ -118,11 +119,7 @@ class RegressionIdentifier:
     def _wrap(self, value: float) -> float:
         if not self.wrap_period:
             return value
-        half = 0.5 * self.wrap_period
-        value = math.fmod(value + half, self.wrap_period)
-        if value <= 0.0:
-            value += self.wrap_period
-        return value - half
+        return wrap_period(value, self.wrap_period)
 
     def predict(self, control: float) -> None:
         """Build X(N-1) with u(N-1); y_hat(N) = y(N-1) + X(N-1)^T theta."""
