@@ -1,10 +1,11 @@
 """Fast buoyancy identification (Section 4.1, "Fast Buoyancy Identification")."""
 
+from collections import deque
 import math
 
 import numpy as np
 
-__all__ = ["FastBuoyancyIdentification"]
+__all__ = ["FastBuoyancyIdentification", "NumpyFastBuoyancyIdentification"]
 
 
 class FastBuoyancyIdentification:
@@ -103,6 +104,15 @@ class FastBuoyancyIdentification:
     u + e_r) exactly, and the average states -c in the same terms as the
     filter's model.
 
+    Cost. :meth:`check` runs at every sample once the window is full, so
+    the window's extremes are kept by monotonic deques (O(1) amortised per
+    sample) and the regime test by the length of the run of equal regimes;
+    only the average is a sum over the window, numpy's, taken over the same
+    ring in the same slot order as :class:`NumpyFastBuoyancyIdentification`
+    (the test oracle, the former implementation) so it is the same float:
+    numpy sums pairwise, a running sum would differ in the last bits, and
+    the average becomes c.
+
     References
     ----------
     Clauberg (1991), Section 4.1 and Figs. 4.3, 6.4, 6.12.
@@ -122,10 +132,6 @@ class FastBuoyancyIdentification:
         self.stillness_limit = float(stillness_limit)
         self.min_change = float(min_change)
         self.thrust_spread_limit = float(thrust_spread_limit)
-        self.thrust = np.zeros(self.window)
-        self.regime = np.zeros(self.window, dtype=np.int8)
-        self.start_position = np.zeros(self.window)
-        self.start_rate = np.zeros(self.window)
         self.index = 0
         self.filled = 0
         self.count = 0
@@ -133,10 +139,49 @@ class FastBuoyancyIdentification:
         self.last_stillness = math.nan
         self.last_rejection = ""  # why the last full window was not used ("" = used or quiet)
         self.last_regime = 0  # +1 / -1: the side of the dead band of the last window used
+        self._allocate()
+
+    def _allocate(self) -> None:
+        # The thrust ring stays a numpy array: the average is its numpy sum
+        # (class notes, "Cost"); the end rate is read from a ring of floats.
+        self.thrust = np.zeros(self.window)
+        self.start_rate = [0.0] * self.window
+        self.pushes = 0  # samples pushed since construction: the deques' time stamps
+        # (push number, value), values decreasing (highs) or increasing (lows)
+        # from the oldest: the front is the extreme of the window.
+        self._position_highs = deque()
+        self._position_lows = deque()
+        self._thrust_highs = deque()
+        self._thrust_lows = deque()
+        # push number of the latest NaN: a NaN in the window makes numpy's
+        # max and min NaN, which the deques (ordered by comparisons) cannot say
+        self._position_nan = -1
+        self._thrust_nan = -1
+        self._regime = 0  # the latest regime pushed
+        self._regime_run = 0  # how many of the latest pushes since a clear had it
 
     def clear(self) -> None:
         self.index = 0
         self.filled = 0
+        self._position_highs.clear()
+        self._position_lows.clear()
+        self._thrust_highs.clear()
+        self._thrust_lows.clear()
+        self._regime_run = 0
+
+    @staticmethod
+    def _enter(highs, lows, number, value, leaving) -> None:
+        """Append ``value`` to a window's monotonic deques; drop entry ``leaving`` if in front."""
+        while highs and highs[-1][1] <= value:
+            highs.pop()
+        highs.append((number, value))
+        if highs[0][0] == leaving:
+            highs.popleft()
+        while lows and lows[-1][1] >= value:
+            lows.pop()
+        lows.append((number, value))
+        if lows[0][0] == leaving:
+            lows.popleft()
 
     def push(self, thrust: float, position: float, rate: float, regime: int = 1) -> None:
         """Record the thrust delivered over [N-1, N] with the state estimate at N-1.
@@ -146,11 +191,26 @@ class FastBuoyancyIdentification:
         """
         i = self.index
         self.thrust[i] = thrust
-        self.regime[i] = regime
-        self.start_position[i] = position
         self.start_rate[i] = rate
-        self.index = (i + 1) % self.window
-        self.filled = min(self.filled + 1, self.window)
+        self.index = i + 1 if i + 1 < self.window else 0
+        if self.filled < self.window:
+            self.filled += 1
+        number = self.pushes
+        self.pushes = number + 1
+        # Each push moves the window by one sample, so at most the entry pushed
+        # ``window`` samples ago leaves each deque, and only from its front.
+        leaving = number - self.window
+        self._enter(self._position_highs, self._position_lows, number, position, leaving)
+        self._enter(self._thrust_highs, self._thrust_lows, number, thrust, leaving)
+        if position != position:
+            self._position_nan = number
+        if thrust != thrust:
+            self._thrust_nan = number
+        if regime == self._regime:
+            self._regime_run += 1
+        else:
+            self._regime = regime
+            self._regime_run = 1
 
     def check(self, position: float, rate: float, c_estimate: float, stillness_limit=None):
         """Return the corrected c, or None. ``position``, ``rate``: state at N.
@@ -161,29 +221,94 @@ class FastBuoyancyIdentification:
         limit = self.stillness_limit if stillness_limit is None else float(stillness_limit)
         if self.filled < self.window:
             return None
-        oldest = self.index  # the ring is full: the next slot is the oldest
-        positions = self.start_position
-        depth_range = max(float(positions.max()), position) - min(float(positions.min()), position)
-        stillness = depth_range + abs(rate - self.start_rate[oldest])
-        average = float(self.thrust.mean())
+        first = self.pushes - self.window  # push number of the window's oldest sample
+        if self._position_nan >= first:
+            highest = lowest = math.nan
+        else:
+            highest = self._position_highs[0][1]
+            lowest = self._position_lows[0][1]
+        depth_range = max(highest, position) - min(lowest, position)
+        # the ring is full: the next slot is the oldest
+        stillness = depth_range + abs(rate - self.start_rate[self.index])
+        # numpy's mean is its sum divided by the count, in double precision
+        average = float(self.thrust.sum()) / self.window
+        return self._decide(stillness, average, c_estimate, limit)
+
+    def _spread(self) -> float:
+        if self._thrust_nan >= self.pushes - self.window:
+            return math.nan
+        return self._thrust_highs[0][1] - self._thrust_lows[0][1]
+
+    def _uniform_regime(self) -> int:
+        """The window's regime if every sample had the same one, else 0."""
+        return self._regime if self._regime_run >= self.window else 0
+
+    def _decide(self, stillness: float, average: float, c_estimate: float, limit: float):
+        """The tests after the window's statistics: the same for the fast path and the oracle."""
         self.last_average = average
         self.last_stillness = stillness
         if stillness >= limit:
             self.last_rejection = "not still"
             return None
-        regimes = self.regime
-        first = int(regimes[0])
-        if first == 0 or not bool(np.all(regimes == first)):
+        regime = self._uniform_regime()
+        if regime == 0:
             self.last_rejection = "commands cross the dead band"
             return None
-        if float(self.thrust.max() - self.thrust.min()) > self.thrust_spread_limit:
+        if self._spread() > self.thrust_spread_limit:
             self.last_rejection = "thrust spread"
             return None
         self.last_rejection = ""
-        self.last_regime = first
+        self.last_regime = regime
         c_new = -average
         if abs(c_new - c_estimate) <= self.min_change:
             return None
         self.count += 1
         self.clear()
         return c_new
+
+
+class NumpyFastBuoyancyIdentification(FastBuoyancyIdentification):
+    """The former implementation, numpy rings reduced at every check: the test oracle.
+
+    Same parameters and results as :class:`FastBuoyancyIdentification`
+    (tests/unit/test_estimator_fbi.py compares them bit for bit over
+    recorded missions); about twice its cost per sample.
+    """
+
+    def _allocate(self) -> None:
+        self.thrust = np.zeros(self.window)
+        self.regime = np.zeros(self.window, dtype=np.int8)
+        self.start_position = np.zeros(self.window)
+        self.start_rate = np.zeros(self.window)
+
+    def clear(self) -> None:
+        self.index = 0
+        self.filled = 0
+
+    def push(self, thrust: float, position: float, rate: float, regime: int = 1) -> None:
+        i = self.index
+        self.thrust[i] = thrust
+        self.regime[i] = regime
+        self.start_position[i] = position
+        self.start_rate[i] = rate
+        self.index = (i + 1) % self.window
+        self.filled = min(self.filled + 1, self.window)
+
+    def check(self, position: float, rate: float, c_estimate: float, stillness_limit=None):
+        limit = self.stillness_limit if stillness_limit is None else float(stillness_limit)
+        if self.filled < self.window:
+            return None
+        oldest = self.index  # the ring is full: the next slot is the oldest
+        positions = self.start_position
+        depth_range = max(float(positions.max()), position) - min(float(positions.min()), position)
+        stillness = depth_range + abs(rate - self.start_rate[oldest])
+        average = float(self.thrust.mean())
+        return self._decide(stillness, average, c_estimate, limit)
+
+    def _spread(self) -> float:
+        return float(self.thrust.max() - self.thrust.min())
+
+    def _uniform_regime(self) -> int:
+        regimes = self.regime
+        first = int(regimes[0])
+        return first if bool(np.all(regimes == first)) else 0
