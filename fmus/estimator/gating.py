@@ -13,20 +13,24 @@ class ResidualAverage:
     """Mean of the last ``window`` residuals (p = 20 s = 100 samples).
 
     Before the window has filled it is the mean of the residuals so far. The
-    running sum is recomputed once per window so round-off cannot accumulate.
+    running sum is recomputed once per window so round-off cannot accumulate;
+    the recomputation is numpy's (pairwise) sum of the ring, the float the
+    decisions have always been made with. The ring itself is a list: reading
+    and writing a numpy array element per sample costs more than the sum
+    saves, and its elements would turn the running sum into a numpy scalar.
     """
 
     def __init__(self, window: int):
         if window < 1:
             raise ValueError(f"residual averaging window = {window} must be >= 1 sample")
         self.window = int(window)
-        self.buffer = np.zeros(self.window)
+        self.buffer = [0.0] * self.window
         self.index = 0
         self.filled = 0
         self.total = 0.0
 
     def clear(self) -> None:
-        self.buffer[:] = 0.0
+        self.buffer[:] = [0.0] * self.window
         self.index = 0
         self.filled = 0
         self.total = 0.0
@@ -36,14 +40,19 @@ class ResidualAverage:
         return self.filled >= self.window
 
     def push(self, residual: float) -> float:
-        old = self.buffer[self.index]
-        self.buffer[self.index] = residual
-        self.index = (self.index + 1) % self.window
-        if self.index == 0:
-            self.total = float(self.buffer.sum())
+        buffer = self.buffer
+        index = self.index
+        old = buffer[index]
+        buffer[index] = residual
+        index += 1
+        if index == self.window:
+            index = 0
+            self.total = float(np.sum(buffer))
         else:
             self.total += residual - old
-        self.filled = min(self.filled + 1, self.window)
+        self.index = index
+        if self.filled < self.window:
+            self.filled += 1
         return self.mean
 
     @property

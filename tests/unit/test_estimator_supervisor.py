@@ -9,7 +9,7 @@ from scipy import signal
 from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.estimator.excitation import SquareWaveExcitation
 from seasquirt_fmus.estimator.fbi import FastBuoyancyIdentification
-from seasquirt_fmus.estimator.gating import AdaptationGate
+from seasquirt_fmus.estimator.gating import AdaptationGate, ResidualAverage
 from seasquirt_fmus.estimator.reference_model import ReferenceModel
 from seasquirt_fmus.estimator.safety_net import SafetyNet
 from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
@@ -129,6 +129,28 @@ def test_gate_follows_table_5_1():
         if n == 29:
             assert result[1]
     assert result == (True, False, 0.0)
+
+
+def test_residual_average_is_the_float_of_the_numpy_ring_it_replaced():
+    # The ring became a list; the average must stay the float the numpy ring
+    # gave (running sum, numpy's pairwise sum once per window), bit for bit:
+    # the reference below is that implementation, numpy scalars and all.
+    rng = np.random.default_rng(2)
+    for window in (1, 3, 100, 129):
+        average = ResidualAverage(window)
+        ring, index, total, filled = np.zeros(window), 0, 0.0, 0
+        for n, residual in enumerate(rng.standard_normal(700) * 10.0 ** rng.integers(-6, 3, 700)):
+            if n % 251 == 250:
+                average.clear()
+                ring[:], index, total, filled = 0.0, 0, 0.0, 0
+            residual = float(residual)
+            old, ring[index] = ring[index], residual
+            index = (index + 1) % window
+            total = float(ring.sum()) if index == 0 else total + (residual - old)
+            filled = min(filled + 1, window)
+            mean = average.push(residual)
+            assert mean == total / filled and average.filled == filled
+            assert math.copysign(1.0, mean) == math.copysign(1.0, total)
 
 
 def test_gate_excitation_disabled_still_adapts_on_large_residual():
