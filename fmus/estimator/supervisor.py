@@ -109,6 +109,10 @@ _WRAP = {"depth": 0.0, "heading": 360.0}
 _PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged beyond this
 
 
+def _unchanged(value: float) -> float:
+    return value
+
+
 @dataclass
 class EstimatorConfig:
     """Every parameter of the estimator, named as the FMU parameters.
@@ -310,6 +314,8 @@ class EstimatorSupervisor:
         self.T = config.sample_time
         wrap = _WRAP[config.channel]
         self.wrap = bool(wrap)
+        # chosen once: a sample wraps up to seven values (wrapped differences, outputs)
+        self._wrap = wrap_deg if self.wrap else _unchanged
         bounds = bounds_for(config.channel)
         initial = config.initial_parameters
         forward_error = config.forward_setpoint_error_initial
@@ -382,7 +388,7 @@ class EstimatorSupervisor:
         # outputs (port names)
         self.state_estimate = 0.0
         self.rate_estimate = 0.0
-        self.b1, self.a1, self.a2, self.b2, self.c = (float(v) for v in self.identifier.theta)
+        self._publish_parameters()
         self.reference = 0.0
         self.desired = 0.0
         self.desired_rate = 0.0
@@ -408,13 +414,10 @@ class EstimatorSupervisor:
                                                  f"bounds: projected to {used!r}"))
 
     # -- helpers ---------------------------------------------------------------
-    def _wrap(self, value: float) -> float:
-        return wrap_deg(value) if self.wrap else value
-
     @property
     def parameters(self):
         """Current (b1, a1, a2, b2, c) as a tuple of floats."""
-        return tuple(float(v) for v in self.identifier.theta)
+        return tuple(map(float, self.identifier.theta))
 
     def set_parameters(self, params) -> None:
         """Overwrite the estimates (e.g. the corruption test of Section 6.2.2)."""
@@ -422,7 +425,7 @@ class EstimatorSupervisor:
         self._publish_parameters()
 
     def _publish_parameters(self) -> None:
-        self.b1, self.a1, self.a2, self.b2, self.c = self.parameters
+        self.b1, self.a1, self.a2, self.b2, self.c = map(float, self.identifier.theta)
 
     # -- the sample ------------------------------------------------------------
     def _limit_command(self, command: float, n: int) -> float:
@@ -479,8 +482,9 @@ class EstimatorSupervisor:
                 self._fast_buoyancy_identification(n, adapt)
             self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
         self.previous_measurement = measurement
-        for sample, kind, text in identifier.events.drain():
-            self.messages.append(("warning", f"t = {sample * self.T:.1f} s: {kind}: {text}"))
+        if identifier.events.pending:
+            for sample, kind, text in identifier.events.drain():
+                self.messages.append(("warning", f"t = {sample * self.T:.1f} s: {kind}: {text}"))
         if exciting and not self.exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: |residual average| "
                                           f"{abs(decision_average):.4g} > "
