@@ -15,6 +15,8 @@ Measured, never asserted:
   identification step, the whole supervisor sample; with e_f (8 states) and without (7).
   Each part runs from the states a normal run went through (restored before every
   call; the cost of the restore is measured alone and subtracted).
+- the FBI window (fbi.py) against its numpy oracle, CPU time per sample of the pushes,
+  checks and clears a supervisor run made, replayed on each, interleaved rounds.
 
 Table 3.1 (Matlab flop counts, unoptimised code, 5 parameters + 2 states): RLS 623,
 NLMS 42, OEM 47, KF 2389. Writes results/bench_estimator.json.
@@ -33,6 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step  # noqa: E402
+from seasquirt_fmus.estimator.fbi import (FastBuoyancyIdentification,  # noqa: E402
+                                          NumpyFastBuoyancyIdentification)
 from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
                                                  RESIDUAL_SOURCES)  # noqa: E402
 
@@ -209,6 +213,51 @@ def bench_ekf_float_vs_numpy(rows, repeats, config):
     return result
 
 
+def _fbi_calls(config, rows):
+    """The (method, arguments) a supervisor's FBI window received over ``rows``."""
+    supervisor = EstimatorSupervisor(config)
+    fbi = supervisor.fbi
+    calls = []
+
+    def recording(name):
+        method = getattr(fbi, name)
+
+        def call(*arguments):
+            calls.append((name, arguments))
+            return method(*arguments)
+        return call
+
+    for name in ("push", "check", "clear"):
+        setattr(fbi, name, recording(name))
+    for row in rows:
+        supervisor.sample(*row)
+    return (fbi.window, fbi.stillness_limit, fbi.min_change, fbi.thrust_spread_limit), calls
+
+
+def bench_fbi_window(rows, repeats, config):
+    """CPU time [us] per sample of the FBI window, fast vs numpy oracle, interleaved rounds."""
+    arguments, calls = _fbi_calls(config, rows)
+    samples = sum(name == "push" for name, _ in calls)
+    kinds = {"fast": FastBuoyancyIdentification, "numpy": NumpyFastBuoyancyIdentification}
+
+    def replayer(window_class):
+        def replay():
+            fbi = window_class(*arguments)
+            methods = {name: getattr(fbi, name) for name in ("push", "check", "clear")}
+            for name, call_arguments in calls:
+                methods[name](*call_arguments)
+        return replay
+
+    runs = {kind: replayer(window_class) for kind, window_class in kinds.items()}
+    best = dict.fromkeys(kinds, float("inf"))
+    for _ in range(repeats):
+        for kind, run in runs.items():  # alternate within the round: same load for both
+            best[kind] = min(best[kind], _cpu_per_call(run, samples))
+    best["ratio_numpy_over_fast"] = best["numpy"] / best["fast"] if best["fast"] > 0 else None
+    best["samples"] = samples
+    return best
+
+
 def bench_fmu(rows, repeats):
     path = ROOT / "build" / "fmus" / "SeaSquirtEstimator.fmu"
     if not path.exists():
@@ -278,6 +327,11 @@ def main(argv=None):
         for part, ratio in parts["ratio_numpy_over_float"].items():
             print(f"  {part:<20} {parts['numpy'][part]:>8.1f} {parts['float'][part]:>8.1f} "
                   f"{ratio:>14.2f}")
+    fbi = bench_fbi_window(rows, repeats, EstimatorConfig())
+    results["fbi_window_us"] = fbi
+    print(f"FBI window (push + check per sample), CPU time, best of {repeats} interleaved "
+          f"rounds: fast {fbi['fast']:.1f} us, numpy oracle {fbi['numpy']:.1f} us, "
+          f"numpy / fast {fbi['ratio_numpy_over_fast']:.2f}")
     fmu = bench_fmu(rows[: min(samples, 2000)], max(1, repeats // 2))
     results["fmu_step_ekf_us"] = fmu
     if fmu is not None:
