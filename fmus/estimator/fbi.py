@@ -272,7 +272,8 @@ class NumpyFastBuoyancyIdentification(FastBuoyancyIdentification):
 
     Same parameters and results as :class:`FastBuoyancyIdentification`
     (tests/unit/test_estimator_fbi.py compares them bit for bit over
-    recorded missions); about twice its cost per sample.
+    recorded missions); benchmarks/bench_estimator.py measures the two side
+    by side.
     """
 
     def _allocate(self) -> None:
