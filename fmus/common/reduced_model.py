@@ -19,6 +19,7 @@ __all__ = [
     "DEPTH_IDENTIFIED",
     "HEADING_NOMINAL",
     "reduced_step",
+    "reduced_model_step",
     "PARAMETER_NAMES",
 ]
 
@@ -116,8 +117,43 @@ def reduced_step(position: float, rate: float, control: float,
     >>> round(w, 3)
     0.466
     """
-    forcing = control + parameters.c
-    next_position = position + sample_time * rate + parameters.b1 * forcing
-    next_rate = (parameters.a1 * rate + parameters.a2 * rate * abs(rate)
-                 + parameters.b2 * forcing)
+    next_position, next_rate, _ = reduced_model_step(
+        position, rate, control + parameters.c, b1=parameters.b1, a1=parameters.a1,
+        a2=parameters.a2, b2=parameters.b2, sample_time=sample_time)
     return next_position, next_rate
+
+
+def reduced_model_step(position: float, rate: float, forcing: float, *, b1: float, a1: float,
+                       a2: float, b2: float, sample_time: float) -> tuple:
+    r"""Eq. 2.2.2 given the forcing f = F(u) + c: returns (d(N+1), w(N+1), drag_valid).
+
+    The one implementation of the model, shared by the reduced plant
+    (:func:`reduced_step`), the EKF's prediction and the supervisor's parallel
+    model, so the three cannot disagree.
+
+    Notes
+    -----
+    .. math::
+
+        d(N+1) = d(N) + T w(N) + b_1 f, \qquad
+        w(N+1) = a_1 w(N) + a_2 w(N) |w(N)| + b_2 f
+
+    for :math:`-a_2 |w| \le a_1`. Eq. 2.2.2 is the small-|w| expansion of the
+    drag (Appendix 3): beyond :math:`|w| = a_1 / |a_2|` the drag term would
+    reverse the rate within one step and the map diverges (seen after a 10 deg
+    compass noise burst on the heading estimate), so there drag stops the
+    motion within the step, no more: :math:`w(N+1) = b_2 f`, and
+    ``drag_valid`` is False (the EKF's Jacobian then has no w terms).
+
+    Examples
+    --------
+    >>> reduced_model_step(0.0, 5.0, 0.0, b1=0.0, a1=0.9, a2=-0.2, b2=0.02, sample_time=0.2)
+    (1.0, 0.0, False)
+    >>> reduced_model_step(0.0, 1.0, 0.0, b1=0.0, a1=0.9, a2=-0.2, b2=0.02, sample_time=0.2)
+    (0.2, 0.7, True)
+    """
+    abs_rate = abs(rate)
+    next_position = position + sample_time * rate + b1 * forcing
+    if -a2 * abs_rate <= a1:
+        return next_position, a1 * rate + a2 * rate * abs_rate + b2 * forcing, True
+    return next_position, b2 * forcing, False

@@ -12,6 +12,7 @@ never produces a non-finite or unlimited thrust.
 import math
 
 from ..common.angles import wrap_deg
+from ..common.reduced_model import reduced_model_step
 
 __all__ = ["saturate", "controllability_margin", "design_is_usable",
            "all_finite", "position_error", "validate_limit", "validate_pole",
@@ -119,7 +120,10 @@ def reference_feedforward(a1: float, a2: float, b2: float, c: float, desired_rat
     ----------
     Clauberg (1991), eqs. 2.2.2, 3.2.5; the reference model of Fig. 5.1.
     """
-    return (desired_rate_next - a1 * desired_rate - a2 * desired_rate * abs(desired_rate)) / b2 - c
+    # the model's free response (f = 0): the one eq. 2.2.2 of common/reduced_model.py
+    _, free_rate, _ = reduced_model_step(0.0, desired_rate, 0.0, b1=0.0, a1=a1, a2=a2, b2=b2,
+                                         sample_time=0.0)
+    return (desired_rate_next - free_rate) / b2 - c
 
 
 def state_feedback(k1: float, k2: float, *, state: float, rate: float, c: float,

@@ -11,6 +11,7 @@ The desired state x_d(N+1) comes from the estimator's reference model
 
 import math
 
+from ..common.reduced_model import reduced_model_step
 from .law_common import all_finite, position_error, saturate, validate_limit
 
 __all__ = ["SlidingModeLaw", "boundary_layer_pole", "sat"]
@@ -137,7 +138,9 @@ class SlidingModeLaw:
         self.sliding_variable = s
         predicted_position = state + self.sample_time * rate
         position_term = lam * -position_error(desired_next, predicted_position, self.wrap)
-        drift = a1 * rate + a2 * rate * abs(rate) + b2 * c
+        # w(N+1) of eq. 2.2.2 with u = 0 (common/reduced_model.py)
+        _, drift, _ = reduced_model_step(0.0, rate, c, b1=0.0, a1=a1, a2=a2, b2=b2,
+                                         sample_time=self.sample_time)
         if self.include_b1:
             drift += lam * b1 * c
         raw = (self.mu * s - self.eta * sat(s / self.phi) - position_term - drift

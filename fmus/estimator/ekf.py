@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_period
+from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import delivered_thrust, forward_active
 from .guards import EventLog, InnovationMonitor, all_finite
 
@@ -267,7 +268,8 @@ class ExtendedKalmanFilter:
         forward_error = self.forward_error
         forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)
-        x[_D] = d + self.T * w + b1 * forcing
+        x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
+                                                      sample_time=self.T)
         G = self.G
         G[0, 0] = forcing
         G[0, 4] = b1
@@ -279,17 +281,11 @@ class ExtendedKalmanFilter:
             active = 1.0 if forward_active(control, forward_error) else 0.0
             G[0, _E] = -b1 * active
             G[1, _E] = -b2 * active
-        if -a2 * abs_w <= a1:
-            x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
+        if drag_valid:
             G[1, 1] = w
             G[1, 2] = w * abs_w
             G[1, 6] = a1 + 2.0 * a2 * abs_w
-        else:
-            # Eq. 2.2.2 holds for small |w| (Appendix 3's expansion): beyond
-            # |w| = a1 / |a2| its drag term would reverse the rate within one
-            # step and the map diverges (seen after a 10 deg compass burst).
-            # Drag then stops the motion within the step, no more.
-            x[_W] = b2 * forcing
+        else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
             G[1, 1] = 0.0
             G[1, 2] = 0.0
             G[1, 6] = 0.0

@@ -12,6 +12,7 @@ import math
 from operator import itemgetter
 
 from ..common.angles import wrap_period
+from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import delivered_thrust, forward_active
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
                   _NAMES, _W, covariance_ceiling, filter_diagonals)
@@ -352,12 +353,11 @@ class FloatExtendedKalmanFilter:
         control = float(control)  # a numpy scalar would spread through x and P
         forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)
-        x[_D] = d + T * w + b1 * forcing
-        if -a2 * abs_w <= a1:
-            x[_W] = a1 * w + a2 * w * abs_w + b2 * forcing
+        x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
+                                                      sample_time=T)
+        if drag_valid:
             g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w
-        else:  # the drag cut of ekf.py: the motion stops within the step
-            x[_W] = b2 * forcing
+        else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
             g_w = g_ww = g_66 = 0.0
         P = self.P_packed
         m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]

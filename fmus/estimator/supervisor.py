@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_deg
+from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
 from .ekf import (ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH,
                   THESIS_R_DEPTH)
@@ -593,10 +594,9 @@ class EstimatorSupervisor:
         if not abs(self._parallel_rate) < _PARALLEL_RATE_BOUND:
             self._resynchronise()  # a diverging model (poor estimates): start again
         b1, a1, a2, b2, c = self.identifier.theta
-        d, w = self._parallel_position, self._parallel_rate
-        forcing = thrust + c
-        self._parallel_position = d + self.T * w + b1 * forcing
-        self._parallel_rate = a1 * w + a2 * w * abs(w) + b2 * forcing
+        self._parallel_position, self._parallel_rate, _ = reduced_model_step(
+            self._parallel_position, self._parallel_rate, thrust + c, b1=b1, a1=a1, a2=a2,
+            b2=b2, sample_time=self.T)
 
     def _resynchronise(self) -> None:
         self._parallel_position = float(self.identifier.position)

@@ -52,3 +52,19 @@ def test_design_never_points_outside_the_repository():
     # the team's folder beside the checkout, spelled so that this file does not name it
     outside = "/".join(("..", "shared"))
     assert outside not in text and "DESIGN.md" not in text
+
+
+def test_eq_2_2_2_and_the_angle_wrap_are_written_once():
+    """One implementation each (issue 15): the reduced model's drag term and the fmod wrap
+    live in fmus/common, and every user calls them."""
+    import re
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    drag = re.compile(r"a2\s*\*\s*\w+\s*\*\s*(abs\(|abs_)")
+    wrap = re.compile(r"math\.fmod\(")
+    for path in sorted((root / "fmus").rglob("*.py")) + sorted((root / "orchestrator").rglob("*.py")):
+        text = path.read_text()
+        if path.name != "reduced_model.py":
+            assert not drag.search(text), f"{path.relative_to(root)} writes eq. 2.2.2's drag term"
+        if path.name != "angles.py":
+            assert not wrap.search(text), f"{path.relative_to(root)} wraps an angle by hand"
