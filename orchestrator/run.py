@@ -60,80 +60,184 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
     >>> 5.5 < float(output.result["plant.depth"][-1]) < 6.0
     True
     """
-    from .checkpoint import checkpoint_hook, load_checkpoint, restore, save_checkpoint
+    from .checkpoint import load_checkpoint
 
+    checkpoint_path = _checkpoint_path(scenario, out_dir, checkpoint_every, checkpoint_path)
+    checkpoint = load_checkpoint(resume_from) if resume_from is not None else None
+    master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log)
+    started = wallclock.perf_counter()
+    # An FMU error or a Ctrl-C ends the loop with its rows kept (_run_with_hooks
+    # catches both), so the rows finished are always summarized and written below;
+    # anything else (a checkpoint that does not fit, a bug) propagates once the
+    # FMUs are freed.
+    try:
+        recorder = Recorder(master, scenario.record)
+        fmus = {name: {"fmu": str(i.path), "sha256": file_sha256(i.path)}
+                for name, i in master.instances.items()}
+        stop = _run_with_hooks(master, recorder, scenario.experiment.steps, progress,
+                               checkpoint, checkpoint_every, checkpoint_path)
+    finally:
+        master.close()
+    elapsed = wallclock.perf_counter() - started
+    result = recorder.result()
+    summary = _summary(scenario, master, result, fmus, elapsed, stop)
+    files = write_outputs(out_dir, scenario.name, result, summary, master.log, plot) \
+        if out_dir is not None else {}
+    return RunOutput(result, summary, stop.error, master.log, files, stop.failure)
+
+
+@dataclass
+class _Stop:
+    """How the step loop ended: what :func:`run_scenario` reports besides the rows."""
+
+    error: str | None = None  # the summary's "error": an FMU's message or "interrupted"
+    failure: SimulationError | None = None  # the FMU error itself, if one stopped the run
+    resumed_at: int | None = None  # the step a checkpoint resumed from
+
+
+def _checkpoint_path(scenario: Scenario, out_dir: Path | None, checkpoint_every: int | None,
+                     checkpoint_path: Path | None) -> Path | None:
+    """Check ``checkpoint_every`` and resolve where checkpoints go.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Names the default file, ``<name>.checkpoint``.
+    out_dir : Path or None
+        The folder of the default file.
+    checkpoint_every : int or None
+        Steps between checkpoints; None or 0 for none.
+    checkpoint_path : Path or None
+        An explicit file, returned as it is.
+
+    Returns
+    -------
+    Path or None
+        ``checkpoint_path``, else ``out_dir/<name>.checkpoint`` when checkpoints
+        are asked for, else None.
+
+    Raises
+    ------
+    ValueError
+        ``checkpoint_every`` below 1, or checkpoints asked for with nowhere to write them.
+    """
+    # Checked before any FMU is loaded, so a bad call costs nothing.
     if checkpoint_every is not None and checkpoint_every < 1:
         raise ValueError(f"checkpoint_every = {checkpoint_every!r} must be >= 1")
     if checkpoint_every and checkpoint_path is None:
         if out_dir is None:
             raise ValueError("checkpoint_every needs a checkpoint_path or an out_dir")
         checkpoint_path = Path(out_dir) / f"{scenario.name}.checkpoint"
-    checkpoint = load_checkpoint(resume_from) if resume_from is not None else None
-    master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log)
-    error = None
-    failed = None
-    resumed_at = None
-    started = wallclock.perf_counter()
+    return checkpoint_path
+
+
+def _run_with_hooks(master: Master, recorder: Recorder, steps: int, progress, checkpoint,
+                    checkpoint_every: int | None, checkpoint_path: Path | None) -> _Stop:
+    """Initialize, restore a checkpoint if given, and step to the end or the first error.
+
+    Parameters
+    ----------
+    master : Master
+        The loaded FMUs, not yet initialized.
+    recorder : Recorder
+        Receives every finished row; they stay in it whatever stops the loop.
+    steps : int
+        The steps planned, for the progress hook.
+    progress : callable or None
+        ``progress(done, total)``, see :func:`progress_printer`.
+    checkpoint : dict or None
+        A loaded checkpoint to resume from.
+    checkpoint_every : int or None
+        Steps between checkpoints; None or 0 for none.
+    checkpoint_path : Path or None
+        Where checkpoints go, also the one written at a Ctrl-C between steps.
+
+    Returns
+    -------
+    _Stop
+        The error (None when the run completed), the FMU's SimulationError if
+        one stopped it, and the step resumed from.
+    """
+    from .checkpoint import checkpoint_hook, restore, save_checkpoint
+
+    stop = _Stop()
+    interrupt = _StepBoundaryInterrupt()
     try:
-        recorder = Recorder(master, scenario.record)
-        fmus = {name: {"fmu": str(i.path), "sha256": file_sha256(i.path)}
-                for name, i in master.instances.items()}
-        interrupt = _StepBoundaryInterrupt()
-        try:
-            with interrupt:
-                master.initialize()
-                first = 0
-                if checkpoint is not None:
-                    first = resumed_at = restore(master, recorder, checkpoint)
-                # In this order after each step: the checkpoint, the progress line,
-                # then a pending Ctrl-C stops the loop.
-                saving = (checkpoint_hook(master, recorder, checkpoint_every, checkpoint_path)
-                          if checkpoint_every else None)
-                hooks = chain_hooks(saving, progress_hook(progress, scenario.experiment.steps),
-                                    interrupt.on_step)
-                master.run(recorder, first=first, on_step=hooks)
-        except SimulationError as failure:
-            error = str(failure)
-            failed = failure
-        except KeyboardInterrupt:  # a second Ctrl-C, which does not wait for the step's end
-            error = "interrupted"
-        if interrupt.at_boundary:
-            error = "interrupted"
-            if checkpoint_path is not None:
-                # Stopped between two steps: every FMU is intact, so the state
-                # here is a valid checkpoint and --resume continues from this row.
-                save_checkpoint(checkpoint_path, master, recorder, recorder.rows_done)
-    finally:
-        master.close()
-    elapsed = wallclock.perf_counter() - started
-    result = recorder.result()
-    simulated = float(result.time[-1] - result.time[0] + scenario.experiment.communication_step) \
+        with interrupt:
+            master.initialize()
+            first = 0
+            if checkpoint is not None:
+                first = stop.resumed_at = restore(master, recorder, checkpoint)
+            # In this order after each step: the checkpoint, the progress line,
+            # then a pending Ctrl-C stops the loop.
+            saving = (checkpoint_hook(master, recorder, checkpoint_every, checkpoint_path)
+                      if checkpoint_every else None)
+            hooks = chain_hooks(saving, progress_hook(progress, steps), interrupt.on_step)
+            master.run(recorder, first=first, on_step=hooks)
+    except SimulationError as failure:
+        stop.error = str(failure)
+        stop.failure = failure
+    except KeyboardInterrupt:  # a second Ctrl-C, which does not wait for the step's end
+        stop.error = "interrupted"
+    if interrupt.at_boundary:
+        stop.error = "interrupted"
+        if checkpoint_path is not None:
+            # Stopped between two steps: every FMU is intact, so the state
+            # here is a valid checkpoint and --resume continues from this row.
+            save_checkpoint(checkpoint_path, master, recorder, recorder.rows_done)
+    return stop
+
+
+def _summary(scenario: Scenario, master: Master, result: Result, fmus: dict, elapsed: float,
+             stop: _Stop) -> dict:
+    """The run's JSON summary: the scenario, the FMUs, timing, how it ended, the metrics.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What was run.
+    master : Master
+        The (closed) master, for its log counts.
+    result : Result
+        The rows recorded, possibly fewer than planned.
+    fmus : dict
+        Per component its FMU path and SHA-256.
+    elapsed : float
+        [s] wall time of loading, running and closing.
+    stop : _Stop
+        How the run ended.
+
+    Returns
+    -------
+    dict
+        ``RunOutput.summary``, in the key order the JSON file keeps.
+    """
+    experiment = scenario.experiment
+    # One step's length added: the rows are the starts of the steps done.
+    simulated = float(result.time[-1] - result.time[0] + experiment.communication_step) \
         if len(result.time) else 0.0
-    summary = {
+    return {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
         "description": scenario.description,
-        "seed": scenario.experiment.seed,
-        "mode": scenario.experiment.mode,
-        "step_size": scenario.experiment.step_size,
-        "communication_step": scenario.experiment.communication_step,
-        "stop_time": scenario.experiment.stop_time,
+        "seed": experiment.seed,
+        "mode": experiment.mode,
+        "step_size": experiment.step_size,
+        "communication_step": experiment.communication_step,
+        "stop_time": experiment.stop_time,
         "steps_completed": len(result.time),
-        "steps_planned": scenario.experiment.steps,
+        "steps_planned": experiment.steps,
         "package_version": __version__,
         "python": platform.python_version(),
         "fmus": fmus,
         "parameters": {n: dict(c.parameters) for n, c in scenario.components.items()},
         "wall_time_s": elapsed,
         "real_time_factor": simulated / elapsed if elapsed > 0 else None,
-        "error": error,
-        "resumed_at_step": resumed_at,
+        "error": stop.error,
+        "resumed_at_step": stop.resumed_at,
         "log_counts": dict(master.log_counts),
         "metrics": summarize(result) if len(result.time) > 1 else {},
     }
-    files = write_outputs(out_dir, scenario.name, result, summary, master.log, plot) \
-        if out_dir is not None else {}
-    return RunOutput(result, summary, error, master.log, files, failed)
 
 
 class _StepBoundaryInterrupt:
