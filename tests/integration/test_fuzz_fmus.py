@@ -39,8 +39,8 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
 import time
+from ctypes import byref, c_double, c_int, c_uint
 from pathlib import Path
 
 import pytest
@@ -65,171 +65,109 @@ WORKER_TIMEOUT = 240  # [s]
 
 # -- worker (child process) ----------------------------------------------------
 def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
+    """Fuzz one FMU and write its cases: the whole run of the child process.
+
+    Parameters
+    ----------
+    fmu_path : str
+        The FMU.
+    out_json : str
+        Where the report goes (see :meth:`_Fuzz.report`).
+    scratch : str
+        A directory of the worker's own: its working directory and the home of
+        the file parameters' values.
+    """
     sys.path.insert(0, str(ROOT))
-    from ctypes import byref, c_double, c_int, c_uint
-
-    import numpy as np
-    from fmpy import read_model_description
-    from hypothesis import HealthCheck, given, settings, strategies as st
-
-    from seasquirt.fmpy_api import raw_functions
-    from seasquirt.master import Master, SimulationError
-    from seasquirt.scenario import Component, Experiment, Scenario
-
     os.chdir(scratch)
-    description = read_model_description(fmu_path)
-    variables = {v.name: v for v in description.modelVariables}
-    parameters = [v for v in description.modelVariables if v.causality == "parameter"
-                  and v.type in ("Real", "Integer", "String")]
-    inputs = [v for v in description.modelVariables if v.causality == "input"
-              and v.type in ("Real", "Integer")]
-    outputs = [v for v in description.modelVariables if v.causality == "output"
-               and v.type in ("Real", "Integer")]
-    real_out = [v.valueReference for v in outputs if v.type == "Real"]
-    int_out = [v.valueReference for v in outputs if v.type == "Integer"]
-    cases = []
+    fuzz = _Fuzz(fmu_path, scratch)
+    # The cases share one interpreter (pythonfmu runs the slaves in this process),
+    # so their order is part of what is exercised: the input instance is up before
+    # the first parameter case, then fixed values, then hypothesis's draws.
+    fuzz.open_input_instance()
+    fuzz.fixed_values()
+    fuzz.draw_parameters()
+    fuzz.draw_inputs()
+    fuzz.input_master.close()
+    fuzz.report(out_json)
 
-    def scenario(parameter_values):
-        return Scenario("fuzz", "", Experiment(stop_time=100.0),
-                        {"x": Component("x", fmu_path, parameter_values)}, (), ("x",), None,
-                        "fuzz")
 
-    def finite_outputs(fmu):
-        values = list(fmu.getReal(real_out)) if real_out else []
-        values += list(fmu.getInteger(int_out)) if int_out else []
-        bad = [(o.name, v) for o, v in zip([o for o in outputs if o.type == "Real"]
-                                           + [o for o in outputs if o.type == "Integer"],
-                                           values) if not math.isfinite(v)]
-        return bad
+def _names_it(messages, name, value) -> bool:
+    """Whether the log ``messages`` name the variable and, for a number, its value.
 
-    def names_it(messages, name, value):
-        text = "\n".join(messages)
-        if name not in text:
-            return False
-        if isinstance(value, float):
-            return repr(value) in text or (math.isnan(value) and "nan" in text)
-        if isinstance(value, int):
-            return str(value) in text
-        return True
+    Parameters
+    ----------
+    messages : list of str
+        The FMU's log messages of the call that failed.
+    name : str
+        The variable.
+    value : float, int or str
+        The bad value (NaN matches a message saying "nan").
 
-    def do_step(master, t):
-        instance = master.instances["x"]
-        return raw_functions(instance.fmu)["fmi2DoStep"](instance.fmu.component, t, 0.2, 1)
-
-    def record(kind, name, value, outcome, detail=""):
-        cases.append({"kind": kind, "variable": name, "value": repr(value),
-                      "outcome": outcome, "detail": detail[:300]})
-
-    def rejected(kind, name, value, error, calls):
-        """Record a SimulationError: fmi2Error from one of ``calls`` naming the variable."""
-        if error.status != 3 or not error.call.startswith(calls):
-            record(kind, name, value, "failure", f"{error.call} returned {error.status}")
-        elif not names_it(error.reasons, name, value):
-            record(kind, name, value, "failure", "error without naming it: "
-                   + " | ".join(error.reasons)[:200])
-        else:
-            return True
+    Returns
+    -------
+    bool
+    """
+    text = "\n".join(messages)
+    if name not in text:
         return False
+    if isinstance(value, float):
+        return repr(value) in text or (math.isnan(value) and "nan" in text)
+    if isinstance(value, int):
+        return str(value) in text
+    return True
 
-    def parameter_case(variable, value):
-        name = variable.name
-        try:
-            master = Master(scenario({name: value}))
-        except SimulationError as error:  # the setter rejected it (and freed the instance)
-            if rejected("parameter", name, value, error, "fmi2Set"):
-                record("parameter", name, value, "rejected")
-            return
-        except Exception as error:  # noqa: BLE001 - the host must survive: record it
-            record("parameter", name, value, "failure", f"instantiate raised {error!r}")
-            return
-        try:
-            try:
-                master.initialize()
-            except SimulationError as error:
-                if rejected("parameter", name, value, error, "fmi2ExitInitializationMode"):
-                    statuses = [do_step(master, 0.2 * n) for n in range(2)]
-                    if statuses == [3, 3]:
-                        record("parameter", name, value, "rejected")
-                    else:
-                        record("parameter", name, value, "failure",
-                               f"steps after a failed initialization: {statuses}")
-                return
-            statuses = [do_step(master, 0.2 * n) for n in range(5)]
-            bad = finite_outputs(master.instances["x"].fmu)
-            if bad:
-                record("parameter", name, value, "failure", f"non-finite outputs {bad[:3]}")
-            elif all(s <= 1 for s in statuses):
-                record("parameter", name, value, "accepted")
-            else:
-                record("parameter", name, value, "failure", f"statuses {statuses}")
-        except Exception as error:  # noqa: BLE001
-            record("parameter", name, value, "failure", f"raised {error!r}")
-        finally:
-            master.close()
 
-    input_master = Master(scenario({}))
-    input_master.initialize()
-    input_fmu = input_master.instances["x"].fmu
-    clock = [0]
-    for _ in range(3):
-        do_step(input_master, 0.2 * clock[0])
-        clock[0] += 1
+def _do_step(master, t: float) -> int:
+    """One raw fmi2DoStep of 0.2 s of the component ``x`` at ``t``.
 
-    def good_value(variable):
-        start = variable.start
-        return float(start or 0.0) if variable.type == "Real" else int(start or 0)
+    Parameters
+    ----------
+    master : seasquirt.master.Master
+        The one-component master of a case.
+    t : float
+        [s] the step's start.
 
-    def input_case(variable, value):
-        name = variable.name
-        vr = [variable.valueReference]
-        mark = len(input_master.log)
-        functions = raw_functions(input_fmu)
-        try:
-            setter = input_fmu.setReal if variable.type == "Real" else input_fmu.setInteger
-            raw = functions["fmi2SetReal" if variable.type == "Real" else "fmi2SetInteger"]
-            array = (c_double if variable.type == "Real" else c_int)(value)
-            status = raw(input_fmu.component, (c_uint * 1)(*vr), 1, byref(array))
-            if status <= 1:
-                status = do_step(input_master, 0.2 * clock[0])
-                clock[0] += 1
-            bad = finite_outputs(input_fmu)
-            setter(vr, [good_value(variable)])
-            after = [do_step(input_master, 0.2 * (clock[0] + k)) for k in range(2)]
-            clock[0] += 2
-            bad += finite_outputs(input_fmu)
-            log = input_master.log[mark:]
-            if bad:
-                record("input", name, value, "failure", f"non-finite outputs {bad[:3]}")
-            elif any(s > 1 for s in after):
-                record("input", name, value, "failure", f"no recovery: statuses {after}")
-            elif status <= 1:
-                record("input", name, value, "accepted")
-            elif status == 3 and names_it([r.message for r in log], name, value):
-                record("input", name, value, "rejected")
-            else:
-                record("input", name, value, "failure",
-                       f"status {status}: " + " | ".join(r.message for r in log)[:200])
-        except Exception as error:  # noqa: BLE001
-            record("input", name, value, "failure", f"raised {error!r}")
+    Returns
+    -------
+    int
+        The fmi2Status: raw, since the master's own doStep raises on an error
+        and a case must see the status of every step.
+    """
+    from seasquirt.fmpy_api import raw_functions
 
-    def string_values(variable):
-        if variable.name in FILE_PARAMETERS:
-            corrupt = Path(scratch) / "corrupt.json"
-            corrupt.write_text("{not json")
-            return (str(corrupt), scratch, str(Path(scratch) / "missing" / "p.json"))
-        return SPECIAL_STRINGS
+    instance = master.instances["x"]
+    return raw_functions(instance.fmu)["fmi2DoStep"](instance.fmu.component, t, 0.2, 1)
 
-    # Fixed values for every variable.
-    for variable in parameters:
-        values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS}.get(variable.type) \
-            or string_values(variable)
-        for value in values:
-            parameter_case(variable, value)
-    for variable in inputs:
-        for value in (SPECIAL_REALS if variable.type == "Real" else SPECIAL_INTEGERS):
-            input_case(variable, value)
 
-    # Hypothesis draws on top.
+def _good_value(variable):
+    """The input's start value (0 without one): what an input case restores.
+
+    Parameters
+    ----------
+    variable : fmpy.model_description.ScalarVariable
+        A Real or Integer input.
+
+    Returns
+    -------
+    float or int
+    """
+    start = variable.start
+    return float(start or 0.0) if variable.type == "Real" else int(start or 0)
+
+
+def _strategies():
+    """Hypothesis's settings and the values it draws, per type.
+
+    Returns
+    -------
+    tuple
+        The settings (``EXAMPLES_PER_FMU["parameters"]`` examples, derandomized,
+        no database, every health check off) and the Real, Integer and String
+        strategies: any float and huge magnitudes, any 32-bit integer, text
+        without surrogates or NUL (which no C string carries).
+    """
+    from hypothesis import HealthCheck, settings, strategies as st
+
     fuzz_settings = settings(max_examples=EXAMPLES_PER_FMU["parameters"], deadline=None,
                              database=None, derandomize=True,
                              suppress_health_check=list(HealthCheck))
@@ -238,9 +176,216 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
     integer_values = st.integers(-(2**31), 2**31 - 1)
     text_values = st.text(alphabet=st.characters(blacklist_categories=("Cs",),
                                                  blacklist_characters="\x00"), max_size=60)
+    return fuzz_settings, real_values, integer_values, text_values
 
-    fuzzable = [v for v in parameters if v.name not in FILE_PARAMETERS]
-    if fuzzable:
+
+class _Fuzz:
+    """One FMU's fuzz run in the worker: its variables, the cases so far, the input instance.
+
+    Parameters
+    ----------
+    fmu_path : str
+        The FMU.
+    scratch : str
+        The worker's scratch directory.
+    """
+
+    def __init__(self, fmu_path: str, scratch: str):
+        from fmpy import read_model_description
+
+        self.fmu_path = fmu_path
+        self.scratch = scratch
+        self.description = read_model_description(fmu_path)
+        variables = self.description.modelVariables
+        self.parameters = [v for v in variables if v.causality == "parameter"
+                           and v.type in ("Real", "Integer", "String")]
+        self.inputs = [v for v in variables if v.causality == "input"
+                       and v.type in ("Real", "Integer")]
+        self.outputs = [v for v in variables if v.causality == "output"
+                        and v.type in ("Real", "Integer")]
+        self.real_out = [v.valueReference for v in self.outputs if v.type == "Real"]
+        self.int_out = [v.valueReference for v in self.outputs if v.type == "Integer"]
+        self.cases = []
+        self.input_master = None  # the long-lived instance of the input cases
+        self.clock = 0  # steps the input instance has taken
+
+    # -- the report ------------------------------------------------------------
+    def record(self, kind, name, value, outcome, detail=""):
+        """Add one case: ``kind`` "parameter" or "input", its outcome and why."""
+        self.cases.append({"kind": kind, "variable": name, "value": repr(value),
+                           "outcome": outcome, "detail": detail[:300]})
+
+    def rejected(self, kind, name, value, error, calls) -> bool:
+        """Whether a SimulationError is a rejection: fmi2Error from one of ``calls``
+        naming the variable; records the failure when it is not."""
+        if error.status != 3 or not error.call.startswith(calls):
+            self.record(kind, name, value, "failure", f"{error.call} returned {error.status}")
+        elif not _names_it(error.reasons, name, value):
+            self.record(kind, name, value, "failure", "error without naming it: "
+                        + " | ".join(error.reasons)[:200])
+        else:
+            return True
+        return False
+
+    def report(self, out_json: str) -> None:
+        """Write the FMU's name, the variables fuzzed and every case to ``out_json``."""
+        with open(out_json, "w") as stream:
+            json.dump({"fmu": self.description.modelName,
+                       "parameters": [v.name for v in self.parameters],
+                       "inputs": [v.name for v in self.inputs], "cases": self.cases}, stream)
+
+    # -- helpers -----------------------------------------------------------------
+    def scenario(self, parameter_values):
+        """A one-component scenario of this FMU, as ``x``, with ``parameter_values``."""
+        from seasquirt.scenario import Component, Experiment, Scenario
+
+        return Scenario("fuzz", "", Experiment(stop_time=100.0),
+                        {"x": Component("x", self.fmu_path, parameter_values)}, (), ("x",),
+                        None, "fuzz")
+
+    def finite_outputs(self, fmu) -> list:
+        """The (name, value) of every Real or Integer output of ``fmu`` that is not finite."""
+        values = list(fmu.getReal(self.real_out)) if self.real_out else []
+        values += list(fmu.getInteger(self.int_out)) if self.int_out else []
+        ordered = ([o for o in self.outputs if o.type == "Real"]
+                   + [o for o in self.outputs if o.type == "Integer"])
+        return [(o.name, v) for o, v in zip(ordered, values) if not math.isfinite(v)]
+
+    def string_values(self, variable):
+        """The fixed String values: garbage, or for a file parameter paths in the scratch
+        directory (a corrupt file, a directory, a missing folder), never elsewhere."""
+        if variable.name in FILE_PARAMETERS:
+            corrupt = Path(self.scratch) / "corrupt.json"
+            corrupt.write_text("{not json")
+            return (str(corrupt), self.scratch, str(Path(self.scratch) / "missing" / "p.json"))
+        return SPECIAL_STRINGS
+
+    # -- parameters: a fresh instance per case -----------------------------------
+    def parameter_case(self, variable, value) -> None:
+        """Instantiate with ``variable`` = ``value``, initialize, step 5 times; record it."""
+        from seasquirt.master import Master, SimulationError
+
+        name = variable.name
+        try:
+            master = Master(self.scenario({name: value}))
+        except SimulationError as error:  # the setter rejected it (and freed the instance)
+            if self.rejected("parameter", name, value, error, "fmi2Set"):
+                self.record("parameter", name, value, "rejected")
+            return
+        except Exception as error:  # noqa: BLE001 - the host must survive: record it
+            self.record("parameter", name, value, "failure", f"instantiate raised {error!r}")
+            return
+        try:
+            self._initialize_and_step(master, name, value)
+        except Exception as error:  # noqa: BLE001
+            self.record("parameter", name, value, "failure", f"raised {error!r}")
+        finally:
+            master.close()
+
+    def _initialize_and_step(self, master, name, value) -> None:
+        """The rest of a parameter case once the value is set: a rejection at
+        fmi2ExitInitializationMode must leave every doStep an fmi2Error."""
+        from seasquirt.master import SimulationError
+
+        try:
+            master.initialize()
+        except SimulationError as error:
+            if self.rejected("parameter", name, value, error, "fmi2ExitInitializationMode"):
+                statuses = [_do_step(master, 0.2 * n) for n in range(2)]
+                if statuses == [3, 3]:
+                    self.record("parameter", name, value, "rejected")
+                else:
+                    self.record("parameter", name, value, "failure",
+                                f"steps after a failed initialization: {statuses}")
+            return
+        statuses = [_do_step(master, 0.2 * n) for n in range(5)]
+        bad = self.finite_outputs(master.instances["x"].fmu)
+        if bad:
+            self.record("parameter", name, value, "failure", f"non-finite outputs {bad[:3]}")
+        elif all(s <= 1 for s in statuses):
+            self.record("parameter", name, value, "accepted")
+        else:
+            self.record("parameter", name, value, "failure", f"statuses {statuses}")
+
+    # -- inputs: one long-lived instance ---------------------------------------
+    def open_input_instance(self) -> None:
+        """Instantiate with the defaults, initialize and take 3 steps: the input cases'
+        instance, so a case also checks it steps on after a bad input."""
+        from seasquirt.master import Master
+
+        self.input_master = Master(self.scenario({}))
+        self.input_master.initialize()
+        for _ in range(3):
+            _do_step(self.input_master, 0.2 * self.clock)
+            self.clock += 1
+
+    def input_case(self, variable, value) -> None:
+        """Set ``variable`` = ``value`` raw, step, restore a good value, step twice; record it."""
+        from seasquirt.fmpy_api import raw_functions
+
+        name = variable.name
+        vr = [variable.valueReference]
+        mark = len(self.input_master.log)
+        fmu = self.input_master.instances["x"].fmu
+        functions = raw_functions(fmu)
+        try:
+            setter = fmu.setReal if variable.type == "Real" else fmu.setInteger
+            # Raw, so the status comes back instead of an exception from fmpy.
+            raw = functions["fmi2SetReal" if variable.type == "Real" else "fmi2SetInteger"]
+            array = (c_double if variable.type == "Real" else c_int)(value)
+            status = raw(fmu.component, (c_uint * 1)(*vr), 1, byref(array))
+            if status <= 1:
+                status = _do_step(self.input_master, 0.2 * self.clock)
+                self.clock += 1
+            bad = self.finite_outputs(fmu)
+            setter(vr, [_good_value(variable)])
+            after = [_do_step(self.input_master, 0.2 * (self.clock + k)) for k in range(2)]
+            self.clock += 2
+            bad += self.finite_outputs(fmu)
+            self._record_input(name, value, status, after, bad, self.input_master.log[mark:])
+        except Exception as error:  # noqa: BLE001
+            self.record("input", name, value, "failure", f"raised {error!r}")
+
+    def _record_input(self, name, value, status, after, bad, log) -> None:
+        """The outcome of an input case from the set-and-step ``status``, the statuses
+        ``after`` the restore, the non-finite outputs ``bad`` and the case's ``log``."""
+        if bad:
+            self.record("input", name, value, "failure", f"non-finite outputs {bad[:3]}")
+        elif any(s > 1 for s in after):
+            self.record("input", name, value, "failure", f"no recovery: statuses {after}")
+        elif status <= 1:
+            self.record("input", name, value, "accepted")
+        elif status == 3 and _names_it([r.message for r in log], name, value):
+            self.record("input", name, value, "rejected")
+        else:
+            self.record("input", name, value, "failure",
+                        f"status {status}: " + " | ".join(r.message for r in log)[:200])
+
+    # -- the values ----------------------------------------------------------------
+    def fixed_values(self) -> None:
+        """Every parameter, then every input, with every fixed value of its type."""
+        for variable in self.parameters:
+            values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS}.get(variable.type) \
+                or self.string_values(variable)
+            for value in values:
+                self.parameter_case(variable, value)
+        for variable in self.inputs:
+            for value in (SPECIAL_REALS if variable.type == "Real" else SPECIAL_INTEGERS):
+                self.input_case(variable, value)
+
+    # With derandomize=True hypothesis seeds each test from the text of its source,
+    # decorators included: the two tests below keep the names, the decorators and
+    # the indentation they were first written with, so they draw the same values.
+    def draw_parameters(self) -> None:
+        """Hypothesis draws of a parameter (not a file parameter) and a value of its type."""
+        from hypothesis import given, strategies as st
+
+        fuzz_settings, real_values, integer_values, text_values = _strategies()
+        fuzzable = [v for v in self.parameters if v.name not in FILE_PARAMETERS]
+        parameter_case = self.parameter_case
+        if not fuzzable:
+            return
+
         @fuzz_settings
         @given(st.data())
         def fuzz_parameters(data):
@@ -250,7 +395,15 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
             parameter_case(variable, value)
         fuzz_parameters()
 
-    if inputs:
+    def draw_inputs(self) -> None:
+        """Hypothesis draws of an input and a value of its type."""
+        from hypothesis import given, settings, strategies as st
+
+        fuzz_settings, real_values, integer_values, _ = _strategies()
+        inputs, input_case = self.inputs, self.input_case
+        if not inputs:
+            return
+
         @settings(fuzz_settings, max_examples=EXAMPLES_PER_FMU["inputs"])
         @given(st.data())
         def fuzz_inputs(data):
@@ -258,11 +411,6 @@ def _worker(fmu_path: str, out_json: str, scratch: str) -> None:
             value = data.draw(real_values if variable.type == "Real" else integer_values)
             input_case(variable, value)
         fuzz_inputs()
-    input_master.close()
-    with open(out_json, "w") as stream:
-        json.dump({"fmu": description.modelName, "parameters": [v.name for v in parameters],
-                   "inputs": [v.name for v in inputs], "cases": cases}, stream)
-    del variables, np
 
 
 # -- tests (parent process) ----------------------------------------------------
