@@ -90,6 +90,28 @@ def parts(runs: list, order: list) -> dict:
 
 
 def main(argv=None) -> int:
+    """Measure every system, then write and print the document.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``); ``--help`` lists it.
+
+    Returns
+    -------
+    int
+        0.
+    """
+    args = _arguments(argv)
+    load_at_start = os.getloadavg()
+    measured = measure(args)
+    document = build_document(args, load_at_start, measured)
+    write_document(document)
+    return 0
+
+
+def _arguments(argv) -> argparse.Namespace:
+    """The command line: run length, rounds, the campaign's size, what to skip."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--stop-time", type=float, default=120.0,
                         help="simulated seconds of each timed system run (default 120)")
@@ -99,79 +121,157 @@ def main(argv=None) -> int:
     parser.add_argument("--mission-time", type=float, default=600.0, help="[s] per mission")
     parser.add_argument("--skip-campaign", action="store_true")
     parser.add_argument("--skip-libcosim", action="store_true")
-    args = parser.parse_args(argv)
-    load_at_start = os.getloadavg()
+    return parser.parse_args(argv)
 
+
+# -- measuring -------------------------------------------------------------------
+def measure(args: argparse.Namespace) -> dict:
+    """Every figure of the document, measured in this order on the autonomous mission.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``stop_time``, ``rounds``, ``missions``, ``mission_time``, ``skip_campaign``,
+        ``skip_libcosim`` (see ``--help``).
+
+    Returns
+    -------
+    dict
+        ``us`` (CPU us per step, best round), ``wall_us``, ``rtf``, ``part_us``,
+        ``breakdown``, ``same_results``, ``profile``, ``algorithms``, ``startup``,
+        ``ratios`` and ``campaign`` (None when skipped).
+    """
     scenario = load_scenario("autonomous").with_experiment(stop_time=args.stop_time)
-    jacobi = scenario.with_experiment(mode="jacobi")
-    # depth-only accuracy would allow RK4 at 0.05 s (fmus/plant/readme.md, "Integration")
-    coarse = apply_overrides(scenario, ["plant.internal_step=0.05"])
     tmp = Path(tempfile.mkdtemp(prefix="bench_system_"))
     try:
         floor = floor_scenario(scenario, build_floor(tmp))
-        systems = {
-            "master_recorded": lambda: time_master(scenario, record=True),
-            "master": lambda: time_master(scenario),
-            "master_jacobi": lambda: time_master(jacobi),
-            "floor_master": lambda: time_master(floor),
-            "floor_master_jacobi": lambda: time_master(floor.with_experiment(mode="jacobi")),
-            "fmpy_master": lambda: time_plain_fmpy(scenario),
-            "floor_fmpy_master": lambda: time_plain_fmpy(floor),
-            "master_plant_step_0.05": lambda: time_master(coarse),
-            "in_process": lambda: time_in_process(scenario),
-        }
-        if not args.skip_libcosim:
-            systems["libcosim"] = lambda: time_libcosim(scenario)
-            systems["floor_libcosim"] = lambda: time_libcosim(floor)
-        instrumented = {
-            "master": lambda: time_master(scenario, instrument=True),
-            "fmpy_master": lambda: time_plain_fmpy(scenario, instrument=True),
-            "floor_master": lambda: time_master(floor, instrument=True),
-            "floor_fmpy_master": lambda: time_plain_fmpy(floor, instrument=True),
-        }
-        rounds = {name: [] for name in systems}
-        instrumented_rounds = {name: [] for name in instrumented}
-        breakdowns = []
-        for _ in range(args.rounds):
-            for name, function in systems.items():
-                rounds[name].append(function())
-            for name, function in instrumented.items():
-                instrumented_rounds[name].append(function())
-            breakdowns.append(component_breakdown(scenario))
-        best = {name: min(runs, key=per_step_us) for name, runs in rounds.items()}
-        us = {name: per_step_us(m) for name, m in best.items()}
-        wall_us = {name: min(wall_per_step_us(m) for m in runs) for name, runs in rounds.items()}
-        rtf = {name: T / (value * 1e-6) for name, value in us.items()}
-        part_us = {name: parts(runs, scenario.order) for name, runs in instrumented_rounds.items()}
-        for name, row in part_us.items():
-            row["total, uninstrumented run"] = us[name]
-        breakdown = {name: min(b[name] for b in breakdowns) for name in breakdowns[0]}
-        same_results = _same(best["fmpy_master"]["final"], best["master"]["final"])
-        profile = hot_spots(scenario)
-        algorithms = algorithm_costs()
-        startup = time_master_startup(scenario)
-        ratios = {
-            "master_over_floor": us["master"] / us["floor_master"],
-            "fmpy_master_over_its_floor": us["fmpy_master"] / us["floor_fmpy_master"],
-            "fmpy_master_over_master": us["fmpy_master"] / us["master"],
-            "floor_fmpy_over_floor_master": us["floor_fmpy_master"] / us["floor_master"],
-            "master_recorded_over_floor": us["master_recorded"] / us["floor_master"],
-            "master_over_in_process": us["master"] / us["in_process"],
-            "fmi_boundary_us_per_step": us["master"] - us["in_process"],
-            "master_plant_step_0.05_over_master": us["master_plant_step_0.05"] / us["master"],
-        }
-        if "libcosim" in us:
-            ratios["libcosim_over_master"] = us["libcosim"] / us["master"]
-            ratios["libcosim_over_master_jacobi"] = us["libcosim"] / us["master_jacobi"]
-            ratios["floor_libcosim_over_floor_master"] = us["floor_libcosim"] / us["floor_master"]
-        campaign = None if args.skip_campaign else campaign_throughput(
+        systems, instrumented = _systems(scenario, floor, args.skip_libcosim)
+        measured = _interleaved_rounds(systems, instrumented, scenario, args.rounds)
+        measured["profile"] = hot_spots(scenario)
+        measured["algorithms"] = algorithm_costs()
+        measured["startup"] = time_master_startup(scenario)
+        measured["ratios"] = _ratios(measured["us"])
+        # The campaign writes its missions' results under tmp, removed with the floor FMUs.
+        measured["campaign"] = None if args.skip_campaign else campaign_throughput(
             args.missions, args.mission_time, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    return measured
 
-    for runs in (*rounds.values(), *instrumented_rounds.values()):
-        for run in runs:
-            run.pop("final", None)
+
+def _systems(scenario, floor, skip_libcosim: bool) -> tuple[dict, dict]:
+    """The timed runs of one round: name -> a call returning one measurement.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The autonomous mission.
+    floor : Scenario
+        The same on pass-through FMUs.
+    skip_libcosim : bool
+        Leave libcosim out (it is optional).
+
+    Returns
+    -------
+    tuple of dict
+        The plain runs, and the instrumented ones (every FMI call timed) kept apart
+        because the timing wrappers slow them.
+    """
+    jacobi = scenario.with_experiment(mode="jacobi")
+    # depth-only accuracy would allow RK4 at 0.05 s (fmus/plant/readme.md, "Integration")
+    coarse = apply_overrides(scenario, ["plant.internal_step=0.05"])
+    systems = {
+        "master_recorded": lambda: time_master(scenario, record=True),
+        "master": lambda: time_master(scenario),
+        "master_jacobi": lambda: time_master(jacobi),
+        "floor_master": lambda: time_master(floor),
+        "floor_master_jacobi": lambda: time_master(floor.with_experiment(mode="jacobi")),
+        "fmpy_master": lambda: time_plain_fmpy(scenario),
+        "floor_fmpy_master": lambda: time_plain_fmpy(floor),
+        "master_plant_step_0.05": lambda: time_master(coarse),
+        "in_process": lambda: time_in_process(scenario),
+    }
+    if not skip_libcosim:
+        systems["libcosim"] = lambda: time_libcosim(scenario)
+        systems["floor_libcosim"] = lambda: time_libcosim(floor)
+    instrumented = {
+        "master": lambda: time_master(scenario, instrument=True),
+        "fmpy_master": lambda: time_plain_fmpy(scenario, instrument=True),
+        "floor_master": lambda: time_master(floor, instrument=True),
+        "floor_fmpy_master": lambda: time_plain_fmpy(floor, instrument=True),
+    }
+    return systems, instrumented
+
+
+def _interleaved_rounds(systems: dict, instrumented: dict, scenario, rounds: int) -> dict:
+    """Run every system once per round, round after round, and keep the best.
+
+    Interleaved, so a burst of load from other processes hits every system alike.
+
+    Parameters
+    ----------
+    systems, instrumented : dict
+        From :func:`_systems`.
+    scenario : Scenario
+        The mission of the in-process per-component breakdown.
+    rounds : int
+        How many rounds.
+
+    Returns
+    -------
+    dict
+        ``us``, ``wall_us`` and ``rtf`` per system, ``part_us`` per instrumented
+        system, ``breakdown`` per component, and ``same_results``: whether the plain
+        fmpy master ended with the project master's outputs.
+    """
+    runs = {name: [] for name in systems}
+    instrumented_runs = {name: [] for name in instrumented}
+    breakdowns = []
+    for _ in range(rounds):
+        for name, function in systems.items():
+            runs[name].append(function())
+        for name, function in instrumented.items():
+            instrumented_runs[name].append(function())
+        breakdowns.append(component_breakdown(scenario))
+    best = {name: min(measurements, key=per_step_us) for name, measurements in runs.items()}
+    us = {name: per_step_us(m) for name, m in best.items()}
+    wall_us = {name: min(wall_per_step_us(m) for m in measurements)
+               for name, measurements in runs.items()}
+    part_us = {name: parts(measurements, scenario.order)
+               for name, measurements in instrumented_runs.items()}
+    for name, row in part_us.items():
+        row["total, uninstrumented run"] = us[name]
+    return {
+        "us": us, "wall_us": wall_us,
+        "rtf": {name: T / (value * 1e-6) for name, value in us.items()},
+        "part_us": part_us,
+        "breakdown": {name: min(b[name] for b in breakdowns) for name in breakdowns[0]},
+        "same_results": _same(best["fmpy_master"]["final"], best["master"]["final"]),
+    }
+
+
+def _ratios(us: dict) -> dict:
+    """The ratios between systems of the same run (libcosim's only when it ran)."""
+    ratios = {
+        "master_over_floor": us["master"] / us["floor_master"],
+        "fmpy_master_over_its_floor": us["fmpy_master"] / us["floor_fmpy_master"],
+        "fmpy_master_over_master": us["fmpy_master"] / us["master"],
+        "floor_fmpy_over_floor_master": us["floor_fmpy_master"] / us["floor_master"],
+        "master_recorded_over_floor": us["master_recorded"] / us["floor_master"],
+        "master_over_in_process": us["master"] / us["in_process"],
+        "fmi_boundary_us_per_step": us["master"] - us["in_process"],
+        "master_plant_step_0.05_over_master": us["master_plant_step_0.05"] / us["master"],
+    }
+    if "libcosim" in us:
+        ratios["libcosim_over_master"] = us["libcosim"] / us["master"]
+        ratios["libcosim_over_master_jacobi"] = us["libcosim"] / us["master_jacobi"]
+        ratios["floor_libcosim_over_floor_master"] = us["floor_libcosim"] / us["floor_master"]
+    return ratios
+
+
+# -- the document ------------------------------------------------------------------
+def _targets(rtf: dict, ratios: dict, campaign: dict | None) -> dict:
+    """Issue 14's targets: each with its target, the measured value and whether it is met."""
     targets = {
         "rtf_800": {"target": TARGET_RTF, "measured": rtf["master"],
                     "met": rtf["master"] >= TARGET_RTF,
@@ -190,29 +290,55 @@ def main(argv=None) -> int:
         targets["parallel_efficiency_0_8"] = {"target": TARGET_EFFICIENCY,
                                               "measured": efficiency,
                                               "met": efficiency >= TARGET_EFFICIENCY}
-    document = {
+    return targets
+
+
+def build_document(args: argparse.Namespace, load_at_start: tuple, measured: dict) -> dict:
+    """The JSON document of one benchmark run; nothing is measured here but the load.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command line (``stop_time``, ``rounds``).
+    load_at_start : tuple
+        ``os.getloadavg()`` before the first run.
+    measured : dict
+        From :func:`measure`.
+
+    Returns
+    -------
+    dict
+        What results/bench_system.json holds and system_report.py renders.
+    """
+    return {
         "unit": "CPU microseconds per 0.2 s communication step, best of rounds (one-core "
                 "cost; wall_us_per_step: best wall time, inflated when the machine is loaded)",
         "python": platform.python_version(), "machine": platform.machine(),
         "cpus": os.cpu_count(), "load_average_at_start": load_at_start,
         "load_average_at_end": os.getloadavg(),
         "stop_time_s": args.stop_time, "rounds": args.rounds,
-        "us_per_step": us, "wall_us_per_step": wall_us, "real_time_factor": rtf,
-        "parts_us_per_step": part_us,
-        "fmpy_master_same_final_outputs_as_master": same_results,
-        "ratios": ratios, "targets": targets,
-        "in_process_component_us_per_step": breakdown,
-        "algorithm_us_per_call": algorithms,
-        "profile_hot_spots": profile,
-        "master_startup_s": startup,  # load six FMUs, instantiate, set parameters, initialize
-        "campaign": campaign,
+        "us_per_step": measured["us"], "wall_us_per_step": measured["wall_us"],
+        "real_time_factor": measured["rtf"],
+        "parts_us_per_step": measured["part_us"],
+        "fmpy_master_same_final_outputs_as_master": measured["same_results"],
+        "ratios": measured["ratios"],
+        "targets": _targets(measured["rtf"], measured["ratios"], measured["campaign"]),
+        "in_process_component_us_per_step": measured["breakdown"],
+        "algorithm_us_per_call": measured["algorithms"],
+        "profile_hot_spots": measured["profile"],
+        # load six FMUs, instantiate, set parameters, initialize
+        "master_startup_s": measured["startup"],
+        "campaign": measured["campaign"],
     }
+
+
+def write_document(document: dict) -> None:
+    """Write results/bench_system.json and .md, and print the markdown."""
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "bench_system.json").write_text(json.dumps(document, indent=2) + "\n")
     markdown = render_markdown(document)
     (RESULTS / "bench_system.md").write_text(markdown)
     print(markdown)
-    return 0
 
 
 if __name__ == "__main__":
