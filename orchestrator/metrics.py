@@ -30,7 +30,7 @@ LATE_START = 200.0  # [s] steps whose previous sample is at or after this count 
 SPEC_OVERSHOOT_PERCENT = 5.0  # [%] Section 3.2
 SPEC_SETTLING_PER_UNIT = 5.0  # [s] per unit of step size: 5 s per ft (Section 3.2)
 # One "unit" of step per channel: 1 ft of depth, 18 deg of heading (the project's
-# depth-to-heading scale, fmus/estimator/supervisor.py `_K`).
+# depth-to-heading scale, fmus/estimator/config.py `_K`).
 SPEC_UNITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]
 # Default safety-net envelope half-widths (the estimator's `safety_net_limit`).
 SAFETY_NET_LIMITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]

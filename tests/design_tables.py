@@ -1,10 +1,12 @@
-"""The generated tables of docs/design.md: the port contract and the data flow.
+"""The generated tables of docs/design.md and fmus/estimator/readme.md.
 
 The port tables are rendered from ``fmus/common/ports.py`` (the tables the slave
 classes register their variables from), the connection table from the built-in
-``autonomous`` scenario (the connections the master wires). tests/unit/test_design.py
-checks that docs/design.md holds exactly these blocks; after changing a port or the
-scenario, regenerate them with::
+``autonomous`` scenario (the connections the master wires), the estimator's
+parameter table from the declarations of ``fmus/estimator/config.py``.
+tests/unit/test_design.py and tests/unit/test_estimator_config.py check that the
+documents hold exactly these blocks; after changing a port, the scenario or an
+estimator parameter, regenerate them with::
 
     .venv/bin/python -m tests.design_tables
 """
@@ -17,8 +19,11 @@ from pathlib import Path
 
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
+from seasquirt_fmus.estimator.config import parameter_table
 
-DESIGN = Path(__file__).resolve().parents[1] / "docs" / "design.md"
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = ROOT / "docs" / "design.md"
+ESTIMATOR_README = ROOT / "fmus" / "estimator" / "readme.md"
 
 # (heading, inputs, outputs) in the order of the data flow
 PORT_TABLES = (
@@ -70,6 +75,9 @@ def connection_table(scenario_name: str = "autonomous") -> str:
 
 
 BLOCKS = {"ports": port_tables, "connections": connection_table}
+ESTIMATOR_BLOCKS = {"parameters": parameter_table}
+# document -> its generated blocks
+DOCUMENTS = {DESIGN: BLOCKS, ESTIMATOR_README: ESTIMATOR_BLOCKS}
 
 
 def block_pattern(name: str):
@@ -78,11 +86,11 @@ def block_pattern(name: str):
                       re.S)
 
 
-def regenerate(path: Path = DESIGN) -> bool:
+def regenerate(path: Path = DESIGN, blocks=None) -> bool:
     """Rewrite every generated block of ``path``; return whether anything changed."""
     text = path.read_text()
     new = text
-    for name, render in BLOCKS.items():
+    for name, render in (blocks or DOCUMENTS[path]).items():
         new, count = block_pattern(name).subn(
             lambda match: match.group(1) + render() + "\n" + match.group(3), new)
         if count != 1:
@@ -93,5 +101,7 @@ def regenerate(path: Path = DESIGN) -> bool:
 
 
 if __name__ == "__main__":
-    print(f"{DESIGN}: {'updated' if regenerate() else 'up to date'}")
+    for document in DOCUMENTS:
+        state = "updated" if regenerate(document) else "up to date"
+        print(f"{document.relative_to(ROOT)}: {state}")
     sys.exit(0)

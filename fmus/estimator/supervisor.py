@@ -4,7 +4,6 @@
 variables in and out of it, and studies and tests call it directly.
 """
 
-from dataclasses import dataclass, fields, replace
 import math
 
 import numpy as np
@@ -12,8 +11,11 @@ import numpy as np
 from ..common.angles import wrap_deg
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
-from .ekf import (ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH,
-                  THESIS_R_DEPTH)
+# The configuration lives in config.py; its names are re-exported here, where
+# studies, tests and benchmarks have always imported them from.
+from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
+                     THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
+from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
 from .ekf_float import FloatExtendedKalmanFilter
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
@@ -33,259 +35,12 @@ GAUGE_MARGIN = 1.0  # [ft]
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
            "RESIDUAL_SOURCES", "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH"]
 
-SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
-# Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
-# while exciting (default); y - desired always; y - parallel model always; the
-# EKF innovation.
-RESIDUAL_SOURCES = ("tracking_output_error", "tracking", "output_error", "innovation")
-
-# Heading defaults are the depth ones carried over by a change of units: with
-# 1 ft of depth ~ 18 deg of heading (the ratio of the safety-net limits, 1 ft
-# and 18 deg, Sections 5.1 and 6.2.2), Q and R entries in position^2 scale by
-# 18^2, b1 and b2 (position per lbf) by 18^2 in Q, a2 (1/position) by 18^-2.
-_K = 18.0  # [deg/ft] depth-to-heading scale
-# Depth Q: the thesis's b1..b2 entries divided by 3 and its c entry by 10.
-# With the thesis's values b2 re-learned almost from scratch in every 20 s
-# window after a step (P_b2 grows by 0.1 per sample on an estimate of ~0.05)
-# and dipped to a third of its value during each transient; c, ten times
-# looser than needed for a constant buoyancy, took the share of the
-# dead-band deficit that belongs to e_f. Measured on 3 nominal missions and
-# 12 Monte Carlo vehicles (late depth steps meeting 5 s / 5 %): thesis Q
-# 9/12 and 26/48, b1..b2 / 3: 10/12 and 33/48, / 10: 10/12 and 32/48,
-# / 100: 4/12 and 8/48 (learning from the poor start too slow); the thesis
-# loop is one parameter set away (THESIS_Q_DEPTH).
-LEARNING_Q_DEPTH = (0.003, 0.3, 0.15, 0.03, 0.1, 1.0, 1.0)
-CHANNEL_DEFAULTS = {
-    "depth": dict(
-        q=LEARNING_Q_DEPTH, r=THESIS_R_DEPTH,
-        residual_limit=0.05,  # [ft] Section 5.3
-        excitation_amplitude=1.0,  # [ft] Section 5.3
-        safety_net_limit=1.0,  # [ft] Section 5.1, Fig. 5.1
-        fbi_stillness_limit=0.5,  # [ft + ft/s] Section 4.1
-        # While frozen no filter follows an FBI correction, so the window
-        # must be stiller: at 0.5 the reduced model's +-0.15 ft limit cycle
-        # under the corrupted gains let FBI toggle c by +-0.25 lbf every 16 s,
-        # and on the six-dof plant windows of 0.2-0.4 ft range gave thrust
-        # averages 0.5-0.8 lbf off (fbi.py).
-        fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
-        gauge_range=60.0,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
-        # The vertical thruster's forward set-point error is identified. A
-        # loose random walk: e_f must take the forward regime's mismatch
-        # before c and b2 do (with 1.0 and the thesis's c entry the split
-        # settled at c -0.55, e_f 1.43 on the nominal mission; truth -0.18,
-        # 1.8); 10 with c's 0.1 gave c -0.18 to -0.23, e_f 1.75-1.85.
-        q_forward_error=10.0,  # [lbf^2]
-    ),
-    "heading": dict(
-        q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
-        r=THESIS_R_DEPTH * _K**2,  # [deg^2]
-        # 5 % of the 18 deg envelope, as .05 ft is of the 1 ft depth envelope.
-        residual_limit=0.05 * _K,  # [deg]
-        # +-10 deg: a clear turn for identification (hb2 2.4 deg/s/lbf needs
-        # only ~1 lbf of dT), but well inside the 18 deg envelope and the
-        # compass's useful range at small roll.
-        excitation_amplitude=10.0,  # [deg]
-        safety_net_limit=18.0,  # [deg] Section 6.2.2
-        # FBI error (dr + (1 - ha1) dpsi / T) / (hb2 n) = (dr + .25 dpsi) / 192
-        # lbf: 5 deg + deg/s bounds it by ~.03 lbf, far below the .2 lbf step.
-        fbi_stillness_limit=5.0,  # [deg + deg/s]
-        # kept at 5: the heading loop showed no limit cycle to reject, and the
-        # bound gives ~.03 lbf error (above)
-        fbi_frozen_stillness_limit=5.0,  # [deg + deg/s]
-        gauge_range=0.0,  # the compass has no range to leave
-        # Both horizontal thrusters run forward at the cruise offset (1.68 lbf
-        # at 2 ft/s, eq. 6.2.3), far past a dead band: a set-point error is a
-        # constant differential that hc absorbs, and the data hold nothing
-        # that tells it apart (readme "Thrust map").
-        q_forward_error=0.0,
-    ),
-}
-# The depth estimator as the thesis had it (Section 4.1's Q, no thrust map,
-# FBI on every quiet window): parameters to pass over the defaults, for the
-# replication studies and the baseline row of the learning campaign.
-THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
-                                  THESIS_Q_DEPTH),
-                              q_forward_error=0.0, fbi_thrust_spread_limit=1000.0)
 _WRAP = {"depth": 0.0, "heading": 360.0}
 _PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged beyond this
 
 
 def _unchanged(value: float) -> float:
     return value
-
-
-@dataclass
-class EstimatorConfig:
-    """Every parameter of the estimator, named as the FMU parameters.
-
-    Reals left at -1 (SENTINEL) take the channel default of CHANNEL_DEFAULTS.
-    """
-
-    channel: str = "depth"
-    method: str = "ekf"
-    sample_time: float = 0.2  # [s]
-    # EKF weights, eq. 4.1.9 (Q) and 4.1.8 (R)
-    q_b1: float = SENTINEL
-    q_a1: float = SENTINEL
-    q_a2: float = SENTINEL
-    q_b2: float = SENTINEL
-    q_c: float = SENTINEL
-    q_d: float = SENTINEL
-    q_w: float = SENTINEL
-    r: float = SENTINEL
-    p0_scale: float = 1.0  # P0 = p0_scale * diag(Q)
-    divergence_threshold: float = 3.0  # windowed NIS mean
-    # initial estimates: the "poor" start of Section 4.2.3
-    b1_initial: float = POOR_START[0]
-    a1_initial: float = POOR_START[1]
-    a2_initial: float = POOR_START[2]
-    b2_initial: float = POOR_START[3]
-    c_initial: float = POOR_START[4]
-    # alternatives (Section 3.1)
-    rls_forgetting: float = 1.0
-    rls_p0: float = 1000.0
-    nlms_mu: float = 0.1
-    nlms_epsilon: float = 1e-6
-    oem_mu: float = 0.01
-    # fast buoyancy identification (Section 4.1)
-    fbi_enable: bool = True
-    fbi_window: float = 16.0  # [s] = 80 samples
-    fbi_stillness_limit: float = SENTINEL
-    fbi_min_change: float = 0.2  # [lbf]
-    fbi_when_frozen: bool = True
-    fbi_frozen_stillness_limit: float = SENTINEL
-    fbi_restarts_adaptation: bool = False
-    # Table 5.1
-    gating_enable: bool = True
-    hold_time: float = 20.0  # [s] t
-    average_time: float = 20.0  # [s] p
-    residual_limit: float = SENTINEL
-    excitation_enable: bool = True
-    excitation_amplitude: float = SENTINEL
-    excitation_period_min: float = 1.0  # [s]
-    excitation_period_max: float = 10.0  # [s]
-    seed: int = 0
-    # reference model and safety net
-    reference_pole1: float = 0.7
-    reference_pole2: float = 0.8
-    safety_net_limit: float = SENTINEL
-    safety_net_release_fraction: float = 0.5
-    safety_net_min_hold: float = 1.0  # [s]
-    parameter_file: str = ""
-    # Table 5.1's residual (Section 5.3; see readme "Residual")
-    residual_source: str = "tracking_output_error"
-    residual_settle_time: float = SENTINEL  # [s] -1 = hold_time
-    # Section 6.2.2's corruption test: overwrite the estimates at this time
-    corruption_time: float = -1.0  # [s] -1 = never
-    corruption_estimates: str = "0 0.5 0 0.01 -1"
-    corruption_restarts_fbi: bool = True
-    # Commands are limited to what the sensor can measure (0 = no limit)
-    gauge_range: float = SENTINEL  # [ft] depth 60 (Table 2.1), heading 0
-    # Thrust map (common/thrust_map.py): the thruster's set-point errors
-    q_forward_error: float = SENTINEL  # [lbf^2] Q of e_f; 0 = e_f fixed (heading default)
-    forward_setpoint_error_initial: float = 0.0  # [lbf] e_f at start (identified if q > 0)
-    known_reverse_setpoint_error: float = 0.0  # [lbf] e_r, taken as known (ekf.py)
-    fbi_thrust_spread_limit: float = 2.0  # [lbf] FBI rejects windows spreading wider
-    # b2 may not fall below this fraction of its value when the adaptation
-    # window opened (0 = no floor, the default); see EstimatorSupervisor._protect_b2
-    b2_floor_fraction: float = 0.0
-    # c keeps being filtered while the other parameters are frozen (ekf.py)
-    bias_when_frozen: bool = False
-
-    def resolved(self):
-        """A copy with every sentinel replaced by its channel default; validated."""
-        if self.channel not in CHANNEL_DEFAULTS:
-            raise ValueError(f"channel = {self.channel!r} is not 'depth' or 'heading'")
-        if self.method not in ("ekf", "rls", "nlms", "oem"):
-            raise ValueError(f"method = {self.method!r} is not one of 'ekf', 'rls', 'nlms', 'oem'")
-        defaults = CHANNEL_DEFAULTS[self.channel]
-        changes = {}
-        for name, value in zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
-                               defaults["q"]):
-            if getattr(self, name) == SENTINEL:
-                changes[name] = value
-        for name in ("r", "residual_limit", "excitation_amplitude", "safety_net_limit",
-                     "fbi_stillness_limit", "fbi_frozen_stillness_limit", "gauge_range",
-                     "q_forward_error"):
-            if getattr(self, name) == SENTINEL:
-                changes[name] = defaults[name]
-        if self.residual_settle_time == SENTINEL:
-            changes["residual_settle_time"] = (0.0 if self.residual_source == "innovation"
-                                               else self.hold_time)
-        config = replace(self, **changes)
-        config.validate()
-        return config
-
-    def validate(self):
-        for field in fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"parameter {field.name} = {value!r} is not finite")
-        positive = ("sample_time", "r", "p0_scale", "divergence_threshold", "fbi_window",
-                    "fbi_stillness_limit", "fbi_frozen_stillness_limit", "hold_time", "average_time", "residual_limit",
-                    "excitation_amplitude", "excitation_period_min", "safety_net_limit",
-                    "rls_p0", "oem_mu", "nlms_epsilon", "fbi_thrust_spread_limit")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
-        nonnegative = ("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w", "fbi_min_change",
-                       "safety_net_min_hold", "q_forward_error")
-        for name in nonnegative:
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
-        if self.q_d <= 0 or self.q_w <= 0:
-            raise ValueError(f"parameters q_d = {self.q_d!r} and q_w = {self.q_w!r} must be > 0")
-        low, high = FORWARD_ERROR_BOUNDS
-        for name in ("forward_setpoint_error_initial", "known_reverse_setpoint_error"):
-            if not low <= getattr(self, name) <= high:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} is not in "
-                                 f"[{low:g}, {high:g}] lbf")
-        if self.excitation_period_max < self.excitation_period_min:
-            raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
-                             f"is below excitation_period_min = {self.excitation_period_min!r}")
-        if not 0 < self.rls_forgetting <= 1:
-            raise ValueError(f"parameter rls_forgetting = {self.rls_forgetting!r} is not in (0, 1]")
-        if not 0 < self.nlms_mu < 2:
-            raise ValueError(f"parameter nlms_mu = {self.nlms_mu!r} is not in (0, 2)")
-        if not 0 <= self.b2_floor_fraction < 1:
-            raise ValueError(f"parameter b2_floor_fraction = {self.b2_floor_fraction!r} is not "
-                             "in [0, 1)")
-        if not 0 < self.safety_net_release_fraction <= 1:
-            raise ValueError("parameter safety_net_release_fraction = "
-                             f"{self.safety_net_release_fraction!r} is not in (0, 1]")
-        for name in ("reference_pole1", "reference_pole2"):
-            if not 0 <= getattr(self, name) < 1:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} is not in [0, 1)")
-        if self.seed < 0:
-            raise ValueError(f"parameter seed = {self.seed!r} must be >= 0")
-        if self.residual_source not in RESIDUAL_SOURCES:
-            raise ValueError(f"parameter residual_source = {self.residual_source!r} is not one "
-                             f"of {', '.join(map(repr, RESIDUAL_SOURCES))}")
-        if not self.residual_settle_time >= 0:
-            raise ValueError(f"parameter residual_settle_time = {self.residual_settle_time!r} "
-                             "must be >= 0")
-        if not (self.corruption_time == -1.0 or self.corruption_time >= 0):
-            raise ValueError(f"parameter corruption_time = {self.corruption_time!r} must be "
-                             ">= 0 or -1 (never)")
-        self.corruption_parameters  # raises ValueError naming the parameter
-
-    @property
-    def corruption_parameters(self):
-        """(b1, a1, a2, b2, c) parsed from ``corruption_estimates``."""
-        text = self.corruption_estimates.replace(",", " ").replace(";", " ")
-        try:
-            values = tuple(float(v) for v in text.split())
-        except ValueError:
-            values = ()
-        if len(values) != 5 or not all(math.isfinite(v) for v in values):
-            raise ValueError(f"parameter corruption_estimates = {self.corruption_estimates!r} "
-                             "must be five finite numbers 'b1 a1 a2 b2 c'")
-        return values
-
-    @property
-    def initial_parameters(self):
-        return (self.b1_initial, self.a1_initial, self.a2_initial, self.b2_initial,
-                self.c_initial)
 
 
 class EstimatorSupervisor:
