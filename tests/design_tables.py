@@ -13,13 +13,15 @@ estimator parameter, regenerate them with::
 
 from __future__ import annotations
 
+from dataclasses import fields
 import re
 import sys
 from pathlib import Path
 
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
-from seasquirt_fmus.estimator.config import parameter_table
+from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, EstimatorConfig, channel_default,
+                                             fmi_type)
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = ROOT / "docs" / "design.md"
@@ -71,6 +73,55 @@ def connection_table(scenario_name: str = "autonomous") -> str:
         else:
             source, destination = f"`{connection.source}`", f"`{connection.target}`"
         lines.append(f"| {source} | {destination} | {position[target]}. {target} |")
+    return "\n".join(lines)
+
+
+def _number(value) -> str:
+    # three significant digits, without the exponent .3g gives 3240
+    return f"{float(f'{value:.3g}'):g}"
+
+
+def _default_cell(spec) -> str:
+    if spec.metadata["channel_default"]:
+        depth, heading = (channel_default(spec, channel) for channel in CHANNEL_DEFAULTS)
+        return f"-1: {_number(depth)} / {_number(heading)}"
+    value = spec.default
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return _number(value) if isinstance(value, float) else str(value)
+
+
+def _unit_cell(spec) -> str:
+    units = spec.metadata["channel_units"]
+    if units:
+        return " / ".join(units) if units[0] != units[1] else units[0]
+    return spec.metadata["unit"] or "-"
+
+
+def _valid_cell(spec) -> str:
+    meta = spec.metadata
+    parts = []
+    if meta["choices"]:
+        parts.append(", ".join(meta["choices"]))
+    if meta["valid"]:
+        parts.append(meta["valid"] + (f" or {meta['also'][0]:g}" if meta["also"] else ""))
+    if meta["bounds"]:
+        low, high = meta["bounds"]
+        parts.append(f"set: [{'...' if low is None else f'{low:g}'}, "
+                     f"{'...' if high is None else f'{high:g}'}]")
+    return "; ".join(parts) or "-"
+
+
+def parameter_table() -> str:
+    """fmus/estimator/readme.md's table of every parameter, from config.py's declarations."""
+    lines = ["| parameter | type | default | unit | valid | meaning |",
+             "|---|---|---|---|---|---|"]
+    for spec in fields(EstimatorConfig):
+        meaning = spec.metadata["description"].replace("|", "\\|")
+        lines.append(f"| `{spec.name}` | {fmi_type(spec)} | {_default_cell(spec)} | "
+                     f"{_unit_cell(spec)} | {_valid_cell(spec)} | {meaning} |")
     return "\n".join(lines)
 
 

@@ -5,7 +5,7 @@ with its default, unit, description, valid range, FMU bounds and (for Reals
 left at -1) the entry of CHANNEL_DEFAULTS it takes. Everything else is derived
 from those declarations: the slave's FMU variables (``slave.py``), the range
 checks of :meth:`EstimatorConfig.validate` and the parameter table of
-``readme.md`` (:func:`parameter_table`; regenerate it with
+``readme.md`` (rendered by tests/design_tables.py; regenerate it with
 ``python -m tests.design_tables``, tests/unit/test_estimator_config.py fails when
 it is stale).
 """
@@ -18,7 +18,7 @@ from .ekf import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPT
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
            "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH", "METHODS", "parameter",
-           "fmu_description", "fmi_type", "channel_default", "parameter_table"]
+           "fmu_description", "fmi_type", "channel_default"]
 
 SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
 # Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
@@ -425,60 +425,9 @@ class EstimatorConfig:
                 self.c_initial)
 
 
-# -- the readme's table -------------------------------------------------------
-
 _FMI_TYPES = ((bool, "Boolean"), (int, "Integer"), (float, "Real"), (str, "String"))
 
 
 def fmi_type(spec) -> str:
     """FMI type name of a field, from its default's Python type (bool before int)."""
     return next(name for kind, name in _FMI_TYPES if isinstance(spec.default, kind))
-
-
-def _number(value) -> str:
-    # three significant digits, without the exponent .3g gives 3240
-    return f"{float(f'{value:.3g}'):g}"
-
-
-def _default_cell(spec) -> str:
-    if spec.metadata["channel_default"]:
-        depth, heading = (channel_default(spec, channel) for channel in CHANNEL_DEFAULTS)
-        return f"-1: {_number(depth)} / {_number(heading)}"
-    value = spec.default
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f'"{value}"'
-    return _number(value) if isinstance(value, float) else str(value)
-
-
-def _unit_cell(spec) -> str:
-    units = spec.metadata["channel_units"]
-    if units:
-        return " / ".join(units) if units[0] != units[1] else units[0]
-    return spec.metadata["unit"] or "-"
-
-
-def _valid_cell(spec) -> str:
-    meta = spec.metadata
-    parts = []
-    if meta["choices"]:
-        parts.append(", ".join(meta["choices"]))
-    if meta["valid"]:
-        parts.append(meta["valid"] + (f" or {meta['also'][0]:g}" if meta["also"] else ""))
-    if meta["bounds"]:
-        low, high = meta["bounds"]
-        parts.append(f"set: [{'...' if low is None else f'{low:g}'}, "
-                     f"{'...' if high is None else f'{high:g}'}]")
-    return "; ".join(parts) or "-"
-
-
-def parameter_table() -> str:
-    """The readme's Markdown table of every parameter, from the declarations."""
-    lines = ["| parameter | type | default | unit | valid | meaning |",
-             "|---|---|---|---|---|---|"]
-    for spec in fields(EstimatorConfig):
-        meaning = spec.metadata["description"].replace("|", "\\|")
-        lines.append(f"| `{spec.name}` | {fmi_type(spec)} | {_default_cell(spec)} | "
-                     f"{_unit_cell(spec)} | {_valid_cell(spec)} | {meaning} |")
-    return "\n".join(lines)

@@ -7,9 +7,9 @@ import pytest
 
 from seasquirt_fmus.estimator import config, supervisor
 from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, SENTINEL, EstimatorConfig,
-                                             channel_default, parameter_table)
+                                             channel_default)
 
-from tests.design_tables import ESTIMATOR_README, block_pattern
+from tests.design_tables import ESTIMATOR_README, block_pattern, parameter_table
 
 
 def readme_block():
