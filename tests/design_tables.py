@@ -1,24 +1,31 @@
-"""The generated tables of docs/design.md: the port contract and the data flow.
+"""The generated tables of docs/design.md and fmus/estimator/readme.md.
 
 The port tables are rendered from ``fmus/common/ports.py`` (the tables the slave
 classes register their variables from), the connection table from the built-in
-``autonomous`` scenario (the connections the master wires). tests/unit/test_design.py
-checks that docs/design.md holds exactly these blocks; after changing a port or the
-scenario, regenerate them with::
+``autonomous`` scenario (the connections the master wires), the estimator's
+parameter table from the declarations of ``fmus/estimator/config.py``.
+tests/unit/test_design.py and tests/unit/test_estimator_config.py check that the
+documents hold exactly these blocks; after changing a port, the scenario or an
+estimator parameter, regenerate them with::
 
     .venv/bin/python -m tests.design_tables
 """
 
 from __future__ import annotations
 
+from dataclasses import fields
 import re
 import sys
 from pathlib import Path
 
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
+from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, EstimatorConfig, channel_default,
+                                             fmi_type)
 
-DESIGN = Path(__file__).resolve().parents[1] / "docs" / "design.md"
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = ROOT / "docs" / "design.md"
+ESTIMATOR_README = ROOT / "fmus" / "estimator" / "readme.md"
 
 # (heading, inputs, outputs) in the order of the data flow
 PORT_TABLES = (
@@ -69,7 +76,59 @@ def connection_table(scenario_name: str = "autonomous") -> str:
     return "\n".join(lines)
 
 
+def _number(value) -> str:
+    # three significant digits, without the exponent .3g gives 3240
+    return f"{float(f'{value:.3g}'):g}"
+
+
+def _default_cell(spec) -> str:
+    if spec.metadata["channel_default"]:
+        depth, heading = (channel_default(spec, channel) for channel in CHANNEL_DEFAULTS)
+        return f"-1: {_number(depth)} / {_number(heading)}"
+    value = spec.default
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return _number(value) if isinstance(value, float) else str(value)
+
+
+def _unit_cell(spec) -> str:
+    units = spec.metadata["channel_units"]
+    if units:
+        return " / ".join(units) if units[0] != units[1] else units[0]
+    return spec.metadata["unit"] or "-"
+
+
+def _valid_cell(spec) -> str:
+    meta = spec.metadata
+    parts = []
+    if meta["choices"]:
+        parts.append(", ".join(meta["choices"]))
+    if meta["valid"]:
+        parts.append(meta["valid"] + (f" or {meta['also'][0]:g}" if meta["also"] else ""))
+    if meta["bounds"]:
+        low, high = meta["bounds"]
+        parts.append(f"set: [{'...' if low is None else f'{low:g}'}, "
+                     f"{'...' if high is None else f'{high:g}'}]")
+    return "; ".join(parts) or "-"
+
+
+def parameter_table() -> str:
+    """fmus/estimator/readme.md's table of every parameter, from config.py's declarations."""
+    lines = ["| parameter | type | default | unit | valid | meaning |",
+             "|---|---|---|---|---|---|"]
+    for spec in fields(EstimatorConfig):
+        meaning = spec.metadata["description"].replace("|", "\\|")
+        lines.append(f"| `{spec.name}` | {fmi_type(spec)} | {_default_cell(spec)} | "
+                     f"{_unit_cell(spec)} | {_valid_cell(spec)} | {meaning} |")
+    return "\n".join(lines)
+
+
 BLOCKS = {"ports": port_tables, "connections": connection_table}
+ESTIMATOR_BLOCKS = {"parameters": parameter_table}
+# document -> its generated blocks
+DOCUMENTS = {DESIGN: BLOCKS, ESTIMATOR_README: ESTIMATOR_BLOCKS}
 
 
 def block_pattern(name: str):
@@ -78,11 +137,11 @@ def block_pattern(name: str):
                       re.S)
 
 
-def regenerate(path: Path = DESIGN) -> bool:
+def regenerate(path: Path = DESIGN, blocks=None) -> bool:
     """Rewrite every generated block of ``path``; return whether anything changed."""
     text = path.read_text()
     new = text
-    for name, render in BLOCKS.items():
+    for name, render in (blocks or DOCUMENTS[path]).items():
         new, count = block_pattern(name).subn(
             lambda match: match.group(1) + render() + "\n" + match.group(3), new)
         if count != 1:
@@ -93,5 +152,7 @@ def regenerate(path: Path = DESIGN) -> bool:
 
 
 if __name__ == "__main__":
-    print(f"{DESIGN}: {'updated' if regenerate() else 'up to date'}")
+    for document in DOCUMENTS:
+        state = "updated" if regenerate(document) else "up to date"
+        print(f"{document.relative_to(ROOT)}: {state}")
     sys.exit(0)
