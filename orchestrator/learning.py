@@ -1,4 +1,4 @@
-"""The learning study (issue 13): five campaigns on the same vehicles and their report.
+"""The learning study (issue 13): its campaigns (one per row of ROWS) on the same vehicles and their report.
 
     seasquirt learning [--runs N] [--workers 2] [--out results/learning] [--docs DIR]
                        [--scheduler ADDRESS] [--stop-time S]
@@ -438,8 +438,8 @@ def _cmd_learning(args) -> int:
 def register(subparsers) -> None:
     """Add ``seasquirt learning`` to the CLI."""
     parser = subparsers.add_parser(
-        "learning", help="the learning study: PP, LQG, SM, baseline, ceiling campaigns and "
-                         "docs/learning.md")
+        "learning", help="the learning study: PP, LQG, SM, baseline, ceiling, ideal-sensor "
+                         "campaigns and docs/learning.md")
     parser.add_argument("--runs", type=int, default=None,
                         help="vehicles per row: the first N of the plan (default: all 1000)")
     parser.add_argument("--workers", type=int, default=2,
