@@ -16,13 +16,13 @@ from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import delivered_thrust, forward_active
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
                   _NAMES, _W, covariance_ceiling, filter_diagonals)
-from .guards import EventLog
+from .guards import EventLog, RingMean
 
 __all__ = ["FloatExtendedKalmanFilter", "FloatInnovationMonitor"]
 
 
-class FloatInnovationMonitor:
-    """:class:`.guards.InnovationMonitor` on a list: the windowed mean of the NIS.
+class FloatInnovationMonitor(RingMean):
+    """:class:`.guards.InnovationMonitor` on a :class:`.guards.RingMean`: the windowed NIS mean.
 
     Same window, threshold and decisions; the once-per-window re-summation
     uses Python's ``sum`` where the numpy monitor uses ``ndarray.sum``, so the
@@ -31,40 +31,13 @@ class FloatInnovationMonitor:
     """
 
     def __init__(self, window: int = 20, threshold: float = 3.0):
-        if window < 1:
-            raise ValueError(f"divergence window = {window} must be >= 1")
-        self.window = int(window)
+        super().__init__(window, resum=sum, what="divergence window")
         self.threshold = float(threshold)
-        self.buffer = [0.0] * self.window
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
-
-    def reset(self) -> None:
-        self.buffer = [0.0] * self.window
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
 
     def push(self, nis: float) -> bool:
         """Add one NIS value; return True when the full window's mean exceeds the threshold."""
-        buffer, index = self.buffer, self.index
-        old = buffer[index]
-        buffer[index] = nis
-        index += 1
-        if index == self.window:
-            index = 0
-            self.total = sum(buffer)  # once per window: no accumulated round-off
-        else:
-            self.total += nis - old
-        self.index = index
-        if self.filled < self.window:
-            self.filled += 1
-        return self.filled == self.window and self.total / self.filled > self.threshold
-
-    @property
-    def mean(self) -> float:
-        return self.total / self.filled if self.filled else 0.0
+        mean = RingMean.push(self, nis)
+        return self.filled == self.window and mean > self.threshold
 
 
 def _packed_index(n):

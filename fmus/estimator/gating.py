@@ -6,59 +6,29 @@ import numpy as np
 
 from ..common.angles import wrap_period
 from .excitation import SquareWaveExcitation
+from .guards import RingMean
 
 __all__ = ["ResidualAverage", "AdaptationGate"]
 
 
-class ResidualAverage:
+class ResidualAverage(RingMean):
     """Mean of the last ``window`` residuals (p = 20 s = 100 samples).
 
     Before the window has filled it is the mean of the residuals so far. The
     running sum is recomputed once per window so round-off cannot accumulate;
     the recomputation is numpy's (pairwise) sum of the ring, the float the
-    decisions have always been made with. The ring itself is a list: reading
-    and writing a numpy array element per sample costs more than the sum
-    saves, and its elements would turn the running sum into a numpy scalar.
+    decisions have always been made with. The ring itself is a list
+    (:class:`.guards.RingMean`): reading and writing a numpy array element per
+    sample costs more than the sum saves, and its elements would turn the
+    running sum into a numpy scalar.
     """
 
     def __init__(self, window: int):
-        if window < 1:
-            raise ValueError(f"residual averaging window = {window} must be >= 1 sample")
-        self.window = int(window)
-        self.buffer = [0.0] * self.window
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
+        super().__init__(window, resum=np.sum, what="residual averaging window",
+                         unit=" sample")
 
     def clear(self) -> None:
-        self.buffer[:] = [0.0] * self.window
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
-
-    @property
-    def full(self) -> bool:
-        return self.filled >= self.window
-
-    def push(self, residual: float) -> float:
-        buffer = self.buffer
-        index = self.index
-        old = buffer[index]
-        buffer[index] = residual
-        index += 1
-        if index == self.window:
-            index = 0
-            self.total = float(np.sum(buffer))
-        else:
-            self.total += residual - old
-        self.index = index
-        if self.filled < self.window:
-            self.filled += 1
-        return self.mean
-
-    @property
-    def mean(self) -> float:
-        return self.total / self.filled if self.filled else 0.0
+        self.reset()
 
 
 class AdaptationGate:

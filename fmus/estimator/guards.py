@@ -9,6 +9,8 @@ from handing NaN or nonsense to a controller:
   dissipates; b1 >= 0; |c| bounded by what the thrusters can balance).
 * :class:`EventLog` counts guard events and queues messages that the FMU's
   slave drains and logs as warnings (the algorithms never log themselves).
+* :class:`RingMean` is the windowed mean on a list that the float filter's
+  monitor and Table 5.1's residual average both use.
 * :class:`InnovationMonitor` tracks the normalised innovation squared (NIS)
   over a window; a window mean far above its chi-square bound means the
   filter's covariance no longer describes its errors (divergence).
@@ -101,6 +103,56 @@ class EventLog:
 
     def count(self, kind: str) -> int:
         return self.counts.get(kind, 0)
+
+
+class RingMean:
+    """Mean of the last ``window`` values (of the values so far until it fills).
+
+    A running sum on a list ring, re-summed once per window by ``resum`` so
+    round-off cannot accumulate. ``resum`` is the summation the caller's
+    decisions were made with (Python's ``sum`` or numpy's pairwise sum: they
+    differ in the last bits), so sharing the ring changes no result.
+    """
+
+    def __init__(self, window: int, resum=sum, what: str = "window", unit: str = ""):
+        if window < 1:
+            raise ValueError(f"{what} = {window} must be >= 1{unit}")
+        self.window = int(window)
+        self.resum = resum
+        self.buffer = [0.0] * self.window
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    def reset(self) -> None:
+        self.buffer = [0.0] * self.window
+        self.index = 0
+        self.filled = 0
+        self.total = 0.0
+
+    @property
+    def full(self) -> bool:
+        return self.filled >= self.window
+
+    def push(self, value: float) -> float:
+        """Add one value; return the mean."""
+        buffer, index = self.buffer, self.index
+        old = buffer[index]
+        buffer[index] = value
+        index += 1
+        if index == self.window:
+            index = 0
+            self.total = float(self.resum(buffer))
+        else:
+            self.total += value - old
+        self.index = index
+        if self.filled < self.window:
+            self.filled += 1
+        return self.total / self.filled
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.filled if self.filled else 0.0
 
 
 class InnovationMonitor:
