@@ -7,12 +7,10 @@ throw-away source tree): what the FMI boundary and a master cost with no model b
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 from seasquirt.scenario import Component, Scenario
 
-ROOT = Path(__file__).resolve().parents[1]
 
 FLOOR_SLAVES = '''\
 """Pass-through FMUs with the port tables of the real ones: the cost of FMI alone."""
@@ -78,15 +76,10 @@ FLOOR_MODELS = {"MissionSchedule": "FloorMission", "SeaSquirtEstimator": "FloorE
 
 def build_floor(tmp: Path) -> dict:
     """Build the four floor FMUs in a child process (as tests/probe.py does)."""
-    from tests.probe import build_in_subprocess
+    from tests.probe import build_in_subprocess, source_tree
 
     source = tmp / "floor_src" / "fmus"
-    shutil.copytree(ROOT / "fmus" / "common", source / "common",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    floor = source / "floor"
-    floor.mkdir(parents=True)
-    (source / "__init__.py").write_text("")
-    (floor / "__init__.py").write_text("")
+    floor = source_tree(source, "floor")
     (floor / "slave.py").write_text(FLOOR_SLAVES)
     (floor / "fmus.toml").write_text("".join(
         f'[[fmu]]\nmodel_name = "{name}"\nslave = "floor.slave:{name}"\n'

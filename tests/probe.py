@@ -41,16 +41,25 @@ class ProbeSlave(SlaveBase):
 '''
 
 
+def source_tree(source: Path, package: str) -> Path:
+    """An FMU source folder ``source`` holding the project's ``common`` and an empty ``package``.
+
+    Returns the package's folder, for the caller to write its slave and ``fmus.toml`` into.
+    """
+    shutil.copytree(ROOT / "fmus" / "common", source / "common",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    folder = source / package
+    folder.mkdir(parents=True)
+    (source / "__init__.py").write_text("")
+    (folder / "__init__.py").write_text("")
+    return folder
+
+
 def build_probe(tmp: Path, gain: float = 1.0, fail_after=None) -> Path:
     """Build a Probe FMU whose law is ``y = gain * u + offset``; return its path."""
     tag = f"g{gain:g}_f{fail_after}"
     source = tmp / f"src_{tag}" / "fmus"
-    shutil.copytree(ROOT / "fmus" / "common", source / "common",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    probe = source / "probe"
-    probe.mkdir(parents=True)
-    (source / "__init__.py").write_text("")
-    (probe / "__init__.py").write_text("")
+    probe = source_tree(source, "probe")
     (probe / "law.py").write_text(PROBE_LAW.format(gain=gain, fail_after=fail_after))
     (probe / "slave.py").write_text(PROBE_SLAVE)
     (probe / "fmus.toml").write_text(textwrap.dedent('''\
