@@ -1,0 +1,93 @@
+"""The linux64 binary inside every FMU: seasquirt's FMI runtime, compiled here, or pythonfmu's.
+
+fmus/runtime/fmi2_runtime.c returns the FMI statuses as the standard defines
+them; where it cannot be compiled (no compiler, no Python headers, not Linux)
+the FMUs keep pythonfmu's own binary, which reports errors as fmi2Fatal or
+fmi2Discard. :mod:`seasquirt.build` asks :func:`runtime` once per build folder
+and puts the binary into each FMU with :func:`replace_binary`.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import seasquirt_fmus
+
+__all__ = ["RUNTIME_SOURCE", "RUNTIME_FLAGS", "Runtime", "runtime", "replace_binary"]
+
+RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
+# Stable ABI, no libpython linked (the host's interpreter is used), never unloaded.
+RUNTIME_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
+
+
+@dataclass(frozen=True)
+class Runtime:
+    """The linux64 binary that goes into the FMUs.
+
+    ``kind`` is "seasquirt" (fmus/runtime/fmi2_runtime.c compiled here: FMI
+    statuses as the standard defines them) or "pythonfmu" (pythonfmu's own
+    binary, the fallback where the runtime cannot be compiled); ``reason``
+    says why the fallback was taken.
+    """
+
+    kind: str
+    binary: Path | None
+    identity: str  # part of every FMU's content hash
+    reason: str = ""
+
+
+@functools.lru_cache(maxsize=None)
+def runtime(cache_dir: Path) -> Runtime:
+    """Compile the seasquirt runtime once per source version, or fall back.
+
+    ``CC`` names the compiler (default ``cc``); ``SEASQUIRT_RUNTIME=pythonfmu``
+    selects the fallback on purpose (for comparisons).
+    """
+    def fallback(reason):
+        return Runtime("pythonfmu", None, "pythonfmu", reason)
+
+    if os.environ.get("SEASQUIRT_RUNTIME", "seasquirt") == "pythonfmu":
+        return fallback("SEASQUIRT_RUNTIME=pythonfmu")
+    if not sys.platform.startswith("linux"):
+        return fallback(f"the runtime is built on Linux only, not {sys.platform}")
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        return fallback(f"no C compiler {os.environ.get('CC', 'cc')!r} on PATH")
+    include = Path(sysconfig.get_paths()["include"])
+    if not (include / "Python.h").exists():
+        return fallback(f"no Python.h in {include} (install the Python development headers)")
+    source = RUNTIME_SOURCE.read_bytes()
+    identity = hashlib.sha256(source + "|".join(RUNTIME_FLAGS).encode()).hexdigest()[:12]
+    binary = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-{identity}.so"
+    if not binary.exists():
+        binary.parent.mkdir(parents=True, exist_ok=True)
+        partial = binary.with_suffix(f".{os.getpid()}.partial")
+        command = [compiler, *RUNTIME_FLAGS, f"-I{include}", "-o", str(partial),
+                   str(RUNTIME_SOURCE)]
+        completed = subprocess.run(command, capture_output=True, text=True)
+        if completed.returncode != 0:
+            partial.unlink(missing_ok=True)
+            return fallback(f"{' '.join(command)} failed: {completed.stderr.strip()[-500:]}")
+        partial.replace(binary)
+    return Runtime("seasquirt", binary, f"seasquirt-{identity}")
+
+
+def replace_binary(fmu: Path, model_identifier: str, binary: Path) -> None:
+    """Swap pythonfmu's linux64 binary in ``fmu`` for ``binary`` (other platforms stay)."""
+    target = f"binaries/linux64/{model_identifier}.so"
+    rewritten = fmu.with_suffix(".rewrite")
+    with zipfile.ZipFile(fmu) as old, zipfile.ZipFile(rewritten, "w", zipfile.ZIP_DEFLATED) as new:
+        for item in old.infolist():
+            if item.filename != target:
+                new.writestr(item, old.read(item))
+        new.write(binary, arcname=target)
+    rewritten.replace(fmu)
