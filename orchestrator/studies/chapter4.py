@@ -9,128 +9,27 @@ a final 5 -> 6 ft step for the comparison. The initial-convergence and converged
 are the two ends of the same runs, as in the thesis ("the response after parameter
 convergence shown in Figure 4.4 was obtained by continuing the simulation in Figures
 4.9a and 4.9b").
+
+The settings, the comparison schedule and the instruments the five studies
+share are in :mod:`seasquirt.studies.chapter4_runs`; this module re-exports
+the names it always had (``LAWS``, ``Timeline``, ``learning_scenario``, ...).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .common import (Claim, StudyReport, first_time_within, plot_depths, plt, random_depth_schedule,
-                     run, schedule_text, segment, variant, write_columns)
+from .chapter4_runs import (FULL, LAWS, PARAMETERS, SHORT, SIMULATION_PLANT, Timeline,  # noqa: F401
+                            convergence_time, fbi_time, final_estimate, learning_scenario,
+                            plot_estimates, plot_thrusts, step_segment_metrics)
+from .common import (Claim, StudyReport, plot_depths, random_depth_schedule, run, schedule_text,
+                     segment, variant, write_columns)
 
 __all__ = ["LAWS", "Timeline", "FULL", "SHORT", "learning_scenario", "step_segment_metrics",
            "fast_buoyancy_id", "controllers_converged", "controllers_noise",
            "disturbance_rejection", "initial_convergence"]
-
-LAWS = {"PP": "PolePlacementController", "LQG": "LQGController", "SM": "SlidingModeController"}
-LEARN_END = 300.0  # [s] random steps until here
-STEP_AT = 330.0  # [s] comparison step 5 -> 6 ft
-STOP = 370.0  # [s]
-PARAMETERS = ("b1", "a1", "a2", "b2", "c")
-SIMULATION_PLANT = {"net_buoyancy": 1.0, "vertical_forward_setpoint_error": 0.0,
-                    "depth_noise_std": 0.0, "initial_depth": 5.0}
-
-
-@dataclass(frozen=True)
-class Timeline:
-    """When the Section 4.2 runs stop learning, take the comparison step and end [s]."""
-
-    learn_end: float
-    step_at: float
-    stop: float
-
-
-FULL = Timeline(LEARN_END, STEP_AT, STOP)
-SHORT = Timeline(20.0, 30.0, 50.0)  # the smoke runs of StudyContext.sized
-
-
-def comparison_schedule(seed=4, timeline=FULL):
-    rng = np.random.default_rng(seed)
-    rows = random_depth_schedule(rng, timeline.learn_end - 10.0, start_depth=5.0)
-    rows += [(timeline.learn_end, 5.0, 0.0, 0.0), (timeline.step_at, 6.0, 0.0, 0.0)]
-    return schedule_text(rows)
-
-
-def learning_scenario(law, name, *, stop=STOP, plant=None, estimator=None, raw=False, seed=1,
-                      schedule=None, timeline=FULL):
-    """tethered-base with controller ``law`` and the thesis's simulation settings."""
-    connections = []
-    if raw:  # PP fed the measured depth and its first difference (Fig. 4.5d)
-        connections = [("plant.depth_measured", "controller_depth.state_estimate"),
-                       ("estimator_depth.measurement_rate", "controller_depth.rate_estimate")]
-    return variant("tethered-base", name, stop_time=stop, seed=seed,
-                   fmus={"controller_depth": LAWS[law]},
-                   parameters={"plant": {**SIMULATION_PLANT, **(plant or {})},
-                               "estimator_depth": dict(estimator or {}),
-                               "mission": {"schedule": schedule or
-                                           comparison_schedule(timeline=timeline)}},
-                   connections=connections)
-
-
-def step_segment_metrics(result, t0=STEP_AT, t1=STOP, target=6.0, size=1.0, tail=20.0):
-    """Settling, overshoot, output and thrust spread of the step at t0."""
-    time = result.time
-    mask = segment(time, t0, t1)
-    depth = result["plant.depth"][mask]
-    thrust = result["plant.thrust_vertical_held"][mask]
-    t = time[mask] - t0
-    settle = first_time_within(t, depth, target, 0.05 * size)
-    overshoot = max(0.0, float(np.max(depth - target))) / size * 100.0
-    late = t >= (t1 - t0) - tail
-    return dict(settle=settle, overshoot=overshoot,
-                depth_std=float(np.std(depth[late] - target)),
-                thrust_std=float(np.std(thrust[late])),
-                chatter=float(np.mean(np.abs(np.diff(thrust)))))
-
-
-def _final(result, name):
-    return float(result[f"estimator_depth.{name}"][-1])
-
-
-def _plot_thrusts(context, stem, results, t0, t1, title):
-    figure, axes = plt.subplots(len(results), 1, figsize=(7, 1.6 * len(results) + 0.8),
-                                sharex=True, squeeze=False)
-    for axis, (label, result) in zip(axes[:, 0], results.items()):
-        mask = segment(result.time, t0, t1)
-        axis.plot(result.time[mask], result["plant.thrust_vertical_held"][mask], linewidth=0.9)
-        axis.set_ylabel(f"{label}\n[lbf]", fontsize=8)
-    axes[-1, 0].set_xlabel("time [s]")
-    axes[0, 0].set_title(title, fontsize=9)
-    context.save_figure(figure, stem)
-
-
-def _plot_estimates(context, stem, results, t1, title, marks=None):
-    figure, axes = plt.subplots(len(PARAMETERS), 1, figsize=(7, 7), sharex=True)
-    for label, result in results.items():
-        mask = result.time < t1
-        for axis, name in zip(axes, PARAMETERS):
-            axis.plot(result.time[mask], result[f"estimator_depth.{name}"][mask],
-                      linewidth=1, label=label)
-            axis.set_ylabel(name)
-    for label, when in (marks or {}).items():
-        if when is not None and math.isfinite(when):
-            axes[-1].axvline(when, color="0.5", linestyle="--", linewidth=0.8)
-            axes[-1].annotate(label, (when, axes[-1].get_ylim()[1]), fontsize=7)
-    axes[0].legend(fontsize=7)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(title, fontsize=9)
-    context.save_figure(figure, stem)
-
-
-def _fbi_time(result):
-    count = result["estimator_depth.buoyancy_identifications"]
-    events = np.flatnonzero(np.diff(count) > 0)
-    return float(result.time[events[0] + 1]) if len(events) else math.nan
-
-
-def _convergence_time(result, name, tolerance):
-    """Time after which estimate ``name`` stays within tolerance of its final value."""
-    series = result[f"estimator_depth.{name}"]
-    return first_time_within(result.time, series, series[-1], tolerance)
-
 
 # -- fast-buoyancy-id -----------------------------------------------------------
 def fast_buoyancy_id(context) -> StudyReport:
@@ -146,18 +45,18 @@ def fast_buoyancy_id(context) -> StudyReport:
     values = {}
     for label, key in (("without FBI", "off"), ("with FBI", "on")):
         result = results[label]
-        times = {name: _convergence_time(result, name, tolerance[name]) for name in PARAMETERS}
+        times = {name: convergence_time(result, name, tolerance[name]) for name in PARAMETERS}
         values[f"t_c_{key}"] = times["c"]
         values[f"t_all_{key}"] = max(times.values())
-        values[f"c_{key}"] = _final(result, "c")
-        values[f"b2_{key}"] = _final(result, "b2")
-        values[f"a1_{key}"] = _final(result, "a1")
-    values["t1"] = _fbi_time(results["with FBI"])
+        values[f"c_{key}"] = final_estimate(result, "c")
+        values[f"b2_{key}"] = final_estimate(result, "b2")
+        values[f"a1_{key}"] = final_estimate(result, "a1")
+    values["t1"] = fbi_time(results["with FBI"])
     values["ratio"] = values["t_all_on"] / values["t_all_off"]
     values["ratio_c"] = values["t_c_on"] / values["t_c_off"]
-    _plot_estimates(context, "without", {"without FBI": results["without FBI"]}, stop,
+    plot_estimates(context, "without", {"without FBI": results["without FBI"]}, stop,
                     "Fig. 4.3a: parameter convergence without fast buoyancy id")
-    _plot_estimates(context, "with", {"with FBI": results["with FBI"]}, stop / 2,
+    plot_estimates(context, "with", {"with FBI": results["with FBI"]}, stop / 2,
                     "Fig. 4.3b: parameter convergence with fast buoyancy id (half the time "
                     "scale)", marks={"t1": values["t1"]})
     holds = "yes" if values["ratio_c"] <= 0.6 else ("partly" if values["ratio_c"] < 1.0
@@ -218,7 +117,7 @@ def controllers_converged(context) -> StudyReport:
     plot_depths(context, "depth", {k: results[k] for k in LAWS}, timeline.step_at - 5,
                 timeline.stop,
                 "Fig. 4.4: controllers after parameter convergence (quantization only)")
-    _plot_thrusts(context, "thrust", results, timeline.step_at - 5, timeline.stop,
+    plot_thrusts(context, "thrust", results, timeline.step_at - 5, timeline.stop,
                   "Fig. 4.5: thrust commands; PP raw = PP fed the measured depth and its "
                   "first difference")
     values = {}
@@ -288,7 +187,7 @@ def controllers_noise(context) -> StudyReport:
                 "Fig. 4.6a: SM after convergence, noise std 0.1 ft")
     plot_depths(context, "pp-lqg", {"PP": first["PP"], "LQG": first["LQG"]}, lo, hi,
                 "Fig. 4.6b: PP and LQG after convergence, noise std 0.1 ft", reference=False)
-    _plot_thrusts(context, "thrust", first, lo, hi,
+    plot_thrusts(context, "thrust", first, lo, hi,
                   "Fig. 4.7: thrust commands corresponding to Figs. 4.6a and 4.6b")
     values = {f"{law.lower()}_{k}": v for law, m in mean.items() for k, v in m.items()}
     values["seeds"] = len(seeds)
@@ -335,7 +234,7 @@ def disturbance_rejection(context) -> StudyReport:
         learn = run(learning_scenario(law, f"{law.lower()}-learn", stop=timeline.learn_end,
                                       plant=plant, timeline=timeline),
                     context, f"{law.lower()}-learn")
-        learned[law] = {f"{p}_initial": _final(learn, p) for p in PARAMETERS}
+        learned[law] = {f"{p}_initial": final_estimate(learn, p) for p in PARAMETERS}
         frozen = {**learned[law], "hold_time": 0.2, "residual_limit": 1e3,
                   "excitation_enable": False, "fbi_enable": False}
         scenario = learning_scenario(law, f"{law.lower()}-disturbed", stop=stop,
@@ -398,7 +297,7 @@ def initial_convergence(context) -> StudyReport:
         mask = result.time < window
         error = result["plant.depth"][mask] - result["estimator_depth.desired"][mask]
         iae = float(np.sum(np.abs(error)) * 0.2)
-        t1 = _fbi_time(result)
+        t1 = fbi_time(result)
         c = result["estimator_depth.c"]
         jump = float(c[np.searchsorted(result.time, t1)] - c[np.searchsorted(result.time, t1) - 1]) \
             if math.isfinite(t1) else math.nan
@@ -408,18 +307,18 @@ def initial_convergence(context) -> StudyReport:
         rows["fbi_time"].append(t1)
         rows["c_jump"].append(jump)
         for p in PARAMETERS:
-            rows[p].append(_final(result, p))
+            rows[p].append(final_estimate(result, p))
         key = law.lower()
         values[f"{key}_iae"], values[f"{key}_t1"], values[f"{key}_jump"] = iae, t1, jump
         values[f"{key}_max"] = float(np.max(np.abs(error)))
         for p in ("a1", "b2", "c"):
-            values[f"{key}_{p}"] = _final(result, p)
+            values[f"{key}_{p}"] = final_estimate(result, p)
     write_columns(context.csv_path("metrics"), rows)
     plot_depths(context, "sm", {"SM": results["SM"]}, 0, window,
                  "Fig. 4.9a: SM during initial parameter convergence")
     plot_depths(context, "pp-lqg", {"PP": results["PP"], "LQG": results["LQG"]}, 0, window,
                  "Fig. 4.9b: PP and LQG during initial parameter convergence")
-    _plot_estimates(context, "estimates", results, window,
+    plot_estimates(context, "estimates", results, window,
                     "Figs. 4.10a-c: parameter estimates (first 80 s)",
                     marks={f"t1 {k}": values[f"{k.lower()}_t1"] for k in LAWS})
     best = min(LAWS, key=lambda k: values[f"{k.lower()}_iae"])
