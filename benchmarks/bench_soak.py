@@ -84,6 +84,104 @@ def rss_mb() -> float:
         return int(stream.read().split()[1]) * PAGE_MB
 
 
+class LogTally:
+    """Counts of the FMU log records handed to :meth:`drain`: all, warnings, errors, by kind."""
+
+    def __init__(self):
+        self.records = 0
+        self.warnings = 0
+        self.errors = 0
+        self.kinds = {}  # "instance: message without its numbers" -> count
+
+    def drain(self, log: list, clear: bool) -> None:
+        """Tally every record of ``log``; empty it when ``clear``."""
+        for r in log:
+            self.records += 1
+            self.warnings += r.status == 1
+            self.errors += r.status >= 2
+            kind = "".join(ch for ch in r.message.split(":")[-1][:48] if not ch.isdigit())
+            key = f"{r.instance}: {kind.strip()}"
+            self.kinds[key] = self.kinds.get(key, 0) + 1
+        if clear:
+            log.clear()
+
+    def top_kinds(self, count: int = 8) -> dict:
+        """The ``count`` most frequent kinds of message, most frequent first."""
+        return dict(sorted(self.kinds.items(), key=lambda kv: -kv[1])[:count])
+
+
+class HealthCheck:
+    """The per-step checks of the module docstring, on a master's output arrays.
+
+    Parameters
+    ----------
+    master : Master
+        Initialized; its ``values`` arrays are read in place after every step.
+    depth_error_bound, heading_error_bound : float
+        [ft], [deg] State-estimate errors beyond these count as exceeding.
+    """
+
+    def __init__(self, master, depth_error_bound: float, heading_error_bound: float):
+        self.real = master.values["Real"]
+        self.integer = master.values["Integer"]
+        self.names = list(master.index)
+        idx = {k: v[1] for k, v in master.index.items() if v[0] == "Real"}
+        self.box_index = [(f"estimator_{ch}.{p}", idx[f"estimator_{ch}.{p}"], lo, hi)
+                          for ch, box in BOXES.items() for p, (lo, hi) in box.items()]
+        self.i_depth, self.i_depth_est = idx["plant.depth"], idx["estimator_depth.state_estimate"]
+        self.i_head, self.i_head_est = idx["plant.heading"], idx["estimator_heading.state_estimate"]
+        self.depth_error_bound = depth_error_bound
+        self.heading_error_bound = heading_error_bound
+        self.stats = {"nonfinite_steps": 0, "first_nonfinite": None, "box_violations": 0,
+                      "first_box_violation": None, "max_depth_error": 0.0,
+                      "max_heading_error": 0.0, "depth_error_exceed_steps": 0,
+                      "heading_error_exceed_steps": 0, "max_depth": -math.inf,
+                      "min_depth": math.inf}
+
+    def check(self, t: float) -> None:
+        """Check the outputs at the communication point ``t`` [s]; update :attr:`stats`."""
+        real, stats = self.real, self.stats
+        if not (np.isfinite(real).all() and np.isfinite(self.integer).all()):
+            stats["nonfinite_steps"] += 1
+            if stats["first_nonfinite"] is None:
+                bad = [self.names[k] for k in np.flatnonzero(~np.isfinite(real))][:5]
+                stats["first_nonfinite"] = {"t": t, "outputs": bad}
+        for name, k, lo, hi in self.box_index:
+            if not lo - 1e-12 <= real[k] <= hi + 1e-12:
+                stats["box_violations"] += 1
+                if stats["first_box_violation"] is None:
+                    stats["first_box_violation"] = {"t": t, "estimate": name,
+                                                    "value": float(real[k])}
+        depth_error = abs(real[self.i_depth_est] - real[self.i_depth])
+        heading_error = abs((real[self.i_head_est] - real[self.i_head] + 180.0) % 360.0 - 180.0)
+        if depth_error > stats["max_depth_error"]:
+            stats["max_depth_error"] = float(depth_error)
+        if heading_error > stats["max_heading_error"]:
+            stats["max_heading_error"] = float(heading_error)
+        stats["depth_error_exceed_steps"] += int(depth_error > self.depth_error_bound)
+        stats["heading_error_exceed_steps"] += int(heading_error > self.heading_error_bound)
+        stats["max_depth"] = max(stats["max_depth"], float(real[self.i_depth]))
+        stats["min_depth"] = min(stats["min_depth"], float(real[self.i_depth]))
+
+
+def rss_measurements(samples: list, warmup: float) -> dict:
+    """The RSS figures of the result from ``samples`` [(simulated s, RSS MB)].
+
+    The slope is fitted to the samples at or after ``warmup`` [s] (NaN with
+    fewer than three of them), in MB per simulated hour.
+    """
+    times = np.array([s[0] for s in samples])
+    rss = np.array([s[1] for s in samples])
+    late = times >= warmup
+    slope = float(np.polyfit(times[late] / 3600.0, rss[late], 1)[0]) if late.sum() >= 3 \
+        else math.nan
+    return {"rss_first_mb": float(rss[0]), "rss_after_warmup_mb": float(rss[late][0]),
+            "rss_last_mb": float(rss[-1]), "rss_max_mb": float(rss.max()),
+            "rss_slope_mb_per_hour": slope,
+            "rss_growth_after_warmup_mb": float(rss[-1] - rss[late][0]),
+            "rss_samples": [[float(a), float(b)] for a, b in samples]}
+
+
 def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
          warmup: float = 600.0, depth_error_bound: float = 3.0,
          heading_error_bound: float = 30.0, drain_log: bool = True) -> dict:
@@ -101,85 +199,29 @@ def soak(hours: float = 24.0, seed: int = 7, rss_interval: float = 300.0,
     started = time.perf_counter()
     with Master(scenario) as master:
         master.initialize()
-        real = master.values["Real"]
-        integer = master.values["Integer"]
-        idx = {k: v[1] for k, v in master.index.items() if v[0] == "Real"}
-        box_index = [(f"estimator_{ch}.{p}", idx[f"estimator_{ch}.{p}"], lo, hi)
-                     for ch, box in BOXES.items() for p, (lo, hi) in box.items()]
-        i_depth, i_depth_est = idx["plant.depth"], idx["estimator_depth.state_estimate"]
-        i_head, i_head_est = idx["plant.heading"], idx["estimator_heading.state_estimate"]
-        stats = {"nonfinite_steps": 0, "first_nonfinite": None, "box_violations": 0,
-                 "first_box_violation": None, "max_depth_error": 0.0,
-                 "max_heading_error": 0.0, "depth_error_exceed_steps": 0,
-                 "heading_error_exceed_steps": 0, "max_depth": -math.inf,
-                 "min_depth": math.inf}
-        samples = []  # (simulated s, RSS MB)
-        names = list(master.index)
-        log_tally = {"records": 0, "warnings": 0, "errors": 0, "kinds": {}}
-
-        def drain():
-            for r in master.log:
-                log_tally["records"] += 1
-                log_tally["warnings"] += r.status == 1
-                log_tally["errors"] += r.status >= 2
-                kind = "".join(ch for ch in r.message.split(":")[-1][:48] if not ch.isdigit())
-                key = f"{r.instance}: {kind.strip()}"
-                log_tally["kinds"][key] = log_tally["kinds"].get(key, 0) + 1
-            if drain_log:
-                master.log.clear()
-
+        health = HealthCheck(master, depth_error_bound, heading_error_bound)
+        tally = LogTally()
+        samples = [(0.0, rss_mb())]  # (simulated s, RSS MB)
         total = master.experiment.steps
 
-        def check(done, t):  # the master's on_step hook: t = t0 + done h
-            if not (np.isfinite(real).all() and np.isfinite(integer).all()):
-                stats["nonfinite_steps"] += 1
-                if stats["first_nonfinite"] is None:
-                    bad = [names[k] for k in np.flatnonzero(~np.isfinite(real))][:5]
-                    stats["first_nonfinite"] = {"t": t, "outputs": bad}
-            for name, k, lo, hi in box_index:
-                if not lo - 1e-12 <= real[k] <= hi + 1e-12:
-                    stats["box_violations"] += 1
-                    if stats["first_box_violation"] is None:
-                        stats["first_box_violation"] = {"t": t, "estimate": name,
-                                                        "value": float(real[k])}
-            depth_error = abs(real[i_depth_est] - real[i_depth])
-            heading_error = abs((real[i_head_est] - real[i_head] + 180.0) % 360.0 - 180.0)
-            if depth_error > stats["max_depth_error"]:
-                stats["max_depth_error"] = float(depth_error)
-            if heading_error > stats["max_heading_error"]:
-                stats["max_heading_error"] = float(heading_error)
-            stats["depth_error_exceed_steps"] += int(depth_error > depth_error_bound)
-            stats["heading_error_exceed_steps"] += int(heading_error > heading_error_bound)
-            stats["max_depth"] = max(stats["max_depth"], float(real[i_depth]))
-            stats["min_depth"] = min(stats["min_depth"], float(real[i_depth]))
+        def on_step(done, t):  # the master's on_step hook: t = t0 + done h
+            health.check(t)
             if done % every == 0 or done == total:
-                drain()
+                tally.drain(master.log, clear=drain_log)
                 samples.append((t, rss_mb()))
 
-        samples.append((0.0, rss_mb()))
-        steps = master.run(on_step=check)
-        warnings, errors = log_tally["warnings"], log_tally["errors"]
-        log_records = log_tally["records"]
-        top_kinds = dict(sorted(log_tally["kinds"].items(), key=lambda kv: -kv[1])[:8])
+        steps = master.run(on_step=on_step)
     wall = time.perf_counter() - started
-    times = np.array([s[0] for s in samples])
-    rss = np.array([s[1] for s in samples])
-    late = times >= warmup
-    slope = float(np.polyfit(times[late] / 3600.0, rss[late], 1)[0]) if late.sum() >= 3 \
-        else math.nan
     return {
         "hours": hours, "seed": seed, "steps": steps, "wall_time_s": wall,
         "real_time_factor": hours * 3600.0 / wall,
-        **stats,
+        **health.stats,
         "depth_error_bound_ft": depth_error_bound,
         "heading_error_bound_deg": heading_error_bound,
-        "rss_first_mb": float(rss[0]), "rss_after_warmup_mb": float(rss[late][0]),
-        "rss_last_mb": float(rss[-1]), "rss_max_mb": float(rss.max()),
-        "rss_slope_mb_per_hour": slope,
-        "rss_growth_after_warmup_mb": float(rss[-1] - rss[late][0]),
-        "rss_samples": [[float(a), float(b)] for a, b in samples],
-        "fmu_log_records": log_records, "fmu_warnings": warnings, "fmu_errors": errors,
-        "fmu_log_top_messages": top_kinds, "log_drained": drain_log,
+        **rss_measurements(samples, warmup),
+        "fmu_log_records": tally.records, "fmu_warnings": tally.warnings,
+        "fmu_errors": tally.errors, "fmu_log_top_messages": tally.top_kinds(),
+        "log_drained": drain_log,
         "python": platform.python_version(),
     }
 
