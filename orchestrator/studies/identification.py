@@ -223,6 +223,25 @@ def identification_seasquirt(context) -> StudyReport:
     seeds = range(context.sized(2, 1))
     iterations = context.sized(4000, 200)
     methods = ("ekf", "ekf_r100", "rls", "nlms", "oem")
+    rows = _seasquirt_identification_rows(noise_levels, seeds, iterations, methods)
+    write_columns(context.csv_path("errors"), rows)
+    table, a2_error, snrs = _seasquirt_error_table(rows, noise_levels, methods)
+    _plot_error_curves(context, "errors", np.array(snrs), table, methods,
+                       f"Fig. 4.2: eq. 2.2.2, 0.05 ft quantization, feedback, {iterations} "
+                       "iterations")
+    claims = _seasquirt_claims(table, a2_error, snrs, methods)
+    return StudyReport("identification-seasquirt", "Identification methods on the reduced "
+                       "Sea Squirt model (Fig. 4.2)",
+                       f"Eq. 2.2.2 (a1 = .9, a2 = -.2, b1 = .002, b2 = .02, c = -.5), depth "
+                       f"quantized to 0.05 ft after Gaussian noise, square-wave command 5 +- 1 "
+                       f"ft with random duty, {iterations} iterations, {len(seeds)} seed(s) per "
+                       f"noise level, the SeaSquirtEstimator's EstimatorSupervisor with each "
+                       f"method. SNR = std of the true depth / noise std.",
+                       claims, context.figures, context.data)
+
+
+def _seasquirt_identification_rows(noise_levels, seeds, iterations: int, methods) -> dict:
+    """One row per noise level, seed and method: the SNR, the estimate and its error norm."""
     truth = np.array(DEPTH_IDENTIFIED.as_tuple())
     rows = {"noise_std [ft]": [], "snr": [], "seed": [], "method": [],
             "b1": [], "a1": [], "a2": [], "b2": [], "c [lbf]": [], "error_norm": []}
@@ -237,7 +256,12 @@ def identification_seasquirt(context) -> StudyReport:
                 for key, value in zip(("b1", "a1", "a2", "b2", "c [lbf]"), estimate):
                     rows[key].append(value)
                 rows["error_norm"].append(float(np.linalg.norm(estimate - truth)))
-    write_columns(context.csv_path("errors"), rows)
+    return rows
+
+
+def _seasquirt_error_table(rows: dict, noise_levels, methods):
+    """Means over the seeds: ``({method: error norm per noise level}, {method: |a2 error|},
+    mean SNR per noise level)``."""
     method_column = np.array(rows["method"])
     noise_column = np.array(rows["noise_std [ft]"])
     table, a2_error, snrs = {}, {}, []
@@ -249,22 +273,25 @@ def identification_seasquirt(context) -> StudyReport:
             (method_column == method) & (noise_column == noise)])) for noise in noise_levels]
         a2_error[method] = float(np.mean(np.abs(np.array(rows["a2"])[method_column == method]
                                                 - DEPTH_IDENTIFIED.a2)))
-    _plot_error_curves(context, "errors", np.array(snrs), table, methods,
-                       f"Fig. 4.2: eq. 2.2.2, 0.05 ft quantization, feedback, {iterations} "
-                       "iterations")
+    return table, a2_error, snrs
+
+
+def _seasquirt_claims(table: dict, a2_error: dict, snrs: list, methods) -> list:
+    """Section 4.1's two claims on the identification methods, judged on the error table."""
+    levels = len(snrs)
     others = ("rls", "nlms", "oem")
     best = ["ekf" if table["ekf"][i] <= min(table[m][i] for m in others) else "other"
-            for i in range(len(noise_levels))]
+            for i in range(levels)]
     best_r100 = sum(table["ekf_r100"][i] <= min(table[m][i] for m in others)
-                    for i in range(len(noise_levels)))
+                    for i in range(levels))
     values = {f"{m}_low": table[m][0] for m in methods}
     values.update({f"{m}_high": table[m][-1] for m in methods})
     values.update({f"{m}_a2": a2_error[m] for m in methods})
     values["snr_low"], values["snr_high"] = snrs[0], snrs[-1]
     values["kf_best_count"] = best.count("ekf")
     values["kf100_best_count"] = best_r100
-    values["count"] = len(noise_levels)
-    claims = [
+    values["count"] = levels
+    return [
         Claim("the extended Kalman Filter performs better than the other methods for all "
               "signal-to-noise ratios", "Section 4.1, Fig. 4.2",
               "mean error norm at SNR {snr_low:.1f}: KF {ekf_low:.3f}, RLS {rls_low:.3f}, NLMS "
@@ -293,11 +320,3 @@ def identification_seasquirt(context) -> StudyReport:
               "noise levels where it diverged onto the a2 bound (-2, see above); at low noise "
               "its a2 is the closest of all.", values),
     ]
-    return StudyReport("identification-seasquirt", "Identification methods on the reduced "
-                       "Sea Squirt model (Fig. 4.2)",
-                       f"Eq. 2.2.2 (a1 = .9, a2 = -.2, b1 = .002, b2 = .02, c = -.5), depth "
-                       f"quantized to 0.05 ft after Gaussian noise, square-wave command 5 +- 1 "
-                       f"ft with random duty, {iterations} iterations, {len(seeds)} seed(s) per "
-                       f"noise level, the SeaSquirtEstimator's EstimatorSupervisor with each "
-                       f"method. SNR = std of the true depth / noise std.",
-                       claims, context.figures, context.data)
