@@ -116,6 +116,24 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
     """
     from fmpy import read_model_description
 
+    variables = {f"{name}.{v.name}": v for name in plan.components for v in plan.outputs(name)}
+    with zipfile.ZipFile(fmu) as archive:
+        entries = {info.filename: archive.read(info.filename) for info in archive.infolist()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    _drop_link_locals(root, variables)
+    used = _describe_outputs(root, variables)
+    _declare_units(root, used, _embedded_units(plan))
+    _set_default_experiment(root, plan)
+    ET.indent(root)
+    entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in entries.items():
+            archive.writestr(name, data)
+    read_model_description(str(fmu))  # fails loudly if the rewrite broke it
+
+
+def _embedded_units(plan: ExportPlan) -> dict:
+    """{unit name: its <Unit> element}, the first definition of each in the embedded FMUs."""
     units = {}
     for path in plan.fmu_files().values():
         with zipfile.ZipFile(path) as archive:
@@ -124,10 +142,11 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
         if definitions is not None:
             for unit in definitions:
                 units.setdefault(unit.get("name"), unit)
-    variables = {f"{name}.{v.name}": v for name in plan.components for v in plan.outputs(name)}
-    with zipfile.ZipFile(fmu) as archive:
-        entries = {info.filename: archive.read(info.filename) for info in archive.infolist()}
-    root = ET.fromstring(entries["modelDescription.xml"])
+    return units
+
+
+def _drop_link_locals(root, variables: dict) -> None:
+    """Remove the locals that repeat an output's name; index ModelStructure afresh."""
     model_variables = root.find("ModelVariables")
     for scalar in list(model_variables):
         if scalar.get("causality") == "local" and scalar.get("name") in variables:
@@ -142,8 +161,12 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
         for index in positions:
             # No output depends on an input: the loop is closed inside.
             ET.SubElement(unknowns, "Unknown", index=str(index), dependencies="")
+
+
+def _describe_outputs(root, variables: dict) -> set:
+    """Give each output its component's description and unit; return the units used."""
     used = set()
-    for scalar in model_variables:
+    for scalar in root.find("ModelVariables"):
         source = variables.get(scalar.get("name"))
         if source is None:
             continue
@@ -154,6 +177,11 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
         if real is not None and source.unit:
             real.set("unit", source.unit)
             used.add(source.unit)
+    return used
+
+
+def _declare_units(root, used: set, units: dict) -> None:
+    """Replace UnitDefinitions by the ``used`` units, where the schema puts it."""
     old = root.find("UnitDefinitions")
     if old is not None:
         root.remove(old)
@@ -165,6 +193,10 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
         anchor = next(i for i, child in enumerate(children)
                       if child.tag not in ("ModelExchange", "CoSimulation"))
         root.insert(anchor, definitions)
+
+
+def _set_default_experiment(root, plan: ExportPlan) -> None:
+    """DefaultExperiment: the scenario's start and stop time, the communication step."""
     experiment = root.find("DefaultExperiment")
     if experiment is None:
         experiment = ET.Element("DefaultExperiment")
@@ -173,9 +205,3 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
     experiment.set("startTime", repr(plan.scenario.experiment.start_time))
     experiment.set("stopTime", repr(plan.scenario.experiment.stop_time))
     experiment.set("stepSize", repr(plan.communication_step))
-    ET.indent(root)
-    entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name, data in entries.items():
-            archive.writestr(name, data)
-    read_model_description(str(fmu))  # fails loudly if the rewrite broke it
