@@ -192,9 +192,46 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
     out_dir = Path(out_dir)
     runs = plan_runs(spec)
     rows_path = out_dir / ROWS_FILE
+    done_rows = read_rows(rows_path)
+    _claim_out_dir(spec, out_dir, runs, done_rows, resume)
+    done = {int(r["run"]) for r in done_rows if r.get("run", "").isdigit()}
+    todo = [r for r in runs if r["run"] not in done]
+    if limit is not None:
+        todo = todo[:limit]
+    report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
+              "finished": 0, "failed": 0, "rows": str(rows_path)}
+    table = _Table(rows_path, _columns(runs, spec.ceiling, spec.fixed))
+    own_client = client is None
+    cluster = None
+    started = wallclock.perf_counter()
+    try:
+        if todo:
+            if own_client:
+                client, cluster = start_client(None, workers)
+            _run_on_client(client, spec, todo, fmu_dir, table, report, progress)
+    finally:
+        table.close()
+        if own_client and client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    report["wall_time_s"] = wallclock.perf_counter() - started
+    if plot:
+        rows = read_rows(rows_path)
+        if rows:
+            report["plot"] = str(plot_summary(rows, out_dir / PLOT_FILE, spec))
+    return report
+
+
+def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: list,
+                   resume: bool) -> None:
+    """Make ``out_dir`` this campaign's: refuse another plan's, or a started one without resume.
+
+    Then write ``spec.json`` (name, source, fingerprint, run count, the spec),
+    by which a later resume recognises the plan.
+    """
     spec_path = out_dir / SPEC_FILE
     fingerprint = spec.fingerprint()
-    done_rows = read_rows(rows_path)
     if done_rows or spec_path.exists():
         if not resume:
             raise CampaignError(f"{out_dir} already holds a campaign ({len(done_rows)} runs "
@@ -211,56 +248,40 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
                                              "fingerprint": fingerprint, "runs": len(runs),
                                              "spec": spec.raw}, indent=2, sort_keys=True,
                                             default=str) + "\n")
-    done = {int(r["run"]) for r in done_rows if r.get("run", "").isdigit()}
-    todo = [r for r in runs if r["run"] not in done]
-    if limit is not None:
-        todo = todo[:limit]
-    report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
-              "finished": 0, "failed": 0, "rows": str(rows_path)}
-    table = _Table(rows_path, _columns(runs, spec.ceiling, spec.fixed))
-    own_client = client is None
-    cluster = None
-    started = wallclock.perf_counter()
+
+
+def _run_on_client(client, spec: CampaignSpec, todo: list, fmu_dir, table, report: dict,
+                   progress: bool) -> None:
+    """Submit ``todo`` as dask tasks and append each row to ``table`` as it finishes.
+
+    A run that raises becomes a row with its ``error``; Ctrl-C cancels what is
+    left and marks ``report["interrupted"]``. ``report`` counts what finished.
+    """
+    from dask.distributed import as_completed
+    payload = {"data": spec.raw, "source": spec.source,
+               "base_dir": str(Path(spec.source).resolve().parent)}
+    fingerprint = spec.fingerprint()
+    futures = [client.submit(run_task, payload, run,
+                             str(fmu_dir) if fmu_dir else None,
+                             key=f"seasquirt-{fingerprint}-run-{run['run']}", pure=False)
+               for run in todo]
+    bar = ProgressBar(len(todo)) if progress else None
     try:
-        if todo:
-            if own_client:
-                client, cluster = start_client(None, workers)
-            from dask.distributed import as_completed
-            payload = {"data": spec.raw, "source": spec.source,
-                        "base_dir": str(Path(spec.source).resolve().parent)}
-            futures = [client.submit(run_task, payload, run,
-                                     str(fmu_dir) if fmu_dir else None,
-                                     key=f"seasquirt-{fingerprint}-run-{run['run']}", pure=False)
-                       for run in todo]
-            bar = ProgressBar(len(todo)) if progress else None
+        for future in as_completed(futures):
             try:
-                for future in as_completed(futures):
-                    try:
-                        row = future.result()
-                    except Exception as error:  # noqa: BLE001 - record and go on
-                        run = todo[futures.index(future)]
-                        row = {"run": run["run"], "seed": run["seed"],
-                               **recorded_values(spec, run),
-                               "error": f"{type(error).__name__}: {error}".replace("\n", " ")}
-                    table.append(row)
-                    failed = bool(row.get("error"))
-                    report["finished"] += 1
-                    report["failed"] += failed
-                    if bar is not None:
-                        bar.update(failed)
-            except KeyboardInterrupt:
-                for future in futures:
-                    future.cancel()
-                report["interrupted"] = True
-    finally:
-        table.close()
-        if own_client and client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-    report["wall_time_s"] = wallclock.perf_counter() - started
-    if plot:
-        rows = read_rows(rows_path)
-        if rows:
-            report["plot"] = str(plot_summary(rows, out_dir / PLOT_FILE, spec))
-    return report
+                row = future.result()
+            except Exception as error:  # noqa: BLE001 - record and go on
+                run = todo[futures.index(future)]
+                row = {"run": run["run"], "seed": run["seed"],
+                       **recorded_values(spec, run),
+                       "error": f"{type(error).__name__}: {error}".replace("\n", " ")}
+            table.append(row)
+            failed = bool(row.get("error"))
+            report["finished"] += 1
+            report["failed"] += failed
+            if bar is not None:
+                bar.update(failed)
+    except KeyboardInterrupt:
+        for future in futures:
+            future.cancel()
+        report["interrupted"] = True
