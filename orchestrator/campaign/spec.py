@@ -176,8 +176,42 @@ def load_campaign(reference: str) -> CampaignSpec:
 
 
 def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
-    """A spec from parsed TOML; ``base_dir`` resolves a relative scenario path."""
+    """A spec from parsed TOML; ``base_dir`` resolves a relative scenario path.
+
+    The parts are checked in a fixed order (the top level, the scenario,
+    [parameters], [fixed], [coefficients], a grid's values, the scenario's
+    components), so a spec with several mistakes always names the same one.
+    """
     path = Path(base_dir) / Path(source).name
+    method, integers, ceiling, stop_time = _top_level(data, source)
+    scenario = _scenario_reference(data, source, path)
+    parameters = _varied_parameters(data, source)
+    fixed = _fixed_parameters(data, source)
+    component, coefficients = _varied_coefficients(data, source)
+    if method == "grid":
+        for where, table in (("parameters", parameters), ("coefficients", coefficients)):
+            for key, distribution in table.items():
+                if distribution.kind != "values":
+                    raise CampaignError(f"{source}: {where}.{key}: a grid needs `values`, not "
+                                        f"{distribution.kind!r}")
+    spec = CampaignSpec(
+        name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
+        scenario=scenario, method=method, runs=integers["runs"], repeats=integers["repeats"],
+        seed=integers["seed"], stop_time=None if stop_time is None else float(stop_time),
+        parameters=parameters, coefficients=coefficients, coefficient_component=str(component),
+        source=source, raw=data, ceiling=ceiling, fixed=fixed)
+    scenario = base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
+    if ceiling:
+        from ..ceiling import ESTIMATOR, PLANT
+        missing = [c for c in (PLANT, ESTIMATOR, "mission") if c not in scenario.components]
+        if missing:
+            raise CampaignError(f"{source}: ceiling = true needs components {missing} in "
+                                f"scenario {scenario.name!r}")
+    return spec
+
+
+def _top_level(data: dict, source: str):
+    """The checked top-level keys: ``(method, {runs, repeats, seed}, ceiling, stop_time)``."""
     for key in data:
         if key not in SPEC_KEYS:
             raise CampaignError(f"{source}: unknown key {key!r} in the top level"
@@ -201,17 +235,32 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
     stop_time = data.get("stop_time")
     if stop_time is not None and (not isinstance(stop_time, (int, float)) or stop_time <= 0):
         raise CampaignError(f"{source}: stop_time = {stop_time!r} must be a number > 0")
+    return method, integers, ceiling, stop_time
+
+
+def _scenario_reference(data: dict, source: str, path: Path) -> str:
+    """The spec's scenario: a built-in name, or a .toml path resolved beside the spec."""
     scenario = str(data.get("scenario", ""))
     if not scenario:
         raise CampaignError(f"{source}: no 'scenario' key")
     relative = path.parent / scenario
     if scenario.endswith(".toml") and not Path(scenario).is_absolute() and relative.exists():
         scenario = str(relative.resolve())
+    return scenario
+
+
+def _varied_parameters(data: dict, source: str) -> dict:
+    """[parameters]: {"component.parameter": Distribution}."""
     parameters = {}
     for key, value in dict(data.get("parameters", {})).items():
         if "." not in key:
             raise CampaignError(f"{source}: parameters key {key!r} must be 'component.parameter'")
         parameters[key] = _distribution(value, f"parameters.{key!r}", source)
+    return parameters
+
+
+def _fixed_parameters(data: dict, source: str) -> dict:
+    """[fixed]: {"component.parameter": one value}, set in every run instead of a draw."""
     fixed = {}
     for key, value in dict(data.get("fixed", {})).items():
         if "." not in key:
@@ -220,6 +269,11 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
             raise CampaignError(f"{source}: fixed.{key!r} = {value!r} must be one value, not a "
                                 "table or list (a distribution belongs in [parameters])")
         fixed[key] = value
+    return fixed
+
+
+def _varied_coefficients(data: dict, source: str):
+    """[coefficients]: ``(component, {SixDofCoefficients name: Distribution})``."""
     coefficients_table = dict(data.get("coefficients", {}))
     component = coefficients_table.pop(COEFFICIENT_COMPONENT_KEY, "plant")
     coefficients = {}
@@ -231,26 +285,7 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
                 raise CampaignError(f"{source}: unknown key {key!r} in [coefficients] (not a "
                                     f"SixDofCoefficients name){_suggest(key, known)}")
             coefficients[key] = _distribution(value, f"coefficients.{key}", source)
-    if method == "grid":
-        for where, table in (("parameters", parameters), ("coefficients", coefficients)):
-            for key, distribution in table.items():
-                if distribution.kind != "values":
-                    raise CampaignError(f"{source}: {where}.{key}: a grid needs `values`, not "
-                                        f"{distribution.kind!r}")
-    spec = CampaignSpec(
-        name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
-        scenario=scenario, method=method, runs=integers["runs"], repeats=integers["repeats"],
-        seed=integers["seed"], stop_time=None if stop_time is None else float(stop_time),
-        parameters=parameters, coefficients=coefficients, coefficient_component=str(component),
-        source=source, raw=data, ceiling=ceiling, fixed=fixed)
-    scenario = base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
-    if ceiling:
-        from ..ceiling import ESTIMATOR, PLANT
-        missing = [c for c in (PLANT, ESTIMATOR, "mission") if c not in scenario.components]
-        if missing:
-            raise CampaignError(f"{source}: ceiling = true needs components {missing} in "
-                                f"scenario {scenario.name!r}")
-    return spec
+    return component, coefficients
 
 
 def base_scenario(spec: CampaignSpec) -> Scenario:
