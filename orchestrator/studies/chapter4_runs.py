@@ -118,16 +118,12 @@ def plot_estimates(context, stem, results, t1, title, marks=None):
 
     Parameters
     ----------
-    context : StudyContext
-        Where the figure is saved.
-    stem : str
-        The figure's file stem.
+    context, stem, title
+        As for :func:`plot_thrusts`.
     results : dict
         {line label: Result}, drawn on every panel.
     t1 : float
         [s] The end of the window shown (from the start).
-    title : str
-        The top panel's title.
     marks : dict, optional
         {label: time [s]}: dashed vertical lines on the last panel (None or NaN: none).
     """
