@@ -56,6 +56,7 @@ ESTIMATOR_INPUTS = (
     Port("measurement", "", "Sensed output: depth [ft] or heading [deg] by channel"),
     Port("control", "lbf", "Control held by the plant over the last step: T_v or T_p - T_s"),
     Port("command", "", "Mission command: depth [ft] or heading [deg] by channel"),
+    Port("pitch", "deg", "Pitch sensor; read by the depth channel when pitch_speed > 0"),
 )
 
 ESTIMATOR_OUTPUTS = (

@@ -342,6 +342,14 @@ class EstimatorConfig:
     # c keeps being filtered while the other parameters are frozen (ekf.py)
     bias_when_frozen: bool = parameter(False, "EKF: c keeps being filtered while the other "
                                        "parameters are frozen (Table 5.1 'do not adapt')")
+    # the pitch term of the depth model (supervisor._pitch_term, readme "Pitch in the depth model")
+    pitch_speed: float = parameter(0.0, "Depth EKF: forward speed u of the pitch term -u (sin "
+                                   "theta - trim) the depth moves by (0 = off, the thesis's "
+                                   "model; needs the pitch input)", "ft/s", valid=">= 0",
+                                   bounds=(0.0, 20.0))
+    pitch_trim_time: float = parameter(60.0, "Depth EKF: time constant of the low-pass of sin "
+                                       "theta the pitch term is measured from", "s",
+                                       valid="> 0", bounds=_TIME_BOUNDS)
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
@@ -399,7 +407,10 @@ class EstimatorConfig:
                 if also is not None:
                     problem += f" or {also[0]:g} ({also[1]})"
                 raise ValueError(f"parameter {spec.name} = {value!r} {problem}")
-        # the one check that relates two parameters
+        # the checks that relate two parameters
+        if self.pitch_speed > 0.0 and (self.channel != "depth" or self.method != "ekf"):
+            raise ValueError(f"parameter pitch_speed = {self.pitch_speed!r} needs channel "
+                             f"'depth' and method 'ekf' (got {self.channel!r}, {self.method!r})")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")

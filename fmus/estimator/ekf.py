@@ -261,8 +261,13 @@ class ExtendedKalmanFilter:
         self.events.record("covariance_reset", sample, f"EKF covariance reset to P0 ({reason})")
 
     # -- the filter ----------------------------------------------------------
-    def predict(self, control: float) -> None:
-        """Eq. 4.1.6 and 4.1.9 (state part) with the control held over the last interval."""
+    def predict(self, control: float, position_input: float = 0.0) -> None:
+        """Eq. 4.1.6 and 4.1.9 (state part) with the control held over the last interval.
+
+        ``position_input`` [unit of d] is a known move of d over the interval
+        from outside eq. 2.2.2 (the supervisor's pitch term), added to d-; it
+        carries no parameter, so F (4.1.12) is unchanged.
+        """
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
         forward_error = self.forward_error
@@ -298,6 +303,7 @@ class ExtendedKalmanFilter:
         # supervisor has decided whether this sample adapts (Table 5.1).
         P[_D, _D] += self.Q[_D]
         P[_W, _W] += self.Q[_W]
+        x[_D] += position_input
         self.predicted_measurement = float(x[_D])
 
     def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:

@@ -317,8 +317,11 @@ class FloatExtendedKalmanFilter:
         self.events.record("covariance_reset", sample, f"EKF covariance reset to P0 ({reason})")
 
     # -- the filter ----------------------------------------------------------------
-    def predict(self, control: float) -> None:
-        """Eq. 4.1.6 and 4.1.9 (state part and the d, w rows of P) with u held over the interval."""
+    def predict(self, control: float, position_input: float = 0.0) -> None:
+        """Eq. 4.1.6 and 4.1.9 (state part and the d, w rows of P) with u held over the interval.
+
+        ``position_input``: a known move of d, as :meth:`.ekf.ExtendedKalmanFilter.predict`.
+        """
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
         T = self.T
@@ -362,6 +365,7 @@ class FloatExtendedKalmanFilter:
         P[column_d[_D]] = dd + self.Q[_D]
         P[column_d[_W]] = dw
         P[column_w[_W]] = ww + self.Q[_W]
+        x[_D] += position_input
         self.predicted_measurement = x[_D]
 
     def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:

@@ -49,7 +49,8 @@ class SeaSquirtEstimator(SlaveBase):
         self.add_ports(ESTIMATOR_INPUTS, "input",
                        bounds={"control": (-100.0, 100.0),  # [lbf] 20 x the thrust limit
                                "measurement": (-1e4, 1e4),
-                               "command": (-1e4, 1e4)})
+                               "command": (-1e4, 1e4),
+                               "pitch": (-90.0, 90.0)})
         self.add_ports(ESTIMATOR_OUTPUTS, "output")
         self.supervisor = None
         self.last_sample_index = None
@@ -68,7 +69,8 @@ class SeaSquirtEstimator(SlaveBase):
         for index in sample_indices(current_time, step_size, self.supervisor.T):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
-                self.supervisor.sample(self.measurement, self.control, self.command)
+                self.supervisor.sample(self.measurement, self.control, self.command,
+                                       pitch=self.pitch)
         self._publish()
         self._log_messages()
 

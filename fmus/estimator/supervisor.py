@@ -138,6 +138,7 @@ class EstimatorSupervisor:
         self._parallel_rate = 0.0
         self._since_resynchronisation = 0
         self.innovation = 0.0
+        self._pitch_rate = self._previous_pitch_rate = self._pitch_trim = 0.0
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
         self._previous_reference = 0.0
@@ -205,8 +206,10 @@ class EstimatorSupervisor:
         self._command_limited = limited != command
         return limited
 
-    def sample(self, measurement: float, control: float, command: float) -> None:
+    def sample(self, measurement: float, control: float, command: float,
+               pitch: float = 0.0) -> None:
         n = self.samples
+        position_input = self._pitch_term(pitch, n)
         command = self._limit_command(command, n)
         identifier = self.identifier
         if n == 0:
@@ -223,7 +226,12 @@ class EstimatorSupervisor:
             thrust = identifier.delivered_thrust(control)  # with the map of the interval
             if self._uses_parallel_model:
                 self._advance_parallel_model(thrust)
-            identifier.predict(control)
+            if self._uses_parallel_model:
+                self._parallel_position += position_input
+            if position_input:  # the pitch term: EKF only (EstimatorConfig.validate)
+                identifier.predict(control, position_input)
+            else:
+                identifier.predict(control)
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
@@ -233,7 +241,8 @@ class EstimatorSupervisor:
             identifier.update(measurement, adapt, n)
             if adapt:
                 self._protect_b2()
-            self.fbi.push(thrust, start_position, start_rate, self._thrust_regime(control))
+            self.fbi.push(thrust, start_position, start_rate + self._previous_pitch_rate,
+                          self._thrust_regime(control))
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
                 self._fast_buoyancy_identification(n, adapt)
             self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
@@ -285,6 +294,40 @@ class EstimatorSupervisor:
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
+    def _pitch_term(self, pitch: float, n: int) -> float:
+        r"""The depth the pitch moves the vehicle by over the last interval [ft] (0 when off).
+
+        At speed u the depth rate is w cos(theta) - u sin(theta): a change of
+        pitch (a turn, the moment of a thrust step) moves the depth at once,
+        ahead of the heave dynamics eq. 2.2.2 models, and the thesis's model
+        lumps it into w. With ``pitch_speed`` = u the pitch sensor supplies it:
+
+        .. math::
+
+            \delta(N) = -u \left(\sin\theta(N) - s(N)\right), \qquad
+            s(N) = s(N-1) + \frac{T}{\tau} \left(\sin\theta(N) - s(N-1)\right)
+
+        and d gains :math:`T (\delta(N-1) + \delta(N)) / 2` in the prediction
+        (trapezoid over the interval; both pitch readings are known at sample
+        N). The trim s, a low-pass of time constant ``pitch_trim_time``, keeps
+        the steady attitude in c and a1 as in the thesis's model, so FBI and
+        the parameters keep their meaning; only departures from it are
+        measured. The filter's w is then the heave part: the rate output stays
+        w, because feeding delta to the laws closes a thrust -> pitch -> thrust
+        loop that rings the lightly damped pitch mode (measured: readme).
+        """
+        speed = self.config.pitch_speed
+        if speed <= 0.0:
+            return 0.0
+        sine = math.sin(math.radians(pitch))
+        if n == 0:
+            self._pitch_trim = sine
+        else:
+            self._pitch_trim += self.T / self.config.pitch_trim_time * (sine - self._pitch_trim)
+        self._previous_pitch_rate = self._pitch_rate
+        self._pitch_rate = -speed * (sine - self._pitch_trim)
+        return 0.5 * self.T * (self._previous_pitch_rate + self._pitch_rate)
+
     def _residual(self, measurement: float, innovation: float) -> float:
         """Table 5.1's residual for sample N (the reference model is still at N-1's look-ahead)."""
         source = self.config.residual_source
@@ -375,8 +418,8 @@ class EstimatorSupervisor:
         identifier = self.identifier
         limit = (self.config.fbi_stillness_limit if adapting
                  else self.config.fbi_frozen_stillness_limit)
-        c_new = self.fbi.check(identifier.position, identifier.rate, float(identifier.theta[4]),
-                               limit)
+        c_new = self.fbi.check(identifier.position, identifier.rate + self._pitch_rate,
+                               float(identifier.theta[4]), limit)
         if c_new is None:
             return
         c_old = float(identifier.theta[4])
