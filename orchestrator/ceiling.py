@@ -49,7 +49,8 @@ CALIBRATED_PLANT = {"vertical_forward_setpoint_error": 0.0}  # [lbf]
 # buoyancy identification, no excitation, the thrust map fixed (at 0: calibrated).
 FIXED_ESTIMATOR = {"q_b1": 0.0, "q_a1": 0.0, "q_a2": 0.0, "q_b2": 0.0, "q_c": 0.0,
                    "p0_scale": 1e-12, "fbi_enable": False, "excitation_enable": False,
-                   "q_forward_error": 0.0}
+                   "q_forward_error": 0.0,
+                   "pitch_speed": 0.0}  # the fit is of eq. 2.2.2 alone: no pitch term
 # Extra per-run columns of a ceiling campaign: the fit, and how the identification
 # run itself (thruster calibrated, adaptive loop) did on the late depth steps.
 IDENTIFICATION_COLUMNS = ("identification.depth.late_steps",

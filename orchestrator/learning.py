@@ -31,13 +31,13 @@ from .campaign.spec import campaign_from_data, load_campaign
 # The report's names stay importable from here, where the study's command lives.
 from .learning_report import TARGETS, plot_learned_by, row_summary, write_report
 
-__all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "row_summary", "write_report",
-           "plot_learned_by", "register"]
+__all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "run_rows", "row_summary",
+           "write_report", "plot_learned_by", "register"]
 
 # Report row label -> campaign spec, in the report's order.
 ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
-        ("baseline", "learning-baseline"), ("ceiling", "learning-ceiling"),
-        ("ideal sensor", "learning-ideal-sensor"))
+        ("PP without pitch", "learning-no-pitch"), ("baseline", "learning-baseline"),
+        ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"))
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DOCS = SOURCE_ROOT / "docs"
 DEFAULT_OUT = Path("results") / "learning"
@@ -92,12 +92,27 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
     Path
         The written ``learning.md``.
     """
-    out, docs = Path(out), Path(docs)
+    started = wallclock.perf_counter()
+    summaries = run_rows(rows, runs=runs, out=out, workers=workers, client=client,
+                         fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream)
+    path = write_report(summaries, docs, stop_time=stop_time)
+    print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream or sys.stderr)
+    return path
+
+
+def run_rows(rows, runs: int | None = None, out: Path = DEFAULT_OUT, workers: int = 2,
+             client=None, fmu_dir: Path | None = None, stop_time: float | None = None,
+             progress: bool = True, stream=None) -> list:
+    """Run (or resume) the campaigns of ``rows`` on their first ``runs`` vehicles.
+
+    The arguments are :func:`run_learning`'s; returns one :func:`row_summary`
+    per row, in order (the learning report and docs/beyond.md share the runs).
+    """
+    out = Path(out)
     stream = stream or sys.stderr
     specs = [(label, learning_spec(name, stop_time)) for label, name in rows]
     counts = {spec.name: min(runs or spec.runs, spec.runs) for _, spec in specs}
     own = None
-    started = wallclock.perf_counter()
     try:
         for label, spec in specs:
             count = counts[spec.name]
@@ -115,17 +130,19 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
         if own is not None:
             client.close()
             own.close()
-    summaries = [row_summary(label, spec.name,
-                             _selected_rows(out / spec.name / ROWS_FILE, counts[spec.name]),
-                             draws={run["run"]: run["values"] for run in plan_runs(spec)})
-                 for label, spec in specs]
-    path = write_report(summaries, docs, stop_time=stop_time)
-    print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
-    return path
+    return [row_summary(label, spec.name,
+                        _selected_rows(out / spec.name / ROWS_FILE, counts[spec.name]),
+                        draws={run["run"]: run["values"] for run in plan_runs(spec)})
+            for label, spec in specs]
 
 
 # -- command line ------------------------------------------------------------------
-def _cmd_learning(args) -> int:
+def run_with_client(args, run, **arguments) -> int:
+    """Call ``run`` with the arguments of :func:`add_study_arguments` and its own.
+
+    Refuses ``--runs`` below 1 (exit 2); connects to ``--scheduler`` if given
+    (else ``run`` starts a LocalCluster of ``--workers``) and closes it after.
+    """
     if args.runs is not None and args.runs < 1:
         print(f"seasquirt: error: --runs {args.runs} must be >= 1", file=sys.stderr)
         return 2
@@ -133,22 +150,17 @@ def _cmd_learning(args) -> int:
     if args.scheduler:
         client, _ = start_client(args.scheduler)
     try:
-        run_learning(runs=args.runs, out=args.out, docs=args.docs, workers=args.workers,
-                     client=client, fmu_dir=args.fmu_dir, stop_time=args.stop_time,
-                     progress=not args.quiet)
+        run(runs=args.runs, out=args.out, docs=args.docs, workers=args.workers, client=client,
+            fmu_dir=args.fmu_dir, stop_time=args.stop_time, progress=not args.quiet,
+            **arguments)
     finally:
         if client is not None:
             client.close()
     return 0
 
 
-def register(subparsers) -> None:
-    """Add ``seasquirt learning`` to the CLI."""
-    parser = subparsers.add_parser(
-        "learning", help="the learning study: PP, LQG, SM, baseline, ceiling, ideal-sensor "
-                         "campaigns and docs/learning.md")
-    parser.add_argument("--runs", type=int, default=None,
-                        help="vehicles per row: the first N of the plan (default: all 1000)")
+def add_study_arguments(parser, report: str) -> None:
+    """The options a campaign study's command shares: workers, scheduler, out, docs, stop time."""
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes of the local cluster (default 2)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
@@ -156,10 +168,24 @@ def register(subparsers) -> None:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"campaign directories (default: {DEFAULT_OUT})")
     parser.add_argument("--docs", type=Path, default=DEFAULT_DOCS,
-                        help="directory of learning.md and figures/ (default: the source "
+                        help=f"directory of {report} and figures/ (default: the source "
                              "tree's docs/)")
     parser.add_argument("--stop-time", type=float, default=None,
                         help="replace the specs' stop time [s] (smoke test: a new plan, use "
                              "another --out)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _cmd_learning(args) -> int:
+    return run_with_client(args, run_learning)
+
+
+def register(subparsers) -> None:
+    """Add ``seasquirt learning`` to the CLI."""
+    parser = subparsers.add_parser(
+        "learning", help="the learning study: PP, LQG, SM, PP without pitch, baseline, ceiling, "
+                         "ideal-sensor campaigns and docs/learning.md")
+    parser.add_argument("--runs", type=int, default=None,
+                        help="vehicles per row: the first N of the plan (default: all 1000)")
+    add_study_arguments(parser, "learning.md")
     parser.set_defaults(func=_cmd_learning)

@@ -293,9 +293,11 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 `orchestrator/campaigns/learning-*.toml`). The rows:
 
 - **PP**: adaptive pole placement with the thrust map identified and inverted, reference-model
-  feedforward, the depth EKF's smaller parameter Q and the robust fallback cancelling c
-  (`autonomous` as it is);
+  feedforward, the depth EKF's smaller parameter Q, the robust fallback cancelling c and the
+  depth model told the pitch sensor (`autonomous` as it is);
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
+- **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0): the loop
+  as issue 13 left it, before the pitch term (issue 16; docs/beyond.md);
 - **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
   identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
   accepting every window;
