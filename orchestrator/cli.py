@@ -5,7 +5,7 @@
     seasquirt fmus
     seasquirt plot RESULT.csv [--out PNG]
     seasquirt build [--check] [--force] [--only MODEL] [--dest DIR]
-    seasquirt study | export | campaign | learning ...
+    seasquirt study | export | campaign | learning | beyond ...
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import build, campaign, export, learning, studies
+from . import beyond, build, campaign, export, learning, studies
 from .master import SimulationError, default_fmu_dir
 from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 
@@ -24,7 +24,7 @@ __all__ = ["main", "build_parser", "COMMANDS", "DEFAULT_SCENARIO"]
 DEFAULT_SCENARIO = "autonomous"
 # Every sub-command, in the order of `seasquirt --help`.
 COMMANDS = ("run", "scenarios", "fmus", "plot", "build", "study", "export", "campaign",
-            "learning")
+            "learning", "beyond")
 
 
 def cmd_run(args) -> int:
@@ -138,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.register(sub)
     campaign.register(sub)
     learning.register(sub)
+    beyond.register(sub)
     return parser
 
 

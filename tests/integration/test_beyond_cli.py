@@ -1,0 +1,37 @@
+"""`seasquirt beyond` end to end: a short mission, two vehicles per loop, the report."""
+
+import pytest
+
+from seasquirt.beyond import LOOPS
+from seasquirt.campaign import read_rows
+from seasquirt.cli import main
+
+pytestmark = pytest.mark.integration
+
+# The heading step at 230 s is inside the depth hold from 200 s: one late turn.
+STOP = 250.0
+
+
+def test_beyond_command_writes_the_report(built_fmus, tmp_path):
+    out, docs = tmp_path / "runs", tmp_path / "docs"
+    arguments = ["beyond", "--runs", "2", "--seeds", "1", "--stop-time", str(STOP),
+                 "--out", str(out), "--docs", str(docs), "--workers", "2", "--quiet"]
+    assert main(arguments) == 0
+    for loop in LOOPS:
+        rows = read_rows(out / loop.campaign / "runs.csv")
+        assert sorted(int(r["run"]) for r in rows) == [0, 1]
+        assert all(r["error"] == "" for r in rows)
+    report = (docs / "beyond.md").read_text()
+    assert (docs / "figures" / "beyond-turn.png").stat().st_size > 0
+    for loop in LOOPS:
+        assert f"| {loop.label} | " in report
+    # the one late turn of each loop is measured (1 turn), and every claim has a verdict
+    assert report.count("(1) |") == len(LOOPS)
+    claims = [line for line in report.splitlines() if line.startswith("| ") and
+              line.rstrip().endswith(("| yes |", "| no change |", "| no: worse |"))]
+    assert len(claims) == 4
+
+
+def test_beyond_refuses_no_vehicles(capsys):
+    assert main(["beyond", "--runs", "0"]) == 2
+    assert "--runs 0 must be >= 1" in capsys.readouterr().err
