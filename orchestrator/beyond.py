@@ -88,7 +88,8 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
     excursions, held, delivered, traces = [], [], [], []
     for seed in seeds:
         scenario = apply_overrides(load_scenario(loop.scenario), list(loop.overrides))
-        scenario = scenario.with_experiment(seed=seed, stop_time=stop_time)
+        scenario = scenario.with_experiment(
+            seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
         result = run_scenario(scenario, out_dir=None, fmu_dir=fmu_dir, plot=False).result
         counted, met = _late_depth_steps(result)
         steps, in_spec = steps + counted, in_spec + met

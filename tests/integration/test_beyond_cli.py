@@ -2,7 +2,7 @@
 
 import pytest
 
-from seasquirt.beyond import LOOPS
+from seasquirt.beyond import LOOPS, nominal_summary
 from seasquirt.campaign import read_rows
 from seasquirt.cli import main
 
@@ -35,3 +35,13 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
 def test_beyond_refuses_no_vehicles(capsys):
     assert main(["beyond", "--runs", "0"]) == 2
     assert "--runs 0 must be >= 1" in capsys.readouterr().err
+
+
+def test_nominal_mission_counts_its_late_steps_and_turns(built_fmus):
+    # the mission's own stop time (480 s): depth steps at 260, 320, 380, 440 s and
+    # heading steps at 230, 290, 350, 410 s, each inside a depth hold
+    summary = nominal_summary(LOOPS[-1], seeds=(1,))
+    assert summary["steps"] == 4
+    assert len(summary["excursions"]) == 4
+    assert all(0.0 < excursion < 0.5 for excursion, _ in summary["excursions"])
+    assert summary["trace"].time[-1] > 470.0
