@@ -181,6 +181,23 @@ def _claims(nominal: list, campaigns: list) -> list:
     return rows
 
 
+def _turn_note(nominal: list) -> str:
+    """What the turns add to the hold's own wander, per loop, in a sentence."""
+    added = [_mean_excursion(s) - _mean_excursion(s, part=1) for s in nominal]
+    if not all(math.isfinite(a) for a in added):
+        return ""
+    parts = ", ".join(f"{s['label']} {_number(a)} ft" for s, a in zip(nominal, added))
+    text = ("What a turn adds to the hold's own wander on the nominal vehicle (the mean turn "
+            f"excursion less the mean before the turn): {parts}. ")
+    if added[2] < 0.8 * added[1]:
+        text += "The pitch term reduces it. "
+    else:
+        text += ("The pitch term does not reduce it: its gain is in the depth steps themselves, "
+                 "whose thrust pitches the vehicle by 0.6-0.9 deg per lbf, which the term now "
+                 "measures. ")
+    return text + "What the turns leave is item 2's (a feedforward from the heading loop)."
+
+
 def _tables(nominal: list, campaigns: list) -> str:
     lines = ["| loop | nominal late depth steps in spec | turn excursion mean / max [ft] "
              "(turns) | before the turn, mean [ft] | thrust std held / delivered [lbf] | "
@@ -233,9 +250,7 @@ on with u = 2 ft/s.
 |---|---|---|
 {claims}
 
-The excursions left with the pitch term are the heave the turn itself causes (the roll tilts
-the vertical thrust, the speed changes with the differential thrust): item 2's feedforward
-from the heading loop is the next step.
+{turn_note}
 
 ## 2.-5. Not built yet
 
@@ -259,7 +274,8 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                        for claim, measured, verdict in _claims(nominal, campaigns))
     smoke = (f"; the stop time cut to {stop_time:g} s (a smoke test)"
              if stop_time is not None else "")
-    text = _REPORT.format(seeds=", ".join(map(str, seeds)), runs=runs, smoke=smoke,
+    text = _REPORT.format(turn_note=_turn_note(nominal), seeds=", ".join(map(str, seeds)),
+                          runs=runs, smoke=smoke,
                           window=TURN_WINDOW, margin=HOLD_MARGIN,
                           table=_tables(nominal, campaigns),
                           figure=os.path.relpath(figure, docs), claims=claims)
