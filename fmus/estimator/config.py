@@ -93,7 +93,8 @@ CHANNEL_DEFAULTS = {
 # replication studies and the baseline row of the learning campaign.
 THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
                                   THESIS_Q_DEPTH),
-                              q_forward_error=0.0, fbi_thrust_spread_limit=1000.0)
+                              q_forward_error=0.0, fbi_thrust_spread_limit=1000.0,
+                              pitch_speed=0.0)
 
 # Ranges of a single value: "> 0" / ">= 0" or an interval "(0, 1]", "[0, 1)".
 _COMPARISON = re.compile(r"^(>=|>) (\S+)$")

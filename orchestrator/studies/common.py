@@ -245,17 +245,22 @@ def thesis_loop(scenario: Scenario) -> Scenario:
 
     The depth estimator gets THESIS_DEPTH_ESTIMATOR (Section 4.1's Q, no
     thrust map), the controllers eq. 3.2.5 without feedforward and the robust
-    law without a bias term; parameters a study sets explicitly are kept.
+    law without a bias term; parameters a study sets explicitly are kept. The
+    depth model is eq. 2.2.2 alone whatever the scenario says: the thesis's
+    estimator did not read the pitch (``pitch_speed`` 0; issue 16's option).
     """
     from seasquirt_fmus.estimator.supervisor import THESIS_DEPTH_ESTIMATOR
 
     components = {}
     for key, component in scenario.components.items():
         thesis = dict(THESIS_CONTROLLER.get(component.fmu, {}))
+        model = {}
         if component.fmu == "SeaSquirtEstimator" and \
                 component.parameters.get("channel", "depth") == "depth":
             thesis.update(THESIS_DEPTH_ESTIMATOR)
-        components[key] = Component(key, component.fmu, {**thesis, **component.parameters})
+            model = {"pitch_speed": 0.0}
+        components[key] = Component(key, component.fmu,
+                                    {**thesis, **component.parameters, **model})
     return Scenario(scenario.name, scenario.description, scenario.experiment, components,
                     scenario.connections, scenario.order, scenario.record, scenario.source)
 

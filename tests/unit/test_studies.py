@@ -181,3 +181,14 @@ def test_in_process_studies_write_a_table_backed_by_their_csv(tmp_path):
     assert (docs / "figures" / "response-bound-moves.png").stat().st_size < 200_000
     for name in STUDIES:
         assert f"[{name}]" in text  # the index lists every study, run or not
+
+
+def test_thesis_loop_keeps_eq_2_2_2_alone_even_where_the_scenario_reads_the_pitch():
+    from seasquirt.studies.common import thesis_loop
+    scenario = load_scenario("autonomous")
+    assert scenario.components["estimator_depth"].parameters["pitch_speed"] > 0.0
+    thesis = thesis_loop(scenario)
+    assert thesis.components["estimator_depth"].parameters["pitch_speed"] == 0.0
+    assert "pitch_speed" not in thesis.components["estimator_heading"].parameters
+    baseline = load_scenario("autonomous-baseline").components["estimator_depth"].parameters
+    assert baseline["pitch_speed"] == 0.0
