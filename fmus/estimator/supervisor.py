@@ -305,12 +305,13 @@ class EstimatorSupervisor:
         .. math::
 
             \delta(N) = -u \left(\sin\theta(N) - s(N)\right), \qquad
-            s(N) = s(N-1) + \frac{T}{\tau} \left(\sin\theta(N) - s(N-1)\right)
+            s(N) = s(N-1) + \max\left(\frac{1}{N + 1}, \frac{T}{\tau}\right)
+                   \left(\sin\theta(N) - s(N-1)\right)
 
-        and d gains :math:`T (\delta(N-1) + \delta(N)) / 2` in the prediction
+        (the mean of the readings so far until tau has passed, then a low-pass
+        of time constant tau = ``pitch_trim_time``) and d gains :math:`T (\delta(N-1) + \delta(N)) / 2` in the prediction
         (trapezoid over the interval; both pitch readings are known at sample
-        N). The trim s, a low-pass of time constant ``pitch_trim_time``, keeps
-        the steady attitude in c and a1 as in the thesis's model, so FBI and
+        N). The trim s keeps the steady attitude in c and a1 as in the thesis's model, so FBI and
         the parameters keep their meaning; only departures from it are
         measured. The filter's w is then the heave part: the rate output stays
         w, because feeding delta to the laws closes a thrust -> pitch -> thrust
@@ -320,10 +321,10 @@ class EstimatorSupervisor:
         if speed <= 0.0:
             return 0.0
         sine = math.sin(math.radians(pitch))
-        if n == 0:
-            self._pitch_trim = sine
-        else:
-            self._pitch_trim += self.T / self.config.pitch_trim_time * (sine - self._pitch_trim)
+        # the mean so far until tau has passed, then the low-pass: a vehicle starting
+        # level and settling to its trim is not read as a sustained pitch swing
+        weight = max(1.0 / (n + 1), self.T / self.config.pitch_trim_time)
+        self._pitch_trim += weight * (sine - self._pitch_trim)
         self._previous_pitch_rate = self._pitch_rate
         self._pitch_rate = -speed * (sine - self._pitch_trim)
         return 0.5 * self.T * (self._previous_pitch_rate + self._pitch_rate)

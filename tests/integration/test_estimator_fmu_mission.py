@@ -33,7 +33,10 @@ T = 0.2  # [s]
 SEED = 2  # the scenario seed these numbers were measured with
 
 # Good initial estimates (Section 6.2.2: "initialized to good initial values
-# obtained from previous tests"): an autonomous run's learned values.
+# obtained from previous tests"): an autonomous run's learned values (seed 1, the
+# depth model with the pitch term the scenario turns on: its a1 and b2 are those
+# of the heave without the pitch-driven depth rate, 0.923 and 0.062 against
+# 0.975 and 0.029 for eq. 2.2.2 alone).
 SHORT_MISSION = """
 extends = "autonomous"
 name = "estimator-mission-short"
@@ -43,10 +46,10 @@ seed = {seed}
 [components.mission.parameters]
 schedule = "0 5 0 1.68; 40 5 30 1.68; 160 5 0 1.68"
 [components.estimator_depth.parameters]
-b1_initial = 0.0034
-a1_initial = 0.975
-a2_initial = -0.47
-b2_initial = 0.029
+b1_initial = 0.0049
+a1_initial = 0.923
+a2_initial = -0.16
+b2_initial = 0.062
 c_initial = -0.2
 forward_setpoint_error_initial = 1.8
 corruption_time = {corruption}

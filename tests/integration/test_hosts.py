@@ -197,8 +197,9 @@ def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs):
         assert len(d) >= STOP / T - 1
         assert np.max(np.abs(d)) <= EXACT, key
     # Run without the set, the heading estimator and controller would stay on
-    # channel "depth": the heading step would not be followed at all.
-    assert abs(values["plant.heading"][-1] - 45.0) < 2.0
+    # channel "depth": the heading step would not be followed at all. At 60 s the
+    # 45 deg step of 50 s is 10 s old, still settling (12.5 s allowed): most of it done.
+    assert 35.0 < values["plant.heading"][-1] < 50.0
 
 
 def test_libcosim_quarter_step_matches_our_jacobi_master(runs):
