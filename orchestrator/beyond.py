@@ -30,7 +30,7 @@ import numpy as np
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
-from .metrics import LATE_START, spec_compliance, turn_coupling
+from .metrics import LATE_START, channel_metrics, spec_compliance, turn_coupling
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "turn_excursions", "nominal_summary", "run_beyond", "register"]
@@ -85,7 +85,7 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
     """The nominal vehicle flown by ``loop``: late depth steps, turn excursions, thrust std."""
     from .run import run_scenario
     steps = in_spec = 0
-    excursions, held, delivered, traces = [], [], [], []
+    excursions, held, delivered, traces, iae, tracking, settling = [], [], [], [], [], [], []
     for seed in seeds:
         scenario = apply_overrides(load_scenario(loop.scenario), list(loop.overrides))
         scenario = scenario.with_experiment(
@@ -93,6 +93,12 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
         result = run_scenario(scenario, out_dir=None, fmu_dir=fmu_dir, plot=False).result
         counted, met = _late_depth_steps(result)
         steps, in_spec = steps + counted, in_spec + met
+        for step in channel_metrics(result, "depth"):
+            if step.start - result.time[1] >= LATE_START:
+                iae.append(step.iae / abs(step.size))
+                tracking.append(step.tracking_iae / abs(step.size))
+                settling.append(step.settling_time if step.settling_time is not None
+                                else math.nan)
         excursions += turn_excursions(result)
         late = result.time >= LATE_START
         held.append(float(np.std(result["plant.thrust_vertical_held"][late])))
@@ -100,9 +106,14 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
         if seed == seeds[0]:
             traces.append(result)
     return dict(label=loop.label, steps=steps, in_spec=in_spec, excursions=excursions,
+                iae=_mean(iae), tracking=_mean(tracking), settling=_mean(settling),
                 held=float(np.median(held)) if held else math.nan,
                 delivered=float(np.median(delivered)) if delivered else math.nan,
                 trace=traces[0] if traces else None)
+
+
+def _mean(values) -> float:
+    return float(np.mean(values)) if values else math.nan
 
 
 def plot_turns(nominal: list, path: Path) -> Path:
@@ -161,6 +172,12 @@ def _claims(nominal: list, campaigns: list) -> list:
              f"mean turn excursion {_number(mean_before)} -> {_number(mean_after)} ft "
              f"(thesis's loop {_number(_mean_excursion(thesis))})",
              _verdict(mean_after < 0.8 * mean_before, mean_after > 1.2 * mean_before)),
+            ("The nominal late depth steps are no slower (IAE of the true depth against the "
+             "command, per ft of step)",
+             f"{_number(before['iae'])} -> {_number(after['iae'])} ft s (tracking the reference "
+             f"model {_number(before['tracking'])} -> {_number(after['tracking'])}; settling "
+             f"{_number(before['settling'])} -> {_number(after['settling'])} s)",
+             _verdict(after["iae"] < 0.95 * before["iae"], after["iae"] > 1.05 * before["iae"])),
             ("More late depth steps meet 5 s / 5 % (Monte Carlo)",
              f"{_percent(mc_before['step_share'])} -> {_percent(mc_after['step_share'])}"
              f"{_share_error(mc_after['step_share'], mc_after['steps'])}",
@@ -195,15 +212,24 @@ def _turn_note(nominal: list) -> str:
         text += ("The pitch term does not reduce it: its gain is in the depth steps themselves, "
                  "whose thrust pitches the vehicle by 0.6-0.9 deg per lbf, which the term now "
                  "measures. ")
-    return text + "What the turns leave is item 2's (a feedforward from the heading loop)."
+    text += "What the turns leave is item 2's (a feedforward from the heading loop)."
+    if nominal[2]["iae"] > 1.05 * nominal[1]["iae"]:
+        text += ("\n\nThe nominal steps are slower with the term (IAE and settling above). Told "
+                 "the pitch, the filter identifies the heave alone, whose b2 (depth rate per lbf) "
+                 "is larger (seed 1: 0.062 against 0.029-0.05), so pole placement designs "
+                 "smaller gains, while the nose-up pitch a downward thrust causes still works "
+                 "against the heave: the laws do not yet include the pitch path, the second "
+                 "half of item 1.")
+    return text
 
 
 def _tables(nominal: list, campaigns: list) -> str:
-    lines = ["| loop | nominal late depth steps in spec | turn excursion mean / max [ft] "
+    lines = ["| loop | nominal late depth steps in spec | IAE / tracking IAE per ft, mean "
+             "settling [s] | turn excursion mean / max [ft] "
              "(turns) | before the turn, mean [ft] | thrust std held / delivered [lbf] | "
              "Monte Carlo depth steps in spec | vehicles: every depth step | Monte Carlo "
              "thrust std held / delivered [lbf] |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for summary, row in zip(nominal, campaigns):
         excursions = [turn[0] for turn in summary["excursions"]]
         excursion = (f"{_number(_mean_excursion(summary))} / {_number(max(excursions))} "
@@ -211,6 +237,8 @@ def _tables(nominal: list, campaigns: list) -> str:
                      if excursions else "- (0) | -")
         depth = row["depth"]
         lines.append(f"| {summary['label']} | {summary['in_spec']}/{summary['steps']} | "
+                     f"{_number(summary['iae'])} / {_number(summary['tracking'])}, "
+                     f"{_number(summary['settling'])} | "
                      f"{excursion} | {_number(summary['held'])} / "
                      f"{_number(summary['delivered'])} | "
                      f"{depth['steps_in_spec']}/{depth['steps']} "
@@ -234,7 +262,9 @@ coefficients +-50 %, the thrusters' set-point errors, buoyancy, gauge noise 0-0.
 A depth step counts if it starts after 200 s and meets the spec if the true depth stays within
 5 % of the step after at most 5 s per ft, with overshoot <= 5 %. The turn excursion is the
 largest |true depth - command| in the {window:g} s after a heading step inside a depth hold
-(no depth step or excitation from {margin:g} s before it to the window's end), after 200 s.
+(no depth step or excitation from {margin:g} s before it to the window's end), after 200 s. IAE
+per ft: the integral of |true depth - command| over a late step, divided by the step's size;
+tracking IAE the same against the reference model the laws follow.
 
 ## 1. Pitch in the depth loop (built: `pitch_speed`)
 

@@ -29,7 +29,7 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     assert report.count("(1) |") == len(LOOPS)
     claims = [line for line in report.splitlines() if line.startswith("| ") and
               line.rstrip().endswith(("| yes |", "| no change |", "| no: worse |"))]
-    assert len(claims) == 4
+    assert len(claims) == 5
 
 
 def test_beyond_refuses_no_vehicles(capsys):
