@@ -23,7 +23,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .master import resolve_fmu
-from .scenario import Scenario, ScenarioError, component_seed
+from .scenario import Scenario, ScenarioError, component_seed, expand_connections
 
 __all__ = ["ExportPlan", "PlannedConnection", "Variable", "build_plan", "format_value"]
 
@@ -144,30 +144,11 @@ def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
 
 
 def _expand(scenario: Scenario, variables: dict) -> list:
-    """Concrete connections; 'a.*' -> 'b.*' pairs every output of a with b's input of that name."""
-    explicit = [c for c in scenario.connections if not c.source.endswith(".*")]
-    explicit_targets = {c.target for c in explicit}
-    pairs = []
-    for c in scenario.connections:
-        if not c.source.endswith(".*"):
-            continue
-        source, target = variables[c.source_component], variables[c.target_component]
-        matched = 0
-        for variable in source.values():
-            peer = target.get(variable.name)
-            if variable.causality == "output" and peer is not None and peer.causality == "input":
-                matched += 1
-                if f"{c.target_component}.{variable.name}" not in explicit_targets:
-                    pairs.append((c.source_component, variable.name, c.target_component,
-                                  variable.name))
-        if matched == 0:
-            raise ScenarioError(f"{scenario.source}: {c.source!r} -> {c.target!r} matches no "
-                                "output/input pair of the same name")
-    for c in explicit:
-        pairs.append((c.source_component, c.source_variable, c.target_component,
-                      c.target_variable))
+    """Concrete, checked connections (wildcards by :func:`.scenario.expand_connections`)."""
     connections = []
-    for sc, sv, tc, tv in pairs:
+    for c in expand_connections(scenario, variables):
+        sc, sv, tc, tv = (c.source_component, c.source_variable, c.target_component,
+                          c.target_variable)
         source = variables[sc].get(sv)
         target = variables[tc].get(tv)
         if source is None or source.causality != "output":

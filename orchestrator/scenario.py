@@ -46,7 +46,7 @@ from pathlib import Path
 
 __all__ = ["ScenarioError", "Scenario", "Component", "Connection", "Experiment",
            "load_scenario", "builtin_scenarios", "format_builtin_scenarios", "component_seed",
-           "apply_overrides"]
+           "apply_overrides", "expand_connections"]
 
 TOP_LEVEL_KEYS = {"name", "description", "extends", "experiment", "components",
                   "connections", "order", "record"}
@@ -104,6 +104,52 @@ class Connection:
     def target_variable(self) -> str:
         return self.target.split(".", 1)[1]
 
+
+
+def expand_connections(scenario, ports: dict) -> list:
+    """The scenario's connections with each wildcard 'a.*' -> 'b.*' expanded.
+
+    A wildcard pairs every output of a with b's input of the same name;
+    explicit connections to an input override a wildcard's. The master (its
+    loaded instances' ports) and the export plan (the model descriptions'
+    variables) expand through this one function.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``connections``, wildcards and explicit ones, and its ``source``.
+    ports : dict
+        ``{component name: {port name: object with a causality attribute}}``.
+
+    Returns
+    -------
+    list of Connection
+        The expanded wildcards, then the explicit connections (unchecked).
+
+    Raises
+    ------
+    ScenarioError
+        A wildcard that matches no output/input pair.
+    """
+    explicit = [c for c in scenario.connections if not c.source.endswith(".*")]
+    explicit_targets = {c.target for c in explicit}
+    expanded = []
+    for c in scenario.connections:
+        if not c.source.endswith(".*"):
+            continue
+        source, target = ports[c.source_component], ports[c.target_component]
+        matched = 0
+        for name, port in source.items():
+            peer = target.get(name)
+            if port.causality == "output" and peer is not None and peer.causality == "input":
+                matched += 1
+                if f"{c.target_component}.{name}" not in explicit_targets:
+                    expanded.append(Connection(f"{c.source_component}.{name}",
+                                               f"{c.target_component}.{name}"))
+        if matched == 0:
+            raise ScenarioError(f"{scenario.source}: {c.source!r} -> {c.target!r} "
+                                "matches no output/input pair of the same name")
+    return expanded + explicit
 
 @dataclass(frozen=True)
 class Scenario:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
-from .scenario import Connection, ScenarioError
+from .scenario import ScenarioError, expand_connections
 
 __all__ = ["TYPES", "Port", "Instance", "concrete_connections", "wire"]
 
@@ -50,42 +50,12 @@ class Instance:
 
 
 def concrete_connections(scenario, instances: dict) -> list:
-    """Expand 'a.*' -> 'b.*' to every output of a that b has as an input.
+    """The scenario's connections, wildcards expanded over ``instances``' ports.
 
-    Explicit connections to an input override a wildcard's.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its ``connections``, wildcards and explicit ones.
-    instances : dict
-        ``{component name: Instance}``, whose ports the wildcards match.
-
-    Returns
-    -------
-    list of Connection
-        The expanded wildcards, then the explicit connections.
+    :func:`seasquirt.scenario.expand_connections` with ``{component name:
+    Instance}``: expanded wildcards, then the explicit connections.
     """
-    explicit = [c for c in scenario.connections if not c.source.endswith(".*")]
-    explicit_targets = {c.target for c in explicit}
-    expanded = []
-    for c in scenario.connections:
-        if not c.source.endswith(".*"):
-            continue
-        source = instances[c.source_component]
-        target = instances[c.target_component]
-        matched = 0
-        for port in source.ports.values():
-            peer = target.ports.get(port.name)
-            if port.causality == "output" and peer is not None and peer.causality == "input":
-                name = f"{target.name}.{port.name}"
-                if name not in explicit_targets:
-                    expanded.append(Connection(f"{source.name}.{port.name}", name))
-                matched += 1
-        if matched == 0:
-            raise ScenarioError(f"{scenario.source}: {c.source!r} -> {c.target!r} "
-                                "matches no output/input pair of the same name")
-    return expanded + explicit
+    return expand_connections(scenario, {name: i.ports for name, i in instances.items()})
 
 
 def wire(scenario, instances: dict):
