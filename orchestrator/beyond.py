@@ -74,27 +74,24 @@ def turn_excursions(result, start: float = LATE_START) -> list:
             if turn["time"] >= start]
 
 
-def _late_depth_steps(result) -> tuple:
-    compliance = spec_compliance(result.time, result["plant.depth"],
-                                 result["mission.depth_command"])
-    return compliance.steps, compliance.steps_met
-
-
 def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = None,
                     fmu_dir: Path | None = None) -> dict:
     """The nominal vehicle flown by ``loop``: late depth steps, turn excursions, thrust std."""
     from .run import run_scenario
     steps = in_spec = 0
-    excursions, held, delivered, traces, iae, tracking, settling = [], [], [], [], [], [], []
+    excursions, held, delivered, iae, tracking, settling = [], [], [], [], [], []
+    trace = None
     for seed in seeds:
         scenario = apply_overrides(load_scenario(loop.scenario), list(loop.overrides))
         scenario = scenario.with_experiment(
             seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
         result = run_scenario(scenario, out_dir=None, fmu_dir=fmu_dir, plot=False).result
-        counted, met = _late_depth_steps(result)
-        steps, in_spec = steps + counted, in_spec + met
+        compliance = spec_compliance(result.time, result["plant.depth"],
+                                     result["mission.depth_command"])
+        steps, in_spec = steps + compliance.steps, in_spec + compliance.steps_met
+        late_starts = set(compliance.starts)  # the steps spec_compliance counts as late
         for step in channel_metrics(result, "depth"):
-            if step.start - result.time[1] >= LATE_START:
+            if step.start in late_starts:
                 iae.append(step.iae / abs(step.size))
                 tracking.append(step.tracking_iae / abs(step.size))
                 settling.append(step.settling_time if step.settling_time is not None
@@ -103,13 +100,12 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
         late = result.time >= LATE_START
         held.append(float(np.std(result["plant.thrust_vertical_held"][late])))
         delivered.append(float(np.std(result["plant.thrust_vertical_actual"][late])))
-        if seed == seeds[0]:
-            traces.append(result)
+        trace = result if trace is None else trace  # the first seed's, for the figure
     return dict(label=loop.label, steps=steps, in_spec=in_spec, excursions=excursions,
                 iae=_mean(iae), tracking=_mean(tracking), settling=_mean(settling),
                 held=float(np.median(held)) if held else math.nan,
                 delivered=float(np.median(delivered)) if delivered else math.nan,
-                trace=traces[0] if traces else None)
+                trace=trace)
 
 
 def _mean(values) -> float:
