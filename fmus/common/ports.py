@@ -57,6 +57,8 @@ ESTIMATOR_INPUTS = (
     Port("control", "lbf", "Control held by the plant over the last step: T_v or T_p - T_s"),
     Port("command", "", "Mission command: depth [ft] or heading [deg] by channel"),
     Port("pitch", "deg", "Pitch sensor; read by the depth channel when pitch_speed > 0"),
+    Port("rate_measurement", "deg/s", "Yaw-rate gyro; read by the heading channel when "
+         "gyro_noise > 0"),
 )
 
 ESTIMATOR_OUTPUTS = (

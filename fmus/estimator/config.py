@@ -351,6 +351,30 @@ class EstimatorConfig:
     pitch_trim_time: float = parameter(60.0, "Depth EKF: time constant of the low-pass of sin "
                                        "theta the pitch term is measured from", "s",
                                        valid="> 0", bounds=_TIME_BOUNDS)
+    # the gyro-aided heading filter (gyro_filter.py, readme "Gyro-aided heading")
+    gyro_noise: float = parameter(0.0, "Heading: std of one yaw-rate gyro reading; > 0 feeds "
+                                  "the laws the gyro-aided heading and rate, its bias "
+                                  "estimated on line (0 = off: the EKF's states; needs the "
+                                  "rate_measurement input)", "deg/s", valid=">= 0",
+                                  bounds=(0.0, 100.0))
+    # [deg/s/sqrt(s)]: no FMI unit (BaseUnit exponents are integers), so in the text
+    gyro_bias_drift: float = parameter(0.01, "Heading: random-walk intensity of the gyro bias "
+                                       "the gyro-aided filter expects [deg/s/sqrt(s)]", "",
+                                       valid=">= 0", bounds=(0.0, 100.0))
+    gyro_initial_bias_std: float = parameter(1.0, "Heading: std of the gyro's initial bias the "
+                                             "gyro-aided filter expects", "deg/s",
+                                             valid="> 0", bounds=(0.0, 100.0))
+    compass_noise: float = parameter(0.5, "Heading: compass std in calm conditions, the "
+                                     "gyro-aided filter's smallest measurement weight", "deg",
+                                     valid="> 0", bounds=(0.0, 180.0))
+    compass_fault_ratio: float = parameter(4.0, "Heading: the compass is suspect while the "
+                                           "gyro-aided filter's compass-std estimate exceeds "
+                                           "this multiple of compass_noise; the fused heading "
+                                           "then stands in for it and nothing is adapted (0 = "
+                                           "never)", valid=">= 0", bounds=(0.0, 1e6))
+    compass_noise_time: float = parameter(5.0, "Heading: time constant of the gyro-aided "
+                                          "filter's running compass-variance estimate", "s",
+                                          valid="> 0", bounds=_TIME_BOUNDS)
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
@@ -412,6 +436,9 @@ class EstimatorConfig:
         if self.pitch_speed > 0.0 and (self.channel != "depth" or self.method != "ekf"):
             raise ValueError(f"parameter pitch_speed = {self.pitch_speed!r} needs channel "
                              f"'depth' and method 'ekf' (got {self.channel!r}, {self.method!r})")
+        if self.gyro_noise > 0.0 and self.channel != "heading":
+            raise ValueError(f"parameter gyro_noise = {self.gyro_noise!r} needs channel "
+                             f"'heading' (got {self.channel!r})")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")

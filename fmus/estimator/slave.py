@@ -50,7 +50,8 @@ class SeaSquirtEstimator(SlaveBase):
                        bounds={"control": (-100.0, 100.0),  # [lbf] 20 x the thrust limit
                                "measurement": (-1e4, 1e4),
                                "command": (-1e4, 1e4),
-                               "pitch": (-90.0, 90.0)})
+                               "pitch": (-90.0, 90.0),
+                               "rate_measurement": (-1e3, 1e3)})
         self.add_ports(ESTIMATOR_OUTPUTS, "output")
         self.supervisor = None
         self.last_sample_index = None
@@ -70,7 +71,7 @@ class SeaSquirtEstimator(SlaveBase):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
                 self.supervisor.sample(self.measurement, self.control, self.command,
-                                       pitch=self.pitch)
+                                       pitch=self.pitch, rate_measurement=self.rate_measurement)
         self._publish()
         self._log_messages()
 

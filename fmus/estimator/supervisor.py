@@ -22,6 +22,7 @@ from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
 from .guards import bounds_for
 from .persistence import load_estimates, save_parameters
+from .gyro_filter import GyroHeadingFilter
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
@@ -104,6 +105,14 @@ class EstimatorSupervisor:
                 config.method, initial, config.channel, self.T, bounds,
                 forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
                 epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
+        self.gyro_filter = None
+        self.compass_suspect = False
+        if config.gyro_noise > 0.0:
+            self.gyro_filter = GyroHeadingFilter(
+                config.gyro_noise, config.gyro_bias_drift, config.compass_noise,
+                compass_noise_time=config.compass_noise_time, sample_time=self.T,
+                initial_bias_std=config.gyro_initial_bias_std,
+                fault_ratio=config.compass_fault_ratio)
         self.rng = np.random.default_rng(config.seed)
         excitation = SquareWaveExcitation(config.excitation_amplitude,
                                           config.excitation_period_min,
@@ -207,13 +216,15 @@ class EstimatorSupervisor:
         return limited
 
     def sample(self, measurement: float, control: float, command: float,
-               pitch: float = 0.0) -> None:
+               pitch: float = 0.0, rate_measurement: float = 0.0) -> None:
         n = self.samples
         position_input = self._pitch_term(pitch, n)
         command = self._limit_command(command, n)
         identifier = self.identifier
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
+            if self.gyro_filter is not None:
+                self.gyro_filter.initialize(measurement, rate_measurement)
             self._resynchronise()
             innovation = residual = 0.0
             self.measurement_rate = 0.0
@@ -232,9 +243,12 @@ class EstimatorSupervisor:
                 identifier.predict(control, position_input)
             else:
                 identifier.predict(control)
+            if self.gyro_filter is not None:
+                measurement = self._gyro_aided(measurement, rate_measurement)
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
+            adapt = adapt and not self.compass_suspect  # a faulty compass teaches nothing
             decision_average = self.gate.average.mean  # before an FBI restarts it
             if adapt and not self.adapting:
                 self._b2_window_start = self.b2
@@ -269,15 +283,22 @@ class EstimatorSupervisor:
         else:
             self.reference_model.advance(reference)
         model = self.reference_model
-        self.safety_net_active = self.safety_net.update(self._wrap(measurement - model.position))
+        # gyro-aided, the envelope is judged on the fused heading: a compass that
+        # sticks or bursts is not the vehicle leaving its trajectory
+        sensed = self.gyro_filter.heading if self.gyro_filter is not None else measurement
+        self.safety_net_active = self.safety_net.update(self._wrap(sensed - model.position))
         self._since_resynchronisation += 1
         if self._uses_parallel_model and (
                 reference_changed or self._since_resynchronisation >= self._resync_samples
                 or not math.isfinite(self._parallel_position + self._parallel_rate)):
             self._resynchronise()
         # outputs for sample N
-        self.state_estimate = self._wrap(identifier.position)
-        self.rate_estimate = float(identifier.rate)
+        if self.gyro_filter is not None:
+            self.state_estimate = self._wrap(self.gyro_filter.heading)
+            self.rate_estimate = self.gyro_filter.rate
+        else:
+            self.state_estimate = self._wrap(identifier.position)
+            self.rate_estimate = float(identifier.rate)
         self._publish_parameters()
         self.reference = self._wrap(reference)
         self.desired = self._wrap(model.position)
@@ -328,6 +349,33 @@ class EstimatorSupervisor:
         self._previous_pitch_rate = self._pitch_rate
         self._pitch_rate = -speed * (sine - self._pitch_trim)
         return 0.5 * self.T * (self._previous_pitch_rate + self._pitch_rate)
+
+    def _gyro_aided(self, compass: float, gyro: float) -> float:
+        """Advance the gyro-aided filter; the heading the rest of the sample uses [deg].
+
+        The compass itself, unless the filter's estimate of its noise has
+        risen past ``compass_fault_ratio`` x ``compass_noise`` (a noise burst, a
+        reading stuck while the gyro turns): then the fused heading stands in
+        for it, so neither the EKF's states nor the safety net follow the bad
+        reading, and the sample adapts nothing (measured: readme "Gyro-aided
+        heading").
+        """
+        gyro_filter = self.gyro_filter
+        gyro_filter.predict(gyro)
+        gyro_filter.update(compass)
+        suspect = gyro_filter.compass_suspect
+        if suspect != self.compass_suspect:
+            state = "suspect" if suspect else "trusted again"
+            self.messages.append(("warning" if suspect else "info",
+                                  f"t = {self.samples * self.T:.1f} s: compass {state} (its "
+                                  f"estimated noise {gyro_filter.compass_std:.3g} deg)"))
+        if gyro_filter.reacquired:
+            self.messages.append(("warning", f"t = {self.samples * self.T:.1f} s: the compass "
+                                  f"disagreed by more than 5 sigma for "
+                                  f"{gyro_filter.reacquire_samples * self.T:g} s while quiet: "
+                                  f"heading reset to it"))
+        self.compass_suspect = suspect
+        return self._wrap(gyro_filter.heading) if suspect else compass
 
     def _residual(self, measurement: float, innovation: float) -> float:
         """Table 5.1's residual for sample N (the reference model is still at N-1's look-ahead)."""
