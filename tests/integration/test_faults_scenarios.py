@@ -99,7 +99,7 @@ def test_every_fault_scenario_is_built_in_and_extends_autonomous():
     assert names >= {"fault-depth-dropout", "fault-depth-stuck", "fault-thruster-failed",
                      "fault-thruster-stuck", "fault-buoyancy-jump", "fault-compass-noise",
                      "fault-depth-over-range", "fault-corrupted-estimates",
-                     "fault-corrupted-b2-link"}
+                     "fault-corrupted-b2-link", "fault-compass-dropout"}
     for name in names:
         text = builtin_scenarios()[name].read_text()
         assert 'extends = "autonomous"' in text, name
@@ -208,6 +208,29 @@ def test_compass_noise_burst_of_10_deg_is_survived(runs):
     result = runs("fault-compass-noise", **{"faults_heading.noise_std": 10.0})
     estimate_error = _heading_error(result, "estimator_heading.state_estimate")
     assert estimate_error[_window(result, 110.0)].max() < 2.0
+
+
+def test_compass_dropout_through_a_turn_is_flown_on_the_gyro(runs):
+    # issue 16 item 4: the compass holds 45 deg from 108 to 123 s while the
+    # mission turns to -45 deg at 110 s; the gyro-aided heading carries the turn
+    result = runs("fault-compass-dropout")
+    window = _window(result, 108.0, 123.0)
+    held = result["faults_heading.signal_out"][window]
+    assert np.all(held == held[0])
+    estimate_error = _heading_error(result, "estimator_heading.state_estimate")
+    assert estimate_error[_window(result, 1.0)].max() < 4.0  # 3.3 deg measured, at 130 s
+    turn = _window(result, 110.0, 170.0)
+    assert _heading_error(result)[turn].max() <= HEADING_LIMIT + HEADING_MARGIN
+    assert not result["estimator_heading.safety_net_active"][turn].any()
+    assert np.all(_heading_error(result, "mission.heading_command")[_window(result, 120.0, 170.0)]
+                  < 3.0), "the turn to -45 deg is flown and held"
+
+
+def test_compass_dropout_without_the_gyro_loses_the_heading(runs):
+    # the thesis's estimator reads the held compass as "no turn": what item 4 is for
+    result = runs("fault-compass-dropout", **{"estimator_heading.gyro_noise": 0.0})
+    estimate_error = _heading_error(result, "estimator_heading.state_estimate")
+    assert estimate_error[_window(result, 108.0, 123.0)].max() > 90.0
 
 
 def test_depth_beyond_the_gauge_reads_full_scale(runs):
