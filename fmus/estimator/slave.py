@@ -13,6 +13,7 @@ change outside doStep (no direct feedthrough).
 """
 
 from dataclasses import fields
+from operator import attrgetter
 
 from pythonfmu.enums import Fmi2Status
 
@@ -22,6 +23,9 @@ from .config import EstimatorConfig, fmi_type, fmu_description
 from .supervisor import EstimatorSupervisor
 
 __all__ = ["SeaSquirtEstimator"]
+
+_OUTPUT_NAMES = tuple(port.name for port in ESTIMATOR_OUTPUTS)
+_read_outputs = attrgetter(*_OUTPUT_NAMES)
 
 
 def _same(value):
@@ -66,18 +70,24 @@ class SeaSquirtEstimator(SlaveBase):
         self._log_messages()
 
     def step(self, current_time, step_size):
+        sampled = False
         for index in sample_indices(current_time, step_size, self.supervisor.T):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
                 self.supervisor.sample(self.measurement, self.control, self.command,
                                        pitch=self.pitch)
-        self._publish()
-        self._log_messages()
+                sampled = True
+        # The supervisor changes only in sample(), so between samples the outputs
+        # are already what it holds (h < T: most steps have no sample instant).
+        if sampled:
+            self._publish()
+            self._log_messages()
 
     def _publish(self):
-        supervisor = self.supervisor
-        for port in ESTIMATOR_OUTPUTS:
-            setattr(self, port.name, getattr(supervisor, port.name))
+        # One C-level copy instead of 21 getattr/setattr pairs (about 2 us per
+        # step): the outputs are plain instance attributes (no property and no
+        # __setattr__ in SlaveBase or pythonfmu), so this is what setattr does.
+        self.__dict__.update(zip(_OUTPUT_NAMES, _read_outputs(self.supervisor)))
 
     def _log_messages(self):
         for level, text in self.supervisor.drain_messages():
