@@ -93,3 +93,9 @@ class ReducedVehicle:
     def heading(self) -> float:
         """[deg] yaw wrapped to (-180, 180]."""
         return wrap_deg(self.yaw)
+
+    def true_outputs(self) -> tuple:
+        """As :meth:`SixDofVehicle.true_outputs`: this model is level, still and at
+        the origin, so pitch, roll, surge speed, north and east are 0."""
+        return (self.depth, self.depth_rate, wrap_deg(self.yaw), self.yaw_rate,
+                0.0, 0.0, 0.0, 0.0, 0.0)

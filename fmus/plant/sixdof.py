@@ -440,6 +440,21 @@ class SixDofVehicle:
     def east(self) -> float:
         return self.state[7]
 
+    def true_outputs(self) -> tuple:
+        """(depth, depth_rate, heading, yaw_rate, pitch_deg, roll_deg, surge_speed,
+        north, east): the properties above from one read of the state.
+
+        The plant slave copies these every step; nine property calls cost more
+        than the arithmetic. Same expressions, same floats as the properties.
+        """
+        u, v, w, _, _, r, north, east, depth, phi, theta, psi = self.state
+        degrees = math.degrees
+        cos_theta = math.cos(theta)
+        depth_rate = (-math.sin(theta) * u + cos_theta * math.sin(phi) * v
+                      + cos_theta * math.cos(phi) * w)
+        return (depth, depth_rate, wrap_deg(degrees(psi)), degrees(r), degrees(theta),
+                degrees(phi), u, north, east)
+
 
 # The right-hand side f(nu_r, eta, tau) of M nu_r_dot = f, eta_dot = J(eta) nu_r + v_c
 # (Appendix 2; Fossen 2011, eqs. 7.190 and 2.40 in its notation), as source code.

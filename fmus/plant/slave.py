@@ -284,8 +284,8 @@ class SeaSquirtPlant(SlaveBase):
         last = math.floor(end + TIME_TOLERANCE)
         command = (self.thrust_vertical, self.thrust_port, self.thrust_starboard)
         if self.model == "reduced":
+            # its state changes only at a sample, where _step_reduced copies it
             self._step_reduced(first, last, end, command)
-            self._copy_true_outputs()
         elif not self._step_sixdof(current_time, step_size, first, last, begin, command):
             self._copy_true_outputs()
 
@@ -332,9 +332,8 @@ class SeaSquirtPlant(SlaveBase):
 
     def _copy_true_outputs(self):
         vehicle = self.vehicle
-        # each output property is computed once (depth_rate and heading cost trig calls)
-        depth, heading = vehicle.depth, vehicle.heading
-        yaw_rate, depth_rate = vehicle.yaw_rate, vehicle.depth_rate
+        (depth, depth_rate, heading, yaw_rate, pitch, roll, surge_speed, north,
+         east) = vehicle.true_outputs()
         # A diverged state (an extreme but accepted parameter set) must never
         # reach an output: fail the step, keep the last finite outputs.
         if not (math.isfinite(depth) and math.isfinite(heading)
@@ -346,14 +345,11 @@ class SeaSquirtPlant(SlaveBase):
         self.depth_rate = depth_rate
         self.heading = heading
         self.yaw_rate = yaw_rate
-        if self.model == "reduced":
-            self.pitch = self.roll = self.surge_speed = self.north = self.east = 0.0
-        else:
-            self.pitch = vehicle.pitch_deg
-            self.roll = vehicle.roll_deg
-            self.surge_speed = vehicle.surge_speed
-            self.north = vehicle.north
-            self.east = vehicle.east
+        self.pitch = pitch
+        self.roll = roll
+        self.surge_speed = surge_speed
+        self.north = north
+        self.east = east
         (self.thrust_vertical_actual, self.thrust_port_actual,
          self.thrust_starboard_actual) = vehicle.thrust_actual
 

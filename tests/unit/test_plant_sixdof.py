@@ -207,3 +207,12 @@ def test_state_pickles_and_continues_bit_identically():
     run(vehicle, 5.0, 1.0, 2.0, 1.0, start=5.0)
     run(copy, 5.0, 1.0, 2.0, 1.0, start=5.0)
     assert vehicle.state == copy.state
+
+
+def test_true_outputs_are_the_output_properties_bit_for_bit():
+    # the plant slave reads true_outputs(); the properties are the reference
+    vehicle = run(SixDofVehicle(initial_depth=10.0, initial_heading=170.0, initial_roll=5.0),
+                  8.0, 1.0, 2.5, 1.0)
+    assert vehicle.true_outputs() == (
+        vehicle.depth, vehicle.depth_rate, vehicle.heading, vehicle.yaw_rate,
+        vehicle.pitch_deg, vehicle.roll_deg, vehicle.surge_speed, vehicle.north, vehicle.east)
