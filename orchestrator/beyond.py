@@ -14,7 +14,11 @@ loop issue 13 left (``autonomous`` without the improvement):
   learning study's, resumed in the same directories, so a run is never made twice).
 
 Built so far: item 1, the pitch term of the depth model (estimator readme, "Pitch
-in the depth model"). The report lists the other items as not built.
+in the depth model"), and item 4, the gyro-aided heading (estimator readme,
+"Gyro-aided heading"), measured on three nominal missions (:data:`GYRO_MISSIONS`)
+with and without it and on the learning vehicles given a drifting gyro
+(``learning-gyro-off`` / ``learning-gyro``). The report lists the other items as
+not built.
 """
 
 from __future__ import annotations
@@ -30,10 +34,11 @@ import numpy as np
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
-from .metrics import LATE_START, channel_metrics, spec_compliance, turn_coupling
+from .metrics import LATE_START, SPEC_UNITS, channel_metrics, spec_compliance, turn_coupling
 from .scenario import apply_overrides, load_scenario
 
-__all__ = ["LOOPS", "ROWS", "turn_excursions", "nominal_summary", "run_beyond", "register"]
+__all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
+           "turn_excursions", "nominal_summary", "gyro_summary", "run_beyond", "register"]
 
 REPORT_FILE = "beyond.md"
 FIGURE_FILE = "beyond-turn.png"
@@ -58,6 +63,22 @@ LOOPS = (Loop("thesis's loop", "autonomous-baseline", (), "learning-baseline"),
               "learning-no-pitch"),
          Loop("+ pitch term (item 1)", "autonomous", (), "learning-pp"))
 ROWS = tuple((loop.label, loop.campaign) for loop in LOOPS)
+
+# Item 4: a gyro with errors to estimate (the plant's default gyro is ideal), and
+# the gyro-aided heading's weights for it; the same values as the
+# learning-gyro(-off) campaigns' [fixed] tables (tests/unit/test_beyond.py).
+GYRO_PLANT = ("plant.yaw_rate_noise_std=0.1",   # [deg/s]
+              "plant.yaw_rate_bias=0.5",        # [deg/s]
+              "plant.yaw_rate_drift=0.01")      # [deg/s/sqrt(s)]
+GYRO_ON = ("estimator_heading.gyro_noise=0.12",       # [deg/s] the gyro's 0.1 and its A/D step
+           "estimator_heading.gyro_bias_drift=0.01",  # [deg/s/sqrt(s)]
+           "estimator_heading.compass_noise=0.25")    # [deg] the compass's 0.2 and its A/D step
+GYRO_OFF = ("estimator_heading.gyro_noise=0",)
+# (scenario, fault window [s] or None): the compass calm, bursting, held through a turn
+GYRO_MISSIONS = (("autonomous", None), ("fault-compass-noise", (60.0, 80.0)),
+                 ("fault-compass-dropout", (108.0, 133.0)))
+GYRO_ROWS = (("thesis's heading EKF", "learning-gyro-off"),
+             ("gyro-aided heading (item 4)", "learning-gyro"))
 
 
 def turn_excursions(result, start: float = LATE_START) -> list:
@@ -106,6 +127,52 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
                 held=float(np.median(held)) if held else math.nan,
                 delivered=float(np.median(delivered)) if delivered else math.nan,
                 trace=trace)
+
+
+def gyro_summary(scenario: str, window, aided: bool, seeds=NOMINAL_SEEDS,
+                 stop_time: float | None = None, fmu_dir: Path | None = None) -> dict:
+    """One mission of :data:`GYRO_MISSIONS` with a drifting gyro, the heading aided or not.
+
+    Medians over the seeds: the heading estimate's error against the true
+    heading (rms and max after 5 s) [deg], the yaw-rate estimate's rms error
+    [deg/s], and in the fault ``window`` the largest estimate error and
+    |true heading - command| [deg]; totals of the late heading and depth steps
+    meeting the spec.
+    """
+    from .metrics import wrap_deg_array
+    from .run import run_scenario
+    overrides = list(GYRO_PLANT) + list(GYRO_ON if aided else GYRO_OFF)
+    rows = []
+    for seed in seeds:
+        scenario_ = apply_overrides(load_scenario(scenario), overrides).with_experiment(
+            seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
+        result = run_scenario(scenario_, out_dir=None, fmu_dir=fmu_dir, plot=False).result
+        t, heading = result.time, result["plant.heading"]
+        error = np.abs(wrap_deg_array(result["estimator_heading.state_estimate"] - heading))
+        rate_error = result["estimator_heading.rate_estimate"] - result["plant.yaw_rate"]
+        settled = t > 5.0
+        row = dict(rms=float(np.sqrt(np.mean(error[settled] ** 2))),
+                   max=float(error[settled].max()),
+                   rate_rms=float(np.sqrt(np.mean(rate_error[settled] ** 2))),
+                   window_max=math.nan, window_tracking=math.nan)
+        if window is not None:
+            inside = (t >= window[0]) & (t < window[1])
+            if inside.any():
+                row["window_max"] = float(error[inside].max())
+                row["window_tracking"] = float(np.abs(wrap_deg_array(
+                    heading - result["mission.heading_command"]))[inside].max())
+        heading_spec = spec_compliance(t, heading, result["mission.heading_command"],
+                                       angle=True, unit=SPEC_UNITS["heading"])
+        depth_spec = spec_compliance(t, result["plant.depth"], result["mission.depth_command"])
+        row.update(heading_steps=heading_spec.steps, heading_met=heading_spec.steps_met,
+                   depth_steps=depth_spec.steps, depth_met=depth_spec.steps_met)
+        rows.append(row)
+    summary = {key: float(np.median([r[key] for r in rows]))
+               for key in ("rms", "max", "rate_rms", "window_max", "window_tracking")}
+    for key in ("heading_steps", "heading_met", "depth_steps", "depth_met"):
+        summary[key] = int(sum(r[key] for r in rows))
+    summary.update(scenario=scenario, aided=aided)
+    return summary
 
 
 def _mean(values) -> float:
@@ -219,6 +286,12 @@ def _turn_note(nominal: list) -> str:
     return text
 
 
+def _steps_cell(channel: dict) -> str:
+    """'met/steps (share)' of one channel of a campaign row."""
+    return (f"{channel['steps_in_spec']}/{channel['steps']} "
+            f"({_percent(channel['step_share'])})")
+
+
 def _tables(nominal: list, campaigns: list) -> str:
     lines = ["| loop | nominal late depth steps in spec | IAE / tracking IAE per ft, mean "
              "settling [s] | turn excursion mean / max [ft] "
@@ -236,13 +309,83 @@ def _tables(nominal: list, campaigns: list) -> str:
                      f"{_number(summary['iae'])} / {_number(summary['tracking'])}, "
                      f"{_number(summary['settling'])} | "
                      f"{excursion} | {_number(summary['held'])} / "
-                     f"{_number(summary['delivered'])} | "
-                     f"{depth['steps_in_spec']}/{depth['steps']} "
-                     f"({_percent(depth['step_share'])}) | "
+                     f"{_number(summary['delivered'])} | {_steps_cell(depth)} | "
                      f"{_percent(depth['vehicle_share'])} of {row['runs']} | "
                      f"{_number(row['thrust_held_std_median'])} / "
                      f"{_number(row['thrust_actual_std_median'])} |")
     return "\n".join(lines)
+
+
+def _gyro_tables(gyro: list, gyro_campaigns: list) -> str:
+    lines = ["| mission | heading from | estimate error rms / max [deg] | yaw-rate error rms "
+             "[deg/s] | fault window: estimate error max / \\|heading - command\\| max [deg] | "
+             "late heading steps in spec | late depth steps in spec |",
+             "|---|---|---|---|---|---|---|"]
+    for summary in gyro:
+        window = (f"{_number(summary['window_max'])} / {_number(summary['window_tracking'])}"
+                  if math.isfinite(summary["window_max"]) else "-")
+        lines.append(f"| `{summary['scenario']}` | "
+                     f"{'gyro-aided' if summary['aided'] else 'EKF (compass)'} | "
+                     f"{_number(summary['rms'])} / {_number(summary['max'])} | "
+                     f"{_number(summary['rate_rms'])} | {window} | "
+                     f"{summary['heading_met']}/{summary['heading_steps']} | "
+                     f"{summary['depth_met']}/{summary['depth_steps']} |")
+    lines += ["", "| Monte Carlo, drifting gyro | late heading steps in spec | vehicles: every "
+              "heading step | heading envelope exceeded by > 0.5 deg | late depth steps in spec "
+              "| vehicles: every depth step |", "|---|---|---|---|---|---|"]
+    for row in gyro_campaigns:
+        heading, depth = row["heading"], row["depth"]
+        lines.append(f"| {row['label']} | {_steps_cell(heading)} | "
+                     f"{_percent(heading['vehicle_share'])} of {row['runs']} | "
+                     f"{_percent(heading['envelope_over_share'])} | {_steps_cell(depth)} | "
+                     f"{_percent(depth['vehicle_share'])} |")
+    return "\n".join(lines)
+
+
+def _gyro_claims(gyro: list, gyro_campaigns: list) -> list:
+    """(claim, measured, verdict) rows of item 4: aided against the EKF, mission by mission."""
+    by = {(s["scenario"], s["aided"]): s for s in gyro}
+    rows = []
+    calm_off, calm_on = by.get(("autonomous", False)), by.get(("autonomous", True))
+    if calm_off and calm_on:
+        rows.append(("The heading estimate is closer to the true heading (autonomous, drifting "
+                     "gyro)", f"rms {_number(calm_off['rms'])} -> {_number(calm_on['rms'])} deg; "
+                     f"yaw rate {_number(calm_off['rate_rms'])} -> "
+                     f"{_number(calm_on['rate_rms'])} deg/s",
+                     _verdict(calm_on["rms"] < 0.8 * calm_off["rms"],
+                              calm_on["rms"] > 1.2 * calm_off["rms"])))
+    for scenario, what in (("fault-compass-noise", "a 5 deg compass noise burst"),
+                           ("fault-compass-dropout", "a compass held through a 90 deg turn")):
+        off, on = by.get((scenario, False)), by.get((scenario, True))
+        if off and on and math.isfinite(off["window_max"]):
+            rows.append((f"Under {what} the estimate and the vehicle stay on course",
+                         f"estimate error max {_number(off['window_max'])} -> "
+                         f"{_number(on['window_max'])} deg; \\|heading - command\\| max "
+                         f"{_number(off['window_tracking'])} -> "
+                         f"{_number(on['window_tracking'])} deg",
+                         _verdict(on["window_max"] < 0.5 * off["window_max"],
+                                  on["window_max"] > 1.5 * off["window_max"])))
+    if len(gyro_campaigns) == 2:
+        before, after = gyro_campaigns[0]["heading"], gyro_campaigns[1]["heading"]
+        rows.append(("No fewer late heading steps meet the spec (Monte Carlo, drifting gyro)",
+                     f"{_percent(before['step_share'])} -> {_percent(after['step_share'])}"
+                     f"{_share_error(after['step_share'], after['steps'])}",
+                     _verdict(after["step_share"] > before["step_share"] + 0.02,
+                              after["step_share"] < before["step_share"] - 0.02)))
+        over_before, over_after = before["envelope_over_share"], after["envelope_over_share"]
+        rows.append(("No more vehicles leave the heading envelope (safety-net limit + 0.5 deg, "
+                     "any time in the mission, Monte Carlo)",
+                     f"{_percent(over_before)} -> {_percent(over_after)}"
+                     f"{_share_error(over_after, gyro_campaigns[1]['runs'])}",
+                     _verdict(over_after < over_before - 0.02, over_after > over_before + 0.02)))
+        depth_before, depth_after = gyro_campaigns[0]["depth"], gyro_campaigns[1]["depth"]
+        rows.append(("The depth loop is unaffected (late depth steps in spec, Monte Carlo)",
+                     f"{_percent(depth_before['step_share'])} -> "
+                     f"{_percent(depth_after['step_share'])}"
+                     f"{_share_error(depth_after['step_share'], depth_after['steps'])}",
+                     _verdict(depth_after["step_share"] > depth_before["step_share"] + 0.02,
+                              depth_after["step_share"] < depth_before["step_share"] - 0.02)))
+    return rows
 
 
 _REPORT = """# Beyond the thesis: Chapter 7.2's improvements, measured
@@ -278,12 +421,35 @@ on with u = 2 ft/s.
 
 {turn_note}
 
-## 2.-5. Not built yet
+## 4. The yaw-rate gyro in the heading estimator (built: `gyro_noise`)
+
+A model-free filter integrates the gyro less its bias, estimated on line, and corrects with the
+compass, whose weight follows its noise; a bursting or held compass is suspect, corrects nothing
+and teaches the identification nothing (SeaSquirtEstimator readme, "Gyro-aided heading"). The
+plant's gyro is given errors to estimate ({gyro_plant}); the aided rows set {gyro_on}. Off by
+default (the `autonomous` plant's gyro is ideal); on in `fault-compass-dropout`. Nominal rows:
+medians of seeds {seeds} (steps: totals); the compass-noise window is the 60-80 s burst, the
+dropout's 108-133 s (held 108-123 s, the 90 deg turn at 110 s: the largest |heading - command|
+is the step's own 90 deg when the turn is flown).
+
+{gyro_table}
+
+| claim | measured | verdict |
+|---|---|---|
+{gyro_claims}
+
+The gyro makes the estimate better and the loop fault-tolerant; on a calm compass it does not
+make the flight better. The laws were designed on the identified model, whose rate is the
+model's, and now feed back the gyro's; on the Monte Carlo vehicles the early, still-learning
+heading steps overshoot a little more (median of the vehicles' largest overshoot 9.1 -> 9.9 %,
+mean settling 4.29 -> 4.43 s; measured from the campaign tables), which is where the envelope
+is left. So the option stays off by default: turn it on where the compass can burst or stick.
+
+## 2., 3., 5. Not built yet
 
 2. A feedforward from the heading loop to the depth loop (or a MIMO design from the identified
-   models); 3. thruster dynamics identified on line; 4. the yaw-rate gyro with its bias in the
-   heading estimator; 5. speed as a scheduled variable. Each will be an option measured here the
-   same way.
+   models); 3. thruster dynamics identified on line; 5. speed as a scheduled variable. Each will
+   be an option measured here the same way.
 
 Regenerate: `seasquirt beyond --runs N --workers 2` (the Monte Carlo rows resume the learning
 study's campaigns in `results/learning/`).
@@ -291,7 +457,8 @@ study's campaigns in `results/learning/`).
 
 
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
-                 stop_time: float | None = None, seeds=NOMINAL_SEEDS) -> Path:
+                 stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
+                 gyro_campaigns=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
@@ -304,7 +471,14 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                           runs=runs, smoke=smoke,
                           window=TURN_WINDOW, margin=HOLD_MARGIN,
                           table=_tables(nominal, campaigns),
-                          figure=os.path.relpath(figure, docs), claims=claims)
+                          figure=os.path.relpath(figure, docs), claims=claims,
+                          gyro_plant=", ".join(f"`{o}`" for o in GYRO_PLANT),
+                          gyro_on=", ".join(f"`{o}`" for o in GYRO_ON),
+                          gyro_table=_gyro_tables(list(gyro), list(gyro_campaigns)),
+                          gyro_claims="\n".join(
+                              f"| {claim} | {measured} | {verdict} |"
+                              for claim, measured, verdict in
+                              _gyro_claims(list(gyro), list(gyro_campaigns))))
     path = docs / REPORT_FILE
     atomic_write_text(path, text)
     return path
@@ -325,10 +499,15 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
                for loop in LOOPS]
     print(f"beyond: nominal vehicle flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
-    campaigns = run_rows(ROWS, runs=runs, out=out, workers=workers, client=client,
+    gyro = [gyro_summary(scenario, window, aided, seeds=tuple(seeds), stop_time=stop_time,
+                         fmu_dir=fmu_dir)
+            for scenario, window in GYRO_MISSIONS for aided in (False, True)]
+    print(f"beyond: gyro missions flown ({wallclock.perf_counter() - started:.0f} s)",
+          file=stream, flush=True)
+    campaigns = run_rows(ROWS + GYRO_ROWS, runs=runs, out=out, workers=workers, client=client,
                          fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream)
-    path = write_report(nominal, campaigns, docs, runs=runs, stop_time=stop_time,
-                        seeds=tuple(seeds))
+    path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
+                        seeds=tuple(seeds), gyro=gyro, gyro_campaigns=campaigns[len(ROWS):])
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

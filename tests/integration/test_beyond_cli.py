@@ -2,7 +2,7 @@
 
 import pytest
 
-from seasquirt.beyond import LOOPS, nominal_summary
+from seasquirt.beyond import GYRO_ROWS, LOOPS, nominal_summary
 from seasquirt.campaign import read_rows
 from seasquirt.cli import main
 
@@ -17,8 +17,8 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     arguments = ["beyond", "--runs", "2", "--seeds", "1", "--stop-time", str(STOP),
                  "--out", str(out), "--docs", str(docs), "--workers", "2", "--quiet"]
     assert main(arguments) == 0
-    for loop in LOOPS:
-        rows = read_rows(out / loop.campaign / "runs.csv")
+    for campaign in [loop.campaign for loop in LOOPS] + [name for _, name in GYRO_ROWS]:
+        rows = read_rows(out / campaign / "runs.csv")
         assert sorted(int(r["run"]) for r in rows) == [0, 1]
         assert all(r["error"] == "" for r in rows)
     report = (docs / "beyond.md").read_text()
@@ -29,7 +29,10 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     assert report.count("(1) |") == len(LOOPS)
     claims = [line for line in report.splitlines() if line.startswith("| ") and
               line.rstrip().endswith(("| yes |", "| no change |", "| no: worse |"))]
-    assert len(claims) == 5
+    # item 1: five claims; item 4: the calm compass, the burst, the dropout, and
+    # three Monte Carlo claims (heading steps, the envelope, the depth loop)
+    assert len(claims) == 5 + 6
+    assert "| `fault-compass-dropout` | gyro-aided |" in report
 
 
 def test_beyond_refuses_no_vehicles(capsys):
