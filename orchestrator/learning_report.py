@@ -298,6 +298,9 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
 - **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0): the loop
   as issue 13 left it, before the pitch term (issue 16; docs/beyond.md);
+- **PP, R from the gauge noise**: PP with the depth EKF's R scaled by the gauge's noise,
+  estimated on line from the readings' second differences (`r_noise_reference` 0.02 ft: R is
+  10 ft^2 at the nominal gauge, larger on a noisier one; SeaSquirtEstimator readme);
 - **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
   identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
   accepting every window;

@@ -351,6 +351,15 @@ class EstimatorConfig:
     pitch_trim_time: float = parameter(60.0, "Depth EKF: time constant of the low-pass of sin "
                                        "theta the pitch term is measured from", "s",
                                        valid="> 0", bounds=_TIME_BOUNDS)
+    # R following the gauge's noise (noise_estimate.py, readme "R from the gauge's noise")
+    r_noise_reference: float = parameter(0.0, "Depth EKF: the gauge noise std up to which R "
+                                         "is its set value; > 0 scales R up by the estimated "
+                                         "(noise variance + q^2/12) over (this^2 + q^2/12), q "
+                                         "the gauge's A/D step (0 = off: R fixed)", "ft",
+                                         valid=">= 0", bounds=(0.0, 100.0))
+    r_noise_time: float = parameter(60.0, "Depth EKF: time constant of the gauge-noise "
+                                    "estimate R follows", "s", valid="> 0",
+                                    bounds=_TIME_BOUNDS)
     # the gyro-aided heading filter (gyro_filter.py, readme "Gyro-aided heading")
     gyro_noise: float = parameter(0.0, "Heading: std of one yaw-rate gyro reading; > 0 feeds "
                                   "the laws the gyro-aided heading and rate, its bias "
@@ -436,6 +445,10 @@ class EstimatorConfig:
         if self.pitch_speed > 0.0 and (self.channel != "depth" or self.method != "ekf"):
             raise ValueError(f"parameter pitch_speed = {self.pitch_speed!r} needs channel "
                              f"'depth' and method 'ekf' (got {self.channel!r}, {self.method!r})")
+        if self.r_noise_reference > 0.0 and (self.channel != "depth" or self.method != "ekf"):
+            raise ValueError(f"parameter r_noise_reference = {self.r_noise_reference!r} needs "
+                             f"channel 'depth' and method 'ekf' (got {self.channel!r}, "
+                             f"{self.method!r})")
         if self.gyro_noise > 0.0 and self.channel != "heading":
             raise ValueError(f"parameter gyro_noise = {self.gyro_noise!r} needs channel "
                              f"'heading' (got {self.channel!r})")

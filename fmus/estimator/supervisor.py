@@ -23,6 +23,7 @@ from .gating import AdaptationGate
 from .guards import bounds_for
 from .persistence import load_estimates, save_parameters
 from .gyro_filter import GyroHeadingFilter
+from .noise_estimate import SecondDifferenceNoise
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
@@ -33,6 +34,7 @@ RATE_LIMITS = {"depth": 20.0, "heading": 720.0}  # [ft/s], [deg/s]
 # Depth commands stay this far inside the gauge's full scale, so a steady hold
 # never reads the pinned full scale (a 4 ft step may overshoot to it briefly).
 GAUGE_MARGIN = 1.0  # [ft]
+GAUGE_COUNTS = 1023  # [-] the gauge's 10-bit A/D: one count is gauge_range / 1023 (Section 2.1.2)
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
            "RESIDUAL_SOURCES", "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH"]
 
@@ -105,6 +107,13 @@ class EstimatorSupervisor:
                 config.method, initial, config.channel, self.T, bounds,
                 forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
                 epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
+        self.gauge_noise = None
+        if config.r_noise_reference > 0.0:
+            count = config.gauge_range / GAUGE_COUNTS if config.gauge_range > 0.0 else 0.0
+            quantization = count * count / 12.0
+            self.gauge_noise = SecondDifferenceNoise(self.T, config.r_noise_time,
+                                                     floor=max(quantization, 1e-12))
+            self._r_per_variance = 1.0 / (config.r_noise_reference ** 2 + quantization)
         self.gyro_filter = None
         self.compass_suspect = False
         if config.gyro_noise > 0.0:
@@ -223,6 +232,8 @@ class EstimatorSupervisor:
         identifier = self.identifier
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
+            if self.gauge_noise is not None:
+                self.gauge_noise.observe(measurement)
             if self.gyro_filter is not None:
                 self.gyro_filter.initialize(measurement, rate_measurement)
             self._resynchronise()
@@ -252,6 +263,11 @@ class EstimatorSupervisor:
             decision_average = self.gate.average.mean  # before an FBI restarts it
             if adapt and not self.adapting:
                 self._b2_window_start = self.b2
+            if self.gauge_noise is not None:
+                # never below the set R: a design weight, not the gauge's variance
+                # (scaled down too, the quiet vehicles lost: readme "R from the gauge's noise")
+                identifier.R = self.config.r * max(
+                    1.0, self._r_per_variance * self.gauge_noise.observe(measurement))
             identifier.update(measurement, adapt, n)
             if adapt:
                 self._protect_b2()

@@ -1,0 +1,54 @@
+"""A running estimate of a sensor's white-noise variance from its readings alone."""
+
+__all__ = ["SecondDifferenceNoise"]
+
+
+class SecondDifferenceNoise:
+    r"""Variance of a sensor's white noise from the second difference of its readings.
+
+    Parameters
+    ----------
+    sample_time : float
+        T [s].
+    time_constant : float
+        tau [s]: the estimate is the mean of the samples so far until tau has
+        passed, then a low-pass of time constant tau.
+    floor : float
+        Smallest variance returned (the quantization's q^2 / 12 for a sensor
+        whose noise is below its A/D step).
+
+    Notes
+    -----
+    With y(N) = x(N) + v(N), v white of variance sigma^2,
+
+    .. math::
+
+        \Delta^2 y(N) = y(N) - 2 y(N-1) + y(N-2), \qquad
+        E[(\Delta^2 y)^2] = 6 \sigma^2 + E[(\Delta^2 x)^2]
+
+    and the vehicle's own second difference, T times the change of its rate
+    over one sample, stays under 0.01 ft (1e-4 ft^2, against 6 sigma^2 =
+    2.4e-3 ft^2 at 0.02 ft), so v(N) = v(N-1) + max(1 / k, T / tau)
+    ((Delta^2 y)^2 / 6 - v(N-1)) estimates sigma^2.
+    """
+
+    def __init__(self, sample_time: float, time_constant: float, floor: float = 0.0):
+        self.T = float(sample_time)
+        self.time_constant = float(time_constant)
+        self.floor = float(floor)
+        self.variance = self.floor
+        self._mean = 0.0
+        self._count = 0
+        self._previous = None
+        self._before = None
+
+    def observe(self, reading: float) -> float:
+        """Take one reading; returns the variance estimate (at least ``floor``)."""
+        if self._before is not None:
+            second = reading - 2.0 * self._previous + self._before
+            self._count += 1
+            weight = max(1.0 / self._count, self.T / self.time_constant)
+            self._mean += weight * (second * second / 6.0 - self._mean)
+            self.variance = max(self._mean, self.floor)
+        self._before, self._previous = self._previous, reading
+        return self.variance
