@@ -71,7 +71,8 @@ def test_ssp_connections_are_our_masters_expanded_wildcards(autonomous, ssp):
     assert shared == 16
     assert sum(1 for s, t in found if s.startswith("estimator_depth.")
                and t.startswith("controller_depth.")) == shared
-    assert len(found) == 2 * shared + 13  # + the 13 explicit ones (with the pitch, issue 16)
+    # + the 14 explicit ones (with the pitch and the yaw-rate gyro, issue 16 items 1 and 4)
+    assert len(found) == 2 * shared + 14
 
 
 def test_ssp_connectors_carry_the_fmus_types_and_units(built_fmus, ssp):
@@ -166,7 +167,7 @@ def test_osp_file_is_valid_for_libcosims_own_schema(autonomous, tmp_path):
     assert values["model"].tag == f"{{{OSP_NAMESPACE}}}String"
     assert values["model"].get("value") == "sixdof"
     assert len(root.findall("o:Connections/o:VariableConnection", ns)) == \
-        2 * len(ESTIMATOR_TO_CONTROLLER) + 13
+        2 * len(ESTIMATOR_TO_CONTROLLER) + 14
 
 
 def test_container_validates_clean_and_exposes_every_output(autonomous, tmp_path):
