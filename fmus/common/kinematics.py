@@ -24,7 +24,7 @@ Hydrodynamics and Motion Control*, Wiley 2011, Section 2.2.1.
 
 import math
 
-__all__ = ["rotation_matrix", "body_to_ned", "ned_to_body", "euler_rates",
+__all__ = ["rotation_matrix", "body_to_ned", "down_rate", "ned_to_body", "euler_rates",
            "attitude_kinematics", "kinematics_from_trig"]
 
 
@@ -52,6 +52,12 @@ def body_to_ned(u: float, v: float, w: float, phi: float, theta: float,
             + (spsi * sth * cphi - cpsi * sphi) * w)
     down = -sth * u + cth * sphi * v + cth * cphi * w
     return north, east, down
+
+
+def down_rate(u: float, v: float, w: float, phi: float, theta: float) -> float:
+    """Z_dot, the depth rate, of body velocity (u, v, w): :func:`body_to_ned`'s third row."""
+    cth = math.cos(theta)
+    return -math.sin(theta) * u + cth * math.sin(phi) * v + cth * math.cos(phi) * w
 
 
 def ned_to_body(north: float, east: float, down: float, phi: float, theta: float,

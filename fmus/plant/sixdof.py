@@ -82,7 +82,7 @@ import re
 import numpy as np
 
 from ..common.angles import wrap_deg
-from ..common.kinematics import kinematics_from_trig
+from ..common.kinematics import down_rate, kinematics_from_trig
 from .disturbances import DisturbanceParameters, buoyancy_change_at
 from .thrusters import ThrusterParameters, static_thrust
 
@@ -405,9 +405,7 @@ class SixDofVehicle:
     def depth_rate(self) -> float:
         """[ft/s] D_dot (the current is horizontal)."""
         u, v, w = self.state[0:3]
-        phi, theta = self.state[9], self.state[10]
-        return (-math.sin(theta) * u + math.cos(theta) * math.sin(phi) * v
-                + math.cos(theta) * math.cos(phi) * w)
+        return down_rate(u, v, w, self.state[9], self.state[10])
 
     @property
     def heading(self) -> float:
@@ -449,11 +447,8 @@ class SixDofVehicle:
         """
         u, v, w, _, _, r, north, east, depth, phi, theta, psi = self.state
         degrees = math.degrees
-        cos_theta = math.cos(theta)
-        depth_rate = (-math.sin(theta) * u + cos_theta * math.sin(phi) * v
-                      + cos_theta * math.cos(phi) * w)
-        return (depth, depth_rate, wrap_deg(degrees(psi)), degrees(r), degrees(theta),
-                degrees(phi), u, north, east)
+        return (depth, down_rate(u, v, w, phi, theta), wrap_deg(degrees(psi)), degrees(r),
+                degrees(theta), degrees(phi), u, north, east)
 
 
 # The right-hand side f(nu_r, eta, tau) of M nu_r_dot = f, eta_dot = J(eta) nu_r + v_c

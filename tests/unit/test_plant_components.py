@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from seasquirt_fmus.common.kinematics import (attitude_kinematics, body_to_ned, euler_rates,
-                                              ned_to_body, rotation_matrix)
+from seasquirt_fmus.common.kinematics import (attitude_kinematics, body_to_ned, down_rate,
+                                              euler_rates, ned_to_body, rotation_matrix)
 from seasquirt_fmus.plant.disturbances import (DisturbanceParameters, buoyancy_change_at,
                                                parse_buoyancy_events)
 from seasquirt_fmus.plant.sensors import SensorParameters, SensorSuite
@@ -147,6 +147,7 @@ def test_rotation_matrix_is_orthonormal_and_maps_velocities(phi, theta, psi):
     body = np.array([1.3, -0.4, 0.7])
     assert np.allclose(body_to_ned(*body, phi, theta, psi), rot @ body, atol=1e-12)
     assert np.allclose(ned_to_body(*(rot @ body), phi, theta, psi), body, atol=1e-12)
+    assert down_rate(*body, phi, theta) == pytest.approx((rot @ body)[2], abs=1e-12)
 
 
 @pytest.mark.parametrize("phi, theta, psi", ANGLES)
