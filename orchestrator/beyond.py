@@ -95,18 +95,22 @@ def turn_excursions(result, start: float = LATE_START) -> list:
             if turn["time"] >= start]
 
 
+def _fly(scenario: str, overrides, seed: int, stop_time: float | None, fmu_dir: Path | None):
+    """The result of ``scenario`` with ``overrides`` at ``seed`` (its own stop time if None)."""
+    from .run import run_scenario
+    flown = apply_overrides(load_scenario(scenario), list(overrides)).with_experiment(
+        seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
+    return run_scenario(flown, out_dir=None, fmu_dir=fmu_dir, plot=False).result
+
+
 def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = None,
                     fmu_dir: Path | None = None) -> dict:
     """The nominal vehicle flown by ``loop``: late depth steps, turn excursions, thrust std."""
-    from .run import run_scenario
     steps = in_spec = 0
     excursions, held, delivered, iae, tracking, settling = [], [], [], [], [], []
     trace = None
     for seed in seeds:
-        scenario = apply_overrides(load_scenario(loop.scenario), list(loop.overrides))
-        scenario = scenario.with_experiment(
-            seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
-        result = run_scenario(scenario, out_dir=None, fmu_dir=fmu_dir, plot=False).result
+        result = _fly(loop.scenario, loop.overrides, seed, stop_time, fmu_dir)
         compliance = spec_compliance(result.time, result["plant.depth"],
                                      result["mission.depth_command"])
         steps, in_spec = steps + compliance.steps, in_spec + compliance.steps_met
@@ -140,13 +144,10 @@ def gyro_summary(scenario: str, window, aided: bool, seeds=NOMINAL_SEEDS,
     meeting the spec.
     """
     from .metrics import wrap_deg_array
-    from .run import run_scenario
-    overrides = list(GYRO_PLANT) + list(GYRO_ON if aided else GYRO_OFF)
+    overrides = GYRO_PLANT + (GYRO_ON if aided else GYRO_OFF)
     rows = []
     for seed in seeds:
-        scenario_ = apply_overrides(load_scenario(scenario), overrides).with_experiment(
-            seed=seed, **({} if stop_time is None else {"stop_time": stop_time}))
-        result = run_scenario(scenario_, out_dir=None, fmu_dir=fmu_dir, plot=False).result
+        result = _fly(scenario, overrides, seed, stop_time, fmu_dir)
         t, heading = result.time, result["plant.heading"]
         error = np.abs(wrap_deg_array(result["estimator_heading.state_estimate"] - heading))
         rate_error = result["estimator_heading.rate_estimate"] - result["plant.yaw_rate"]
