@@ -369,12 +369,13 @@ class EstimatorSupervisor:
     def _gyro_aided(self, compass: float, gyro: float) -> float:
         """Advance the gyro-aided filter; the heading the rest of the sample uses [deg].
 
-        The compass itself, unless the filter's estimate of its noise has
-        risen past ``compass_fault_ratio`` x ``compass_noise`` (a noise burst, a
-        reading stuck while the gyro turns): then the fused heading stands in
-        for it, so neither the EKF's states nor the safety net follow the bad
-        reading, and the sample adapts nothing (measured: readme "Gyro-aided
-        heading").
+        The compass itself, unless the filter finds it suspect
+        (``GyroHeadingFilter.compass_suspect``: its noise estimate past
+        ``compass_fault_ratio`` x ``compass_noise``, or this reading too far from
+        the gyro's prediction: a burst, a reading held while the gyro turns):
+        then the fused heading stands in for it, so neither the EKF's states nor
+        the safety net follow the bad reading, and the sample adapts nothing
+        (measured: readme "Gyro-aided heading").
         """
         gyro_filter = self.gyro_filter
         gyro_filter.predict(gyro)
