@@ -104,7 +104,7 @@ class GyroHeadingFilter:
         self.variance_estimate = self.r_floor
         self._previous_gyro = 0.0
         self.gyro = 0.0
-        self._innovations = 0
+        self._has_innovation = False  # e(N-1) exists: the first update has none
         self._rejected = 0
         self.reacquired = False
 
@@ -131,15 +131,15 @@ class GyroHeadingFilter:
         (p00, p01), (_, p11) = self.P
         previous = self.y
         self.y = e = wrap_deg(compass - self.x[0])
-        if self._innovations:
-            change = e - previous
+        change = 0.5 * (e - previous) ** 2 if self._has_innovation else 0.0
+        if self._has_innovation:
             self.variance_estimate += self.noise_weight * (
-                min(0.5 * change * change, self.noise_cap) - self.variance_estimate)
-        self._innovations += 1
+                min(change, self.noise_cap) - self.variance_estimate)
+        self._has_innovation = True
         self.r = r = max(self.r_floor, self.variance_estimate)
         self.S = s = p00 + r
-        noisy = r > self.suspect_variance or (  # sustained, or this reading's change
-            self._innovations > 1 and 0.5 * (e - previous) ** 2 > 16.0 * r)  # beyond 4 sigma
+        # sustained, or this reading's change beyond 4 sigma
+        noisy = r > self.suspect_variance or change > 16.0 * r
         far = e * e > 25.0 * s  # beyond 5 sigma of where the gyro has carried the heading
         self.compass_suspect = noisy or far
         self.reacquired = False
@@ -152,7 +152,7 @@ class GyroHeadingFilter:
                 return
             # a quiet compass that has disagreed this long is right and the
             # estimate has drifted past what P allowed: take the compass's heading
-            self.x[0] += e
+            self.x = [self.x[0] + e, self.x[1]]  # a new list: x_prior stays the prior
             self.P = [[r, 0.0], [0.0, p11]]
             self.K = [1.0, 0.0]
             self.compass_suspect = False
