@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields, replace
 import math
 import re
 
+from ..common.instruments import DEPTH_GAUGE_RANGE
 from .ekf import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
@@ -56,7 +57,7 @@ CHANNEL_DEFAULTS = {
         # and on the six-dof plant windows of 0.2-0.4 ft range gave thrust
         # averages 0.5-0.8 lbf off (fbi.py).
         fbi_frozen_stillness_limit=0.15,  # [ft + ft/s]
-        gauge_range=60.0,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
+        gauge_range=DEPTH_GAUGE_RANGE,  # [ft] the pressure gauge's 0-60 ft (Table 2.1)
         # The vertical thruster's forward set-point error is identified. A
         # loose random walk: e_f must take the forward regime's mismatch
         # before c and b2 do (with 1.0 and the thesis's c entry the split

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_deg
+from ..common.instruments import ADC_CODES
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
 # The configuration lives in config.py; its names are re-exported here, where
@@ -34,7 +35,6 @@ RATE_LIMITS = {"depth": 20.0, "heading": 720.0}  # [ft/s], [deg/s]
 # Depth commands stay this far inside the gauge's full scale, so a steady hold
 # never reads the pinned full scale (a 4 ft step may overshoot to it briefly).
 GAUGE_MARGIN = 1.0  # [ft]
-GAUGE_COUNTS = 1023  # [-] the gauge's 10-bit A/D: one count is gauge_range / 1023 (Section 2.1.2)
 __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTINEL",
            "RESIDUAL_SOURCES", "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH"]
 
@@ -109,7 +109,7 @@ class EstimatorSupervisor:
                 epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
         self.gauge_noise = None
         if config.r_noise_reference > 0.0:
-            count = config.gauge_range / GAUGE_COUNTS if config.gauge_range > 0.0 else 0.0
+            count = config.gauge_range / ADC_CODES if config.gauge_range > 0.0 else 0.0
             quantization = count * count / 12.0
             self.gauge_noise = SecondDifferenceNoise(self.T, config.r_noise_time,
                                                      floor=max(quantization, 1e-12))

@@ -33,12 +33,11 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_deg
+from ..common.instruments import ADC_CODES, DEPTH_GAUGE_RANGE
 
 __all__ = ["SensorParameters", "SensorSuite", "quantize", "N_DRAWS"]
 
 N_DRAWS = 6  # standard normals per sample: depth, heading, pitch, roll, gyro, drift
-DEPTH_GAUGE_RANGE = 60.0  # [ft] pressure gauge full scale (Table 2.1)
-ADC_CODES = 1023  # [-] 10-bit A/D: full scale / 1023 per step (Section 2.1.2)
 
 
 def quantize(value: float, step: float) -> float:
