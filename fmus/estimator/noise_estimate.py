@@ -1,5 +1,7 @@
 """A running estimate of a sensor's white-noise variance from its readings alone."""
 
+from ..common.running_mean import RunningMean
+
 __all__ = ["SecondDifferenceNoise"]
 
 
@@ -37,8 +39,7 @@ class SecondDifferenceNoise:
         self.time_constant = float(time_constant)
         self.floor = float(floor)
         self.variance = self.floor
-        self._mean = 0.0
-        self._count = 0
+        self._mean = RunningMean(self.T, self.time_constant)
         self._previous = None
         self._before = None
 
@@ -46,9 +47,6 @@ class SecondDifferenceNoise:
         """Take one reading; returns the variance estimate (at least ``floor``)."""
         if self._before is not None:
             second = reading - 2.0 * self._previous + self._before
-            self._count += 1
-            weight = max(1.0 / self._count, self.T / self.time_constant)
-            self._mean += weight * (second * second / 6.0 - self._mean)
-            self.variance = max(self._mean, self.floor)
+            self.variance = max(self._mean.update(second * second / 6.0), self.floor)
         self._before, self._previous = self._previous, reading
         return self.variance

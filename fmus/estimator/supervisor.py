@@ -10,6 +10,7 @@ import numpy as np
 
 from ..common.angles import wrap_deg
 from ..common.instruments import ADC_CODES
+from ..common.running_mean import RunningMean
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
 # The configuration lives in config.py; its names are re-exported here, where
@@ -156,7 +157,8 @@ class EstimatorSupervisor:
         self._parallel_rate = 0.0
         self._since_resynchronisation = 0
         self.innovation = 0.0
-        self._pitch_rate = self._previous_pitch_rate = self._pitch_trim = 0.0
+        self._pitch_rate = self._previous_pitch_rate = 0.0
+        self._pitch_trim = RunningMean(self.T, config.pitch_trim_time)
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
         self._previous_reference = 0.0
@@ -360,10 +362,9 @@ class EstimatorSupervisor:
         sine = math.sin(math.radians(pitch))
         # the mean so far until tau has passed, then the low-pass: a vehicle starting
         # level and settling to its trim is not read as a sustained pitch swing
-        weight = max(1.0 / (n + 1), self.T / self.config.pitch_trim_time)
-        self._pitch_trim += weight * (sine - self._pitch_trim)
+        trim = self._pitch_trim.update(sine)
         self._previous_pitch_rate = self._pitch_rate
-        self._pitch_rate = -speed * (sine - self._pitch_trim)
+        self._pitch_rate = -speed * (sine - trim)
         return 0.5 * self.T * (self._previous_pitch_rate + self._pitch_rate)
 
     def _gyro_aided(self, compass: float, gyro: float) -> float:
