@@ -89,6 +89,13 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
             "envelope_max": float(np.nanmax(envelope)) if np.isfinite(envelope).any() else math.nan,
             "envelope_over_share": _share(np.count_nonzero(envelope > TARGETS["envelope_limit"]),
                                           runs)}
+    unit_steps = float_column(rows, "depth.late_unit_steps")
+    unit_met = float_column(rows, "depth.late_unit_steps_in_spec")
+    depth = summary["depth"]
+    depth["unit_steps"] = int(np.nansum(unit_steps)) if runs else 0
+    depth["unit_step_share"] = _share(np.nansum(unit_met), np.nansum(unit_steps))
+    depth["larger_step_share"] = _share(depth["steps_in_spec"] - np.nansum(unit_met),
+                                        depth["steps"] - np.nansum(unit_steps))
     non_finite = float_column(rows, "non_finite_values")
     summary["non_finite"] = int(np.nansum(non_finite)) if runs else 0
     summary["non_finite_runs"] = int(np.count_nonzero(non_finite > 0))
@@ -209,6 +216,17 @@ def _identification_note(summaries: list) -> str:
     return "".join(notes)
 
 
+def _step_size_table(summaries: list) -> str:
+    lines = ["| row | late depth steps of 1 ft (band 0.05 ft) in spec | larger steps (2 ft, "
+             "band 0.1 ft) in spec |", "|---|---|---|"]
+    for s in summaries:
+        depth = s["depth"]
+        lines.append(f"| {s['label']} | {_percent(depth['unit_step_share'])} of "
+                     f"{depth['unit_steps']} | {_percent(depth['larger_step_share'])} of "
+                     f"{depth['steps'] - depth['unit_steps']} |")
+    return "\n".join(lines)
+
+
 def _bins_table(summaries: list) -> str:
     header = ["row"] + [f"`{column.split('.', 1)[1]}` {label}"
                         for column, bins in BINS.items() for _, _, label in bins]
@@ -247,7 +265,8 @@ def write_report(summaries: list, docs: Path, stop_time: float | None = None) ->
         count_text=" / ".join(str(c) for c in counts) or "0", smoke=smoke,
         small_note=_SMALL_RUN_NOTE if small else "", table=_results_table(summaries),
         figure=os.path.relpath(figure, docs), identification=_identification_note(summaries),
-        bins=_bins_table(summaries), targets=_targets_paragraph(summaries))
+        bins=_bins_table(summaries), step_sizes=_step_size_table(summaries),
+        targets=_targets_paragraph(summaries))
     path = docs / REPORT_FILE
     from .results import atomic_write_text
     atomic_write_text(path, text)
@@ -330,6 +349,11 @@ drawn net buoyancy, vertical forward set-point error and depth noise (vehicles i
 brackets; every row bins the same vehicles by their draws).
 
 {bins}
+
+And by the step's size: the band is 5 % of the step, so a 1 ft step must hold within 0.05 ft
+(less than one A/D count, 0.0587 ft) and a 2 ft step within 0.1 ft.
+
+{step_sizes}
 
 ## Against issue 13's targets
 

@@ -13,7 +13,7 @@ Heading is an angle: every difference on the heading channel is wrapped to
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,7 @@ SPEC_UNITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]
 # Default safety-net envelope half-widths (the estimator's `safety_net_limit`).
 SAFETY_NET_LIMITS = {"depth": 1.0, "heading": 18.0}  # [ft], [deg]
 _SPEC_TOLERANCE = 1e-9  # [s] settling times are multiples of T: 25 * 0.2 must equal 5.0
+_SIZE_TOLERANCE = 1e-9  # [ft | deg] a 1 ft step read as 6 - 5 ft
 
 # channel -> (output, command, control, desired) column names in the standard wiring
 CHANNELS = {
@@ -137,10 +138,18 @@ class SpecCompliance:
         Start time [s] of each counted step (the sample at which the command changed).
     met : list of bool
         Whether each counted step meets the specification.
+    sizes : list of float
+        Each counted step's size (command after minus before; ft or deg).
     """
 
     starts: list
     met: list
+    sizes: list = field(default_factory=list)
+
+    def steps_up_to(self, size: float) -> tuple:
+        """(steps, steps meeting the spec) among those of at most ``size`` in magnitude."""
+        small = [met for met, step in zip(self.met, self.sizes) if abs(step) <= size + _SIZE_TOLERANCE]
+        return len(small), int(sum(small))
 
     @property
     def steps(self) -> int:
@@ -235,12 +244,13 @@ def spec_compliance(time, output, command, angle=False, unit=1.0, after=LATE_STA
     time = np.asarray(time, dtype=float)
     steps = command_steps(time, command, angle)
     metrics = step_metrics(time, output, command, angle=angle)
-    starts, met = [], []
+    starts, met, sizes = [], [], []
     for (index, _, _), step in zip(steps, metrics):
         if time[index - 1] >= after:
             starts.append(float(time[index]))
             met.append(bool(meets_spec(step, unit)))
-    return SpecCompliance(starts, met)
+            sizes.append(float(step.size))
+    return SpecCompliance(starts, met, sizes)
 
 
 def envelope_exceedance(output, desired, limit, angle=False):
@@ -287,7 +297,8 @@ LEARNING_COLUMNS = tuple(
     [f"{channel}.{m}" for channel in ("depth", "heading")
      for m in ("late_steps", "late_steps_in_spec", "late_all_in_spec", "learned_by",
                "envelope_exceedance")]
-    + ["depth.thrust_held_std_late", "depth.thrust_actual_std_late",
+    + ["depth.late_unit_steps", "depth.late_unit_steps_in_spec",
+       "depth.thrust_held_std_late", "depth.thrust_actual_std_late",
        "estimator_depth.final_c", "estimator_depth.final_forward_setpoint_error"])
 
 
@@ -313,6 +324,9 @@ def learning_metrics(result, safety_net_limits=None, after=LATE_START):
         ``late_all_in_spec`` (1/0, NaN without steps), ``learned_by`` [s] (see
         :attr:`SpecCompliance.learned_by`) and ``envelope_exceedance``
         (:func:`envelope_exceedance` against ``estimator_<channel>.desired``).
+        ``depth.late_unit_steps`` and ``depth.late_unit_steps_in_spec``: the
+        same count over the late depth steps of at most 1 ft, whose band (5 % of
+        the step) is at most 0.05 ft.
         Depth thrust: standard deviations after ``after`` of the held command
         and of the delivered thrust. Final depth estimates of c and of the
         forward set-point error.
@@ -331,6 +345,9 @@ def learning_metrics(result, safety_net_limits=None, after=LATE_START):
             row[f"{channel}.late_steps_in_spec"] = compliance.steps_met
             row[f"{channel}.late_all_in_spec"] = compliance.all_met
             row[f"{channel}.learned_by"] = compliance.learned_by
+            if channel == "depth":  # the band at its narrowest: 5 % of 1 ft
+                row["depth.late_unit_steps"], row["depth.late_unit_steps_in_spec"] = \
+                    compliance.steps_up_to(SPEC_UNITS["depth"])
         if output in result and desired in result:
             row[f"{channel}.envelope_exceedance"] = envelope_exceedance(
                 result[output], result[desired], limits[channel], angle)

@@ -77,6 +77,12 @@ def test_row_summary_counts_steps_and_vehicles():
     assert summary["heading"]["step_share"] == pytest.approx(11 / 12)
     assert summary["thrust_held_std_median"] == pytest.approx(0.2)
     assert np.isnan(depth["learned_by"]).sum() == 2
+    # Split by step size: of runs 0-2's 15 steps, 6 are of 1 ft and 3 of those meet it.
+    for row, (unit, unit_met) in zip(rows, ((2, 2), (2, 0), (2, 1))):
+        row["depth.late_unit_steps"], row["depth.late_unit_steps_in_spec"] = str(unit), str(unit_met)
+    depth = row_summary("PP", "learning-pp", rows)["depth"]
+    assert depth["unit_steps"] == 6 and depth["unit_step_share"] == pytest.approx(0.5)
+    assert depth["larger_step_share"] == pytest.approx((12 - 3) / 9)
     # By drawn vehicle property: runs 0 and 1 hold at the dead band's edge, run 2 forward.
     for row, buoyancy in zip(rows, ("0.0", "0.1", "0.3", "0.4")):
         row["plant.net_buoyancy"] = buoyancy

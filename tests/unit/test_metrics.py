@@ -108,6 +108,8 @@ def test_first_order_steps_meet_the_spec_when_tau_ln20_is_within_5_s_per_ft():
     assert compliance.met == [False, True, True]
     assert compliance.steps == 3 and compliance.steps_met == 2
     assert compliance.all_met == 0.0
+    assert compliance.sizes == [-1.0, 2.0, -1.0]
+    assert compliance.steps_up_to(1.0) == (2, 1)  # the 1 ft steps: 250 s fails, 350 s meets
     assert compliance.learned_by == 300.0
 
 
