@@ -17,8 +17,10 @@ Built so far: item 1, the pitch term of the depth model (estimator readme, "Pitc
 in the depth model"), and item 4, the gyro-aided heading (estimator readme,
 "Gyro-aided heading"), measured on three nominal missions (:data:`GYRO_MISSIONS`)
 with and without it and on the learning vehicles given a drifting gyro
-(``learning-gyro-off`` / ``learning-gyro``). The report lists the other items as
-not built.
+(``learning-gyro-off`` / ``learning-gyro``). For item 2 the report measures where
+turns move the depth (:data:`TURN_CONDITIONS`: the nominal vehicle at 1, 2 and
+3 ft/s and with stronger couplings) before any feedforward is built; it lists
+items 3 and 5 as not built.
 """
 
 from __future__ import annotations
@@ -34,11 +36,13 @@ import numpy as np
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
-from .metrics import LATE_START, SPEC_UNITS, channel_metrics, spec_compliance, turn_coupling
+from .metrics import (LATE_START, SPEC_UNITS, channel_metrics, command_steps, spec_compliance,
+                      turn_coupling)
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
-           "turn_excursions", "nominal_summary", "gyro_summary", "run_beyond", "register"]
+           "TURN_CONDITIONS", "at_speed", "turn_condition_summary", "turn_excursions",
+           "nominal_summary", "gyro_summary", "run_beyond", "register"]
 
 REPORT_FILE = "beyond.md"
 FIGURE_FILE = "beyond-turn.png"
@@ -79,6 +83,59 @@ GYRO_MISSIONS = (("autonomous", None), ("fault-compass-noise", (60.0, 80.0)),
                  ("fault-compass-dropout", (108.0, 133.0)))
 GYRO_ROWS = (("thesis's heading EKF", "learning-gyro-off"),
              ("gyro-aided heading (item 4)", "learning-gyro"))
+
+
+# Item 2: where turns move the depth. The nominal vehicle at the thesis's flight
+# speeds (the whole `autonomous` mission at one speed, the pitch term told it) and at
+# 2 ft/s with the Monte Carlo set's strongest couplings (+50 % on the calibrated
+# Munk moment M_uw = 0.29 or sway-yaw moment N_uv = -0.05).
+CRUISE_DRAG = 0.42  # [lbf/(ft/s)^2] forward thrust per thruster over u^2 (eq. 6.2.3: 1.68 at 2)
+CALIBRATED_MOMENTS = {"M_uw": 0.29, "N_uv": -0.05}  # the `autonomous` plant's overrides
+TURN_CONDITIONS = (("1 ft/s", 1.0, {}), ("2 ft/s (`autonomous`)", 2.0, {}), ("3 ft/s", 3.0, {}),
+                   ("2 ft/s, M_uw x 1.5", 2.0, {"M_uw": 0.435}),
+                   ("2 ft/s, N_uv x 1.5", 2.0, {"N_uv": -0.075}))
+
+
+def at_speed(speed: float, moments=None) -> tuple:
+    """Overrides flying `autonomous` at ``speed`` [ft/s] throughout, with ``moments``.
+
+    Every row of the mission schedule gets the forward thrust offset
+    CRUISE_DRAG u^2 per thruster, the depth estimator's pitch term u, and the
+    plant the calibrated moments updated by ``moments``.
+    """
+    schedule = load_scenario("autonomous").components["mission"].parameters["schedule"]
+    rows = [row.split() for row in schedule.replace("\n", " ").split(";") if row.strip()]
+    thrust = f"{CRUISE_DRAG * speed * speed:.6g}"
+    flown = "; ".join(" ".join(row[:3] + [thrust]) for row in rows)
+    coefficients = dict(CALIBRATED_MOMENTS, **(moments or {}))
+    return (f"mission.schedule={flown}", f"estimator_depth.pitch_speed={speed:g}",
+            "plant.coefficient_overrides=" + "; ".join(f"{k}={v:g}"
+                                                       for k, v in coefficients.items()))
+
+
+def turn_condition_summary(label: str, speed: float, moments, seeds=NOMINAL_SEEDS,
+                           stop_time: float | None = None, fmu_dir: Path | None = None) -> dict:
+    """The late turns inside depth holds of the nominal vehicle in one condition.
+
+    Returns the label, the turns' excursions and baselines (:func:`turn_excursions`),
+    the late depth steps (counted, in spec) over the seeds, and the same for the
+    steps whose hold has no heading step (``calm_steps``, ``calm_in_spec``).
+    """
+    excursions, steps, in_spec, calm, calm_in_spec = [], 0, 0, 0, 0
+    for seed in seeds:
+        result = _fly("autonomous", at_speed(speed, moments), seed, stop_time, fmu_dir)
+        excursions += turn_excursions(result)
+        compliance = spec_compliance(result.time, result["plant.depth"],
+                                     result["mission.depth_command"])
+        steps, in_spec = steps + compliance.steps, in_spec + compliance.steps_met
+        turns = [result.time[i] for i, _, _ in command_steps(
+            result.time, result["mission.heading_command"], angle=True)]
+        ends = compliance.starts[1:] + [math.inf]
+        for start, end, met in zip(compliance.starts, ends, compliance.met):
+            if not any(start < turn < end for turn in turns):  # a hold without a turn
+                calm, calm_in_spec = calm + 1, calm_in_spec + int(met)
+    return dict(label=label, excursions=excursions, steps=steps, in_spec=in_spec,
+                calm_steps=calm, calm_in_spec=calm_in_spec)
 
 
 def turn_excursions(result, start: float = LATE_START) -> list:
@@ -446,20 +503,68 @@ heading steps overshoot a little more (median of the vehicles' largest overshoot
 mean settling 4.29 -> 4.43 s; measured from the campaign tables), which is where the envelope
 is left. So the option stays off by default: turn it on where the compass can burst or stick.
 
-## 2., 3., 5. Not built yet
+## 2. Turn-induced depth transients: where they matter (measured; no feedforward yet)
 
-2. A feedforward from the heading loop to the depth loop (or a MIMO design from the identified
-   models); 3. thruster dynamics identified on line; 5. speed as a scheduled variable. Each will
-   be an option measured here the same way.
+Before a feedforward from the heading loop to the depth loop is built, where does the coupling
+matter? The nominal vehicle (seeds {seeds}) flies the whole `autonomous` mission at one speed
+(forward thrust {cruise_drag:g} u^2 lbf per thruster, eq. 6.2.3; the pitch term told u), and at
+2 ft/s with the Monte Carlo set's strongest couplings, +50 % on the calibrated Munk moment
+M_uw or on the sway-yaw moment N_uv. Its late turns are the heading steps of 60 and 90 deg
+inside the depth holds; a 1 ft step's band is 0.05 ft, a 2 ft step's 0.1 ft.
+
+{conditions_table}
+
+{conditions_note}
+
+## 3., 5. Not built yet
+
+3. Thruster dynamics identified on line; 5. speed as a scheduled variable. Each will be an
+   option measured here the same way.
 
 Regenerate: `seasquirt beyond --runs N --workers 2` (the Monte Carlo rows resume the learning
 study's campaigns in `results/learning/`).
 """
 
 
+def _conditions_table(conditions: list) -> str:
+    lines = ["| condition | turns | turn excursion mean / max [ft] | before the turn, mean [ft] "
+             "| turns beyond 0.05 / 0.1 ft | late depth steps in spec |",
+             "|---|---|---|---|---|---|"]
+    for c in conditions:
+        turns = [excursion for excursion, _ in c["excursions"]]
+        before = [baseline for _, baseline in c["excursions"]]
+        beyond = [sum(e > limit for e in turns) for limit in (0.05, 0.1)]
+        lines.append(f"| {c['label']} | {len(turns)} | {_number(_mean(turns))} / "
+                     f"{_number(max(turns) if turns else math.nan)} | {_number(_mean(before))} | "
+                     f"{beyond[0]} / {beyond[1]} | {c['in_spec']}/{c['steps']} |")
+    return "\n".join(lines)
+
+
+def _conditions_note(conditions: list) -> str:
+    """Where the turn adds most to the hold's own wander, from the measured conditions."""
+    added = [(_mean([e for e, _ in c["excursions"]]) - _mean([b for _, b in c["excursions"]]),
+              c) for c in conditions if c["excursions"]]
+    if not added:
+        return "No late turn was measured."
+    worst_added, worst = max(added, key=lambda pair: pair[0])
+    others = [value for value, c in added if c is not worst]
+    turns = [e for e, _ in worst["excursions"]]
+    return (f"A turn adds most to the hold's own wander at {worst['label']}: "
+            f"{_number(worst_added)} ft on average (the others: "
+            f"{_number(min(others)) if others else '-'} to {_number(max(others)) if others else '-'}"
+            f" ft), {sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's "
+            f"band, and {worst['in_spec']} of its {worst['steps']} late depth steps meet the "
+            f"spec ({worst['calm_in_spec']} of the {worst['calm_steps']} whose hold has no "
+            "turn). That is where a feedforward from the heading loop has its case; elsewhere "
+            "a turn moves the depth about as much as the hold does without one."
+            + (" A feedforward alone would not restore the spec there: the steps without a "
+               "turn miss it too, so the depth loop itself flies that condition worse."
+               if worst["calm_in_spec"] < worst["calm_steps"] else ""))
+
+
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                  stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
-                 gyro_campaigns=()) -> Path:
+                 gyro_campaigns=(), conditions=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
@@ -479,7 +584,10 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                           gyro_claims="\n".join(
                               f"| {claim} | {measured} | {verdict} |"
                               for claim, measured, verdict in
-                              _gyro_claims(list(gyro), list(gyro_campaigns))))
+                              _gyro_claims(list(gyro), list(gyro_campaigns))),
+                          cruise_drag=CRUISE_DRAG,
+                          conditions_table=_conditions_table(list(conditions)),
+                          conditions_note=_conditions_note(list(conditions)))
     path = docs / REPORT_FILE
     atomic_write_text(path, text)
     return path
@@ -505,10 +613,16 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
             for scenario, window in GYRO_MISSIONS for aided in (False, True)]
     print(f"beyond: gyro missions flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
+    conditions = [turn_condition_summary(label, speed, moments, seeds=tuple(seeds),
+                                         stop_time=stop_time, fmu_dir=fmu_dir)
+                  for label, speed, moments in TURN_CONDITIONS]
+    print(f"beyond: turn conditions flown ({wallclock.perf_counter() - started:.0f} s)",
+          file=stream, flush=True)
     campaigns = run_rows(ROWS + GYRO_ROWS, runs=runs, out=out, workers=workers, client=client,
                          fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream)
     path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
-                        seeds=tuple(seeds), gyro=gyro, gyro_campaigns=campaigns[len(ROWS):])
+                        seeds=tuple(seeds), gyro=gyro, gyro_campaigns=campaigns[len(ROWS):],
+                        conditions=conditions)
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

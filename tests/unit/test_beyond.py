@@ -1,6 +1,11 @@
-"""docs/beyond.md's item 4: the nominal missions and the Monte Carlo rows fly the same gyro."""
+"""docs/beyond.md: item 4's nominal and Monte Carlo rows fly the same gyro; item 2's
+conditions fly the mission they say."""
 
-from seasquirt.beyond import GYRO_MISSIONS, GYRO_ON, GYRO_PLANT, GYRO_ROWS
+import pytest
+
+from seasquirt.beyond import (GYRO_MISSIONS, GYRO_ON, GYRO_PLANT, GYRO_ROWS, _conditions_note,
+                              at_speed)
+from seasquirt.scenario import apply_overrides, load_scenario
 from seasquirt.campaign import load_campaign
 from seasquirt.scenario import builtin_scenarios
 
@@ -17,3 +22,36 @@ def test_the_gyro_campaigns_fix_the_nominal_rows_gyro():
 
 def test_the_gyro_missions_are_built_in():
     assert {scenario for scenario, _ in GYRO_MISSIONS} <= set(builtin_scenarios())
+
+
+def test_at_speed_flies_every_row_at_the_cruise_thrust_of_eq_6_2_3():
+    flown = apply_overrides(load_scenario("autonomous"), list(at_speed(3.0, {"M_uw": 0.435})))
+    base = load_scenario("autonomous").components["mission"].parameters["schedule"]
+    rows = [r.split() for r in flown.components["mission"].parameters["schedule"].split(";")]
+    base_rows = [r.split() for r in base.split(";") if r.strip()]
+    assert [r[:3] for r in rows] == [r[:3] for r in base_rows]
+    # 1.68 lbf per thruster at 2 ft/s scales with u^2: 3.78 lbf at 3 ft/s
+    assert all(float(r[3]) == pytest.approx(1.68 * (3.0 / 2.0) ** 2) for r in rows)
+    assert flown.components["estimator_depth"].parameters["pitch_speed"] == 3.0
+    assert flown.components["plant"].parameters["coefficient_overrides"] == \
+        "M_uw=0.435; N_uv=-0.05"
+
+
+def test_at_2_ft_s_the_schedule_is_autonomous_own():
+    flown = apply_overrides(load_scenario("autonomous"), list(at_speed(2.0)))
+    rows = flown.components["mission"].parameters["schedule"].split(";")
+    assert all(float(r.split()[3]) == pytest.approx(1.68) for r in rows)
+
+
+def test_the_conditions_note_names_the_condition_where_turns_add_most():
+    quiet = dict(label="2 ft/s", excursions=[(0.03, 0.03), (0.04, 0.03)], steps=4, in_spec=4,
+                 calm_steps=1, calm_in_spec=1)
+    fast = dict(label="3 ft/s", excursions=[(0.2, 0.02), (0.15, 0.03)], steps=4, in_spec=0,
+                calm_steps=1, calm_in_spec=0)
+    note = _conditions_note([quiet, fast])
+    assert note.startswith("A turn adds most to the hold's own wander at 3 ft/s: 0.15 ft")
+    assert "2 of its 2 turns leave a 2 ft step's band, and 0 of its 4" in note
+    assert "(0 of the 1 whose hold has no turn)" in note
+    assert note.endswith("so the depth loop itself flies that condition worse.")
+    fast.update(calm_in_spec=1)
+    assert _conditions_note([quiet, fast]).endswith("as the hold does without one.")
