@@ -549,10 +549,9 @@ def _conditions_note(conditions: list) -> str:
     worst_added, worst = max(added, key=lambda pair: pair[0])
     others = [value for value, c in added if c is not worst]
     turns = [e for e, _ in worst["excursions"]]
+    spread = (f"{_number(min(others))} to {_number(max(others))}" if others else "-")
     return (f"A turn adds most to the hold's own wander at {worst['label']}: "
-            f"{_number(worst_added)} ft on average (the others: "
-            f"{_number(min(others)) if others else '-'} to {_number(max(others)) if others else '-'}"
-            f" ft), {sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's "
+            f"{_number(worst_added)} ft on average (the others: {spread} ft), {sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's "
             f"band, and {worst['in_spec']} of its {worst['steps']} late depth steps meet the "
             f"spec ({worst['calm_in_spec']} of the {worst['calm_steps']} whose hold has no "
             "turn). That is where a feedforward from the heading loop has its case; elsewhere "

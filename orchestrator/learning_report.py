@@ -217,8 +217,8 @@ def _identification_note(summaries: list) -> str:
 
 
 def _step_size_table(summaries: list) -> str:
-    lines = ["| row | late depth steps of 1 ft (band 0.05 ft) in spec | larger steps (2 ft, "
-             "band 0.1 ft) in spec |", "|---|---|---|"]
+    lines = ["| row | late depth steps of 1 ft (band 0.05 ft) in spec | larger steps in spec "
+             "(the mission's are 2 ft: band 0.1 ft) |", "|---|---|---|"]
     for s in summaries:
         depth = s["depth"]
         lines.append(f"| {s['label']} | {_percent(depth['unit_step_share'])} of "

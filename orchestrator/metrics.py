@@ -148,7 +148,8 @@ class SpecCompliance:
 
     def steps_up_to(self, size: float) -> tuple:
         """(steps, steps meeting the spec) among those of at most ``size`` in magnitude."""
-        small = [met for met, step in zip(self.met, self.sizes) if abs(step) <= size + _SIZE_TOLERANCE]
+        small = [met for met, step in zip(self.met, self.sizes)
+                 if abs(step) <= size + _SIZE_TOLERANCE]
         return len(small), int(sum(small))
 
     @property
