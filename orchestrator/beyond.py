@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from seasquirt_fmus.plant.sixdof import CALIBRATED
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
@@ -89,11 +90,13 @@ GYRO_ROWS = (("thesis's heading EKF", "learning-gyro-off"),
 # speeds (the whole `autonomous` mission at one speed, the pitch term told it) and at
 # 2 ft/s with the Monte Carlo set's strongest couplings (+50 % on the calibrated
 # Munk moment M_uw = 0.29 or sway-yaw moment N_uv = -0.05).
-CRUISE_DRAG = 0.42  # [lbf/(ft/s)^2] forward thrust per thruster over u^2 (eq. 6.2.3: 1.68 at 2)
-CALIBRATED_MOMENTS = {"M_uw": 0.29, "N_uv": -0.05}  # the `autonomous` plant's overrides
+# Each of the two horizontal thrusters carries half the axial drag X_u|u| u^2 at a
+# steady cruise (eq. 6.2.3: 1.68 lbf at 2 ft/s).
+CRUISE_DRAG = -CALIBRATED.X_uu / 2.0  # [lbf/(ft/s)^2] forward thrust per thruster over u^2
+CALIBRATED_MOMENTS = {"M_uw": CALIBRATED.M_uw, "N_uv": CALIBRATED.N_uv}  # the plant default's
 TURN_CONDITIONS = (("1 ft/s", 1.0, {}), ("2 ft/s (`autonomous`)", 2.0, {}), ("3 ft/s", 3.0, {}),
-                   ("2 ft/s, M_uw x 1.5", 2.0, {"M_uw": 0.435}),
-                   ("2 ft/s, N_uv x 1.5", 2.0, {"N_uv": -0.075}))
+                   ("2 ft/s, M_uw x 1.5", 2.0, {"M_uw": 1.5 * CALIBRATED.M_uw}),
+                   ("2 ft/s, N_uv x 1.5", 2.0, {"N_uv": 1.5 * CALIBRATED.N_uv}))
 
 
 def at_speed(speed: float, moments=None) -> tuple:
@@ -551,10 +554,11 @@ def _conditions_note(conditions: list) -> str:
     turns = [e for e, _ in worst["excursions"]]
     spread = (f"{_number(min(others))} to {_number(max(others))}" if others else "-")
     return (f"A turn adds most to the hold's own wander at {worst['label']}: "
-            f"{_number(worst_added)} ft on average (the others: {spread} ft), {sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's "
-            f"band, and {worst['in_spec']} of its {worst['steps']} late depth steps meet the "
-            f"spec ({worst['calm_in_spec']} of the {worst['calm_steps']} whose hold has no "
-            "turn). That is where a feedforward from the heading loop has its case; elsewhere "
+            f"{_number(worst_added)} ft on average (the others: {spread} ft), "
+            f"{sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's band, "
+            f"and {worst['in_spec']} of its {worst['steps']} late depth steps meet the spec "
+            f"({worst['calm_in_spec']} of the {worst['calm_steps']} whose hold has no turn). "
+            "That is where a feedforward from the heading loop has its case; elsewhere "
             "a turn moves the depth about as much as the hold does without one."
             + (" A feedforward alone would not restore the spec there: the steps without a "
                "turn miss it too, so the depth loop itself flies that condition worse."
