@@ -195,6 +195,7 @@ def test_learning_metrics_on_a_recorded_mission():
     assert list(row) == list(LEARNING_COLUMNS)
     assert row["depth.late_steps"] == 2 and row["depth.late_steps_in_spec"] == 2
     assert row["depth.late_all_in_spec"] == 1.0 and row["depth.learned_by"] == 250.0
+    assert row["depth.late_unit_steps"] == 2 and row["depth.late_unit_steps_in_spec"] == 2
     assert row["depth.envelope_exceedance"] == pytest.approx(0.2)
     assert row["heading.late_steps"] == 0 and math.isnan(row["heading.learned_by"])
     assert row["heading.envelope_exceedance"] == 0.0
