@@ -38,7 +38,7 @@ from seasquirt_fmus.plant.sixdof import CALIBRATED
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
 from .metrics import (LATE_START, SPEC_UNITS, channel_metrics, command_steps, spec_compliance,
-                      turn_coupling)
+                      turn_coupling, wrap_deg_array)
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
@@ -203,7 +203,6 @@ def gyro_summary(scenario: str, window, aided: bool, seeds=NOMINAL_SEEDS,
     |true heading - command| [deg]; totals of the late heading and depth steps
     meeting the spec.
     """
-    from .metrics import wrap_deg_array
     overrides = GYRO_PLANT + (GYRO_ON if aided else GYRO_OFF)
     rows = []
     for seed in seeds:
@@ -286,6 +285,16 @@ def _verdict(better: bool, worse: bool) -> str:
     return "yes" if better else ("no: worse" if worse else "no change")
 
 
+SHARE_MARGIN = 0.02  # a Monte Carlo share must move by more than 2 points to count
+
+
+def _share_verdict(before: float, after: float, lower_is_better: bool = False) -> str:
+    """:func:`_verdict` of a Monte Carlo share that moved by more than SHARE_MARGIN."""
+    if lower_is_better:
+        return _verdict(after < before - SHARE_MARGIN, after > before + SHARE_MARGIN)
+    return _verdict(after > before + SHARE_MARGIN, after < before - SHARE_MARGIN)
+
+
 def _claims(nominal: list, campaigns: list) -> list:
     """(claim, measured, verdict) rows comparing the improvement with issue 13's loop."""
     thesis, before, after = nominal
@@ -305,13 +314,11 @@ def _claims(nominal: list, campaigns: list) -> list:
             ("More late depth steps meet 5 s / 5 % (Monte Carlo)",
              f"{_percent(mc_before['step_share'])} -> {_percent(mc_after['step_share'])}"
              f"{_share_error(mc_after['step_share'], mc_after['steps'])}",
-             _verdict(mc_after["step_share"] > mc_before["step_share"] + 0.02,
-                      mc_after["step_share"] < mc_before["step_share"] - 0.02)),
+             _share_verdict(mc_before["step_share"], mc_after["step_share"])),
             ("More vehicles meet it on every depth step (Monte Carlo)",
              f"{_percent(mc_before['vehicle_share'])} -> {_percent(mc_after['vehicle_share'])}"
              f"{_share_error(mc_after['vehicle_share'], campaigns[2]['runs'])}",
-             _verdict(mc_after["vehicle_share"] > mc_before["vehicle_share"] + 0.02,
-                      mc_after["vehicle_share"] < mc_before["vehicle_share"] - 0.02)),
+             _share_verdict(mc_before["vehicle_share"], mc_after["vehicle_share"])),
             ("The vertical thrust is no busier (delivered std after 200 s, Monte Carlo median)",
              f"{_number(campaigns[1]['thrust_actual_std_median'])} -> "
              f"{_number(campaigns[2]['thrust_actual_std_median'])} lbf",
@@ -431,21 +438,19 @@ def _gyro_claims(gyro: list, gyro_campaigns: list) -> list:
         rows.append(("No fewer late heading steps meet the spec (Monte Carlo, drifting gyro)",
                      f"{_percent(before['step_share'])} -> {_percent(after['step_share'])}"
                      f"{_share_error(after['step_share'], after['steps'])}",
-                     _verdict(after["step_share"] > before["step_share"] + 0.02,
-                              after["step_share"] < before["step_share"] - 0.02)))
+                     _share_verdict(before["step_share"], after["step_share"])))
         over_before, over_after = before["envelope_over_share"], after["envelope_over_share"]
         rows.append(("No more vehicles leave the heading envelope (safety-net limit + 0.5 deg, "
                      "any time in the mission, Monte Carlo)",
                      f"{_percent(over_before)} -> {_percent(over_after)}"
                      f"{_share_error(over_after, gyro_campaigns[1]['runs'])}",
-                     _verdict(over_after < over_before - 0.02, over_after > over_before + 0.02)))
+                     _share_verdict(over_before, over_after, lower_is_better=True)))
         depth_before, depth_after = gyro_campaigns[0]["depth"], gyro_campaigns[1]["depth"]
         rows.append(("The depth loop is unaffected (late depth steps in spec, Monte Carlo)",
                      f"{_percent(depth_before['step_share'])} -> "
                      f"{_percent(depth_after['step_share'])}"
                      f"{_share_error(depth_after['step_share'], depth_after['steps'])}",
-                     _verdict(depth_after["step_share"] > depth_before["step_share"] + 0.02,
-                              depth_after["step_share"] < depth_before["step_share"] - 0.02)))
+                     _share_verdict(depth_before["step_share"], depth_after["step_share"])))
     return rows
 
 
