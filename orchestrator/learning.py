@@ -36,8 +36,8 @@ __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "run_rows", "row_
 
 # Report row label -> campaign spec, in the report's order.
 ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
-        ("PP without pitch", "learning-no-pitch"), ("PP, R from the gauge noise", "learning-noise-r"),
-        ("baseline", "learning-baseline"),
+        ("PP without pitch", "learning-no-pitch"),
+        ("PP, R from the gauge noise", "learning-noise-r"), ("baseline", "learning-baseline"),
         ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"))
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DOCS = SOURCE_ROOT / "docs"
