@@ -32,6 +32,7 @@ from pythonfmu.enums import Fmi2Status
 from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
 from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from ..common.thrust_map import SETPOINT_ERROR_LIMIT, thrust_command
+from .hold_integral import HoldIntegral
 from .law_common import validate_limit, validate_pole
 from .mixing import mix_heading
 from .robust import NOMINAL_MODELS, RobustLaw
@@ -71,6 +72,14 @@ class ControllerSlave(SlaveBase):
         self.add_parameter("min_b2_fraction", 0.1, "",
                            "Adaptive design used only when b2 >= this fraction of the "
                            "channel's nominal b2; else the robust law acts")
+        self.add_parameter("hold_integral_time", 10.0, "s",
+                           "Integral action in holds: time constant tau_I of the position trim "
+                           "(hold_integral.py); 0: off, the thesis's laws")
+        self.add_parameter("hold_integral_band", 0.01, "",
+                           "Trim integrates only while |reference - desired| <= this "
+                           "(channel units: ft or deg)")
+        self.add_parameter("hold_integral_limit", 0.2, "",
+                           "Bound on the trim's magnitude (channel units: ft or deg)")
         self.add_law_parameters()
         limits = (-SETPOINT_ERROR_LIMIT, SETPOINT_ERROR_LIMIT)
         self.add_ports(CONTROLLER_INPUTS, "input",
@@ -79,6 +88,9 @@ class ControllerSlave(SlaveBase):
         self.add_ports(CONTROLLER_OUTPUTS, "output")
         self.law = None
         self.robust = None
+        self.hold_integral = None
+        self.law_state = 0.0  # the state estimate the law sees: x_hat - trim
+        self.law_free = False  # the previous sample's law acted unsaturated
         self.last_sample_index = -1
         self.degenerate = False
 
@@ -133,6 +145,10 @@ class ControllerSlave(SlaveBase):
                                             self.thrust_limit)
         min_b2 = self.min_b2_fraction * NOMINAL_MODELS[self.channel].b2
         self.law = self.build_law(self.sample_time, self.thrust_limit, min_b2, wrap)
+        self.hold_integral = HoldIntegral(self.hold_integral_time, self.sample_time,
+                                          self.hold_integral_band, self.hold_integral_limit, wrap)
+        self.law_state = self.state_estimate
+        self.law_free = False
         self.last_sample_index = -1
         self.degenerate = False
 
@@ -155,6 +171,9 @@ class ControllerSlave(SlaveBase):
         self.robust.observe(self.measurement, elapsed_samples)
         use_robust = self.always_robust or bool(self.safety_net_active)
         command = None
+        trim = self.hold_integral.update(self.reference, self.desired, self.state_estimate,
+                                         self.law_free and not use_robust)
+        self.law_state = self.state_estimate - trim
         if not use_robust:
             command = self.law_control()
             degenerate = command is None
@@ -175,6 +194,7 @@ class ControllerSlave(SlaveBase):
             command = self.robust.control(self.measurement, self.desired, self.desired_rate,
                                           bias)
         self.robust_active = use_robust
+        self.law_free = not use_robust and abs(command) < self.thrust_limit
         command = thrust_command(command, *self._thrust_map())
         if self.channel == "heading":
             self.control, self.thrust_port, self.thrust_starboard = mix_heading(

@@ -22,5 +22,5 @@ class PolePlacementController(ControllerSlave):
                                 feedforward=bool(self.feedforward))
 
     def law_control(self):
-        return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
+        return self.law.control(self.law_state, self.rate_estimate, self.b1, self.a1,
                                 self.b2, self.c, self.reference, **self.feedforward_inputs())

@@ -27,6 +27,6 @@ class SlidingModeController(ControllerSlave):
                               self.include_b1, sample_time, limit, min_b2, wrap)
 
     def law_control(self):
-        return self.law.control(self.state_estimate, self.rate_estimate, self.b1, self.a1,
+        return self.law.control(self.law_state, self.rate_estimate, self.b1, self.a1,
                                  self.a2, self.b2, self.c, self.desired, self.desired_rate,
                                  self.desired_next, self.desired_rate_next)

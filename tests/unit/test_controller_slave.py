@@ -20,7 +20,8 @@ SLAVES = (PolePlacementController, LQGController, SlidingModeController, RobustC
 ADAPTIVE = SLAVES[:3]
 T = 0.2  # [s]
 COMMON_PARAMETERS = {"channel", "sample_time", "thrust_limit", "thruster_limit",
-                     "robust_pole_1", "robust_pole_2", "min_b2_fraction", "robust_bias"}
+                     "robust_pole_1", "robust_pole_2", "min_b2_fraction", "robust_bias",
+                     "hold_integral_time", "hold_integral_band", "hold_integral_limit"}
 
 
 def make(cls, channel="depth", **parameters):
@@ -66,7 +67,8 @@ def test_law_parameters_and_defaults():
     }
     common = {"channel": "depth", "sample_time": 0.2, "thrust_limit": 5.0,
               "thruster_limit": 5.0, "robust_pole_1": 0.85, "robust_pole_2": 0.9,
-              "min_b2_fraction": 0.1, "robust_bias": True}
+              "min_b2_fraction": 0.1, "robust_bias": True, "hold_integral_time": 10.0,
+              "hold_integral_band": 0.01, "hold_integral_limit": 0.2}
     for cls, own in expected.items():
         slave = cls(instance_name="defaults")
         names = {p[0] for p in ports(cls, Fmi2Causality.parameter)}
@@ -254,6 +256,9 @@ def test_heading_priority_and_depth_zero_horizontal_thrust(cls):
     (LQGController, "sample_time", 0.0, "sample_time = 0.0"),
     (SlidingModeController, "min_b2_fraction", math.nan, "min_b2_fraction = nan"),
     (PolePlacementController, "channel", "pitch", "channel = 'pitch'"),
+    (PolePlacementController, "hold_integral_time", math.nan, "hold_integral_time = nan"),
+    (LQGController, "hold_integral_band", -0.01, "hold_integral_band = -0.01"),
+    (RobustController, "hold_integral_limit", 0.0, "hold_integral_limit = 0.0"),
 ])
 def test_bad_parameters_raise_value_error_naming_them(cls, name, value, message):
     slave = cls(instance_name="bad")
