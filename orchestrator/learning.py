@@ -36,6 +36,7 @@ __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "run_rows", "row_
 
 # Report row label -> campaign spec, in the report's order.
 ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
+        ("PP without the hold trim", "learning-no-trim"),
         ("PP without pitch", "learning-no-pitch"),
         ("PP, R from the gauge noise", "learning-noise-r"), ("baseline", "learning-baseline"),
         ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"))
@@ -184,7 +185,8 @@ def _cmd_learning(args) -> int:
 def register(subparsers) -> None:
     """Add ``seasquirt learning`` to the CLI."""
     parser = subparsers.add_parser(
-        "learning", help="the learning study: PP, LQG, SM, PP without pitch, baseline, ceiling, "
+        "learning", help="the learning study: PP, LQG, SM, PP without the hold trim, PP "
+                         "without pitch, PP with R from the gauge noise, baseline, ceiling, "
                          "ideal-sensor campaigns and docs/learning.md")
     parser.add_argument("--runs", type=int, default=None,
                         help="vehicles per row: the first N of the plan (default: all 1000)")

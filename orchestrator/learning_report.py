@@ -312,11 +312,13 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 `orchestrator/campaigns/learning-*.toml`). The rows:
 
 - **PP**: adaptive pole placement with the thrust map identified and inverted, reference-model
-  feedforward, the depth EKF's smaller parameter Q, the robust fallback cancelling c and the
-  depth model told the pitch sensor (`autonomous` as it is);
+  feedforward, the depth EKF's smaller parameter Q, the robust fallback cancelling c, the depth
+  model told the pitch sensor and integral action in the holds (`autonomous` as it is);
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
-- **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0): the loop
-  as issue 13 left it, before the pitch term (issue 16; docs/beyond.md);
+- **PP without the hold trim**: PP with `hold_integral_time` 0 on both controllers: the laws
+  hold whatever offset the frozen parameters leave (controller readme);
+- **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0), as
+  before the pitch term (issue 16; docs/beyond.md);
 - **PP, R from the gauge noise**: PP with the depth EKF's R scaled by the gauge's noise,
   estimated on line from the readings' second differences (`r_noise_reference` 0.02 ft: R is
   10 ft^2 at the nominal gauge, larger on a noisier one; SeaSquirtEstimator readme);
