@@ -80,10 +80,6 @@ class HoldIntegral:
         self.trim = 0.0  # z [ft] or [deg]
         self.integrating = False
 
-    @property
-    def enabled(self) -> bool:
-        return self.gain > 0.0
-
     def _difference(self, a: float, b: float) -> float:
         return wrap_deg(a - b) if self.wrap else a - b
 
