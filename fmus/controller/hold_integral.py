@@ -4,11 +4,11 @@ The adaptive laws cancel the estimated bias c and otherwise act on the
 position and rate errors; none integrates. In a hold the estimator's
 parameters are frozen (Table 5.1), so whatever they miss (c, the pitch term,
 the thrust map's set point) the law holds as a steady position offset,
-K1 e = delta c. On the six-dof Monte Carlo vehicles that offset is the cause
-of most failed 1 ft steps: it is 0.016 ft (median) in the failing holds
-against 0.004 ft in the passing ones, while the state estimate itself is
-unbiased to 0.003 ft, so the offset plus the gauge noise's wander leaves a
-0.05 ft band.
+K1 e = delta c. On the six-dof Monte Carlo vehicles the failing 1 ft holds
+sat 0.016-0.017 ft (median) off the command against 0.006-0.007 ft for the
+passing ones, while the state estimate itself was unbiased to 0.003 ft:
+against a 0.05 ft band, that offset adds to the gauge noise's wander, the
+other cause, which no trim removes.
 """
 
 import math
