@@ -43,10 +43,11 @@ class HoldIntegral:
 
     .. math::
 
-        z(N+1) = \operatorname{clip}_{\pm z_{max}}\left(
-                 z(N) + \frac{T}{\tau_I}\,(x_d(N) - \hat x(N))\right)
+        z(N) = \operatorname{clip}_{\pm z_{max}}\left(
+               z(N-1) + \frac{T}{\tau_I}\,(x_d(N) - \hat x(N))\right)
 
-    while at rest and the law's thrust is not saturated (no wind-up), and
+    (updated with this sample's inputs before the law acts) while at rest
+    and the law's previous thrust was not saturated (no wind-up), and
     :math:`z` held otherwise. A law that holds :math:`\hat x = x_d + b`
     without the trim holds :math:`\hat x = x_d + b + z`, so z converges to
     -b with time constant :math:`\tau_I` once the inner loop has settled:
