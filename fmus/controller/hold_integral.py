@@ -15,7 +15,15 @@ import math
 
 from ..common.angles import wrap_deg
 
-__all__ = ["HoldIntegral"]
+__all__ = ["HoldIntegral", "SETTLE_TIME"]
+
+# [s] z integrates only once the reference has been constant this long. The
+# estimator's reference model (poles .7/.8) needs longer than that to bring any
+# change above 0.35 ft within the 0.01 band, so in the designed loop the band
+# decides alone; a host that wires desired = reference (no reference model)
+# would otherwise integrate the step's whole transient into z. The first
+# reference counts as settled.
+SETTLE_TIME = 4.0
 
 
 class HoldIntegral:
@@ -30,7 +38,8 @@ class HoldIntegral:
     band : float
         The reference model counts as at rest when
         :math:`|r(N) - x_d(N)| \le` ``band`` (channel units): about 5 s
-        after a 1 ft step for the reference model's poles .7/.8.
+        after a 1 ft step for the reference model's poles .7/.8. The
+        reference must also have been constant for ``SETTLE_TIME``.
     limit : float
         Bound on :math:`|z|` (channel units).
     wrap : bool
@@ -78,8 +87,11 @@ class HoldIntegral:
         self.band = float(band)
         self.limit = float(limit)
         self.wrap = bool(wrap)
+        self.settle_samples = max(1, int(round(SETTLE_TIME / sample_time)))
         self.trim = 0.0  # z [ft] or [deg]
         self.integrating = False
+        self.reference = math.nan  # the reference of the last sample
+        self.constant_samples = 0  # samples since the reference last changed
 
     def _difference(self, a: float, b: float) -> float:
         return wrap_deg(a - b) if self.wrap else a - b
@@ -92,7 +104,18 @@ class HoldIntegral:
         """
         if not self.gain:
             return 0.0
-        self.integrating = (free and math.isfinite(desired) and math.isfinite(state)
+        if reference == self.reference:
+            self.constant_samples += 1
+        elif math.isnan(self.reference):
+            # the first reference is no step: the reference model starts at rest at
+            # the first measurement, so the band alone decides, as at rest
+            self.reference = reference
+            self.constant_samples = self.settle_samples
+        else:
+            self.reference = reference
+            self.constant_samples = 0
+        self.integrating = (free and self.constant_samples >= self.settle_samples
+                            and math.isfinite(desired) and math.isfinite(state)
                             and abs(self._difference(reference, desired)) <= self.band)
         if self.integrating:
             trim = self.trim + self.gain * self._difference(desired, state)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
-from seasquirt_fmus.controller.hold_integral import HoldIntegral
+from seasquirt_fmus.controller.hold_integral import SETTLE_TIME, HoldIntegral
 from seasquirt_fmus.controller.lqg_slave import LQGController
 from seasquirt_fmus.controller.pole_placement import PolePlacementLaw, pole_placement_gains
 from seasquirt_fmus.controller.pole_placement_slave import PolePlacementController
@@ -145,10 +145,45 @@ def test_on_by_default_and_off_leaves_the_law_its_estimate():
                                         desired=1.0)
 
 
+def settled(integral, reference):
+    """Feed the reference with no error for the settle time."""
+    for _ in range(integral.settle_samples):
+        assert integral.update(reference, reference, reference, free=True) == 0.0
+
+
 def test_heading_differences_are_wrapped():
     integral = HoldIntegral(10.0, T, band=1.0, wrap=True)
+    settled(integral, 179.0)
     trim = integral.update(179.0, 179.0, -179.0, free=True)
     assert trim == pytest.approx(T / 10.0 * -2.0)  # desired - state = -2 deg, not 358
+
+
+def test_without_a_reference_model_the_steps_transient_stays_out_of_the_trim():
+    """A host wiring desired = reference: at rest by the band at once, so only the
+    settle time keeps the first SETTLE_TIME of every step's transient out of z."""
+    def steps(t):
+        return 1.0 if t < 30.0 else 2.0
+
+    integral = HoldIntegral(10.0, T)
+    assert integral.settle_samples == round(SETTLE_TIME / T)
+    trims = []
+    for n in range(250):
+        reference = steps(n * T)
+        trims.append(integral.update(reference, reference, reference - 0.01, free=True))
+    change = round(30.0 / T)
+    assert trims[0] != 0.0  # the first reference is no step: the band alone decides
+    held = trims[change - 1]
+    assert all(z == held for z in trims[change:change + integral.settle_samples])
+    assert trims[change + integral.settle_samples] != held
+
+
+def test_the_designed_loop_never_waits_on_the_settle_time():
+    """The estimator's reference model (poles .7/.8) takes longer than SETTLE_TIME
+    to bring any change above 0.35 ft within the 0.01 band, so there the band
+    decides alone: e(N) = delta (3 0.8^N - 2 0.7^N) from rest. The missions'
+    changes are 1-2 ft steps and the +-1 ft excitation."""
+    samples = round(SETTLE_TIME / T)
+    assert 0.35 * (3.0 * 0.8 ** samples - 2.0 * 0.7 ** samples) > 0.01
 
 
 @pytest.mark.parametrize("arguments, name", [
@@ -165,6 +200,7 @@ def test_bad_parameters_raise_naming_them(arguments, name):
 
 def test_a_non_finite_input_holds_the_trim():
     integral = HoldIntegral(10.0, T)
+    settled(integral, 1.0)
     trim = integral.update(1.0, 1.0, 0.9, free=True)
     assert trim != 0.0
     assert integral.update(1.0, 1.0, math.nan, free=True) == trim
