@@ -13,7 +13,7 @@ other cause, which no trim removes.
 
 import math
 
-from ..common.angles import wrap_deg
+from .law_common import position_error
 
 __all__ = ["HoldIntegral", "SETTLE_TIME"]
 
@@ -93,9 +93,6 @@ class HoldIntegral:
         self.reference = math.nan  # the reference of the last sample
         self.constant_samples = 0  # samples since the reference last changed
 
-    def _difference(self, a: float, b: float) -> float:
-        return wrap_deg(a - b) if self.wrap else a - b
-
     def update(self, reference: float, desired: float, state: float, free: bool) -> float:
         """Advance z with this sample's inputs; return the trim to subtract from ``state``.
 
@@ -116,8 +113,8 @@ class HoldIntegral:
             self.constant_samples = 0
         self.integrating = (free and self.constant_samples >= self.settle_samples
                             and math.isfinite(desired) and math.isfinite(state)
-                            and abs(self._difference(reference, desired)) <= self.band)
+                            and abs(position_error(reference, desired, self.wrap)) <= self.band)
         if self.integrating:
-            trim = self.trim + self.gain * self._difference(desired, state)
+            trim = self.trim + self.gain * position_error(desired, state, self.wrap)
             self.trim = min(self.limit, max(-self.limit, trim))
         return self.trim
