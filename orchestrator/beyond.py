@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from seasquirt_fmus.mission.schedule import format_schedule, parse_schedule
 from seasquirt_fmus.plant.sixdof import CALIBRATED
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
@@ -107,9 +108,9 @@ def at_speed(speed: float, moments=None) -> tuple:
     plant the calibrated moments updated by ``moments``.
     """
     schedule = load_scenario("autonomous").components["mission"].parameters["schedule"]
-    rows = [row.split() for row in schedule.replace("\n", " ").split(";") if row.strip()]
-    thrust = f"{CRUISE_DRAG * speed * speed:.6g}"
-    flown = "; ".join(" ".join(row[:3] + [thrust]) for row in rows)
+    thrust = CRUISE_DRAG * speed * speed  # [lbf]
+    flown = format_schedule((row.time, row.depth, row.heading, thrust)
+                            for row in parse_schedule(schedule))
     coefficients = dict(CALIBRATED_MOMENTS, **(moments or {}))
     return (f"mission.schedule={flown}", f"estimator_depth.pitch_speed={speed:g}",
             "plant.coefficient_overrides=" + "; ".join(f"{k}={v:g}"
