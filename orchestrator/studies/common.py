@@ -233,7 +233,7 @@ def variant(base: str | Scenario, name: str | None = None, *, stop_time=None, se
 
 # The loop as the thesis had it, for the replication: each FMU's parameters that
 # the learning work (thrust map, smaller depth Q, model following, the robust
-# law's bias term) changed from the thesis's design.
+# law's bias term, the hold trim) changed from the thesis's design.
 THESIS_CONTROLLER = {
     "PolePlacementController": {"feedforward": False, "robust_bias": False,
                                 "hold_integral_time": 0.0},
@@ -247,9 +247,10 @@ def thesis_loop(scenario: Scenario) -> Scenario:
 
     The depth estimator gets THESIS_DEPTH_ESTIMATOR (Section 4.1's Q, no
     thrust map), the controllers eq. 3.2.5 without feedforward or the hold
-    trim and the robust law without a bias term; parameters a study sets explicitly are kept. The
-    depth model is eq. 2.2.2 alone whatever the scenario says: the thesis's
-    estimator did not read the pitch (``pitch_speed`` 0; issue 16's option).
+    trim and the robust law without a bias term; parameters a study sets
+    explicitly are kept. The depth model is eq. 2.2.2 alone whatever the
+    scenario says: the thesis's estimator did not read the pitch
+    (``pitch_speed`` 0; issue 16's option).
     """
     from seasquirt_fmus.estimator.supervisor import THESIS_DEPTH_ESTIMATOR
 

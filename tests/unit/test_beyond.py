@@ -5,9 +5,8 @@ import pytest
 
 from seasquirt.beyond import (GYRO_MISSIONS, GYRO_ON, GYRO_PLANT, GYRO_ROWS, _conditions_note,
                               at_speed)
-from seasquirt.scenario import apply_overrides, load_scenario
 from seasquirt.campaign import load_campaign
-from seasquirt.scenario import builtin_scenarios
+from seasquirt.scenario import apply_overrides, builtin_scenarios, load_scenario
 
 
 def _pairs(overrides):
