@@ -39,7 +39,8 @@ ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
         ("PP without the hold trim", "learning-no-trim"),
         ("PP without pitch", "learning-no-pitch"),
         ("PP, R from the gauge noise", "learning-noise-r"), ("baseline", "learning-baseline"),
-        ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"))
+        ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"),
+        ("state oracle", "learning-state-oracle"))
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DOCS = SOURCE_ROOT / "docs"
 DEFAULT_OUT = Path("results") / "learning"

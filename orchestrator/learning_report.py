@@ -333,7 +333,13 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
   map known to be the identity) are the oracle-actuator reference: see below the table;
 - **ideal sensor**: PP as it is, on the same vehicles, with the depth gauge ideal (no noise, no
   A/D quantization): the sensor ceiling. The gap between PP and this row is what the loop loses
-  to the sensor (noise up to 0.05 ft and the 0.0587 ft A/D step against a 0.05 ft band).
+  to the sensor (noise up to 0.05 ft and the 0.0587 ft A/D step against a 0.05 ft band);
+- **state oracle**: PP as it is, on the same vehicles and the same noisy gauge, with the depth
+  controller fed the true depth and depth rate instead of the estimator's state estimate and
+  rate (scenario `autonomous-state-oracle`); the estimator still learns the parameters, c and
+  the thrust map from the noisy gauge and runs the reference model, gating and safety net. The
+  gap from PP to this row is what the state estimate costs; what is left to the spec is the
+  learning's and the laws'.
 
 A step counts if it starts after 200 s (the sample before it at >= 200 s) and meets the spec if,
 on the true output, it stays within 5 % of the step size of the command after at most 5 s per ft
