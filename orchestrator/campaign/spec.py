@@ -5,6 +5,7 @@ pass a name or a path)::
 
     name = "hydro-mc"
     description = "Hydrodynamic coefficients within +-50 %"
+    extends = "autonomous-mc"      # optional: start from a built-in spec or a file beside this one
     scenario = "autonomous"        # built-in scenario name or path (relative to the spec)
     method = "monte-carlo"         # or "grid": the product of every `values` axis
     runs = 1000                    # monte-carlo: number of runs
@@ -34,6 +35,12 @@ that is recorded: the same vehicle, thruster calibrated, the depth estimator
 started at the fitted parameters with adaptation off. Its rows add the fit's
 columns (``fit.b1`` ... ``fit.quiet_samples``).
 
+``extends`` starts from another spec (a built-in name, or a file beside this
+one): its [parameters], [fixed] and [coefficients] are merged key by key and its
+other keys replaced, so a derived spec states only what differs (the learning
+study's rows extend ``learning-pp``); ``name`` and ``description`` are not
+inherited.
+
 Every key is checked: a misspelt key, distribution, coefficient or component
 fails with a message that names it and suggests the closest valid name, and the
 scenario is loaded once here so a wrong one fails with the spec's name.
@@ -59,6 +66,7 @@ SPEC_KEYS = {"name", "description", "scenario", "method", "runs", "repeats", "se
              "stop_time", "parameters", "fixed", "coefficients", "ceiling"}
 DISTRIBUTIONS = {"uniform", "normal", "values"}
 METHODS = ("monte-carlo", "grid")
+_TABLES = ("parameters", "fixed", "coefficients")  # merged key by key under `extends`
 COEFFICIENT_COMPONENT_KEY = "component"
 ALL_COEFFICIENTS = "*"
 
@@ -166,13 +174,49 @@ def load_campaign(reference: str) -> CampaignSpec:
             raise CampaignError(f"unknown campaign {reference!r}: not a file and not a "
                                 f"built-in campaign{_suggest(reference, builtins)}")
         path = builtins[reference]
+    return campaign_from_data(_read(path), str(path), path.resolve().parent)
+
+
+def _read(path: Path, seen: tuple = ()) -> dict:
+    """Raw TOML of a spec, with the spec it ``extends`` merged under it.
+
+    The base's tables ([parameters], [fixed], [coefficients]) are merged key by
+    key, its other keys replaced; its ``name`` and ``description`` are not
+    inherited, and a relative scenario path in it keeps pointing beside it.
+    """
     source = str(path)
+    if source in seen:
+        raise CampaignError(f"{source}: 'extends' loops back on itself via {list(seen)}")
     try:
         with path.open("rb") as stream:
             data = tomllib.load(stream)
     except tomllib.TOMLDecodeError as error:
         raise CampaignError(f"{source}: not valid TOML: {error}") from None
-    return campaign_from_data(data, source, path.resolve().parent)
+    if "extends" not in data:
+        return data
+    reference = data.pop("extends")
+    builtins = builtin_campaigns()
+    base_path = Path(source).parent / str(reference)
+    if not base_path.is_file():
+        if reference not in builtins:
+            raise CampaignError(f"{source}: extends = {reference!r} is not a file beside it "
+                                f"and not a built-in campaign{_suggest(str(reference), builtins)}")
+        base_path = builtins[reference]
+    base = _read(base_path, seen + (source,))
+    for key in ("name", "description"):
+        base.pop(key, None)
+    scenario = str(base.get("scenario", ""))
+    beside_base = base_path.parent / scenario
+    if scenario.endswith(".toml") and not Path(scenario).is_absolute() and beside_base.exists():
+        base["scenario"] = str(beside_base.resolve())
+    merged = dict(base)
+    for key, value in data.items():
+        # one level deep: a distribution such as { uniform = [...] } is one value
+        if key in _TABLES and isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = {**base[key], **value}
+        else:
+            merged[key] = value
+    return merged
 
 
 def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:

@@ -296,3 +296,37 @@ def test_fixed_values_hold_one_thing_on_the_same_vehicles(tmp_path):
 def test_a_bad_fixed_value_fails_naming_it(tmp_path, table, message):
     with pytest.raises(CampaignError, match=message):
         load_campaign(str(_spec(tmp_path, f'scenario = "autonomous"\n[fixed]\n{table}\n')))
+
+
+def test_a_spec_extends_another_and_states_only_what_differs(tmp_path):
+    _spec(tmp_path, MC)
+    derived = load_campaign(str(_spec(tmp_path, """\
+        name = "derived"
+        extends = "spec.toml"
+        runs = 3
+        [parameters]
+        "plant.depth_noise_std" = { uniform = [0.0, 0.05] }
+        [fixed]
+        "controller_depth.hold_integral_time" = 0.0
+    """, name="derived.toml")))
+    base = load_campaign(str(tmp_path / "spec.toml"))
+    assert derived.name == "derived" and derived.description == ""  # not inherited
+    assert (derived.scenario, derived.seed, derived.stop_time) == ("autonomous", 11, 30.0)
+    assert derived.runs == 3  # replaced
+    # tables merge key by key: the buoyancy draw and both coefficients are the base's
+    assert derived.parameters["plant.net_buoyancy"] == base.parameters["plant.net_buoyancy"]
+    assert derived.parameters["plant.depth_noise_std"].arguments == (0.0, 0.05)
+    assert set(derived.coefficients) == {"Z_ww", "M_uw"}
+    assert derived.fixed == {"controller_depth.hold_integral_time": 0.0}
+    # every learning row extends learning-pp and so draws its vehicles (test_learning)
+    assert load_campaign("learning-lqg").parameters == load_campaign("learning-pp").parameters
+
+
+@pytest.mark.parametrize("text, message", [
+    ('extends = "no-such-spec"\n', "extends = 'no-such-spec' is not a file beside it"),
+    ('extends = "learnng-pp"\n', "did you mean 'learning-pp'"),
+    ('extends = "spec.toml"\n', "'extends' loops back on itself"),
+])
+def test_a_bad_extends_fails_naming_it(tmp_path, text, message):
+    with pytest.raises(CampaignError, match=message):
+        load_campaign(str(_spec(tmp_path, text)))
