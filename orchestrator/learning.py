@@ -186,9 +186,8 @@ def _cmd_learning(args) -> int:
 def register(subparsers) -> None:
     """Add ``seasquirt learning`` to the CLI."""
     parser = subparsers.add_parser(
-        "learning", help="the learning study: PP, LQG, SM, PP without the hold trim, PP "
-                         "without pitch, PP with R from the gauge noise, baseline, ceiling, "
-                         "ideal-sensor campaigns and docs/learning.md")
+        "learning", help="the learning study: the campaigns of its rows ("
+                         + "; ".join(label for label, _ in ROWS) + ") and docs/learning.md")
     parser.add_argument("--runs", type=int, default=None,
                         help="vehicles per row: the first N of the plan (default: all 1000)")
     add_study_arguments(parser, "learning.md")
