@@ -205,10 +205,8 @@ def _read(path: Path, seen: tuple = ()) -> dict:
     base = _read(base_path, seen + (source,))
     for key in ("name", "description"):
         base.pop(key, None)
-    scenario = str(base.get("scenario", ""))
-    beside_base = base_path.parent / scenario
-    if scenario.endswith(".toml") and not Path(scenario).is_absolute() and beside_base.exists():
-        base["scenario"] = str(beside_base.resolve())
+    if "scenario" in base:  # a relative scenario path in the base is beside the base
+        base["scenario"] = _scenario_reference(base, str(base_path), base_path)
     merged = dict(base)
     for key, value in data.items():
         # one level deep: a distribution such as { uniform = [...] } is one value

@@ -330,3 +330,11 @@ def test_a_spec_extends_another_and_states_only_what_differs(tmp_path):
 def test_a_bad_extends_fails_naming_it(tmp_path, text, message):
     with pytest.raises(CampaignError, match=message):
         load_campaign(str(_spec(tmp_path, text)))
+
+
+def test_an_extended_specs_scenario_path_stays_beside_it(tmp_path):
+    (tmp_path / "base").mkdir()
+    (tmp_path / "base" / "mine.toml").write_text('extends = "depth-step"\nname = "mine"\n')
+    _spec(tmp_path / "base", 'scenario = "mine.toml"\n', name="base.toml")
+    derived = load_campaign(str(_spec(tmp_path, 'extends = "base/base.toml"\n')))
+    assert derived.scenario == str((tmp_path / "base" / "mine.toml").resolve())
