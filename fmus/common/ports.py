@@ -50,6 +50,9 @@ PLANT_OUTPUTS = (
     Port("thrust_starboard_actual", "lbf", "Starboard thrust after the thruster physics"),
     Port("thrust_vertical_held", "lbf", "Commanded T_v held over the last step (echo for identification)"),
     Port("thrust_differential_held", "lbf", "Commanded T_p - T_s held over the last step (echo for identification)"),
+    # last, so every port before it keeps its position
+    Port("vertical_acceleration_measured", "ft/s2", "Vertical accelerometer (beyond Table 2.1): "
+         "mean acceleration over the last sample interval, positive down, with bias and noise"),
 )
 
 ESTIMATOR_INPUTS = (

@@ -16,6 +16,14 @@ step (mid-tread A/D: code k reads k * step).
 - Yaw-rate gyro: true rate plus a bias that drifts as a random walk
   (bias += drift * sqrt(T) * n at each sample), plus noise, quantized. The thesis
   did not use it because of this drift (Section 2.1.2).
+- Vertical accelerometer (not in Table 2.1: an option beyond the thesis): the
+  mean vertical acceleration over the last sample interval, (z_dot(k) -
+  z_dot(k-1)) / T, as a leveled, gravity-compensated strapdown unit reports
+  its delta-velocity, plus a bias that drifts as a random walk (bias += drift
+  * sqrt(T) * n) and white noise; not quantized. A leveling error enters as a
+  slow bias, which the drift models. Its noise comes from its own random
+  generator (two draws per sample while its noise or drift is on), so
+  switching it on changes no other sensor's reading.
 
 All sensors are sampled at the sample instants k T; each sample draws exactly
 ``N_DRAWS`` standard normals whatever the noise levels, so the random sequence
@@ -61,6 +69,9 @@ class SensorParameters:
     yaw_rate_noise_std: float = 0.0  # [deg/s]
     yaw_rate_bias: float = 0.0  # [deg/s] initial gyro bias
     yaw_rate_drift: float = 0.0  # [deg/s/sqrt(s)] random-walk intensity of the bias
+    accelerometer_noise_std: float = 0.0  # [ft/s^2] of one interval's mean acceleration
+    accelerometer_bias: float = 0.0  # [ft/s^2] initial bias
+    accelerometer_bias_drift: float = 0.0  # [ft/s^2/sqrt(s)] random-walk intensity of the bias
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field and its value."""
@@ -72,7 +83,8 @@ class SensorParameters:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
         for name in ("depth_noise_std", "heading_noise_std", "pitch_noise_std",
-                     "roll_noise_std", "yaw_rate_noise_std", "yaw_rate_drift"):
+                     "roll_noise_std", "yaw_rate_noise_std", "yaw_rate_drift",
+                     "accelerometer_noise_std", "accelerometer_bias_drift"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be >= 0")
 
@@ -86,11 +98,13 @@ class SensorSuite:
     rng : numpy.random.Generator
         Held by the owner (its state is part of the FMU state).
     sample_time : float
-        [s] T, for the gyro's random walk.
+        [s] T, for the gyro's random walk and the accelerometer's interval.
+    accelerometer_rng : numpy.random.Generator, optional
+        The accelerometer's own generator (its noise is zero without one).
     """
 
     def __init__(self, parameters: SensorParameters, rng: np.random.Generator,
-                 sample_time: float):
+                 sample_time: float, accelerometer_rng: np.random.Generator = None):
         self.parameters = parameters
         self.rng = rng
         self.drift_step = parameters.yaw_rate_drift * math.sqrt(sample_time)  # [deg/s]
@@ -101,10 +115,21 @@ class SensorSuite:
         self.pitch = 0.0  # [deg]
         self.roll = 0.0  # [deg]
         self.yaw_rate = 0.0  # [deg/s]
+        self.accelerometer_rng = accelerometer_rng
+        self.sample_time = float(sample_time)  # [s]
+        self.accelerometer_drift_step = (parameters.accelerometer_bias_drift
+                                         * math.sqrt(sample_time))  # [ft/s^2]
+        self.accelerometer_bias = parameters.accelerometer_bias  # [ft/s^2]
+        # a noiseless accelerometer draws nothing: its stream is its own, so no
+        # other reading depends on it, and the default plant pays no draw
+        self._accelerometer_draws = accelerometer_rng is not None and (
+            parameters.accelerometer_noise_std > 0.0 or parameters.accelerometer_bias_drift > 0.0)
+        self.previous_depth_rate = None  # [ft/s] at the last sample
+        self.vertical_acceleration = 0.0  # [ft/s^2]
 
     def sample(self, depth: float, heading_deg: float, pitch_deg: float,
-               roll_deg: float, yaw_rate_deg: float) -> None:
-        """Read every sensor from the true values (ft, deg, deg/s)."""
+               roll_deg: float, yaw_rate_deg: float, depth_rate: float = 0.0) -> None:
+        """Read every sensor from the true values (ft, deg, deg/s, ft/s)."""
         par = self.parameters
         self.rng.standard_normal(out=self._draws)
         n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = self._draws.tolist()
@@ -120,3 +145,11 @@ class SensorSuite:
                                  + par.yaw_rate_noise_std * n_gyro,
                                  par.yaw_rate_quantization)
         self.gyro_bias += self.drift_step * n_drift
+        previous = depth_rate if self.previous_depth_rate is None else self.previous_depth_rate
+        self.previous_depth_rate = depth_rate
+        n_noise, n_bias = (self.accelerometer_rng.standard_normal(2).tolist()
+                           if self._accelerometer_draws else (0.0, 0.0))
+        self.vertical_acceleration = ((depth_rate - previous) / self.sample_time
+                                      + self.accelerometer_bias
+                                      + par.accelerometer_noise_std * n_noise)
+        self.accelerometer_bias += self.accelerometer_drift_step * n_bias

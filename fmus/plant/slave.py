@@ -28,6 +28,7 @@ __all__ = ["SeaSquirtPlant", "PARAMETERS"]
 
 MODELS = ("sixdof", "reduced")
 TIME_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a sample instant
+ACCELEROMETER_STREAM = 1  # [-] second entropy word of the accelerometer's generator
 NOMINAL_VOLTAGE = 22.0  # [V] two 12-cell silver-zinc packs in parallel (Section 2.1.2)
 
 # (name, default, unit, description, type). The unit goes into the description
@@ -82,6 +83,9 @@ PARAMETERS = (
     ("yaw_rate_noise_std", 0.0, "deg/s", "Yaw-rate gyro noise standard deviation", "Real"),
     ("yaw_rate_bias", 0.0, "deg/s", "Initial yaw-rate gyro bias", "Real"),
     ("yaw_rate_drift", 0.0, "", "Gyro bias random-walk intensity [deg/s/sqrt(s)]", "Real"),
+    ("accelerometer_noise_std", 0.0, "ft/s2", "Vertical accelerometer (beyond Table 2.1): noise standard deviation of one interval's mean acceleration", "Real"),
+    ("accelerometer_bias", 0.0, "ft/s2", "Vertical accelerometer: initial bias, positive down", "Real"),
+    ("accelerometer_bias_drift", 0.0, "", "Vertical accelerometer: bias random-walk intensity [ft/s^2/sqrt(s)]", "Real"),
     ("thrust_disturbance_amplitude", 0.0, "lbf", "Sinusoidal vertical force disturbance amplitude (4.2.2: 1)", "Real"),
     ("thrust_disturbance_period", 20.0, "s", "Period of the sinusoidal thrust disturbance", "Real"),
     ("current_speed", 0.0, "ft/s", "Horizontal current speed (six-dof)", "Real"),
@@ -129,6 +133,9 @@ PARAMETER_BOUNDS = {
     "yaw_rate_quantization": (0.0, 1000.0), "yaw_rate_noise_std": (0.0, 1000.0),  # [deg/s]
     "yaw_rate_bias": (-1000.0, 1000.0),  # [deg/s]
     "yaw_rate_drift": (0.0, 100.0),  # [deg/s/sqrt(s)]
+    "accelerometer_noise_std": (0.0, 1000.0),  # [ft/s^2]
+    "accelerometer_bias": (-1000.0, 1000.0),  # [ft/s^2]
+    "accelerometer_bias_drift": (0.0, 100.0),  # [ft/s^2/sqrt(s)]
     "thrust_disturbance_amplitude": (0.0, 50.0),  # [lbf]
     "thrust_disturbance_period": (0.0, 1e6),  # [s]
     "current_speed": (0.0, 20.0),  # [ft/s]
@@ -204,7 +211,8 @@ class SeaSquirtPlant(SlaveBase):
                              "yaw_rate_quantization", "thrust_disturbance_period")
         for name in ("thrust_time_constant", "depth_noise_std", "heading_noise_std",
                      "pitch_noise_std", "roll_noise_std", "yaw_rate_noise_std",
-                     "yaw_rate_drift", "current_speed", "thruster_dead_zone_forward",
+                     "yaw_rate_drift", "accelerometer_noise_std", "accelerometer_bias_drift",
+                     "current_speed", "thruster_dead_zone_forward",
                      "thruster_dead_zone_reverse"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
@@ -236,7 +244,10 @@ class SeaSquirtPlant(SlaveBase):
             yaw_rate_quantization=self.yaw_rate_quantization,
             yaw_rate_noise_std=self.yaw_rate_noise_std,
             yaw_rate_bias=self.yaw_rate_bias,
-            yaw_rate_drift=self.yaw_rate_drift)
+            yaw_rate_drift=self.yaw_rate_drift,
+            accelerometer_noise_std=self.accelerometer_noise_std,
+            accelerometer_bias=self.accelerometer_bias,
+            accelerometer_bias_drift=self.accelerometer_bias_drift)
         sensor_parameters.validate()
         if self.model == "reduced":
             depth = ReducedParameters(self.depth_b1, self.depth_a1, self.depth_a2,
@@ -249,7 +260,10 @@ class SeaSquirtPlant(SlaveBase):
         else:
             self.vehicle = self._build_sixdof(disturbances, thrusters)
         self.rng = np.random.default_rng(self.seed)
-        self.sensor_suite = SensorSuite(sensor_parameters, self.rng, self.sample_time)
+        # its own stream: the other sensors read the same with it on or off
+        accelerometer_rng = np.random.default_rng((self.seed, ACCELEROMETER_STREAM))
+        self.sensor_suite = SensorSuite(sensor_parameters, self.rng, self.sample_time,
+                                        accelerometer_rng)
         self.latched_index = None
         self.latched_command = (0.0, 0.0, 0.0)
         self._copy_true_outputs()
@@ -355,9 +369,11 @@ class SeaSquirtPlant(SlaveBase):
 
     def _sample_sensors(self):
         sensors = self.sensor_suite
-        sensors.sample(self.depth, self.heading, self.pitch, self.roll, self.yaw_rate)
+        sensors.sample(self.depth, self.heading, self.pitch, self.roll, self.yaw_rate,
+                       self.depth_rate)
         self.depth_measured = sensors.depth
         self.heading_measured = sensors.heading
         self.pitch_measured = sensors.pitch
         self.roll_measured = sensors.roll
         self.yaw_rate_measured = sensors.yaw_rate
+        self.vertical_acceleration_measured = sensors.vertical_acceleration
