@@ -62,6 +62,8 @@ ESTIMATOR_INPUTS = (
     Port("pitch", "deg", "Pitch sensor; read by the depth channel when pitch_speed > 0"),
     Port("rate_measurement", "deg/s", "Yaw-rate gyro; read by the heading channel when "
          "gyro_noise > 0"),
+    Port("acceleration", "ft/s2", "Vertical accelerometer; read by the depth channel when "
+         "accelerometer_noise > 0"),
 )
 
 ESTIMATOR_OUTPUTS = (

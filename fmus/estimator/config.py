@@ -386,6 +386,25 @@ class EstimatorConfig:
                                           "filter's running compass-variance estimate", "s",
                                           valid="> 0", bounds=_TIME_BOUNDS)
 
+    # the accelerometer-aided depth filter (accelerometer_filter.py, readme "Accelerometer-aided depth")
+    accelerometer_noise: float = parameter(0.0, "Depth: std of one vertical-accelerometer "
+                                           "reading; > 0 feeds the laws the accelerometer-aided "
+                                           "depth and rate, its bias estimated on line (0 = off: "
+                                           "the EKF's states; needs the acceleration input)",
+                                           "ft/s2", valid=">= 0", bounds=(0.0, 100.0))
+    # [ft/s^2/sqrt(s)]: no FMI unit (BaseUnit exponents are integers), so in the text
+    accelerometer_bias_drift: float = parameter(1e-4, "Depth: random-walk intensity of the "
+                                                "accelerometer bias the aided filter expects "
+                                                "[ft/s^2/sqrt(s)]", "", valid=">= 0",
+                                                bounds=(0.0, 100.0))
+    accelerometer_initial_bias_std: float = parameter(0.1, "Depth: std of the accelerometer's "
+                                                      "initial bias the aided filter expects",
+                                                      "ft/s2", valid="> 0",
+                                                      bounds=(0.0, 100.0))
+    accelerometer_position_noise: float = parameter(1e-3, "Depth: std of the aided filter's "
+                                                    "own depth process noise per sample",
+                                                    "ft", valid=">= 0", bounds=(0.0, 100.0))
+
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
 
@@ -453,6 +472,9 @@ class EstimatorConfig:
         if self.gyro_noise > 0.0 and self.channel != "heading":
             raise ValueError(f"parameter gyro_noise = {self.gyro_noise!r} needs channel "
                              f"'heading' (got {self.channel!r})")
+        if self.accelerometer_noise > 0.0 and self.channel != "depth":
+            raise ValueError(f"parameter accelerometer_noise = {self.accelerometer_noise!r} "
+                             f"needs channel 'depth' (got {self.channel!r})")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")

@@ -43,10 +43,15 @@ class SecondDifferenceNoise:
         self._previous = None
         self._before = None
 
-    def observe(self, reading: float) -> float:
-        """Take one reading; returns the variance estimate (at least ``floor``)."""
+    def observe(self, reading: float, expected_second_difference: float = 0.0) -> float:
+        """Take one reading; returns the variance estimate (at least ``floor``).
+
+        ``expected_second_difference`` [reading units] is what another sensor
+        says the true value's second difference was (an accelerometer's T^2 a):
+        it is taken out before the square.
+        """
         if self._before is not None:
-            second = reading - 2.0 * self._previous + self._before
+            second = reading - 2.0 * self._previous + self._before - expected_second_difference
             self.variance = max(self._mean.update(second * second / 6.0), self.floor)
         self._before, self._previous = self._previous, reading
         return self.variance

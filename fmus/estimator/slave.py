@@ -55,7 +55,8 @@ class SeaSquirtEstimator(SlaveBase):
                                "measurement": (-1e4, 1e4),
                                "command": (-1e4, 1e4),
                                "pitch": (-90.0, 90.0),
-                               "rate_measurement": (-1e3, 1e3)})
+                               "rate_measurement": (-1e3, 1e3),
+                               "acceleration": (-1e3, 1e3)})
         self.add_ports(ESTIMATOR_OUTPUTS, "output")
         self.supervisor = None
         self.last_sample_index = None
@@ -76,7 +77,8 @@ class SeaSquirtEstimator(SlaveBase):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
                 self.supervisor.sample(self.measurement, self.control, self.command,
-                                       pitch=self.pitch, rate_measurement=self.rate_measurement)
+                                       pitch=self.pitch, rate_measurement=self.rate_measurement,
+                                       acceleration=self.acceleration)
                 sampled = True
         # The supervisor changes only in sample(), so between samples the outputs
         # are already what it holds (h < T: most steps have no sample instant).

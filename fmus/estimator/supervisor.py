@@ -15,6 +15,7 @@ from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
 # The configuration lives in config.py; its names are re-exported here, where
 # studies, tests and benchmarks have always imported them from.
+from .accelerometer_filter import AccelerometerDepthFilter
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
 from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
@@ -115,6 +116,14 @@ class EstimatorSupervisor:
             self.gauge_noise = SecondDifferenceNoise(self.T, config.r_noise_time,
                                                      floor=max(quantization, 1e-12))
             self._r_per_variance = 1.0 / (config.r_noise_reference ** 2 + quantization)
+        self.accelerometer_filter = None
+        if config.accelerometer_noise > 0.0:
+            count = config.gauge_range / ADC_CODES
+            self.accelerometer_filter = AccelerometerDepthFilter(
+                config.accelerometer_noise, config.accelerometer_bias_drift,
+                gauge_floor=count * count / 12.0, gauge_noise_time=config.r_noise_time,
+                sample_time=self.T, initial_bias_std=config.accelerometer_initial_bias_std,
+                position_noise=config.accelerometer_position_noise)
         self.gyro_filter = None
         self.compass_suspect = False
         if config.gyro_noise > 0.0:
@@ -227,7 +236,8 @@ class EstimatorSupervisor:
         return limited
 
     def sample(self, measurement: float, control: float, command: float,
-               pitch: float = 0.0, rate_measurement: float = 0.0) -> None:
+               pitch: float = 0.0, rate_measurement: float = 0.0,
+               acceleration: float = 0.0) -> None:
         n = self.samples
         position_input = self._pitch_term(pitch, n)
         command = self._limit_command(command, n)
@@ -238,6 +248,8 @@ class EstimatorSupervisor:
                 self.gauge_noise.observe(measurement)
             if self.gyro_filter is not None:
                 self.gyro_filter.initialize(measurement, rate_measurement)
+            if self.accelerometer_filter is not None:
+                self.accelerometer_filter.initialize(measurement)
             self._resynchronise()
             innovation = residual = 0.0
             self.measurement_rate = 0.0
@@ -248,6 +260,9 @@ class EstimatorSupervisor:
                 self._corrupt(n)
             start_position, start_rate = identifier.position, identifier.rate
             thrust = identifier.delivered_thrust(control)  # with the map of the interval
+            if self.accelerometer_filter is not None:
+                self.accelerometer_filter.predict(acceleration)
+                self.accelerometer_filter.update(measurement)
             if self._uses_parallel_model:
                 self._advance_parallel_model(thrust)
             if self._uses_parallel_model:
@@ -314,6 +329,9 @@ class EstimatorSupervisor:
         if self.gyro_filter is not None:
             self.state_estimate = self._wrap(self.gyro_filter.heading)
             self.rate_estimate = self.gyro_filter.rate
+        elif self.accelerometer_filter is not None:
+            self.state_estimate = self.accelerometer_filter.depth
+            self.rate_estimate = self.accelerometer_filter.rate
         else:
             self.state_estimate = self._wrap(identifier.position)
             self.rate_estimate = float(identifier.rate)
