@@ -322,6 +322,12 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 - **PP, R from the gauge noise**: PP with the depth EKF's R scaled by the gauge's noise,
   estimated on line from the readings' second differences (`r_noise_reference` 0.02 ft: R is
   10 ft^2 at the nominal gauge, larger on a noisier one; SeaSquirtEstimator readme);
+- **PP + accelerometer**: PP with a vertical accelerometer, which Table 2.1 does not have
+  (0.003 ft/s^2 of noise per 0.2 s mean, about 60 ug/sqrt(Hz), and a 0.03 ft/s^2 bias): the
+  laws get the depth and rate of a filter that integrates it and corrects depth, rate and the
+  accelerometer's bias with the gauge (`accelerometer_noise`, scenario
+  `autonomous-accelerometer`; SeaSquirtEstimator readme). The estimator still learns from the
+  gauge alone;
 - **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
   identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
   accepting every window;

@@ -1,0 +1,67 @@
+"""The accelerometer-aided depth through the FMUs: a noisy-gauge vehicle flies to the spec.
+
+Learning vehicle 51 (`learning-pp`, gauge noise 0.045 ft, almost the band of a
+1 ft step) meets one of its four late depth steps with the laws fed the EKF's
+depth and rate; with the plant's vertical accelerometer wired to the depth
+estimator (`learning-accelerometer`: 0.003 ft/s^2 noise, 0.03 ft/s^2 bias) it
+meets all four, as the state oracle does. The runs are bit-reproducible, so the
+counts are exact; docs/learning.md has the 60-vehicle rows.
+"""
+
+import numpy as np
+import pytest
+
+from seasquirt.campaign import load_campaign, plan_runs, scenario_for
+from seasquirt.run import run_scenario
+
+from tests.integration.test_autonomous import late_depth_steps
+
+pytestmark = pytest.mark.integration
+
+VEHICLE = 51
+
+
+def _fly(spec_name):
+    spec = load_campaign(spec_name)
+    output = run_scenario(scenario_for(spec, plan_runs(spec)[VEHICLE]), plot=False)
+    assert output.error is None, output.error
+    return output.result
+
+
+@pytest.fixture(scope="module")
+def flights(built_fmus):
+    return {name: _fly(name) for name in ("learning-pp", "learning-accelerometer")}
+
+
+def _in_spec(result):
+    return sum(in_time and overshoot <= 5.0 for _, _, in_time, overshoot in late_depth_steps(result))
+
+
+def test_the_noisy_gauge_vehicle_meets_every_late_depth_step_with_the_accelerometer(flights):
+    spec = load_campaign("learning-pp")
+    assert plan_runs(spec)[VEHICLE]["values"]["plant.depth_noise_std"] > 0.04
+    assert _in_spec(flights["learning-pp"]) <= 2
+    assert _in_spec(flights["learning-accelerometer"]) == 4
+
+
+def test_the_laws_get_the_aided_state_and_it_beats_the_ekf(flights):
+    errors = {}
+    for name, result in flights.items():
+        late = result.time >= 200.0
+        errors[name] = [float(np.std(result[f"estimator_depth.{estimate}"][late]
+                                     - result[f"plant.{truth}"][late]))
+                        for estimate, truth in (("state_estimate", "depth"),
+                                                ("rate_estimate", "depth_rate"))]
+    # measured: depth 0.025 -> 0.012 ft, rate 0.033 -> 0.003 ft/s
+    assert errors["learning-accelerometer"][0] < 0.6 * errors["learning-pp"][0]
+    assert errors["learning-accelerometer"][1] < 0.25 * errors["learning-pp"][1]
+
+
+def test_the_calmer_loop_learns_the_thrust_map_closer_to_the_truth(flights):
+    """The identification is the gauge's either way; holding still teaches it e_f better."""
+    truth = plan_runs(load_campaign("learning-pp"))[VEHICLE]["values"][
+        "plant.vertical_forward_setpoint_error"]  # 1.617 lbf
+    errors = {name: abs(result["estimator_depth.forward_setpoint_error"][-1] - truth)
+              for name, result in flights.items()}
+    # measured: 0.71 lbf with the EKF's states (e_f 0.91), 0.05 aided (1.57)
+    assert errors["learning-accelerometer"] < 0.15 < errors["learning-pp"]
