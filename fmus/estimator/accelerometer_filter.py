@@ -61,11 +61,14 @@ class AccelerometerDepthFilter:
     e = y - d-, S = P-_dd + r, K = P-[:, d] / S, the Joseph form for P. The
     gauge weight r is the gauge's white-noise variance, estimated from the
     readings' second difference less what the accelerometer says the
-    vehicle did (noise_estimate.py), never below ``gauge_floor``:
+    vehicle did (noise_estimate.py), never below ``gauge_floor``: with the
+    acceleration constant over each interval the depth's own second
+    difference is T^2 (a(N) + a(N-1)) / 2, so
 
     .. math::
 
-        E[(\Delta^2 y(N) - T^2 a(N))^2] \approx 6 \sigma_y^2
+        E\left[\left(\Delta^2 y(N) - T^2 \left(\frac{a(N) + a(N-1)}{2}
+        - \beta\right)\right)^2\right] \approx 6 \sigma_y^2
 
     The outputs are d and v: the depth rate as the gauge sees it, pitch part
     included (eq. 2.2.2's w is the heave alone when the pitch term is on).

@@ -358,8 +358,9 @@ class EstimatorConfig:
                                          "(noise variance + q^2/12) over (this^2 + q^2/12), q "
                                          "the gauge's A/D step (0 = off: R fixed)", "ft",
                                          valid=">= 0", bounds=(0.0, 100.0))
-    r_noise_time: float = parameter(60.0, "Depth EKF: time constant of the gauge-noise "
-                                    "estimate R follows", "s", valid="> 0",
+    r_noise_time: float = parameter(60.0, "Depth: time constant of the gauge-noise estimate "
+                                    "the EKF's R (r_noise_reference > 0) and the "
+                                    "accelerometer-aided filter follow", "s", valid="> 0",
                                     bounds=_TIME_BOUNDS)
     # the gyro-aided heading filter (gyro_filter.py, readme "Gyro-aided heading")
     gyro_noise: float = parameter(0.0, "Heading: std of one yaw-rate gyro reading; > 0 feeds "

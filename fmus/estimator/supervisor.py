@@ -13,9 +13,9 @@ from ..common.instruments import ADC_CODES
 from ..common.running_mean import RunningMean
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
+from .accelerometer_filter import AccelerometerDepthFilter
 # The configuration lives in config.py; its names are re-exported here, where
 # studies, tests and benchmarks have always imported them from.
-from .accelerometer_filter import AccelerometerDepthFilter
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
 from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
