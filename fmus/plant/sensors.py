@@ -104,7 +104,7 @@ class SensorSuite:
     """
 
     def __init__(self, parameters: SensorParameters, rng: np.random.Generator,
-                 sample_time: float, accelerometer_rng: np.random.Generator = None):
+                 sample_time: float, accelerometer_rng: np.random.Generator | None = None):
         self.parameters = parameters
         self.rng = rng
         self.drift_step = parameters.yaw_rate_drift * math.sqrt(sample_time)  # [deg/s]
