@@ -109,19 +109,19 @@ class EstimatorSupervisor:
                 config.method, initial, config.channel, self.T, bounds,
                 forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
                 epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
+        # [ft^2] the gauge's A/D step q^2 / 12: the least noise either gauge-noise estimate reads
+        count = config.gauge_range / ADC_CODES if config.gauge_range > 0.0 else 0.0
+        quantization = count * count / 12.0
         self.gauge_noise = None
         if config.r_noise_reference > 0.0:
-            count = config.gauge_range / ADC_CODES if config.gauge_range > 0.0 else 0.0
-            quantization = count * count / 12.0
             self.gauge_noise = SecondDifferenceNoise(self.T, config.r_noise_time,
                                                      floor=max(quantization, 1e-12))
             self._r_per_variance = 1.0 / (config.r_noise_reference ** 2 + quantization)
         self.accelerometer_filter = None
         if config.accelerometer_noise > 0.0:
-            count = config.gauge_range / ADC_CODES
             self.accelerometer_filter = AccelerometerDepthFilter(
                 config.accelerometer_noise, config.accelerometer_bias_drift,
-                gauge_floor=count * count / 12.0, gauge_noise_time=config.r_noise_time,
+                gauge_floor=quantization, gauge_noise_time=config.r_noise_time,
                 sample_time=self.T, initial_bias_std=config.accelerometer_initial_bias_std,
                 position_noise=config.accelerometer_position_noise)
         self.gyro_filter = None
