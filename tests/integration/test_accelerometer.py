@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 
 from seasquirt.campaign import load_campaign, plan_runs, scenario_for
+from seasquirt.metrics import spec_compliance
 from seasquirt.run import run_scenario
-
-from tests.integration.test_autonomous import late_depth_steps
 
 pytestmark = pytest.mark.integration
 
@@ -34,7 +33,9 @@ def flights(built_fmus):
 
 
 def _in_spec(result):
-    return sum(in_time and overshoot <= 5.0 for _, _, in_time, overshoot in late_depth_steps(result))
+    """Late depth steps meeting 5 s per ft / 5 % on the true depth (what the campaigns count)."""
+    return sum(spec_compliance(result.time, result["plant.depth"],
+                               result["mission.depth_command"]).met)
 
 
 def test_the_noisy_gauge_vehicle_meets_every_late_depth_step_with_the_accelerometer(flights):
