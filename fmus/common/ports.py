@@ -88,6 +88,11 @@ ESTIMATOR_OUTPUTS = (
     Port("buoyancy_identifications", "", "Count of fast buoyancy identification corrections", "Integer"),
     Port("forward_setpoint_error", "lbf", "Thrust map: the thruster's forward set-point error e_f (identified on the depth channel)"),
     Port("reverse_setpoint_error", "lbf", "Thrust map: the thruster's reverse set-point error e_r"),
+    # last, so every port before them keeps its position
+    Port("thrust_time_constant", "s", "Thruster lag tau the model holds (fitted on line when "
+         "identify_thrust_lag; 0 = no lag modelled)"),
+    Port("thrust_lagged", "lbf", "Thrust the lag model says the thrusters deliver at N "
+         "(T_v or T_p - T_s; 0 when no lag is modelled)"),
 )
 
 CONTROLLER_INPUTS = tuple(
@@ -99,6 +104,8 @@ CONTROLLER_INPUTS = tuple(
 ) + (
     Port("measurement", "", "Plant's sensed value: depth [ft] or heading [deg]"),
     Port("speed", "lbf", "Heading channel: forward thrust offset per thruster (eq. 6.2.3)"),
+) + tuple(  # last, so every input before them keeps its position
+    p for p in ESTIMATOR_OUTPUTS if p.name in ("thrust_time_constant", "thrust_lagged")
 )
 
 # The controller inputs an estimator output of the same name feeds (the

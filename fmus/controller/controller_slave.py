@@ -84,7 +84,9 @@ class ControllerSlave(SlaveBase):
         limits = (-SETPOINT_ERROR_LIMIT, SETPOINT_ERROR_LIMIT)
         self.add_ports(CONTROLLER_INPUTS, "input",
                        bounds={"forward_setpoint_error": limits,
-                               "reverse_setpoint_error": limits})
+                               "reverse_setpoint_error": limits,
+                               "thrust_time_constant": (0.0, 100.0),  # [s]
+                               "thrust_lagged": (-100.0, 100.0)})  # [lbf] 20 x the limit
         self.add_ports(CONTROLLER_OUTPUTS, "output")
         self.law = None
         self.robust = None

@@ -23,4 +23,6 @@ class PolePlacementController(ControllerSlave):
 
     def law_control(self):
         return self.law.control(self.law_state, self.rate_estimate, self.b1, self.a1,
-                                self.b2, self.c, self.reference, **self.feedforward_inputs())
+                                self.b2, self.c, self.reference, **self.feedforward_inputs(),
+                                thrust_time_constant=self.thrust_time_constant,
+                                thrust_lagged=self.thrust_lagged)

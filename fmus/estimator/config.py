@@ -15,6 +15,7 @@ import math
 import re
 
 from ..common.instruments import DEPTH_GAUGE_RANGE
+from ..common.thrust_lag import LAG_TIME_CONSTANT_RANGE
 from .ekf import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
@@ -405,6 +406,17 @@ class EstimatorConfig:
     accelerometer_position_noise: float = parameter(1e-3, "Depth: std of the aided filter's "
                                                     "own depth process noise per sample",
                                                     "ft", valid=">= 0", bounds=(0.0, 100.0))
+    # the thruster lag in the EKF's model (ekf.py "Thruster lag", readme "Thruster lag")
+    thrust_time_constant_initial: float = parameter(0.0, "EKF: the thrusters' first-order time "
+                                            "constant tau the model starts from; > 0 adds the "
+                                            "lagged thrust to the state and feeds the laws "
+                                            "tau and that thrust (0 = off: no lag, the "
+                                            "thesis's model)", "s", valid=">= 0",
+                                            bounds=(0.0, 100.0))
+    identify_thrust_lag: bool = parameter(False, "EKF: fit tau on line from "
+                                          "thrust_time_constant_initial, by the output error "
+                                          "after thrust changes (lag_identification.py); false "
+                                          "= tau known")
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
@@ -476,6 +488,19 @@ class EstimatorConfig:
         if self.accelerometer_noise > 0.0 and self.channel != "depth":
             raise ValueError(f"parameter accelerometer_noise = {self.accelerometer_noise!r} "
                              f"needs channel 'depth' (got {self.channel!r})")
+        if self.thrust_time_constant_initial > 0.0:
+            low, high = LAG_TIME_CONSTANT_RANGE
+            if self.method != "ekf":
+                raise ValueError(f"parameter thrust_time_constant_initial = "
+                                 f"{self.thrust_time_constant_initial!r} needs method 'ekf' (got "
+                                 f"{self.method!r})")
+            if not low <= self.thrust_time_constant_initial <= high:
+                raise ValueError(f"parameter thrust_time_constant_initial = "
+                                 f"{self.thrust_time_constant_initial!r} is not 0 or in "
+                                 f"[{low:g}, {high:g}] s")
+        elif self.identify_thrust_lag:
+            raise ValueError("parameter identify_thrust_lag = True needs "
+                             "thrust_time_constant_initial > 0 as the lag it starts from")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")

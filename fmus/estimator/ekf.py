@@ -11,6 +11,8 @@ import numpy as np
 
 from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
+from ..common.thrust_lag import (LAG_TIME_CONSTANT_RANGE, lag_factor, mean_fraction,
+                                 time_constant)
 from ..common.thrust_map import delivered_thrust, forward_active
 from .guards import EventLog, InnovationMonitor, all_finite
 
@@ -34,6 +36,9 @@ _NAMES = {0: "b1", 1: "a1", 2: "a2", 3: "b2", 4: "c", _E: "e_f"}
 # Physical range of e_f [lbf]: a driver set point off by more than 5 lbf would
 # leave the 5 lbf thrust limit nothing; -2 allows a driver that overshoots.
 FORWARD_ERROR_BOUNDS = (-2.0, 5.0)
+# [lbf^2] process noise of the lagged-thrust state per sample: the thruster's
+# own scatter about its first-order lag, small against the forcing's
+THRUST_STATE_NOISE = 1e-4
 
 
 class ExtendedKalmanFilter:
@@ -74,6 +79,10 @@ class ExtendedKalmanFilter:
     bias_when_frozen : bool, optional
         While the parameters are frozen, keep filtering c (its Q and gain row
         stay on): c acts as the disturbance state of an integral action.
+    thrust_lag : float, optional
+        Thruster time constant tau [s]; > 0 appends the lagged thrust F [lbf]
+        to the state (the "Thruster lag" section of the Notes), and
+        :meth:`set_thrust_lag` changes tau. 0 (default): no lag, z as above.
 
     Notes
     -----
@@ -92,6 +101,21 @@ class ExtendedKalmanFilter:
     the command is past the forward dead band, 0 elsewhere), so F P F^T only
     changes the d and w rows and columns: with M = G P (2 x n),
     P-[5:7, :] = M, P-[:, 5:7] = M^T, then P-[5:7, 5:7] = M G^T.
+
+    Thruster lag (``thrust_lag`` > 0; Section 7.2: "including the dynamics of
+    the thrusters in the plant model"): the thrust follows the map's F_s =
+    F(u) through tau dF/dt = F_s - F, so the interval moves the vehicle by
+    the mean thrust of :mod:`..common.thrust_lag` and F is a state::
+
+        m = F_s + beta(alpha) (F - F_s),   d- = d + T w + b1 (m + c),
+        w- = a1 w + a2 w |w| + b2 (m + c),  F- = F_s + alpha (F - F_s)
+
+    G gains the row of F, [0 ... -(1 - alpha) s (e_f), alpha (F)], and the d
+    and w rows the column b1 beta, b2 beta of F; e_f's entries in them are
+    scaled by 1 - beta. M = G P is then 3 x n over the rows d, w, F. F is a
+    state: its Q is :data:`THRUST_STATE_NOISE` and its gain stays on while
+    the parameters are frozen. tau itself is given (or fitted outside the
+    filter, :mod:`.lag_identification`, which says why).
 
     Why e_f and not e_r too: under a controller that inverts the map, the
     commands are either past the forward edge (forcing u - e_f + c) or
@@ -137,10 +161,11 @@ class ExtendedKalmanFilter:
                  divergence_window=20, divergence_threshold=3.0,
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
                  thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
-                 bias_when_frozen=False):
+                 bias_when_frozen=False, thrust_lag=0.0):
         q_list, p0_list, forward_error, reverse_error = filter_diagonals(
             q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
             p0_forward_error)
+        self._lag_index = _append_lag_entry(q_list, p0_list, thrust_lag)
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
@@ -149,8 +174,10 @@ class ExtendedKalmanFilter:
         p0 = np.asarray(p0_list, dtype=float)
         n = len(q_diagonal)
         self.n = n
-        # the parameters: b1 a1 a2 b2 c (and e_f), i.e. every entry but d and w
-        self._parameter_index = np.array([i for i in range(n) if i not in (_D, _W)])
+        # the parameters: b1 a1 a2 b2 c (and e_f), i.e. every entry but the states
+        self._states = [_D, _W] + ([self._lag_index] if self._lag_index is not None else [])
+        self._parameter_index = np.array([i for i in range(n) if i not in self._states])
+        self._alpha = lag_factor(thrust_lag, self.T)
         self._parameter_diagonal = (self._parameter_index, self._parameter_index)
         self.Q = q_diagonal
         self.R = float(r)
@@ -180,7 +207,7 @@ class ExtendedKalmanFilter:
         self.x_post = self.x.copy()
         self.P_post = self.P.copy()
         self._last_good_x = self.x.copy()
-        self.G = np.zeros((2, n))
+        self.G = np.zeros((len(self._states), n))  # the Jacobian rows of the states
         self.y = 0.0
         self.S = self.P[_D, _D] + self.R
         self.K = np.zeros(n)
@@ -203,6 +230,23 @@ class ExtendedKalmanFilter:
     def delivered_thrust(self, command: float) -> float:
         """The thrust [lbf] the identified map says ``command`` delivers."""
         return delivered_thrust(command, self.forward_error, self.reverse_error)
+
+    @property
+    def thrust_time_constant(self) -> float:
+        """tau [s] of the lag model (0 without the lag)."""
+        return time_constant(self._alpha, self.T)
+
+    def set_thrust_lag(self, tau: float) -> None:
+        """Give the lag model a new tau [s] (within LAG_TIME_CONSTANT_RANGE); F and P kept."""
+        if self._lag_index is None:
+            raise ValueError("set_thrust_lag: this filter has no lag model (thrust_lag = 0)")
+        _check_lag(tau)
+        self._alpha = lag_factor(tau, self.T)
+
+    @property
+    def thrust_state(self) -> float:
+        """The lagged thrust F [lbf] at the last sample (nan without the lag)."""
+        return float(self.x[self._lag_index]) if self._lag_index is not None else math.nan
 
     @property
     def position(self) -> float:
@@ -268,6 +312,9 @@ class ExtendedKalmanFilter:
         from outside eq. 2.2.2 (the supervisor's pitch term), added to d-; it
         carries no parameter, so F (4.1.12) is unchanged.
         """
+        if self._lag_index is not None:
+            self._predict_lagged(control, position_input)
+            return
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
         forward_error = self.forward_error
@@ -286,14 +333,7 @@ class ExtendedKalmanFilter:
             active = 1.0 if forward_active(control, forward_error) else 0.0
             G[0, _E] = -b1 * active
             G[1, _E] = -b2 * active
-        if drag_valid:
-            G[1, 1] = w
-            G[1, 2] = w * abs_w
-            G[1, 6] = a1 + 2.0 * a2 * abs_w
-        else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
-            G[1, 1] = 0.0
-            G[1, 2] = 0.0
-            G[1, 6] = 0.0
+        _set_drag_terms(G, drag_valid, w, abs_w, a1, a2)
         P = self.P
         M = G @ P
         P[5:7, :] = M
@@ -303,6 +343,50 @@ class ExtendedKalmanFilter:
         # supervisor has decided whether this sample adapts (Table 5.1).
         P[_D, _D] += self.Q[_D]
         P[_W, _W] += self.Q[_W]
+        x[_D] += position_input
+        self.predicted_measurement = float(x[_D])
+
+    def _predict_lagged(self, control: float, position_input: float) -> None:
+        """:meth:`predict` with the thruster lag in the model (class Notes, "Thruster lag")."""
+        x = self.x
+        b1, a1, a2, b2, c, d, w = x[:7]
+        forward_error = self.forward_error
+        L = self._lag_index
+        alpha = self._alpha
+        beta = mean_fraction(alpha)
+        static = delivered_thrust(control, forward_error, self.reverse_error)
+        lagged = x[L]
+        gap = lagged - static  # F - F_s
+        forcing = static + beta * gap + c
+        abs_w = abs(w)
+        x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
+                                                      sample_time=self.T)
+        x[L] = static + alpha * gap
+        G = self.G
+        G[0, 0] = forcing
+        G[0, 4] = b1
+        G[0, 5] = 1.0
+        G[0, 6] = self.T
+        G[0, L] = b1 * beta
+        G[1, 3] = forcing
+        G[1, 4] = b2
+        G[1, L] = b2 * beta
+        G[2, L] = alpha
+        if self.identifies_map:
+            active = 1.0 if forward_active(control, forward_error) else 0.0
+            G[0, _E] = -b1 * (1.0 - beta) * active
+            G[1, _E] = -b2 * (1.0 - beta) * active
+            G[2, _E] = -(1.0 - alpha) * active
+        _set_drag_terms(G, drag_valid, w, abs_w, a1, a2)
+        P = self.P
+        rows = self._states
+        M = G @ P
+        P[rows, :] = M
+        P[:, rows] = M.T
+        P[np.ix_(rows, rows)] = M @ G.T
+        P[_D, _D] += self.Q[_D]
+        P[_W, _W] += self.Q[_W]
+        P[L, L] += self.Q[L]
         x[_D] += position_input
         self.predicted_measurement = float(x[_D])
 
@@ -430,6 +514,34 @@ def filter_diagonals(q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forw
         q_list.append(float(q_forward_error))
         p0_list.append(p0_e)
     return q_list, p0_list, forward_error, reverse_error
+
+
+def _set_drag_terms(G, drag_valid: bool, w: float, abs_w: float, a1: float, a2: float) -> None:
+    """The w row's drag entries of G: dw-/d(a1, a2, w), or none beyond eq. 2.2.2's validity."""
+    if drag_valid:
+        G[1, 1] = w
+        G[1, 2] = w * abs_w
+        G[1, 6] = a1 + 2.0 * a2 * abs_w
+    else:  # reduced_model_step dropped the w terms
+        G[1, 1] = 0.0
+        G[1, 2] = 0.0
+        G[1, 6] = 0.0
+
+
+def _check_lag(tau: float) -> None:
+    low, high = LAG_TIME_CONSTANT_RANGE
+    if not (math.isfinite(tau) and low <= tau <= high):
+        raise ValueError(f"thrust_lag = {tau!r} s is outside the lag model's {low:g}-{high:g} s")
+
+
+def _append_lag_entry(q_list, p0_list, thrust_lag):
+    """Validate ``thrust_lag``; > 0: append F's Q and P0 entries in place, return F's index."""
+    if thrust_lag == 0.0:
+        return None
+    _check_lag(thrust_lag)
+    q_list.append(THRUST_STATE_NOISE)
+    p0_list.append(THRUST_STATE_NOISE)
+    return len(q_list) - 1
 
 
 def covariance_ceiling(p0_diagonal, q_diagonal) -> float:

@@ -20,6 +20,7 @@ from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTI
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
 from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
 from .ekf_float import FloatExtendedKalmanFilter
+from .lag_identification import ThrustLagIdentifier
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
@@ -96,13 +97,18 @@ class EstimatorSupervisor:
             if ekf not in ("float", "numpy"):
                 raise ValueError(f"ekf = {ekf!r} is not 'float' or 'numpy'")
             filter_class = FloatExtendedKalmanFilter if ekf == "float" else ExtendedKalmanFilter
+            lag = {}
+            if config.thrust_time_constant_initial > 0.0:
+                # the lag model is the numpy filter's only (readme "Thruster lag")
+                filter_class = ExtendedKalmanFilter
+                lag = dict(thrust_lag=config.thrust_time_constant_initial)
             self.identifier = filter_class(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
                 wrap_period=wrap, divergence_threshold=config.divergence_threshold,
                 rate_limit=RATE_LIMITS[config.channel], thrust_map=thrust_map,
                 q_forward_error=config.q_forward_error, bias_when_frozen=config.bias_when_frozen,
-                p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12))
+                p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12), **lag)
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
             self.identifier = make_regression_identifier(
@@ -189,6 +195,13 @@ class EstimatorSupervisor:
         self.buoyancy_identifications = 0
         self.forward_setpoint_error = self.identifier.forward_error
         self.reverse_setpoint_error = config.known_reverse_setpoint_error
+        self._models_lag = config.thrust_time_constant_initial > 0.0
+        self.lag_identifier = None
+        if config.identify_thrust_lag:
+            self.lag_identifier = ThrustLagIdentifier(config.thrust_time_constant_initial,
+                                                      self.T, wrap_period=wrap)
+        self.thrust_time_constant = config.thrust_time_constant_initial
+        self.thrust_lagged = 0.0
         self._b2_window_start = self.b2  # b2 when the current adaptation window opened
         self.b2_floor_hits = 0  # samples at which the floor held b2 (diagnostics)
         if self.loaded_from_file:
@@ -288,6 +301,8 @@ class EstimatorSupervisor:
             identifier.update(measurement, adapt, n)
             if adapt:
                 self._protect_b2()
+            if self.lag_identifier is not None:
+                self._identify_lag(thrust, position_input, measurement, n)
             self.fbi.push(thrust, start_position, start_rate + self._previous_pitch_rate,
                           self._thrust_regime(control))
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
@@ -348,9 +363,20 @@ class EstimatorSupervisor:
         self.residual_average = self.gate.average.mean
         self.buoyancy_identifications = self.fbi.count
         self.forward_setpoint_error = identifier.forward_error
+        if self._models_lag:
+            self.thrust_time_constant = identifier.thrust_time_constant
+            self.thrust_lagged = identifier.thrust_state
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
+    def _identify_lag(self, thrust: float, position_input: float, measurement: float,
+                      n: int) -> None:
+        """Feed the lag fit this sample; hand the EKF a new tau when the fit moves."""
+        identifier = self.identifier
+        if self.lag_identifier.push(thrust, position_input, measurement,
+                                    identifier.theta, (identifier.position, identifier.rate)):
+            identifier.set_thrust_lag(self.lag_identifier.time_constant)
+
     def _pitch_term(self, pitch: float, n: int) -> float:
         r"""The depth the pitch moves the vehicle by over the last interval [ft] (0 when off).
 

@@ -37,7 +37,7 @@ Clauberg (1991), Section 2.1.2, Figs. 2.2 and 2.3, Sections 6.1.1 and 6.2.2.
 from dataclasses import dataclass
 import math
 
-__all__ = ["ThrusterParameters", "static_thrust", "lag_factor"]
+__all__ = ["ThrusterParameters", "static_thrust"]
 
 MAX_THRUST = 6.5  # [lbf] per thruster (Section 2.1.2)
 
@@ -89,8 +89,3 @@ def static_thrust(command: float, thruster: ThrusterParameters) -> float:
     return thrust * thruster.voltage_scale
 
 
-def lag_factor(time_constant: float, step: float) -> float:
-    """Exact zero-order-hold decay factor exp(-step / tau) of the lag (0 when tau = 0)."""
-    if time_constant <= 0.0:
-        return 0.0
-    return math.exp(-step / time_constant)

@@ -65,10 +65,10 @@ def test_ssp_connections_are_our_masters_expanded_wildcards(autonomous, ssp):
              for c in _ssd(ssp).iterfind(".//ssd:Connection", NS)}
     assert found == expected
     # The two wildcards alone give one estimator -> controller connection per
-    # shared port name (16: the 14 of the estimates and reference model, and the
-    # thrust map's two) each.
+    # shared port name (18: the 14 of the estimates and reference model, the
+    # thrust map's two and the thruster lag's two) each.
     shared = len(ESTIMATOR_TO_CONTROLLER)
-    assert shared == 16
+    assert shared == 18
     assert sum(1 for s, t in found if s.startswith("estimator_depth.")
                and t.startswith("controller_depth.")) == shared
     # + the 14 explicit ones (with the pitch and the yaw-rate gyro, issue 16 items 1 and 4)
