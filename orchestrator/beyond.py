@@ -19,8 +19,11 @@ in the depth model"), and item 4, the gyro-aided heading (estimator readme,
 with and without it and on the learning vehicles given a drifting gyro
 (``learning-gyro-off`` / ``learning-gyro``). For item 2 the report measures where
 turns move the depth (:data:`TURN_CONDITIONS`: the nominal vehicle at 1, 2 and
-3 ft/s and with stronger couplings) before any feedforward is built; it lists
-items 3 and 5 as not built.
+3 ft/s and with stronger couplings) before any feedforward is built. Item 3, the
+thruster lag in the model (estimator readme, "Thruster lag"), is measured on the
+nominal vehicle given lags of 0.2-1 s (:func:`lag_cases`) and on the learning
+vehicles given 0.5 s (``learning-lag-*``), ignored, known and fitted on line. Item 5
+is listed as not built.
 """
 
 from __future__ import annotations
@@ -43,8 +46,9 @@ from .metrics import (LATE_START, SPEC_UNITS, channel_metrics, command_steps, sp
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
-           "TURN_CONDITIONS", "at_speed", "turn_condition_summary", "turn_excursions",
-           "nominal_summary", "gyro_summary", "run_beyond", "register"]
+           "TURN_CONDITIONS", "LAG_ROWS", "LAG_MODES", "at_speed", "turn_condition_summary",
+           "turn_excursions", "nominal_summary", "gyro_summary", "lag_overrides", "lag_cases",
+           "lag_summary", "run_beyond", "register"]
 
 REPORT_FILE = "beyond.md"
 FIGURE_FILE = "beyond-turn.png"
@@ -85,6 +89,88 @@ GYRO_MISSIONS = (("autonomous", None), ("fault-compass-noise", (60.0, 80.0)),
                  ("fault-compass-dropout", (108.0, 133.0)))
 GYRO_ROWS = (("thesis's heading EKF", "learning-gyro-off"),
              ("gyro-aided heading (item 4)", "learning-gyro"))
+
+
+# Item 3: a thruster lag the plant has and the loop ignores, is told (a bench test's
+# value) or fits on line from a guess (estimator readme "Thruster lag").
+LAG_TIME_CONSTANTS = (0.2, 0.5, 1.0)  # [s] the nominal sweep
+LAG_CAMPAIGN_TIME_CONSTANT = 0.5  # [s] the learning-lag-* campaigns' (tests/unit/test_beyond.py)
+LAG_GUESS = 0.2  # [s] the fit's start: one sample period
+LAG_MODES = ("ignored", "known", "identified")
+LAG_ROWS = (("no lag (`learning-pp`)", "learning-pp"),
+            ("0.5 s lag, ignored", "learning-lag-ignored"),
+            ("0.5 s lag, known", "learning-lag-known"),
+            ("0.5 s lag, identified", "learning-lag-identified"))
+LAG_SCENARIOS = (("thesis's loop", "autonomous-baseline"), ("issue 13's loop + item 1", "autonomous"))
+
+
+def lag_overrides(time_constant: float, mode: str) -> tuple:
+    """Overrides giving every thruster the lag ``time_constant`` [s], which the loop
+    ``mode``: "ignored" (the thesis's model), "known" (told tau) or "identified"
+    (fits it on line from :data:`LAG_GUESS`)."""
+    if mode not in LAG_MODES:
+        raise ValueError(f"lag mode {mode!r} is not one of {LAG_MODES}")
+    overrides = (f"plant.thrust_time_constant={time_constant:g}",)
+    if mode == "ignored":
+        return overrides
+    start = time_constant if mode == "known" else LAG_GUESS
+    overrides += tuple(f"estimator_{channel}.thrust_time_constant_initial={start:g}"
+                       for channel in ("depth", "heading"))
+    if mode == "identified":
+        overrides += tuple(f"estimator_{channel}.identify_thrust_lag=true"
+                           for channel in ("depth", "heading"))
+    return overrides
+
+
+def lag_summary(loop: str, scenario: str, time_constant: float, mode: str,
+                seeds=NOMINAL_SEEDS, stop_time: float | None = None,
+                fmu_dir: Path | None = None) -> dict:
+    """The nominal vehicle with a thruster lag (:func:`lag_overrides`), over the seeds.
+
+    Totals of the late depth and heading steps in spec; mean IAE per ft and
+    settling of the late depth steps; medians of the delivered vertical
+    thrust's std after 200 s and of the lag each estimator holds at the end [s].
+    """
+    steps = {"depth": [0, 0], "heading": [0, 0]}
+    iae, settling, delivered, fitted = [], [], [], {"depth": [], "heading": []}
+    for seed in seeds:
+        result = _fly(scenario, lag_overrides(time_constant, mode), seed, stop_time, fmu_dir)
+        for channel, output, angle in (("depth", "plant.depth", False),
+                                       ("heading", "plant.heading", True)):
+            compliance = spec_compliance(result.time, result[output],
+                                         result[f"mission.{channel}_command"], angle=angle,
+                                         unit=SPEC_UNITS[channel])
+            steps[channel][0] += compliance.steps_met
+            steps[channel][1] += compliance.steps
+            if channel == "depth":
+                late_starts = set(compliance.starts)
+            name = f"estimator_{channel}.thrust_time_constant"
+            fitted[channel].append(float(result[name][-1]) if name in result else math.nan)
+        for step in channel_metrics(result, "depth"):
+            if step.start in late_starts:
+                iae.append(step.iae / abs(step.size))
+                settling.append(step.settling_time if step.settling_time is not None
+                                else math.nan)
+        late = result.time >= LATE_START
+        delivered.append(float(np.std(result["plant.thrust_vertical_actual"][late])))
+    return dict(loop=loop, time_constant=time_constant, mode=mode,
+                depth_met=steps["depth"][0], depth_steps=steps["depth"][1],
+                heading_met=steps["heading"][0], heading_steps=steps["heading"][1],
+                iae=_mean(iae), settling=_mean(settling),
+                delivered=float(np.median(delivered)) if delivered else math.nan,
+                fitted_depth=float(np.median(fitted["depth"])),
+                fitted_heading=float(np.median(fitted["heading"])))
+
+
+def lag_cases() -> tuple:
+    """(loop label, scenario, plant lag [s], mode) of the nominal rows of item 3."""
+    thesis, improved = LAG_SCENARIOS
+    cases = [(*thesis, 0.0, "ignored")]
+    cases += [(*thesis, LAG_CAMPAIGN_TIME_CONSTANT, mode) for mode in ("ignored", "known")]
+    cases += [(*improved, 0.0, "ignored")]
+    cases += [(*improved, tau, mode) for tau in LAG_TIME_CONSTANTS for mode in LAG_MODES]
+    cases += [(*improved, 0.0, "identified")]
+    return tuple(cases)
 
 
 # Item 2: where turns move the depth. The nominal vehicle at the thesis's flight
@@ -525,14 +611,145 @@ inside the depth holds; a 1 ft step's band is 0.05 ft, a 2 ft step's 0.1 ft.
 
 {conditions_note}
 
-## 3., 5. Not built yet
+## 3. Thruster dynamics in the model (built: `thrust_time_constant_initial`, `identify_thrust_lag`)
 
-3. Thruster dynamics identified on line; 5. speed as a scheduled variable. Each will be an
-   option measured here the same way.
+The plant's thrusters are given a first-order lag tau (`plant.thrust_time_constant`; the
+`autonomous` plant has none). Told a tau, the EKF carries the lagged thrust as a state and
+moves the vehicle by each interval's mean thrust, and the pole-placement laws place a third
+pole at the lag's own (SeaSquirtEstimator readme, "Thruster lag"; PolePlacementController
+readme). With `identify_thrust_lag` the estimator fits tau on line from a guess, by the output
+error of the depth (heading) over the 3 s after thrust changes. Nominal rows: totals over
+seeds {seeds}; Monte Carlo rows: the learning vehicles with a {lag_tau:g} s lag on every thruster.
+
+{lag_table}
+
+| claim | measured | verdict |
+|---|---|---|
+{lag_claims}
+
+Knowing the lag is worth most of what the lag costs; fitting it on line is not. {lag_note}
+The fit is not at fault: on a plant that eq. 2.2.2 describes, it finds 0.3-1 s lags within
+15 % from the same guess (tests/unit/test_thrust_lag.py). On the six-dof vehicle two things
+defeat it. A thrust lag and the heave (yaw) pole are two first-order lags in series, whose
+input-output response is the same whichever comes first, so the depth alone cannot tell a
+slow thruster on a quick vehicle from the reverse; and the vehicle's own unmodelled dynamics
+(pitch and heave coupling, sway and yaw) look like a lag of about half a second even when the
+thrusters have none. The fitted model is then a worse design model than the thesis's. Section
+7.2's claim needs what the thesis names as the alternative: a measurement of the thrust (the
+propeller's rpm), or the lag from a bench test, which is what the `known` rows are.
+So both options stay off by default; turn on `thrust_time_constant_initial` with a measured
+tau.
+
+## 5. Not built yet
+
+5. Speed as a scheduled variable: an option measured here the same way.
 
 Regenerate: `seasquirt beyond --runs N --workers 2` (the Monte Carlo rows resume the learning
 study's campaigns in `results/learning/`).
 """
+
+
+def _lag_cell(summary: dict) -> str:
+    if summary["mode"] == "ignored":
+        return "ignored" if summary["time_constant"] > 0.0 else "-"
+    if summary["mode"] == "known":
+        return f"known ({summary['time_constant']:g} s)"
+    return f"identified from {LAG_GUESS:g} s"
+
+
+def _lag_tables(lags: list, lag_campaigns: list) -> str:
+    lines = ["| loop | plant's lag [s] | the loop's lag | late depth steps in spec | late "
+             "heading steps in spec | IAE per ft, mean settling [s] | lag held at the end, "
+             "depth / heading [s] | delivered thrust std [lbf] |",
+             "|---|---|---|---|---|---|---|---|"]
+    for summary in lags:
+        fitted = (f"{_number(summary['fitted_depth'])} / {_number(summary['fitted_heading'])}"
+                  if summary["mode"] == "identified" else "-")
+        lines.append(f"| {summary['loop']} | {summary['time_constant']:g} | "
+                     f"{_lag_cell(summary)} | {summary['depth_met']}/{summary['depth_steps']} | "
+                     f"{summary['heading_met']}/{summary['heading_steps']} | "
+                     f"{_number(summary['iae'])}, {_number(summary['settling'])} | {fitted} | "
+                     f"{_number(summary['delivered'])} |")
+    lines += ["", "| Monte Carlo | late depth steps in spec | vehicles: every depth step | late "
+              "heading steps in spec | vehicles: every heading step | thrust std held / "
+              "delivered [lbf] |", "|---|---|---|---|---|---|"]
+    for row in lag_campaigns:
+        depth, heading = row["depth"], row["heading"]
+        lines.append(f"| {row['label']} | {_steps_cell(depth)} | "
+                     f"{_percent(depth['vehicle_share'])} of {row['runs']} | "
+                     f"{_steps_cell(heading)} | {_percent(heading['vehicle_share'])} | "
+                     f"{_number(row['thrust_held_std_median'])} / "
+                     f"{_number(row['thrust_actual_std_median'])} |")
+    return "\n".join(lines)
+
+
+def _find_lag(lags: list, loop: str, time_constant: float, mode: str):
+    for summary in lags:
+        if (summary["loop"], summary["time_constant"], summary["mode"]) == \
+                (loop, time_constant, mode):
+            return summary
+    return None
+
+
+def _lag_claims(lags: list, lag_campaigns: list) -> list:
+    """(claim, measured, verdict) rows of item 3 at the campaigns' lag."""
+    improved = LAG_SCENARIOS[1][0]
+    tau = LAG_CAMPAIGN_TIME_CONSTANT
+    free, ignored, known, fitted = (_find_lag(lags, improved, t, m) for t, m in (
+        (0.0, "ignored"), (tau, "ignored"), (tau, "known"), (tau, "identified")))
+    claims = []
+
+    def steps(summary):
+        return f"{summary['depth_met']}/{summary['depth_steps']}"
+
+    if None not in (free, ignored, known, fitted):
+        claims.append((f"A {tau:g} s lag the loop ignores costs late depth steps (nominal)",
+                       f"{steps(free)} without a lag -> {steps(ignored)}",
+                       _verdict(ignored["depth_met"] < free["depth_met"],
+                                ignored["depth_met"] > free["depth_met"])))
+        claims.append(("Told the lag (a bench test's tau), the loop gains it back (nominal)",
+                       f"{steps(ignored)} -> {steps(known)}",
+                       _verdict(known["depth_met"] > ignored["depth_met"],
+                                known["depth_met"] < ignored["depth_met"])))
+        claims.append(("Fitted on line from a one-sample guess, the loop gains with less a "
+                       "priori knowledge (Section 7.2), nominal",
+                       f"{steps(ignored)} -> {steps(fitted)}",
+                       _verdict(fitted["depth_met"] > ignored["depth_met"],
+                                fitted["depth_met"] < ignored["depth_met"])))
+        close = all(abs(fitted[f"fitted_{c}"] - tau) <= 0.2 * tau for c in ("depth", "heading"))
+        claims.append(("The fit finds the plant's lag (nominal, median of the seeds)",
+                       f"depth {_number(fitted['fitted_depth'])} s, heading "
+                       f"{_number(fitted['fitted_heading'])} s; truth {tau:g} s",
+                       "yes" if close else "no"))
+    if len(lag_campaigns) == len(LAG_ROWS):
+        shares = [row["depth"]["step_share"] for row in lag_campaigns]
+        vehicles = [row["depth"]["vehicle_share"] for row in lag_campaigns]
+        runs = lag_campaigns[2]["runs"]
+        claims.append(("Told the lag, more late depth steps meet 5 s / 5 % (Monte Carlo)",
+                       f"{_percent(shares[1])} -> {_percent(shares[2])}"
+                       f"{_share_error(shares[2], 4 * runs)} (no lag {_percent(shares[0])})",
+                       _share_verdict(shares[1], shares[2])))
+        claims.append(("Told the lag, more vehicles meet it on every depth step (Monte Carlo)",
+                       f"{_percent(vehicles[1])} -> {_percent(vehicles[2])}"
+                       f"{_share_error(vehicles[2], runs)} (no lag {_percent(vehicles[0])})",
+                       _share_verdict(vehicles[1], vehicles[2])))
+        claims.append(("Fitted on line, more late depth steps meet 5 s / 5 % (Monte Carlo)",
+                       f"{_percent(shares[1])} -> {_percent(shares[3])}"
+                       f"{_share_error(shares[3], 4 * runs)}",
+                       _share_verdict(shares[1], shares[3])))
+    return claims
+
+
+def _lag_note(lags: list) -> str:
+    """What the fit holds on a plant without a lag, from the measured rows."""
+    improved = LAG_SCENARIOS[1][0]
+    free = _find_lag(lags, improved, 0.0, "identified")
+    if free is None:
+        return ""
+    return (f"On the nominal vehicle with no lag at all the fit holds "
+            f"{_number(free['fitted_depth'])} s (depth) and {_number(free['fitted_heading'])} s "
+            f"(heading), and the loop meets {free['depth_met']} of its {free['depth_steps']} "
+            "late depth steps.")
 
 
 def _conditions_table(conditions: list) -> str:
@@ -573,7 +790,7 @@ def _conditions_note(conditions: list) -> str:
 
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                  stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
-                 gyro_campaigns=(), conditions=()) -> Path:
+                 gyro_campaigns=(), conditions=(), lags=(), lag_campaigns=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
@@ -596,7 +813,13 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                               _gyro_claims(list(gyro), list(gyro_campaigns))),
                           cruise_drag=CRUISE_DRAG,
                           conditions_table=_conditions_table(list(conditions)),
-                          conditions_note=_conditions_note(list(conditions)))
+                          conditions_note=_conditions_note(list(conditions)),
+                          lag_tau=LAG_CAMPAIGN_TIME_CONSTANT,
+                          lag_table=_lag_tables(list(lags), list(lag_campaigns)),
+                          lag_claims="\n".join(f"| {claim} | {measured} | {verdict} |"
+                                                for claim, measured, verdict in
+                                                _lag_claims(list(lags), list(lag_campaigns))),
+                          lag_note=_lag_note(list(lags)))
     path = docs / REPORT_FILE
     atomic_write_text(path, text)
     return path
@@ -627,11 +850,18 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
                   for label, speed, moments in TURN_CONDITIONS]
     print(f"beyond: turn conditions flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
-    campaigns = run_rows(ROWS + GYRO_ROWS, runs=runs, out=out, workers=workers, client=client,
-                         fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream)
+    lags = [lag_summary(loop, scenario, tau, mode, seeds=tuple(seeds), stop_time=stop_time,
+                        fmu_dir=fmu_dir) for loop, scenario, tau, mode in lag_cases()]
+    print(f"beyond: thruster lags flown ({wallclock.perf_counter() - started:.0f} s)",
+          file=stream, flush=True)
+    campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS, runs=runs, out=out, workers=workers,
+                         client=client, fmu_dir=fmu_dir, stop_time=stop_time, progress=progress,
+                         stream=stream)
+    gyro_end = len(ROWS) + len(GYRO_ROWS)
     path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
-                        seeds=tuple(seeds), gyro=gyro, gyro_campaigns=campaigns[len(ROWS):],
-                        conditions=conditions)
+                        seeds=tuple(seeds), gyro=gyro,
+                        gyro_campaigns=campaigns[len(ROWS):gyro_end], conditions=conditions,
+                        lags=lags, lag_campaigns=campaigns[gyro_end:])
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

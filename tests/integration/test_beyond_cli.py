@@ -2,7 +2,7 @@
 
 import pytest
 
-from seasquirt.beyond import GYRO_ROWS, LOOPS, nominal_summary
+from seasquirt.beyond import GYRO_ROWS, LAG_ROWS, LOOPS, nominal_summary
 from seasquirt.campaign import read_rows
 from seasquirt.cli import main
 
@@ -17,7 +17,8 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     arguments = ["beyond", "--runs", "2", "--seeds", "1", "--stop-time", str(STOP),
                  "--out", str(out), "--docs", str(docs), "--workers", "2", "--quiet"]
     assert main(arguments) == 0
-    for campaign in [loop.campaign for loop in LOOPS] + [name for _, name in GYRO_ROWS]:
+    for campaign in ([loop.campaign for loop in LOOPS] + [name for _, name in GYRO_ROWS]
+                     + [name for _, name in LAG_ROWS]):
         rows = read_rows(out / campaign / "runs.csv")
         assert sorted(int(r["run"]) for r in rows) == [0, 1]
         assert all(r["error"] == "" for r in rows)
@@ -28,11 +29,14 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     # the one late turn of each loop is measured (1 turn), and every claim has a verdict
     assert report.count("(1) |") == len(LOOPS)
     claims = [line for line in report.splitlines() if line.startswith("| ") and
-              line.rstrip().endswith(("| yes |", "| no change |", "| no: worse |"))]
+              line.rstrip().endswith(("| yes |", "| no change |", "| no: worse |", "| no |"))]
     # item 1: five claims; item 4: the calm compass, the burst, the dropout, and
-    # three Monte Carlo claims (heading steps, the envelope, the depth loop)
-    assert len(claims) == 5 + 6
+    # three Monte Carlo claims (heading steps, the envelope, the depth loop); item 3:
+    # four nominal claims (the lag's cost, known, fitted, the fitted tau) and three
+    # Monte Carlo claims
+    assert len(claims) == 5 + 6 + 7
     assert "| `fault-compass-dropout` | gyro-aided |" in report
+    assert "| 0.5 s lag, identified |" in report
 
 
 def test_beyond_refuses_no_vehicles(capsys):

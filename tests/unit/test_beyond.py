@@ -54,3 +54,32 @@ def test_the_conditions_note_names_the_condition_where_turns_add_most():
     assert note.endswith("so the depth loop itself flies that condition worse.")
     fast.update(calm_in_spec=1)
     assert _conditions_note([quiet, fast]).endswith("as the hold does without one.")
+
+
+def test_the_lag_campaigns_fix_the_nominal_rows_lag():
+    from seasquirt.beyond import LAG_CAMPAIGN_TIME_CONSTANT, LAG_ROWS, lag_overrides
+    for (_, name), mode in zip(LAG_ROWS[1:], ("ignored", "known", "identified")):
+        fixed = {k: str(v).lower() for k, v in load_campaign(name).fixed.items()}
+        wanted = dict(o.split("=") for o in lag_overrides(LAG_CAMPAIGN_TIME_CONSTANT, mode))
+        assert {k: float(v) if v != "true" else v for k, v in fixed.items()} == \
+            {k: float(v) if v != "true" else v for k, v in wanted.items()}
+    assert LAG_ROWS[0][1] == "learning-pp"  # the same vehicles without a lag
+    with pytest.raises(ValueError, match="lag mode 'told'"):
+        lag_overrides(0.5, "told")
+
+
+def test_the_lag_claims_say_what_the_rows_measured():
+    from seasquirt.beyond import _lag_claims, _lag_note
+
+    def row(tau, mode, met, fitted=(float("nan"), float("nan"))):
+        return dict(loop="issue 13's loop + item 1", time_constant=tau, mode=mode,
+                    depth_met=met, depth_steps=20, fitted_depth=fitted[0],
+                    fitted_heading=fitted[1])
+    lags = [row(0.0, "ignored", 19), row(0.5, "ignored", 10), row(0.5, "known", 18),
+            row(0.5, "identified", 4, (1.6, 0.23)), row(0.0, "identified", 4, (0.54, 0.73))]
+    claims = _lag_claims(lags, [])
+    assert [verdict for _, _, verdict in claims] == ["yes", "yes", "no: worse", "no"]
+    assert claims[1][1] == "10/20 -> 18/20"
+    assert "depth 1.6 s, heading 0.23 s; truth 0.5 s" == claims[3][1]
+    assert _lag_note(lags).startswith("On the nominal vehicle with no lag at all the fit holds "
+                                      "0.54 s (depth) and 0.73 s (heading)")
