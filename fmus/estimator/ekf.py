@@ -16,8 +16,8 @@ from ..common.thrust_lag import (LAG_TIME_CONSTANT_RANGE, lag_factor, mean_fract
 from ..common.thrust_map import delivered_thrust, forward_active
 from .guards import EventLog, InnovationMonitor, all_finite
 
-__all__ = ["ExtendedKalmanFilter", "THESIS_Q_DEPTH", "THESIS_R_DEPTH", "POOR_START",
-           "FORWARD_ERROR_BOUNDS"]
+__all__ = ["ExtendedKalmanFilter", "ThrustLagModel", "THESIS_Q_DEPTH", "THESIS_R_DEPTH",
+           "POOR_START", "FORWARD_ERROR_BOUNDS", "THRUST_STATE_NOISE"]
 
 # Eq. 4.1.3 order. Section 4.1: "the diagonal elements of Q were chosen to be
 # .01, 1, 0.5, 0.1, 1, 1, 1 corresponding to b1, a1, a2, b2, c, d and w";
@@ -41,7 +41,28 @@ FORWARD_ERROR_BOUNDS = (-2.0, 5.0)
 THRUST_STATE_NOISE = 1e-4
 
 
-class ExtendedKalmanFilter:
+class ThrustLagModel:
+    """The lag model's accessors, shared by both EKFs (``_lag_index``, ``_alpha``, ``x``, ``T``)."""
+
+    @property
+    def thrust_time_constant(self) -> float:
+        """tau [s] of the lag model (0 without the lag)."""
+        return time_constant(self._alpha, self.T)
+
+    def set_thrust_lag(self, tau: float) -> None:
+        """Give the lag model a new tau [s] (within LAG_TIME_CONSTANT_RANGE); F and P kept."""
+        if self._lag_index is None:
+            raise ValueError("set_thrust_lag: this filter has no lag model (thrust_lag = 0)")
+        _check_lag(tau)
+        self._alpha = lag_factor(tau, self.T)
+
+    @property
+    def thrust_state(self) -> float:
+        """The lagged thrust F [lbf] at the last sample (nan without the lag)."""
+        return float(self.x[self._lag_index]) if self._lag_index is not None else math.nan
+
+
+class ExtendedKalmanFilter(ThrustLagModel):
     """EKF of eqs. 4.1.3-4.1.14 for the reduced model 2.2.2 (or 6.2.1).
 
     Parameters
@@ -165,7 +186,7 @@ class ExtendedKalmanFilter:
         q_list, p0_list, forward_error, reverse_error = filter_diagonals(
             q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
             p0_forward_error)
-        self._lag_index = _append_lag_entry(q_list, p0_list, thrust_lag)
+        self._lag_index = append_lag_entry(q_list, p0_list, thrust_lag)
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
@@ -230,23 +251,6 @@ class ExtendedKalmanFilter:
     def delivered_thrust(self, command: float) -> float:
         """The thrust [lbf] the identified map says ``command`` delivers."""
         return delivered_thrust(command, self.forward_error, self.reverse_error)
-
-    @property
-    def thrust_time_constant(self) -> float:
-        """tau [s] of the lag model (0 without the lag)."""
-        return time_constant(self._alpha, self.T)
-
-    def set_thrust_lag(self, tau: float) -> None:
-        """Give the lag model a new tau [s] (within LAG_TIME_CONSTANT_RANGE); F and P kept."""
-        if self._lag_index is None:
-            raise ValueError("set_thrust_lag: this filter has no lag model (thrust_lag = 0)")
-        _check_lag(tau)
-        self._alpha = lag_factor(tau, self.T)
-
-    @property
-    def thrust_state(self) -> float:
-        """The lagged thrust F [lbf] at the last sample (nan without the lag)."""
-        return float(self.x[self._lag_index]) if self._lag_index is not None else math.nan
 
     @property
     def position(self) -> float:
@@ -534,7 +538,7 @@ def _check_lag(tau: float) -> None:
         raise ValueError(f"thrust_lag = {tau!r} s is outside the lag model's {low:g}-{high:g} s")
 
 
-def _append_lag_entry(q_list, p0_list, thrust_lag):
+def append_lag_entry(q_list, p0_list, thrust_lag):
     """Validate ``thrust_lag``; > 0: append F's Q and P0 entries in place, return F's index."""
     if thrust_lag == 0.0:
         return None

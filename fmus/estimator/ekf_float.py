@@ -14,8 +14,10 @@ from operator import itemgetter
 from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import delivered_thrust, forward_active
+from ..common.thrust_lag import lag_factor, mean_fraction
 from .ekf import (FORWARD_ERROR_BOUNDS, THESIS_Q_DEPTH, THESIS_R_DEPTH, _D, _E, _N_THETA,
-                  _NAMES, _W, covariance_ceiling, filter_diagonals)
+                  _NAMES, _W, ThrustLagModel, append_lag_entry, covariance_ceiling,
+                  filter_diagonals)
 from .guards import EventLog, RingMean
 
 __all__ = ["FloatExtendedKalmanFilter", "FloatInnovationMonitor"]
@@ -67,7 +69,7 @@ def _cholesky_succeeds(packed, index, n) -> bool:
     return True
 
 
-class FloatExtendedKalmanFilter:
+class FloatExtendedKalmanFilter(ThrustLagModel):
     """EKF of eqs. 4.1.3-4.1.14 in plain floats; same interface as :class:`.ekf.ExtendedKalmanFilter`.
 
     Parameters
@@ -75,7 +77,7 @@ class FloatExtendedKalmanFilter:
     theta0, q_diagonal, r, sample_time, p0_diagonal, bounds, wrap_period,
     divergence_window, divergence_threshold, psd_check_interval,
     eigenvalue_floor, rate_limit, thrust_map, q_forward_error,
-    p0_forward_error, bias_when_frozen
+    p0_forward_error, bias_when_frozen, thrust_lag
         As :class:`.ekf.ExtendedKalmanFilter`, with the same validation.
 
     Attributes
@@ -149,10 +151,13 @@ class FloatExtendedKalmanFilter:
                  divergence_window=20, divergence_threshold=3.0,
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
                  thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
-                 bias_when_frozen=False):
+                 bias_when_frozen=False, thrust_lag=0.0):
         q_diagonal, p0, forward_error, reverse_error = filter_diagonals(
             q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
             p0_forward_error)
+        self._lag_index = append_lag_entry(q_diagonal, p0, thrust_lag)
+        self._alpha = lag_factor(thrust_lag, sample_time)
+        self._states = (_D, _W) + ((self._lag_index,) if self._lag_index is not None else ())
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
@@ -160,7 +165,7 @@ class FloatExtendedKalmanFilter:
         n = len(q_diagonal)
         self.n = n
         self.packed_index = index = _packed_index(n)
-        self._parameter_index = [i for i in range(n) if i not in (_D, _W)]
+        self._parameter_index = [i for i in range(n) if i not in self._states]
         self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
         self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
         self._column_d = itemgetter(*index[_D])
@@ -172,7 +177,7 @@ class FloatExtendedKalmanFilter:
         self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
         self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
         self._row_e = [index[_E][j] for j in range(n)] if self.identifies_map else None
-        self._others = [i for i in range(n) if i not in (_D, _W)]
+        self._others = [i for i in range(n) if i not in self._states]
         self.Q = q_diagonal
         self.R = float(r)
         self._P0 = [0.0] * (n * (n + 1) // 2)
@@ -204,6 +209,7 @@ class FloatExtendedKalmanFilter:
         self._P_post = self.P_packed[:]
         self._last_good_x = self.x[:]
         self._jacobian = (0.0,) * 9
+        self._lag_rows = None  # the lag model's sparse Jacobian rows of d, w, F
         self.y = 0.0
         self.S = self.P_packed[index[_D][_D]] + self.R
         self.K = [0.0] * n
@@ -247,6 +253,12 @@ class FloatExtendedKalmanFilter:
     def G(self):
         """Rows d and w of the last prediction's Jacobian, as the numpy filter's 2 x n ``G``."""
         import numpy as np
+        if self._lag_index is not None:
+            G = np.zeros((3, self.n))
+            for row, entries in enumerate(self._lag_rows or ()):
+                for k, value in entries:
+                    G[row, k] = value
+            return G
         f, b1, T, e_d, w, ww, f66, b2, e_w = self._jacobian
         G = np.zeros((2, self.n))
         G[0, [0, 4, 5, 6]] = f, b1, 1.0, T
@@ -322,6 +334,9 @@ class FloatExtendedKalmanFilter:
 
         ``position_input``: a known move of d, as :meth:`.ekf.ExtendedKalmanFilter.predict`.
         """
+        if self._lag_index is not None:
+            self._predict_lagged(float(control), position_input)
+            return
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
         T = self.T
@@ -365,6 +380,53 @@ class FloatExtendedKalmanFilter:
         P[column_d[_D]] = dd + self.Q[_D]
         P[column_d[_W]] = dw
         P[column_w[_W]] = ww + self.Q[_W]
+        x[_D] += position_input
+        self.predicted_measurement = x[_D]
+
+    def _predict_lagged(self, control: float, position_input: float) -> None:
+        """:meth:`predict` with the lag model (ekf.py, "Thruster lag"): sparse rows d, w, F.
+
+        m_r = g_r P over every column, then the rows and columns of d, w, F
+        take m and their block g_r . m_s; not the hot path of the default
+        loop, so written for clarity over the unrolled sums of :meth:`predict`.
+        """
+        x = self.x
+        b1, a1, a2, b2, c, d, w = x[:7]
+        L = self._lag_index
+        alpha = self._alpha
+        beta = mean_fraction(alpha)
+        forward_error = self.forward_error
+        static = delivered_thrust(control, forward_error, self.reverse_error)
+        gap = x[L] - static
+        forcing = static + beta * gap + c
+        abs_w = abs(w)
+        x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
+                                                      sample_time=self.T)
+        x[L] = static + alpha * gap
+        if drag_valid:
+            g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w
+        else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
+            g_w = g_ww = g_66 = 0.0
+        row_d = [(0, forcing), (4, b1), (_D, 1.0), (_W, self.T), (L, b1 * beta)]
+        row_w = [(1, g_w), (2, g_ww), (3, forcing), (4, b2), (_W, g_66), (L, b2 * beta)]
+        row_l = [(L, alpha)]
+        if self.identifies_map and forward_active(control, forward_error):
+            row_d.append((_E, -b1 * (1.0 - beta)))
+            row_w.append((_E, -b2 * (1.0 - beta)))
+            row_l.append((_E, -(1.0 - alpha)))
+        rows = self._lag_rows = (row_d, row_w, row_l)
+        P, index = self.P_packed, self.packed_index
+        m = [[sum(value * P[index[k][j]] for k, value in row) for j in range(self.n)]
+             for row in rows]
+        states = self._states
+        for r, i in enumerate(states):
+            for j in self._others:
+                P[index[i][j]] = m[r][j]
+        for r, i in enumerate(states):
+            for s in range(r, len(states)):
+                P[index[i][states[s]]] = sum(value * m[s][k] for k, value in rows[r])
+        for i in states:
+            P[index[i][i]] += self.Q[i]
         x[_D] += position_input
         self.predicted_measurement = x[_D]
 

@@ -97,18 +97,14 @@ class EstimatorSupervisor:
             if ekf not in ("float", "numpy"):
                 raise ValueError(f"ekf = {ekf!r} is not 'float' or 'numpy'")
             filter_class = FloatExtendedKalmanFilter if ekf == "float" else ExtendedKalmanFilter
-            lag = {}
-            if config.thrust_time_constant_initial > 0.0:
-                # the lag model is the numpy filter's only (readme "Thruster lag")
-                filter_class = ExtendedKalmanFilter
-                lag = dict(thrust_lag=config.thrust_time_constant_initial)
             self.identifier = filter_class(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,
                 wrap_period=wrap, divergence_threshold=config.divergence_threshold,
                 rate_limit=RATE_LIMITS[config.channel], thrust_map=thrust_map,
                 q_forward_error=config.q_forward_error, bias_when_frozen=config.bias_when_frozen,
-                p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12), **lag)
+                p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12),
+                thrust_lag=config.thrust_time_constant_initial)
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
             self.identifier = make_regression_identifier(

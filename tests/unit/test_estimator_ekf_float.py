@@ -241,15 +241,20 @@ def _assert_filters_match(a, b):
     assert a.events.counts == b.events.counts
 
 
+@pytest.mark.parametrize("thrust_lag", [0.0, 0.5])  # 0.5: the lag model's rows d, w, F
 @pytest.mark.parametrize("q_forward_error", [0.0, 10.0])
-def test_predict_and_update_match_on_random_covariances(q_forward_error):
+def test_predict_and_update_match_on_random_covariances(q_forward_error, thrust_lag):
     rng = np.random.default_rng(4)
-    a, b = _pair(q_forward_error=q_forward_error, thrust_map=(1.0, 0.0), bounds=DEPTH_BOUNDS)
+    a, b = _pair(q_forward_error=q_forward_error, thrust_map=(1.0, 0.0), bounds=DEPTH_BOUNDS,
+                 thrust_lag=thrust_lag)
     n = a.n
+    lagged = thrust_lag > 0.0
+    assert n == b.n == 7 + (q_forward_error > 0) + lagged
     for k in range(50):
         A = rng.standard_normal((n, n))
         P = A @ A.T + n * np.eye(n)
-        x = np.r_[0.003, 0.8, -0.3, 0.02, -0.4, rng.normal(), rng.normal(), [1.2][:n - 7]]
+        x = np.r_[0.003, 0.8, -0.3, 0.02, -0.4, rng.normal(), rng.normal(),
+                  [1.2][:n - 7 - lagged], rng.normal(size=int(lagged))]
         a.x[:] = x
         b.x[:] = x.tolist()
         a.P[:] = P
@@ -259,6 +264,17 @@ def test_predict_and_update_match_on_random_covariances(q_forward_error):
         b.step(measurement, u, adapt, k)
         _assert_filters_match(a, b)
         np.testing.assert_allclose(b.G, a.G, rtol=TOLERANCE, atol=TOLERANCE)
+
+
+def test_depth_with_the_lag_model_and_its_fit():
+    """A recorded mission replayed with the lag model and the on-line fit of tau."""
+    config = EstimatorConfig(thrust_time_constant_initial=0.3, identify_thrust_lag=True)
+    rows = record_reduced(config, _depth_commands(13), plant=DEPTH_PLANT_WITH_BUOYANCY,
+                          noise=0.02, position=5.0)
+    worst, counts = replay(config, rows)
+    _report("depth lag", worst, counts)
+    tested = EstimatorSupervisor(config, ekf="float")
+    assert tested.identifier.n == 9
 
 
 def test_frozen_block_is_held_exactly():

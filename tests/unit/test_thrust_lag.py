@@ -141,15 +141,18 @@ def test_known_lag_tracks_the_thrust_and_learns_b2_unbiased():
     assert abs(theta[3] - B2) < abs(theta_ignored[3] - B2)
 
 
-def test_lag_is_refused_by_the_float_filter_and_out_of_range():
-    with pytest.raises(TypeError):
-        FloatExtendedKalmanFilter((B1, A1, A2, B2, C), thrust_lag=TAU)
-    with pytest.raises(ValueError, match="thrust_lag = 9"):
-        ExtendedKalmanFilter((B1, A1, A2, B2, C), thrust_lag=9.0)
-    ekf = ExtendedKalmanFilter((B1, A1, A2, B2, C))
+@pytest.mark.parametrize("filter_class", [ExtendedKalmanFilter, FloatExtendedKalmanFilter])
+def test_a_lag_out_of_range_is_refused(filter_class):
+    for tau in (9.0, -0.5, 0.01, math.nan):
+        with pytest.raises(ValueError, match=f"thrust_lag = {tau!r} s is outside"):
+            filter_class((B1, A1, A2, B2, C), thrust_lag=tau)
+    ekf = filter_class((B1, A1, A2, B2, C))
     with pytest.raises(ValueError, match="no lag model"):
         ekf.set_thrust_lag(0.5)
     assert math.isnan(ekf.thrust_state) and ekf.thrust_time_constant == 0.0
+    lagged = filter_class((B1, A1, A2, B2, C), thrust_lag=0.5)
+    with pytest.raises(ValueError, match="thrust_lag = 6.0 s is outside"):
+        lagged.set_thrust_lag(6.0)
 
 
 # -- the lag fitted on line (lag_identification.py) ----------------------------------
@@ -191,6 +194,7 @@ def test_lag_off_leaves_the_estimator_as_it_was():
         assert (plain.state_estimate, plain.b2) == (explicit.state_estimate, explicit.b2)
     assert plain.thrust_time_constant == 0.0 and plain.thrust_lagged == 0.0
     assert isinstance(plain.identifier, FloatExtendedKalmanFilter)
+    assert plain.identifier.n == explicit.identifier.n == 7  # z as before: no F
 
 
 @pytest.mark.parametrize("changes, message", [
