@@ -22,8 +22,9 @@ turns move the depth (:data:`TURN_CONDITIONS`: the nominal vehicle at 1, 2 and
 3 ft/s and with stronger couplings) before any feedforward is built. Item 3, the
 thruster lag in the model (estimator readme, "Thruster lag"), is measured on the
 nominal vehicle given lags of 0.2-1 s (:func:`lag_cases`) and on the learning
-vehicles given 0.5 s (``learning-lag-*``), ignored, known and fitted on line. Item 5
-is listed as not built.
+vehicles given 0.5 s (``learning-lag-*``), ignored, known and fitted on line. Item 5,
+speed as a scheduled variable, is measured on the nominal vehicle flying
+``autonomous-speeds`` (:func:`speed_summary`).
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ from .scenario import apply_overrides, load_scenario
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
            "TURN_CONDITIONS", "LAG_ROWS", "LAG_MODES", "at_speed", "turn_condition_summary",
            "turn_excursions", "nominal_summary", "gyro_summary", "lag_overrides", "lag_cases",
-           "lag_summary", "run_beyond", "register"]
+           "lag_summary", "SPEED_MODES", "speed_summary", "run_beyond", "register"]
 
 REPORT_FILE = "beyond.md"
 FIGURE_FILE = "beyond-turn.png"
@@ -171,6 +172,49 @@ def lag_cases() -> tuple:
     cases += [(*improved, tau, mode) for tau in LAG_TIME_CONSTANTS for mode in LAG_MODES]
     cases += [(*improved, 0.0, "identified")]
     return tuple(cases)
+
+
+# Item 5: speed as a scheduled variable, on `autonomous-speeds` (autonomous's schedule
+# at 2, 1, 3 and 2 ft/s, 480 s each), the estimators told the speed or not.
+SPEED_SCENARIO = "autonomous-speeds"
+SPEED_SEGMENT = 480.0  # [s]
+SPEED_MODES = ("off", "pitch", "relearn", "recall")
+
+
+def speed_summary(mode: str, seeds=NOMINAL_SEEDS, stop_time: float | None = None,
+                  fmu_dir: Path | None = None) -> dict:
+    """`autonomous-speeds` with ``speed_schedule`` = ``mode`` on both estimators.
+
+    Per segment, totals over the seeds of the depth and heading steps starting
+    200 s or more into it (the same late rule inside each segment) and meeting
+    the spec; the segment's speed [ft/s] from its forward thrust (eq. 6.2.3).
+    """
+    overrides = tuple(f"estimator_{channel}.speed_schedule={mode}"
+                      for channel in ("depth", "heading"))
+    schedule = parse_schedule(load_scenario(SPEED_SCENARIO).components["mission"]
+                              .parameters["schedule"])
+    segments = sorted({int(row.time // SPEED_SEGMENT) for row in schedule})
+    speeds = {k: math.sqrt(next(r.speed for r in schedule if r.time >= k * SPEED_SEGMENT)
+                           / CRUISE_DRAG) for k in segments}
+    totals = {k: [0, 0, 0, 0] for k in segments}
+    for seed in seeds:
+        result = _fly(SPEED_SCENARIO, overrides, seed, stop_time, fmu_dir)
+        for k in segments:
+            inside = result.time < (k + 1) * SPEED_SEGMENT
+            if not inside.any():
+                continue
+            for offset, (output, command, angle, unit) in enumerate((
+                    ("plant.depth", "mission.depth_command", False, SPEC_UNITS["depth"]),
+                    ("plant.heading", "mission.heading_command", True,
+                     SPEC_UNITS["heading"]))):
+                compliance = spec_compliance(result.time[inside], result[output][inside],
+                                             result[command][inside], angle=angle, unit=unit,
+                                             after=k * SPEED_SEGMENT + LATE_START)
+                totals[k][2 * offset] += compliance.steps_met
+                totals[k][2 * offset + 1] += compliance.steps
+    return dict(mode=mode, segments=[dict(speed=speeds[k], depth_met=t[0], depth_steps=t[1],
+                                          heading_met=t[2], heading_steps=t[3])
+                                     for k, t in sorted(totals.items())])
 
 
 # Item 2: where turns move the depth. The nominal vehicle at the thesis's flight
@@ -640,9 +684,25 @@ propeller's rpm), or the lag from a bench test, which is what the `known` rows a
 So both options stay off by default; turn on `thrust_time_constant_initial` with a measured
 tau.
 
-## 5. Not built yet
+## 5. Speed as a scheduled variable (built: `speed_schedule`; nominal only)
 
-5. Speed as a scheduled variable: an option measured here the same way.
+`autonomous-speeds` flies `autonomous`'s schedule four times, at 2, 1, 3 and 2 ft/s (forward
+thrust {cruise_drag:g} u^2 lbf per thruster, 480 s each), with the mission's forward thrust
+wired to both estimators (`speed_command`). Told the speed, `pitch` gives the depth model's
+pitch term the told u; `relearn` also resets the parameters' covariance and adapts for the
+hold time whenever u moves by more than 0.25 ft/s; `recall` does that from the estimates it
+last learned at the new speed (SeaSquirtEstimator readme, "Speed as a scheduled variable").
+Late steps: those starting 200 s or more into their segment. Totals over seeds {seeds}.
+
+{speed_table}
+
+| claim | measured | verdict |
+|---|---|---|
+{speed_claims}
+
+{speed_note} At 3 ft/s no mode meets the spec, as no loop did at a constant 3 ft/s (item 2):
+the vehicle holds depth nose down with the vertical thruster in reverse, a regime eq. 2.2.2
+with one thrust map does not describe. The Monte Carlo rows of this item are not run yet.
 
 Regenerate: `seasquirt beyond --runs N --workers 2` (the Monte Carlo rows resume the learning
 study's campaigns in `results/learning/`).
@@ -752,6 +812,71 @@ def _lag_note(lags: list) -> str:
             "late depth steps.")
 
 
+def _speed_table(speeds: list) -> str:
+    if not speeds:
+        return "Not measured."
+    segments = speeds[0]["segments"]
+    lines = ["| `speed_schedule` | " + " | ".join(
+                 f"segment {k + 1}: {segment['speed']:.3g} ft/s, depth" for k, segment in
+                 enumerate(segments)) + " | heading, all segments |",
+             "|---|" + "---|" * (len(segments) + 1)]
+    for summary in speeds:
+        cells = [f"{s['depth_met']}/{s['depth_steps']}" for s in summary["segments"]]
+        heading = (sum(s["heading_met"] for s in summary["segments"]),
+                   sum(s["heading_steps"] for s in summary["segments"]))
+        lines.append(f"| `{summary['mode']}` | " + " | ".join(cells)
+                     + f" | {heading[0]}/{heading[1]} |")
+    return "\n".join(lines)
+
+
+def _speed_claims(speeds: list) -> list:
+    """(claim, measured, verdict) rows of item 5, segment by segment."""
+    by_mode = {summary["mode"]: summary["segments"] for summary in speeds}
+    if not set(SPEED_MODES) <= set(by_mode):
+        return []
+
+    def met(mode, k):
+        return by_mode[mode][k]["depth_met"]
+
+    def cell(mode, k):
+        segment = by_mode[mode][k]
+        return f"{segment['depth_met']}/{segment['depth_steps']}"
+
+    claims = []
+    speeds_of = [segment["speed"] for segment in by_mode["off"]]
+    for k, speed in enumerate(speeds_of[1:], start=1):
+        claims.append((f"Told the speed (`recall`), the loop meets more late depth steps in "
+                       f"segment {k + 1} ({speed:.3g} ft/s)",
+                       f"{cell('off', k)} -> {cell('recall', k)} (pitch term told only: "
+                       f"{cell('pitch', k)}, `relearn`: {cell('relearn', k)})",
+                       _verdict(met("recall", k) > met("off", k),
+                                met("recall", k) < met("off", k))))
+    total = {mode: sum(s["depth_met"] for s in by_mode[mode]) for mode in SPEED_MODES}
+    claims.append(("Re-learning adds to the pitch term told the speed (all segments)",
+                   f"{total['pitch']} -> {total['relearn']} (`recall` {total['recall']})",
+                   _verdict(total["relearn"] > total["pitch"],
+                            total["relearn"] < total["pitch"])))
+    return claims
+
+
+def _speed_note(speeds: list, conditions: list) -> str:
+    """The 1 ft/s segment against the mission flown at 1 ft/s throughout (item 2)."""
+    by_mode = {summary["mode"]: summary["segments"] for summary in speeds}
+    constant = next((c for c in conditions if c["label"] == "1 ft/s"), None)
+    if "off" not in by_mode or "pitch" not in by_mode or constant is None:
+        return ""
+    slow = next((k for k, segment in enumerate(by_mode["off"])
+                 if abs(segment["speed"] - 1.0) < 1e-6), None)
+    if slow is None:
+        return ""
+    off, pitch = by_mode["off"][slow], by_mode["pitch"][slow]
+    return (f"Flown at 1 ft/s from the start the loop meets {constant['in_spec']} of "
+            f"{constant['steps']} late depth steps (item 2's table); arriving there from 2 ft/s "
+            f"with the 2 ft/s model it meets {off['depth_met']} of {off['depth_steps']}, and "
+            f"with only the pitch term told the speed {pitch['depth_met']}: that term is "
+            "-u sin theta, so a u left at 2 ft/s doubles it.")
+
+
 def _conditions_table(conditions: list) -> str:
     lines = ["| condition | turns | turn excursion mean / max [ft] | before the turn, mean [ft] "
              "| turns beyond 0.05 / 0.1 ft | late depth steps in spec |",
@@ -790,7 +915,8 @@ def _conditions_note(conditions: list) -> str:
 
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                  stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
-                 gyro_campaigns=(), conditions=(), lags=(), lag_campaigns=()) -> Path:
+                 gyro_campaigns=(), conditions=(), lags=(), lag_campaigns=(),
+                 speeds=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
@@ -819,7 +945,12 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                           lag_claims="\n".join(f"| {claim} | {measured} | {verdict} |"
                                                 for claim, measured, verdict in
                                                 _lag_claims(list(lags), list(lag_campaigns))),
-                          lag_note=_lag_note(list(lags)))
+                          lag_note=_lag_note(list(lags)),
+                          speed_table=_speed_table(list(speeds)),
+                          speed_note=_speed_note(list(speeds), list(conditions)),
+                          speed_claims="\n".join(f"| {claim} | {measured} | {verdict} |"
+                                                  for claim, measured, verdict in
+                                                  _speed_claims(list(speeds))))
     path = docs / REPORT_FILE
     atomic_write_text(path, text)
     return path
@@ -854,6 +985,10 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
                         fmu_dir=fmu_dir) for loop, scenario, tau, mode in lag_cases()]
     print(f"beyond: thruster lags flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
+    speeds = [speed_summary(mode, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
+              for mode in SPEED_MODES]
+    print(f"beyond: speed schedules flown ({wallclock.perf_counter() - started:.0f} s)",
+          file=stream, flush=True)
     campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS, runs=runs, out=out, workers=workers,
                          client=client, fmu_dir=fmu_dir, stop_time=stop_time, progress=progress,
                          stream=stream)
@@ -861,7 +996,7 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
     path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
                         seeds=tuple(seeds), gyro=gyro,
                         gyro_campaigns=campaigns[len(ROWS):gyro_end], conditions=conditions,
-                        lags=lags, lag_campaigns=campaigns[gyro_end:])
+                        lags=lags, lag_campaigns=campaigns[gyro_end:], speeds=speeds)
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

@@ -64,6 +64,8 @@ ESTIMATOR_INPUTS = (
          "gyro_noise > 0"),
     Port("acceleration", "ft/s2", "Vertical accelerometer; read by the depth channel when "
          "accelerometer_noise > 0"),
+    Port("speed_command", "lbf", "Mission's forward thrust offset per horizontal thruster "
+         "(eq. 6.2.3); read when speed_schedule is not 'off'"),
 )
 
 ESTIMATOR_OUTPUTS = (

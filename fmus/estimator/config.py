@@ -418,6 +418,24 @@ class EstimatorConfig:
                                           "after thrust changes (lag_identification.py); false "
                                           "= tau known")
 
+    # speed told to the model (supervisor._speed_schedule, readme "Speed as a scheduled variable")
+    speed_schedule: str = parameter("off", "What the estimator does when the commanded speed "
+                                    "(speed_command input) moves by more than speed_change: "
+                                    "'off' nothing (the thesis's loop); 'pitch' only the "
+                                    "pitch term takes the told speed; 'relearn' reset the "
+                                    "parameters' covariance and adapt for hold_time; 'recall' "
+                                    "the same, starting from the estimates last learned at "
+                                    "that speed (both with the pitch term told)",
+                                    choices=("off", "pitch", "relearn", "recall"))
+    # [lbf/(ft/s)^2]: no FMI unit for it in UNIT_DEFINITIONS, so in the text
+    cruise_drag: float = parameter(0.42, "Forward thrust per thruster over u^2 at a steady "
+                                   "cruise [lbf/(ft/s)^2] (eq. 6.2.3: 1.68 lbf at 2 ft/s): the "
+                                   "told speed is sqrt(speed_command / cruise_drag)", "",
+                                   valid="> 0", bounds=(0.0, 100.0))
+    speed_change: float = parameter(0.25, "A told speed this far from the one the model was "
+                                    "learned at starts the speed schedule", "ft/s",
+                                    valid="> 0", bounds=(0.0, 100.0))
+
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
 
@@ -501,6 +519,9 @@ class EstimatorConfig:
         elif self.identify_thrust_lag:
             raise ValueError("parameter identify_thrust_lag = True needs "
                              "thrust_time_constant_initial > 0 as the lag it starts from")
+        if self.speed_schedule != "off" and self.method != "ekf":
+            raise ValueError(f"parameter speed_schedule = {self.speed_schedule!r} needs method "
+                             f"'ekf' (got {self.method!r})")
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")

@@ -56,7 +56,8 @@ class SeaSquirtEstimator(SlaveBase):
                                "command": (-1e4, 1e4),
                                "pitch": (-90.0, 90.0),
                                "rate_measurement": (-1e3, 1e3),
-                               "acceleration": (-1e3, 1e3)})
+                               "acceleration": (-1e3, 1e3),
+                               "speed_command": (-100.0, 100.0)})  # [lbf] 20 x the limit
         self.add_ports(ESTIMATOR_OUTPUTS, "output")
         self.supervisor = None
         self.last_sample_index = None
@@ -78,7 +79,8 @@ class SeaSquirtEstimator(SlaveBase):
                 self.last_sample_index = index
                 self.supervisor.sample(self.measurement, self.control, self.command,
                                        pitch=self.pitch, rate_measurement=self.rate_measurement,
-                                       acceleration=self.acceleration)
+                                       acceleration=self.acceleration,
+                                       speed_command=self.speed_command)
                 sampled = True
         # The supervisor changes only in sample(), so between samples the outputs
         # are already what it holds (h < T: most steps have no sample instant).

@@ -169,6 +169,9 @@ class EstimatorSupervisor:
         self._since_resynchronisation = 0
         self.innovation = 0.0
         self._pitch_rate = self._previous_pitch_rate = 0.0
+        self._pitch_speed = config.pitch_speed  # [ft/s] the pitch term's u (told: speed schedule)
+        self.told_speed = math.nan  # [ft/s] the speed the model was last learned at
+        self._learned_at = {}  # speed bin -> (b1, a1, a2, b2, c) ('recall')
         self._pitch_trim = RunningMean(self.T, config.pitch_trim_time)
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
@@ -246,8 +249,10 @@ class EstimatorSupervisor:
 
     def sample(self, measurement: float, control: float, command: float,
                pitch: float = 0.0, rate_measurement: float = 0.0,
-               acceleration: float = 0.0) -> None:
+               acceleration: float = 0.0, speed_command: float = 0.0) -> None:
         n = self.samples
+        if self.config.speed_schedule != "off":
+            self._speed_schedule(speed_command, n)
         position_input = self._pitch_term(pitch, n)
         command = self._limit_command(command, n)
         identifier = self.identifier
@@ -365,6 +370,47 @@ class EstimatorSupervisor:
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
+    def _speed_schedule(self, speed_command: float, n: int) -> None:
+        """Speed as a scheduled variable: re-learn (or recall) when the told speed moves.
+
+        The told speed is u = sqrt(F / k) of the mission's forward thrust offset
+        F per thruster (eq. 6.2.3, k = ``cruise_drag``). The first sample only
+        records it. When u leaves the speed the model was learned at by more
+        than ``speed_change``: 'pitch' does nothing more; 'recall' files the current estimates under the
+        old speed and, if the new speed has estimates filed, starts from them;
+        both modes then reset the covariance to P0 and force adaptation for
+        ``hold_time``, so the filter re-learns the vehicle the new speed
+        made instead of fighting the old model with frozen parameters. A
+        pitch term that is on takes u.
+        """
+        speed = math.sqrt(max(speed_command, 0.0) / self.config.cruise_drag)
+        if self.config.pitch_speed > 0.0:
+            self._pitch_speed = speed
+        previous = self.told_speed
+        if math.isfinite(previous) and abs(speed - previous) <= self.config.speed_change:
+            return
+        self.told_speed = speed
+        if not math.isfinite(previous):
+            if speed == 0.0:
+                self.messages.append(("warning", f"speed_schedule = "
+                                      f"{self.config.speed_schedule!r} but speed_command = "
+                                      f"{speed_command!r} lbf: is mission.speed_command "
+                                      "connected?"))
+            return
+        if self.config.speed_schedule == "pitch":
+            return
+        if self.config.speed_schedule == "recall":
+            step = self.config.speed_change
+            self._learned_at[round(previous / step)] = self.parameters
+            stored = self._learned_at.get(round(speed / step))
+            if stored is not None:
+                self.identifier.set_parameters(stored, n)
+                self._publish_parameters()
+        self.identifier.reset_covariance(n, f"told speed {previous:.3g} -> {speed:.3g} ft/s")
+        self.gate.force_adaptation(n)
+        self.messages.append(("info", f"t = {n * self.T:.1f} s: told speed {previous:.3g} -> "
+                                      f"{speed:.3g} ft/s: re-learning ({self.config.speed_schedule})"))
+
     def _identify_lag(self, thrust: float, position_input: float, measurement: float,
                       n: int) -> None:
         """Feed the lag fit this sample; hand the EKF a new tau when the fit moves."""
@@ -396,7 +442,7 @@ class EstimatorSupervisor:
         w, because feeding delta to the laws closes a thrust -> pitch -> thrust
         loop that rings the lightly damped pitch mode (measured: readme).
         """
-        speed = self.config.pitch_speed
+        speed = self._pitch_speed
         if speed <= 0.0:
             return 0.0
         sine = math.sin(math.radians(pitch))

@@ -34,7 +34,7 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     # three Monte Carlo claims (heading steps, the envelope, the depth loop); item 3:
     # four nominal claims (the lag's cost, known, fitted, the fitted tau) and three
     # Monte Carlo claims
-    assert len(claims) == 5 + 6 + 7
+    assert len(claims) == 5 + 6 + 7 + 4  # + item 5: three segments and the re-learning
     assert "| `fault-compass-dropout` | gyro-aided |" in report
     assert "| 0.5 s lag, identified |" in report
 

@@ -83,3 +83,24 @@ def test_the_lag_claims_say_what_the_rows_measured():
     assert "depth 1.6 s, heading 0.23 s; truth 0.5 s" == claims[3][1]
     assert _lag_note(lags).startswith("On the nominal vehicle with no lag at all the fit holds "
                                       "0.54 s (depth) and 0.73 s (heading)")
+
+
+def test_the_speed_claims_and_note_read_the_segments():
+    from seasquirt.beyond import _speed_claims, _speed_note
+
+    def summary(mode, met):
+        return dict(mode=mode, segments=[dict(speed=u, depth_met=m, depth_steps=20,
+                                              heading_met=20, heading_steps=20)
+                                         for u, m in zip((2.0, 1.0, 3.0, 2.0), met)])
+    speeds = [summary("off", (19, 11, 1, 18)), summary("pitch", (19, 17, 0, 18)),
+              summary("relearn", (19, 17, 0, 19)), summary("recall", (19, 17, 0, 20))]
+    claims = _speed_claims(speeds)
+    assert [verdict for _, _, verdict in claims] == ["yes", "no: worse", "yes", "yes"]
+    assert claims[0][1] == "11/20 -> 17/20 (pitch term told only: 17/20, `relearn`: 17/20)"
+    assert claims[-1][1] == "54 -> 55 (`recall` 56)"
+    constant = dict(label="1 ft/s", in_spec=19, steps=20)
+    assert _speed_note(speeds, [constant]).startswith(
+        "Flown at 1 ft/s from the start the loop meets 19 of 20 late depth steps (item 2's "
+        "table); arriving there from 2 ft/s with the 2 ft/s model it meets 11 of 20, and with "
+        "only the pitch term told the speed 17")
+    assert _speed_claims(speeds[:2]) == []
