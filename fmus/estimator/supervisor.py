@@ -20,10 +20,10 @@ from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTI
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
 from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
 from .ekf_float import FloatExtendedKalmanFilter
-from .lag_identification import ThrustLagIdentifier
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
+from .lag_identification import ThrustLagIdentifier
 from .guards import bounds_for
 from .persistence import load_estimates, save_parameters
 from .gyro_filter import GyroHeadingFilter
@@ -303,7 +303,7 @@ class EstimatorSupervisor:
             if adapt:
                 self._protect_b2()
             if self.lag_identifier is not None:
-                self._identify_lag(thrust, position_input, measurement, n)
+                self._identify_lag(thrust, position_input, measurement)
             self.fbi.push(thrust, start_position, start_rate + self._previous_pitch_rate,
                           self._thrust_regime(control))
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
@@ -374,14 +374,15 @@ class EstimatorSupervisor:
         """Speed as a scheduled variable: re-learn (or recall) when the told speed moves.
 
         The told speed is u = sqrt(F / k) of the mission's forward thrust offset
-        F per thruster (eq. 6.2.3, k = ``cruise_drag``). The first sample only
-        records it. When u leaves the speed the model was learned at by more
-        than ``speed_change``: 'pitch' does nothing more; 'recall' files the current estimates under the
-        old speed and, if the new speed has estimates filed, starts from them;
-        both modes then reset the covariance to P0 and force adaptation for
-        ``hold_time``, so the filter re-learns the vehicle the new speed
-        made instead of fighting the old model with frozen parameters. A
-        pitch term that is on takes u.
+        F per thruster (eq. 6.2.3, k = ``cruise_drag``); a pitch term that is on
+        takes it at every sample. The first sample only records it. When u
+        leaves the speed the model was learned at by more than
+        ``speed_change``, 'pitch' does nothing more; 'recall' files the
+        current (b1, a1, a2, b2, c) under the old speed and, if the new speed
+        has estimates filed, starts from them; 'relearn' and 'recall' then
+        reset the covariance to P0 and force adaptation for ``hold_time``, so
+        the filter re-learns the vehicle the new speed made instead of holding
+        the old model frozen (Table 5.1 adapts only after command changes).
         """
         speed = math.sqrt(max(speed_command, 0.0) / self.config.cruise_drag)
         if self.config.pitch_speed > 0.0:
@@ -409,10 +410,10 @@ class EstimatorSupervisor:
         self.identifier.reset_covariance(n, f"told speed {previous:.3g} -> {speed:.3g} ft/s")
         self.gate.force_adaptation(n)
         self.messages.append(("info", f"t = {n * self.T:.1f} s: told speed {previous:.3g} -> "
-                                      f"{speed:.3g} ft/s: re-learning ({self.config.speed_schedule})"))
+                                      f"{speed:.3g} ft/s: re-learning "
+                                      f"({self.config.speed_schedule})"))
 
-    def _identify_lag(self, thrust: float, position_input: float, measurement: float,
-                      n: int) -> None:
+    def _identify_lag(self, thrust: float, position_input: float, measurement: float) -> None:
         """Feed the lag fit this sample; hand the EKF a new tau when the fit moves."""
         identifier = self.identifier
         if self.lag_identifier.push(thrust, position_input, measurement,
