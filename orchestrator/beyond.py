@@ -671,7 +671,8 @@ seeds {seeds}; Monte Carlo rows: the learning vehicles with a {lag_tau:g} s lag 
 |---|---|---|
 {lag_claims}
 
-Knowing the lag is worth most of what the lag costs; fitting it on line is not. {lag_note}
+Knowing the lag is worth most of what the lag costs; fitting it on line is not, except where
+the lag dominates the response. {lag_note}
 The fit is not at fault: on a plant that eq. 2.2.2 describes, it finds 0.3-1 s lags within
 15 % from the same guess (tests/unit/test_thrust_lag.py). On the six-dof vehicle two things
 defeat it. A thrust lag and the heave (yaw) pole are two first-order lags in series, whose
@@ -801,15 +802,21 @@ def _lag_claims(lags: list, lag_campaigns: list) -> list:
 
 
 def _lag_note(lags: list) -> str:
-    """What the fit holds on a plant without a lag, from the measured rows."""
+    """Fitted against ignored at each lag, and what the fit holds without one, from the rows."""
     improved = LAG_SCENARIOS[1][0]
+    pairs = [(tau, _find_lag(lags, improved, tau, "ignored"),
+              _find_lag(lags, improved, tau, "identified")) for tau in LAG_TIME_CONSTANTS]
+    compared = ", ".join(f"{tau:g} s: {ignored['depth_met']} -> {fitted['depth_met']}"
+                         for tau, ignored, fitted in pairs if ignored and fitted)
     free = _find_lag(lags, improved, 0.0, "identified")
-    if free is None:
-        return ""
-    return (f"On the nominal vehicle with no lag at all the fit holds "
-            f"{_number(free['fitted_depth'])} s (depth) and {_number(free['fitted_heading'])} s "
-            f"(heading), and the loop meets {free['depth_met']} of its {free['depth_steps']} "
-            "late depth steps.")
+    text = (f"Late depth steps in spec (of 20), the lag ignored -> fitted: {compared}."
+            if compared else "")
+    if free is not None:
+        text += (f" On the nominal vehicle with no lag at all the fit holds "
+                 f"{_number(free['fitted_depth'])} s (depth) and "
+                 f"{_number(free['fitted_heading'])} s (heading), and the loop meets "
+                 f"{free['depth_met']} of its {free['depth_steps']} late depth steps.")
+    return text.strip()
 
 
 def _speed_table(speeds: list) -> str:

@@ -81,8 +81,9 @@ def test_the_lag_claims_say_what_the_rows_measured():
     assert [verdict for _, _, verdict in claims] == ["yes", "yes", "no: worse", "no"]
     assert claims[1][1] == "10/20 -> 18/20"
     assert "depth 1.6 s, heading 0.23 s; truth 0.5 s" == claims[3][1]
-    assert _lag_note(lags).startswith("On the nominal vehicle with no lag at all the fit holds "
-                                      "0.54 s (depth) and 0.73 s (heading)")
+    assert _lag_note(lags).startswith("Late depth steps in spec (of 20), the lag ignored -> "
+                                      "fitted: 0.5 s: 10 -> 4. On the nominal vehicle with no "
+                                      "lag at all the fit holds 0.54 s (depth) and 0.73 s")
 
 
 def test_the_speed_claims_and_note_read_the_segments():
