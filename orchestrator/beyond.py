@@ -42,8 +42,8 @@ from seasquirt_fmus.plant.sixdof import CALIBRATED
 
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
-from .metrics import (LATE_START, SPEC_UNITS, channel_metrics, command_steps, spec_compliance,
-                      turn_coupling, wrap_deg_array)
+from .metrics import (CHANNELS, LATE_START, SPEC_UNITS, channel_metrics, command_steps,
+                      spec_compliance, turn_coupling, wrap_deg_array)
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
@@ -136,22 +136,16 @@ def lag_summary(loop: str, scenario: str, time_constant: float, mode: str,
     iae, settling, delivered, fitted = [], [], [], {"depth": [], "heading": []}
     for seed in seeds:
         result = _fly(scenario, lag_overrides(time_constant, mode), seed, stop_time, fmu_dir)
-        for channel, output, angle in (("depth", "plant.depth", False),
-                                       ("heading", "plant.heading", True)):
-            compliance = spec_compliance(result.time, result[output],
-                                         result[f"mission.{channel}_command"], angle=angle,
-                                         unit=SPEC_UNITS[channel])
+        for channel in ("depth", "heading"):
+            compliance = _compliance(result, channel)
             steps[channel][0] += compliance.steps_met
             steps[channel][1] += compliance.steps
             if channel == "depth":
-                late_starts = set(compliance.starts)
+                for step_iae, _, step_settling in _late_step_metrics(result, compliance):
+                    iae.append(step_iae)
+                    settling.append(step_settling)
             name = f"estimator_{channel}.thrust_time_constant"
             fitted[channel].append(float(result[name][-1]) if name in result else math.nan)
-        for step in channel_metrics(result, "depth"):
-            if step.start in late_starts:
-                iae.append(step.iae / abs(step.size))
-                settling.append(step.settling_time if step.settling_time is not None
-                                else math.nan)
         late = result.time >= LATE_START
         delivered.append(float(np.std(result["plant.thrust_vertical_actual"][late])))
     return dict(loop=loop, time_constant=time_constant, mode=mode,
@@ -203,13 +197,9 @@ def speed_summary(mode: str, seeds=NOMINAL_SEEDS, stop_time: float | None = None
             inside = result.time < (k + 1) * SPEED_SEGMENT
             if not inside.any():
                 continue
-            for offset, (output, command, angle, unit) in enumerate((
-                    ("plant.depth", "mission.depth_command", False, SPEC_UNITS["depth"]),
-                    ("plant.heading", "mission.heading_command", True,
-                     SPEC_UNITS["heading"]))):
-                compliance = spec_compliance(result.time[inside], result[output][inside],
-                                             result[command][inside], angle=angle, unit=unit,
-                                             after=k * SPEED_SEGMENT + LATE_START)
+            for offset, channel in enumerate(("depth", "heading")):
+                compliance = _compliance(result, channel, after=k * SPEED_SEGMENT + LATE_START,
+                                         inside=inside)
                 totals[k][2 * offset] += compliance.steps_met
                 totals[k][2 * offset + 1] += compliance.steps
     return dict(mode=mode, segments=[dict(speed=speeds[k], depth_met=t[0], depth_steps=t[1],
@@ -259,8 +249,7 @@ def turn_condition_summary(label: str, speed: float, moments, seeds=NOMINAL_SEED
     for seed in seeds:
         result = _fly("autonomous", at_speed(speed, moments), seed, stop_time, fmu_dir)
         excursions += turn_excursions(result)
-        compliance = spec_compliance(result.time, result["plant.depth"],
-                                     result["mission.depth_command"])
+        compliance = _compliance(result, "depth")
         steps, in_spec = steps + compliance.steps, in_spec + compliance.steps_met
         turns = [result.time[i] for i, _, _ in command_steps(
             result.time, result["mission.heading_command"], angle=True)]
@@ -286,6 +275,26 @@ def turn_excursions(result, start: float = LATE_START) -> list:
             if turn["time"] >= start]
 
 
+def _compliance(result, channel: str, after: float = LATE_START, inside=None):
+    """:func:`seasquirt.metrics.spec_compliance` of one standard channel's true output.
+
+    ``inside``: a mask of the samples to judge (default all).
+    """
+    output, command, _, _ = CHANNELS[channel]
+    mask = slice(None) if inside is None else inside
+    return spec_compliance(result.time[mask], result[output][mask], result[command][mask],
+                           angle=channel == "heading", unit=SPEC_UNITS[channel], after=after)
+
+
+def _late_step_metrics(result, compliance) -> list:
+    """(IAE, tracking IAE, each per ft of step, settling time [s] or nan) of the late
+    depth steps ``compliance`` counts."""
+    late_starts = set(compliance.starts)
+    return [(step.iae / abs(step.size), step.tracking_iae / abs(step.size),
+             step.settling_time if step.settling_time is not None else math.nan)
+            for step in channel_metrics(result, "depth") if step.start in late_starts]
+
+
 def _fly(scenario: str, overrides, seed: int, stop_time: float | None, fmu_dir: Path | None):
     """The result of ``scenario`` with ``overrides`` at ``seed`` (its own stop time if None)."""
     from .run import run_scenario
@@ -302,16 +311,12 @@ def nominal_summary(loop: Loop, seeds=NOMINAL_SEEDS, stop_time: float | None = N
     trace = None
     for seed in seeds:
         result = _fly(loop.scenario, loop.overrides, seed, stop_time, fmu_dir)
-        compliance = spec_compliance(result.time, result["plant.depth"],
-                                     result["mission.depth_command"])
+        compliance = _compliance(result, "depth")
         steps, in_spec = steps + compliance.steps, in_spec + compliance.steps_met
-        late_starts = set(compliance.starts)  # the steps spec_compliance counts as late
-        for step in channel_metrics(result, "depth"):
-            if step.start in late_starts:
-                iae.append(step.iae / abs(step.size))
-                tracking.append(step.tracking_iae / abs(step.size))
-                settling.append(step.settling_time if step.settling_time is not None
-                                else math.nan)
+        for step_iae, step_tracking, step_settling in _late_step_metrics(result, compliance):
+            iae.append(step_iae)
+            tracking.append(step_tracking)
+            settling.append(step_settling)
         excursions += turn_excursions(result)
         late = result.time >= LATE_START
         held.append(float(np.std(result["plant.thrust_vertical_held"][late])))
@@ -352,9 +357,8 @@ def gyro_summary(scenario: str, window, aided: bool, seeds=NOMINAL_SEEDS,
                 row["window_max"] = float(error[inside].max())
                 row["window_tracking"] = float(np.abs(wrap_deg_array(
                     heading - result["mission.heading_command"]))[inside].max())
-        heading_spec = spec_compliance(t, heading, result["mission.heading_command"],
-                                       angle=True, unit=SPEC_UNITS["heading"])
-        depth_spec = spec_compliance(t, result["plant.depth"], result["mission.depth_command"])
+        heading_spec = _compliance(result, "heading")
+        depth_spec = _compliance(result, "depth")
         row.update(heading_steps=heading_spec.steps, heading_met=heading_spec.steps_met,
                    depth_steps=depth_spec.steps, depth_met=depth_spec.steps_met)
         rows.append(row)
