@@ -43,7 +43,7 @@ from seasquirt_fmus.plant.sixdof import CALIBRATED
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
 from .metrics import (CHANNELS, LATE_START, SPEC_UNITS, channel_metrics, command_steps,
-                      spec_compliance, turn_coupling, wrap_deg_array)
+                      segment_compliance, spec_compliance, turn_coupling, wrap_deg_array)
 from .scenario import apply_overrides, load_scenario
 
 __all__ = ["LOOPS", "ROWS", "GYRO_ROWS", "GYRO_MISSIONS", "GYRO_PLANT", "GYRO_ON",
@@ -175,36 +175,42 @@ SPEED_SEGMENT = 480.0  # [s]
 SPEED_MODES = ("off", "pitch", "relearn", "recall")
 
 
+SPEED_ROWS = (("`off` (the thesis's loop)", "learning-speeds-off"),
+              ("`recall` (the scenario's)", "learning-speeds-recall"))
+
+
+def segment_speeds() -> list:
+    """The cruise speed [ft/s] of each :data:`SPEED_SEGMENT` of `autonomous-speeds`, in order:
+    its first row's forward thrust offset per thruster, eq. 6.2.3 inverted."""
+    schedule = parse_schedule(load_scenario(SPEED_SCENARIO).components["mission"]
+                              .parameters["schedule"])
+    segments = sorted({int(row.time // SPEED_SEGMENT) for row in schedule})
+    return [math.sqrt(next(r.speed for r in schedule if r.time >= k * SPEED_SEGMENT)
+                      / CRUISE_DRAG) for k in segments]
+
+
 def speed_summary(mode: str, seeds=NOMINAL_SEEDS, stop_time: float | None = None,
                   fmu_dir: Path | None = None) -> dict:
     """`autonomous-speeds` with ``speed_schedule`` = ``mode`` on both estimators.
 
     Per segment, totals over the seeds of the depth and heading steps starting
-    200 s or more into it (the same late rule inside each segment) and meeting
-    the spec; the segment's speed [ft/s] from its forward thrust (eq. 6.2.3).
+    200 s or more into it (:func:`seasquirt.metrics.segment_compliance`, the
+    Monte Carlo rows' rule) and meeting the spec; the segment's speed [ft/s]
+    (:func:`segment_speeds`).
     """
     overrides = tuple(f"estimator_{channel}.speed_schedule={mode}"
                       for channel in ("depth", "heading"))
-    schedule = parse_schedule(load_scenario(SPEED_SCENARIO).components["mission"]
-                              .parameters["schedule"])
-    segments = sorted({int(row.time // SPEED_SEGMENT) for row in schedule})
-    speeds = {k: math.sqrt(next(r.speed for r in schedule if r.time >= k * SPEED_SEGMENT)
-                           / CRUISE_DRAG) for k in segments}
-    totals = {k: [0, 0, 0, 0] for k in segments}
+    speeds = segment_speeds()
+    totals = [[0, 0, 0, 0] for _ in speeds]
     for seed in seeds:
         result = _fly(SPEED_SCENARIO, overrides, seed, stop_time, fmu_dir)
-        for k in segments:
-            inside = result.time < (k + 1) * SPEED_SEGMENT
-            if not inside.any():
-                continue
+        for k, segment in enumerate(segment_compliance(result, SPEED_SEGMENT)[:len(speeds)]):
             for offset, channel in enumerate(("depth", "heading")):
-                compliance = _compliance(result, channel, after=k * SPEED_SEGMENT + LATE_START,
-                                         inside=inside)
-                totals[k][2 * offset] += compliance.steps_met
-                totals[k][2 * offset + 1] += compliance.steps
-    return dict(mode=mode, segments=[dict(speed=speeds[k], depth_met=t[0], depth_steps=t[1],
+                totals[k][2 * offset] += segment[channel].steps_met
+                totals[k][2 * offset + 1] += segment[channel].steps
+    return dict(mode=mode, segments=[dict(speed=speed, depth_met=t[0], depth_steps=t[1],
                                           heading_met=t[2], heading_steps=t[3])
-                                     for k, t in sorted(totals.items())])
+                                     for speed, t in zip(speeds, totals)])
 
 
 # Item 2: where turns move the depth. The nominal vehicle at the thesis's flight
@@ -689,7 +695,7 @@ propeller's rpm), or the lag from a bench test, which is what the `known` rows a
 So both options stay off by default; turn on `thrust_time_constant_initial` with a measured
 tau.
 
-## 5. Speed as a scheduled variable (built: `speed_schedule`; nominal only)
+## 5. Speed as a scheduled variable (built: `speed_schedule`)
 
 `autonomous-speeds` flies `autonomous`'s schedule four times, at 2, 1, 3 and 2 ft/s (forward
 thrust {cruise_drag:g} u^2 lbf per thruster, 480 s each), with the mission's forward thrust
@@ -707,7 +713,18 @@ Late steps: those starting 200 s or more into their segment. Totals over seeds {
 
 {speed_note} At 3 ft/s no mode meets the spec, as no loop did at a constant 3 ft/s (item 2):
 the vehicle holds depth nose down with the vertical thruster in reverse, a regime eq. 2.2.2
-with one thrust map does not describe. The Monte Carlo rows of this item are not run yet.
+with one thrust map does not describe.
+
+On the learning study's first {runs} Monte Carlo vehicles (campaigns `learning-speeds-off` and
+`learning-speeds-recall`: `learning-pp`'s draws flown on `autonomous-speeds`, each segment
+judged with its own late rule), per segment the late depth steps in spec and the vehicles
+meeting every one of them:
+
+{speed_campaign_table}
+
+| claim | measured | verdict |
+|---|---|---|
+{speed_campaign_claims}
 
 Regenerate: `seasquirt beyond --runs N --workers 2` (the Monte Carlo rows resume the learning
 study's campaigns in `results/learning/`).
@@ -840,6 +857,48 @@ def _speed_table(speeds: list) -> str:
     return "\n".join(lines)
 
 
+def _speed_campaign_table(speed_campaigns: list) -> str:
+    """The Monte Carlo rows of item 5: per segment, late depth steps in spec and the
+    vehicles meeting every one of them."""
+    rows = [row for row in speed_campaigns if row.get("segments")]
+    if not rows:
+        return "Not measured."
+    speeds = segment_speeds()
+    lines = [f"| Monte Carlo, {rows[0]['runs']} vehicles | " + " | ".join(
+                 f"segment {k + 1}: {speed:.3g} ft/s, depth steps / vehicles"
+                 for k, speed in enumerate(speeds)) + " | heading steps, all segments "
+             "| failed runs |", "|---|" + "---|" * (len(speeds) + 2)]
+    for row in rows:
+        cells = [f"{_steps_cell(segment['depth'])} / {_percent(segment['depth']['vehicle_share'])}"
+                 for segment in row["segments"]]
+        met = sum(segment["heading"]["steps_in_spec"] for segment in row["segments"])
+        steps = sum(segment["heading"]["steps"] for segment in row["segments"])
+        lines.append(f"| {row['label']} | " + " | ".join(cells)
+                     + f" | {met}/{steps} | {row['failed']} |")
+    return "\n".join(lines)
+
+
+def _speed_campaign_claims(speed_campaigns: list) -> list:
+    """(claim, measured, verdict) rows of item 5 on the Monte Carlo vehicles, per segment
+    after the first: `recall` against `off`, step shares moving by more than SHARE_MARGIN."""
+    by_name = {row["spec"]: row for row in speed_campaigns if row.get("segments")}
+    (_, off_name), (_, recall_name) = SPEED_ROWS
+    if off_name not in by_name or recall_name not in by_name:
+        return []
+    off, recall = by_name[off_name]["segments"], by_name[recall_name]["segments"]
+    claims = []
+    for k, speed in enumerate(segment_speeds()[1:len(off)], start=1):
+        before, after = off[k]["depth"], recall[k]["depth"]
+        claims.append((f"Told the speed (`recall`), the Monte Carlo vehicles meet more late "
+                       f"depth steps in segment {k + 1} ({speed:.3g} ft/s)",
+                       f"{_percent(before['step_share'])} -> {_percent(after['step_share'])}"
+                       f"{_share_error(after['step_share'], after['steps'])}; vehicles meeting "
+                       f"every one {_percent(before['vehicle_share'])} -> "
+                       f"{_percent(after['vehicle_share'])}",
+                       _share_verdict(before["step_share"], after["step_share"])))
+    return claims
+
+
 def _speed_claims(speeds: list) -> list:
     """(claim, measured, verdict) rows of item 5, segment by segment."""
     by_mode = {summary["mode"]: summary["segments"] for summary in speeds}
@@ -924,16 +983,20 @@ def _conditions_note(conditions: list) -> str:
                if worst["calm_in_spec"] < worst["calm_steps"] else ""))
 
 
+def _claim_rows(claims) -> str:
+    """The markdown rows of a claims table from (claim, measured, verdict)."""
+    return "\n".join(f"| {claim} | {measured} | {verdict} |" for claim, measured, verdict in claims)
+
+
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                  stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
                  gyro_campaigns=(), conditions=(), lags=(), lag_campaigns=(),
-                 speeds=()) -> Path:
+                 speeds=(), speed_campaigns=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
     figure = plot_turns(nominal, docs / "figures" / FIGURE_FILE)
-    claims = "\n".join(f"| {claim} | {measured} | {verdict} |"
-                       for claim, measured, verdict in _claims(nominal, campaigns))
+    claims = _claim_rows(_claims(nominal, campaigns))
     smoke = (f"; the stop time cut to {stop_time:g} s (a smoke test)"
              if stop_time is not None else "")
     text = _REPORT.format(turn_note=_turn_note(nominal), seeds=", ".join(map(str, seeds)),
@@ -944,24 +1007,21 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                           gyro_plant=", ".join(f"`{o}`" for o in GYRO_PLANT),
                           gyro_on=", ".join(f"`{o}`" for o in GYRO_ON),
                           gyro_table=_gyro_tables(list(gyro), list(gyro_campaigns)),
-                          gyro_claims="\n".join(
-                              f"| {claim} | {measured} | {verdict} |"
-                              for claim, measured, verdict in
-                              _gyro_claims(list(gyro), list(gyro_campaigns))),
+                          gyro_claims=_claim_rows(_gyro_claims(list(gyro),
+                                                               list(gyro_campaigns))),
                           cruise_drag=CRUISE_DRAG,
                           conditions_table=_conditions_table(list(conditions)),
                           conditions_note=_conditions_note(list(conditions)),
                           lag_tau=LAG_CAMPAIGN_TIME_CONSTANT,
                           lag_table=_lag_tables(list(lags), list(lag_campaigns)),
-                          lag_claims="\n".join(f"| {claim} | {measured} | {verdict} |"
-                                                for claim, measured, verdict in
-                                                _lag_claims(list(lags), list(lag_campaigns))),
+                          lag_claims=_claim_rows(_lag_claims(list(lags), list(lag_campaigns))),
                           lag_note=_lag_note(list(lags)),
                           speed_table=_speed_table(list(speeds)),
                           speed_note=_speed_note(list(speeds), list(conditions)),
-                          speed_claims="\n".join(f"| {claim} | {measured} | {verdict} |"
-                                                  for claim, measured, verdict in
-                                                  _speed_claims(list(speeds))))
+                          speed_claims=_claim_rows(_speed_claims(list(speeds))),
+                          speed_campaign_table=_speed_campaign_table(list(speed_campaigns)),
+                          speed_campaign_claims=_claim_rows(
+                              _speed_campaign_claims(list(speed_campaigns))))
     path = docs / REPORT_FILE
     atomic_write_text(path, text)
     return path
@@ -1000,14 +1060,16 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
               for mode in SPEED_MODES]
     print(f"beyond: speed schedules flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
-    campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS, runs=runs, out=out, workers=workers,
-                         client=client, fmu_dir=fmu_dir, stop_time=stop_time, progress=progress,
-                         stream=stream)
+    campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS + SPEED_ROWS, runs=runs, out=out,
+                         workers=workers, client=client, fmu_dir=fmu_dir, stop_time=stop_time,
+                         progress=progress, stream=stream)
     gyro_end = len(ROWS) + len(GYRO_ROWS)
+    lag_end = gyro_end + len(LAG_ROWS)
     path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
                         seeds=tuple(seeds), gyro=gyro,
                         gyro_campaigns=campaigns[len(ROWS):gyro_end], conditions=conditions,
-                        lags=lags, lag_campaigns=campaigns[gyro_end:], speeds=speeds)
+                        lags=lags, lag_campaigns=campaigns[gyro_end:lag_end], speeds=speeds,
+                        speed_campaigns=campaigns[lag_end:])
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

@@ -17,8 +17,8 @@ import numpy as np
 from .campaign.report import float_column
 from .metrics import LATE_START
 
-__all__ = ["TARGETS", "BINS", "REPORT_FILE", "FIGURE_FILE", "row_summary", "plot_learned_by",
-           "write_report"]
+__all__ = ["TARGETS", "BINS", "REPORT_FILE", "FIGURE_FILE", "row_summary", "segment_summary",
+           "plot_learned_by", "write_report"]
 
 # Issue 13's targets for the 1000 Monte Carlo vehicles (stated for pole placement).
 TARGETS = {"depth_step_share": 0.90, "heading_step_share": 0.95, "depth_vehicle_share": 0.70,
@@ -69,7 +69,9 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
         ``envelope_max`` and ``envelope_over_share`` (vehicles exceeding the
         envelope by more than 0.5 ft / deg); ``non_finite`` (total values) and
         ``non_finite_runs``; ``thrust_held_std_median`` and
-        ``thrust_actual_std_median`` [lbf].
+        ``thrust_actual_std_median`` [lbf]. A campaign with ``segment_length``
+        adds ``segments``: per segment, per channel, ``steps``, ``steps_in_spec``,
+        ``step_share`` and ``vehicle_share`` (:func:`segment_summary`).
     """
     runs = len(rows)
     summary = {"label": label, "spec": spec, "runs": runs,
@@ -108,6 +110,8 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
             "step_share": _share(np.nansum(met), np.nansum(steps)),
             "vehicle_share": _share(np.count_nonzero(
                 float_column(rows, "identification.depth.late_all_in_spec") == 1.0), len(rows))}
+    if rows and "segment1.depth.late_steps" in rows[0]:
+        summary["segments"] = segment_summary(rows)
     every = float_column(rows, "depth.late_all_in_spec")
     summary["by_vehicle"] = {}
     for column, bins in BINS.items():
@@ -123,6 +127,30 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
                                   np.count_nonzero(inside))))
         summary["by_vehicle"][column] = shares
     return summary
+
+
+def segment_summary(rows: list) -> list:
+    """Per segment of a segmented campaign's table (columns ``segment<k>.<channel>.*``,
+    :func:`seasquirt.metrics.segment_metrics`), per channel: ``steps``,
+    ``steps_in_spec``, ``step_share`` and ``vehicle_share`` (runs meeting the
+    spec on every late step of the segment, over all runs: a failed run, or
+    one without a late step there, does not).
+    """
+    segments = []
+    k = 1
+    while rows and f"segment{k}.depth.late_steps" in rows[0]:
+        segment = {}
+        for channel in ("depth", "heading"):
+            steps = float_column(rows, f"segment{k}.{channel}.late_steps")
+            met = float_column(rows, f"segment{k}.{channel}.late_steps_in_spec")
+            every = np.count_nonzero((steps > 0) & (met == steps))
+            segment[channel] = {"steps": int(np.nansum(steps)),
+                                "steps_in_spec": int(np.nansum(met)),
+                                "step_share": _share(np.nansum(met), np.nansum(steps)),
+                                "vehicle_share": _share(every, len(rows))}
+        segments.append(segment)
+        k += 1
+    return segments
 
 
 # -- report ------------------------------------------------------------------------

@@ -24,7 +24,8 @@ __all__ = ["StepMetrics", "command_steps", "step_metrics", "channel_metrics",
            "supervisor_metrics", "turn_coupling", "summarize", "CHANNELS", "wrap_deg_array",
            "SpecCompliance", "allowed_settling_time", "meets_spec", "spec_compliance",
            "envelope_exceedance", "late_std", "learning_metrics", "LEARNING_COLUMNS",
-           "LATE_START", "SPEC_UNITS", "SAFETY_NET_LIMITS"]
+           "LATE_START", "SPEC_UNITS", "SAFETY_NET_LIMITS", "segment_compliance",
+           "segment_columns", "segment_metrics", "SEGMENT_METRICS"]
 
 # The learning study (issue 13): the specification of a step, per channel.
 LATE_START = 200.0  # [s] steps whose previous sample is at or after this count as "late"
@@ -361,4 +362,65 @@ def learning_metrics(result, safety_net_limits=None, after=LATE_START):
                           "estimator_depth.forward_setpoint_error")):
         if name in result:
             row[column] = float(result[name][-1])
+    return row
+
+
+# Per segment of a run made of repeated missions (a campaign's ``segment_length``),
+# per channel: the segment's late steps and how many meet the spec.
+SEGMENT_METRICS = ("late_steps", "late_steps_in_spec")
+
+
+def segment_compliance(result, length, after=LATE_START):
+    """:func:`spec_compliance` of each segment of ``length`` seconds, on the true outputs.
+
+    A run made of repeated missions (``autonomous-speeds``: the ``autonomous``
+    schedule at four speeds, 480 s each) is judged segment by segment with the
+    late rule restarted in each: segment k holds the samples before
+    (k + 1) ``length``, and its steps count from k ``length`` + ``after`` on.
+
+    Returns
+    -------
+    list of dict
+        One {channel: SpecCompliance} per segment the run reaches, in order.
+    """
+    if not length > 0:
+        raise ValueError(f"segment length = {length!r} must be > 0 s")
+    time = np.asarray(result.time, dtype=float)
+    count = int(math.ceil(time[-1] / length - 1e-9)) if time.size else 0
+    segments = []
+    for k in range(count):
+        inside = time < (k + 1) * length
+        segment = {}
+        for channel, (output, command, _, _) in CHANNELS.items():
+            if output in result and command in result:
+                segment[channel] = spec_compliance(
+                    time[inside], np.asarray(result[output])[inside],
+                    np.asarray(result[command])[inside], angle=channel == "heading",
+                    unit=SPEC_UNITS[channel], after=k * length + after)
+        segments.append(segment)
+    return segments
+
+
+def segment_columns(count):
+    """Column names of :func:`segment_metrics` for ``count`` segments, in table order."""
+    return tuple(f"segment{k + 1}.{channel}.{m}" for k in range(count)
+                 for channel in CHANNELS for m in SEGMENT_METRICS)
+
+
+def segment_metrics(result, length, count, after=LATE_START):
+    """Per segment and channel, the late steps and those in spec (:func:`segment_compliance`).
+
+    Returns
+    -------
+    dict
+        Every column of :func:`segment_columns` (``count``); NaN for a segment
+        the run did not reach or a channel it did not record.
+    """
+    row = {column: math.nan for column in segment_columns(count)}
+    if len(result.time) < 2:
+        return row
+    for k, segment in enumerate(segment_compliance(result, length, after)[:count]):
+        for channel, compliance in segment.items():
+            row[f"segment{k + 1}.{channel}.late_steps"] = compliance.steps
+            row[f"segment{k + 1}.{channel}.late_steps_in_spec"] = compliance.steps_met
     return row

@@ -20,12 +20,13 @@ import sys
 import time as wallclock
 from pathlib import Path
 
+from ..metrics import segment_columns, segment_metrics
 from .plan import plan_runs, recorded_values, scenario_for
 from .report import METRIC_COLUMNS, plot_summary, run_metrics, safety_net_limits
-from .spec import CampaignError, CampaignSpec, campaign_from_data
+from .spec import CampaignError, CampaignSpec, base_scenario, campaign_from_data
 
-__all__ = ["run_campaign", "run_task", "start_client", "read_rows", "ProgressBar", "ROWS_FILE",
-           "SPEC_FILE", "PLOT_FILE"]
+__all__ = ["run_campaign", "run_task", "start_client", "read_rows", "segment_count",
+           "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE"]
 
 ROWS_FILE = "runs.csv"
 SPEC_FILE = "campaign.json"
@@ -57,18 +58,30 @@ def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
     else:
         output = run_scenario(scenario, out_dir=None, fmu_dir=fmu_path, plot=False)
     row.update(run_metrics(output.summary, output.result, safety_net_limits(scenario)))
+    if spec.segment_length:
+        row.update(segment_metrics(output.result, spec.segment_length,
+                                   segment_count(spec, scenario)))
     row["error"] = output.error or ""
     return row
 
 
-def _columns(runs: list, ceiling: bool = False, fixed=None) -> list:
+def segment_count(spec: CampaignSpec, scenario=None) -> int:
+    """Segments of ``spec.segment_length`` from t = 0 to its runs' stop time (0 without)."""
+    if not spec.segment_length:
+        return 0
+    scenario = scenario or base_scenario(spec)
+    return int(math.ceil(scenario.experiment.stop_time / spec.segment_length - 1e-9))
+
+
+def _columns(runs: list, spec: CampaignSpec) -> list:
     value_columns = list(runs[0]["values"]) if runs else []
-    value_columns += [key for key in (fixed or {}) if key not in value_columns]
+    value_columns += [key for key in spec.fixed if key not in value_columns]
     fit_columns = []
-    if ceiling:
+    if spec.ceiling:
         from ..ceiling import FIT_COLUMNS
         fit_columns = list(FIT_COLUMNS)
-    return ["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS) + ["error"]
+    return (["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS)
+            + list(segment_columns(segment_count(spec))) + ["error"])
 
 
 def _cell(value) -> str:
@@ -200,7 +213,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         todo = todo[:limit]
     report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
               "finished": 0, "failed": 0, "rows": str(rows_path)}
-    table = _Table(rows_path, _columns(runs, spec.ceiling, spec.fixed))
+    table = _Table(rows_path, _columns(runs, spec))
     own_client = client is None
     cluster = None
     started = wallclock.perf_counter()

@@ -13,6 +13,7 @@ pass a name or a path)::
     seed = 7                       # campaign seed: every run's seeds derive from it
     stop_time = 600.0              # [s] optional override of the scenario's stop time
     ceiling = false                # true: two passes per run (see below)
+    segment_length = 480.0         # [s] optional: also judge each segment of this length
 
     [parameters]                   # component.parameter -> distribution
     "plant.net_buoyancy" = { uniform = [0.0, 0.5] }       # [lbf]
@@ -34,6 +35,13 @@ fit of the reduced depth model to it (c from the quiet holds), then the run
 that is recorded: the same vehicle, thruster calibrated, the depth estimator
 started at the fitted parameters with adaptation off. Its rows add the fit's
 columns (``fit.b1`` ... ``fit.quiet_samples``).
+
+``segment_length`` is for a scenario made of repeated missions
+(``autonomous-speeds``: ``autonomous`` at four speeds, 480 s each): each row
+then adds, per segment k and channel, its late steps and those meeting the
+spec with the late rule restarted in the segment
+(``segment<k>.depth.late_steps_in_spec`` ...,
+:func:`seasquirt.metrics.segment_metrics`).
 
 ``extends`` starts from another spec (a built-in name, or a file beside this
 one): its [parameters], [fixed] and [coefficients] are merged key by key and its
@@ -63,7 +71,7 @@ __all__ = ["CampaignSpec", "CampaignError", "Distribution", "load_campaign", "ca
            "COEFFICIENT_COMPONENT_KEY", "ALL_COEFFICIENTS"]
 
 SPEC_KEYS = {"name", "description", "scenario", "method", "runs", "repeats", "seed",
-             "stop_time", "parameters", "fixed", "coefficients", "ceiling"}
+             "stop_time", "parameters", "fixed", "coefficients", "ceiling", "segment_length"}
 DISTRIBUTIONS = {"uniform", "normal", "values"}
 METHODS = ("monte-carlo", "grid")
 _TABLES = ("parameters", "fixed", "coefficients")  # merged key by key under `extends`
@@ -107,6 +115,7 @@ class CampaignSpec:
     # "component.parameter" -> value set in every run after the draws: the same
     # vehicles (the draws are unchanged) with one thing held, e.g. an ideal sensor
     fixed: dict = field(default_factory=dict)
+    segment_length: float | None = None  # [s] judge each segment of this length too
 
     def fingerprint(self) -> str:
         """Hash of everything that decides the runs' plan."""
@@ -225,7 +234,7 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
     components), so a spec with several mistakes always names the same one.
     """
     path = Path(base_dir) / Path(source).name
-    method, integers, ceiling, stop_time = _top_level(data, source)
+    method, integers, ceiling, stop_time, segment_length = _top_level(data, source)
     scenario = _scenario_reference(data, source, path)
     parameters = _varied_parameters(data, source)
     fixed = _fixed_parameters(data, source)
@@ -241,7 +250,8 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
         scenario=scenario, method=method, runs=integers["runs"], repeats=integers["repeats"],
         seed=integers["seed"], stop_time=None if stop_time is None else float(stop_time),
         parameters=parameters, coefficients=coefficients, coefficient_component=str(component),
-        source=source, raw=data, ceiling=ceiling, fixed=fixed)
+        source=source, raw=data, ceiling=ceiling, fixed=fixed,
+        segment_length=None if segment_length is None else float(segment_length))
     scenario = base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
     if ceiling:
         from ..ceiling import ESTIMATOR, PLANT
@@ -253,7 +263,8 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
 
 
 def _top_level(data: dict, source: str):
-    """The checked top-level keys: ``(method, {runs, repeats, seed}, ceiling, stop_time)``."""
+    """The checked top-level keys: ``(method, {runs, repeats, seed}, ceiling, stop_time,
+    segment_length)``."""
     for key in data:
         if key not in SPEC_KEYS:
             raise CampaignError(f"{source}: unknown key {key!r} in the top level"
@@ -277,7 +288,14 @@ def _top_level(data: dict, source: str):
     stop_time = data.get("stop_time")
     if stop_time is not None and (not isinstance(stop_time, (int, float)) or stop_time <= 0):
         raise CampaignError(f"{source}: stop_time = {stop_time!r} must be a number > 0")
-    return method, integers, ceiling, stop_time
+    segment_length = data.get("segment_length")
+    if segment_length is not None and (not isinstance(segment_length, (int, float))
+                                       or isinstance(segment_length, bool)
+                                       or not math.isfinite(segment_length)
+                                       or segment_length <= 0):
+        raise CampaignError(f"{source}: segment_length = {segment_length!r} must be a number "
+                            "> 0 [s]")
+    return method, integers, ceiling, stop_time, segment_length
 
 
 def _scenario_reference(data: dict, source: str, path: Path) -> str:

@@ -105,3 +105,41 @@ def test_the_speed_claims_and_note_read_the_segments():
         "table); arriving there from 2 ft/s with the 2 ft/s model it meets 11 of 20, and with "
         "only the pitch term told the speed 17")
     assert _speed_claims(speeds[:2]) == []
+
+
+def test_the_speed_campaigns_fly_learning_pps_vehicles_on_the_speed_mission():
+    from seasquirt.beyond import SPEED_ROWS, SPEED_SCENARIO, SPEED_SEGMENT, segment_speeds
+    from seasquirt.campaign import plan_runs, scenario_for
+    base = plan_runs(load_campaign("learning-pp"))
+    for (_, name), mode in zip(SPEED_ROWS, ("off", "recall")):
+        spec = load_campaign(name)
+        assert plan_runs(spec) == base, name  # the same 1000 vehicles
+        assert spec.scenario == SPEED_SCENARIO and spec.segment_length == SPEED_SEGMENT
+        flown = scenario_for(spec, plan_runs(spec)[0])
+        assert flown.experiment.stop_time == 4 * SPEED_SEGMENT
+        for channel in ("depth", "heading"):
+            assert flown.components[f"estimator_{channel}"].parameters["speed_schedule"] == mode
+    assert segment_speeds() == pytest.approx([2.0, 1.0, 3.0, 2.0], rel=1e-3)
+
+
+def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
+    from seasquirt.beyond import SPEED_ROWS, _speed_campaign_claims, _speed_campaign_table
+
+    def row(name, shares, vehicles):
+        return dict(label=name, spec=name, runs=200, failed=0, segments=[
+            dict(depth=dict(steps=800, steps_in_spec=round(800 * share), step_share=share,
+                            vehicle_share=vehicle),
+                 heading=dict(steps=800, steps_in_spec=800, step_share=1.0, vehicle_share=1.0))
+            for share, vehicle in zip(shares, vehicles)])
+    (_, off), (_, recall) = SPEED_ROWS
+    rows = [row(off, (0.80, 0.44, 0.09, 0.79), (0.45, 0.1, 0.0, 0.4)),
+            row(recall, (0.80, 0.70, 0.04, 0.80), (0.45, 0.4, 0.0, 0.48))]
+    claims = _speed_campaign_claims(rows)
+    assert [verdict for _, _, verdict in claims] == ["yes", "no: worse", "no change"]
+    assert "segment 2 (1 ft/s)" in claims[0][0]
+    assert claims[0][1].startswith("44.0 % -> 70.0 % (+-1.6); vehicles meeting every one "
+                                   "10.0 % -> 40.0 %")
+    table = _speed_campaign_table(rows)
+    assert "| Monte Carlo, 200 vehicles | segment 1: 2 ft/s" in table
+    assert "| 352/800 (44.0 %) / 10.0 % |" in table and table.endswith("| 3200/3200 | 0 |")
+    assert _speed_campaign_claims(rows[:1]) == [] and _speed_campaign_table([]) == "Not measured."

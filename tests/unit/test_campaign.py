@@ -338,3 +338,23 @@ def test_an_extended_specs_scenario_path_stays_beside_it(tmp_path):
     _spec(tmp_path / "base", 'scenario = "mine.toml"\n', name="base.toml")
     derived = load_campaign(str(_spec(tmp_path, 'extends = "base/base.toml"\n')))
     assert derived.scenario == str((tmp_path / "base" / "mine.toml").resolve())
+
+
+def test_segment_length_is_checked_and_adds_each_segments_columns(tmp_path):
+    from seasquirt.campaign.runner import _columns, segment_count
+    with pytest.raises(CampaignError, match="'segment_lenght'.*did you mean 'segment_length'"):
+        load_campaign(str(_spec(tmp_path, 'scenario = "autonomous"\nsegment_lenght = 60.0\n')))
+    for bad in ("0.0", "-5", '"480"', "true"):
+        with pytest.raises(CampaignError, match="segment_length = .* must be a number > 0"):
+            load_campaign(str(_spec(tmp_path, f'scenario = "autonomous"\nsegment_length = {bad}\n')))
+    spec = load_campaign(str(_spec(tmp_path, "segment_length = 12.0\n" + MC)))
+    assert spec.segment_length == 12.0 and segment_count(spec) == 3  # 30 s: 12 + 12 + 6
+    columns = _columns(plan_runs(spec), spec)
+    segments = [c for c in columns if c.startswith("segment")]
+    assert segments[:4] == ["segment1.depth.late_steps", "segment1.depth.late_steps_in_spec",
+                            "segment1.heading.late_steps", "segment1.heading.late_steps_in_spec"]
+    assert len(segments) == 12 and columns[-1] == "error"
+    unsegmented = load_campaign(str(_spec(tmp_path, MC, name="plain.toml")))
+    assert segment_count(unsegmented) == 0
+    assert not [c for c in _columns(plan_runs(unsegmented), unsegmented)
+                if c.startswith("segment")]

@@ -130,3 +130,28 @@ def test_report_names_its_run_count_and_the_targets(tmp_path):
     write_report(summaries, tmp_path)
     assert (path.read_bytes(),
             (tmp_path / "figures" / "learning-learned-by.png").read_bytes()) == first
+
+
+def test_a_segmented_row_sums_each_segment_and_its_vehicles():
+    from seasquirt.learning_report import segment_summary
+
+    def row(run, cells, error=""):
+        out = {"run": str(run), "error": error}
+        for k, (depth_met, depth_steps) in enumerate(cells, start=1):
+            out.update({f"segment{k}.depth.late_steps": str(depth_steps),
+                        f"segment{k}.depth.late_steps_in_spec": str(depth_met),
+                        f"segment{k}.heading.late_steps": "4",
+                        f"segment{k}.heading.late_steps_in_spec": "4"})
+        return out
+    rows = [row(0, [(4, 4), (1, 4)]), row(1, [(3, 4), (4, 4)]), row(2, [(4, 4), (0, 0)]),
+            {"run": "3", "error": "FMU error", **{f"segment{k}.{c}.{m}": "" for k in (1, 2)
+                                                  for c in ("depth", "heading")
+                                                  for m in ("late_steps", "late_steps_in_spec")}}]
+    first, second = segment_summary(rows)
+    assert (first["depth"]["steps"], first["depth"]["steps_in_spec"]) == (12, 11)
+    assert first["depth"]["step_share"] == pytest.approx(11 / 12)
+    assert first["depth"]["vehicle_share"] == pytest.approx(2 / 4)  # the failed run counts
+    # a vehicle without a late step in the segment does not meet every one of them
+    assert second["depth"]["vehicle_share"] == pytest.approx(1 / 4)
+    assert second["heading"]["steps"] == 12 and second["heading"]["vehicle_share"] == 0.75
+    assert "segments" not in row_summary("PP", "learning-pp", [_row(0, 4, 4, 230.0, 0.0)])

@@ -64,7 +64,8 @@ def test_never_settling_is_reported_as_none():
 
 # -- the learning study's specification (issue 13) ------------------------------
 from seasquirt.metrics import (LEARNING_COLUMNS, allowed_settling_time, envelope_exceedance,  # noqa: E402
-                               late_std, learning_metrics, spec_compliance)
+                               late_std, learning_metrics, segment_columns,
+                               segment_compliance, segment_metrics, spec_compliance)
 from seasquirt.results import Result  # noqa: E402
 
 
@@ -204,3 +205,32 @@ def test_learning_metrics_on_a_recorded_mission():
     assert row["estimator_depth.final_c"] == pytest.approx(-0.3)
     assert row["estimator_depth.final_forward_setpoint_error"] == pytest.approx(1.7)
     assert learning_metrics(result, {"depth": 1.5})["depth.envelope_exceedance"] == 0.0
+
+
+def test_segment_metrics_restart_the_late_rule_in_each_segment():
+    # Two 400 s segments. Segment 1: an early step (100 s) and a late one (250 s,
+    # tau 1 s: 3.0 s to 5 %). Segment 2: a step 50 s into it (early there, late by
+    # the whole run's rule), then 650 s (tau 1 s, in spec) and 700 s (tau 4 s:
+    # 4 ln 20 = 12.0 s > 5 s, out of spec).
+    steps = [(100.0, 6.0), (250.0, 5.0), (450.0, 6.0), (650.0, 5.0), (700.0, 6.0)]
+    time, depth, command = _first_order_steps(steps, [1.0, 1.0, 1.0, 1.0, 4.0], 800.0,
+                                              initial=5.0)
+    heading = np.zeros_like(time)
+    columns = {"plant.depth": depth, "mission.depth_command": command,
+               "plant.heading": heading, "mission.heading_command": heading}
+    result = Result(time, list(columns), [""] * len(columns), np.column_stack(list(columns.values())))
+    segments = segment_compliance(result, 400.0)
+    assert len(segments) == 2
+    assert segments[0]["depth"].starts == [250.0] and segments[0]["depth"].met == [True]
+    assert segments[1]["depth"].starts == [650.0, 700.0]
+    assert segments[1]["depth"].met == [True, False]
+    row = segment_metrics(result, 400.0, count=3)
+    assert list(row) == list(segment_columns(3))
+    assert (row["segment1.depth.late_steps"], row["segment1.depth.late_steps_in_spec"]) == (1, 1)
+    assert (row["segment2.depth.late_steps"], row["segment2.depth.late_steps_in_spec"]) == (2, 1)
+    assert row["segment2.heading.late_steps"] == 0
+    assert math.isnan(row["segment3.depth.late_steps"])  # the run ends before segment 3
+    # the whole run's rule counts the 450 s step too
+    assert spec_compliance(time, depth, command).starts == [250.0, 450.0, 650.0, 700.0]
+    with pytest.raises(ValueError, match="segment length"):
+        segment_compliance(result, 0.0)
