@@ -116,7 +116,7 @@ ESTIMATOR_TO_CONTROLLER = tuple(p.name for p in CONTROLLER_INPUTS
                                 if p.name in {q.name for q in ESTIMATOR_OUTPUTS})
 
 CONTROLLER_OUTPUTS = (
-    Port("control", "lbf", "Applied control after limits: T_v, or T_p - T_s after heading-priority mixing"),
+    Port("control", "lbf", "Applied control after limits: T_v, or T_p - T_s after the mixing (mixing_priority)"),
     Port("thrust_port", "lbf", "Heading channel: port thrust command (eq. 6.2.3)"),
     Port("thrust_starboard", "lbf", "Heading channel: starboard thrust command (eq. 6.2.3)"),
     Port("robust_active", "", "This sample's control came from the safety-net fallback", "Boolean"),

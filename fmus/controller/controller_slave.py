@@ -19,8 +19,8 @@ parameters and builds its law (:meth:`ControllerSlave.build_law`,
 4. depth: ``control`` = T_v, ``thrust_port`` = ``thrust_starboard`` = 0 (the
    depth controller does not drive the horizontal thrusters);
    heading: the law's Delta T goes through :func:`.mixing.mix_heading` with
-   the ``speed`` input (eq. 6.2.3, heading priority); ``control`` is the
-   Delta T the thrusters get.
+   the ``speed`` input (eq. 6.2.3; heading priority, or speed priority with
+   ``mixing_priority``); ``control`` is the Delta T the thrusters get.
 
 Outputs hold until the next sample instant (no direct feedthrough).
 """
@@ -34,7 +34,7 @@ from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from ..common.thrust_map import SETPOINT_ERROR_LIMIT, thrust_command
 from .hold_integral import HoldIntegral
 from .law_common import validate_limit, validate_pole
-from .mixing import mix_heading
+from .mixing import PRIORITIES, mix_heading
 from .robust import NOMINAL_MODELS, RobustLaw
 
 __all__ = ["ControllerSlave", "CHANNELS"]
@@ -62,6 +62,13 @@ class ControllerSlave(SlaveBase):
                            "Limit on the control T_v or Delta T (Section 3.2.1)")
         self.add_parameter("thruster_limit", 5.0, "lbf",
                            "Heading: per-thruster limit on T_p and T_s (Section 6.2.1)")
+        self.add_parameter("mixing_priority", "heading", description="Heading: which yields "
+                           "at the thruster limit, the speed offset ('heading', the thesis's "
+                           "rule, Section 6.2.1) or Delta T ('speed'; mixing.py)",
+                           type_="String", choices=set(PRIORITIES))
+        self.add_parameter("turn_reserve", 1.0, "lbf",
+                           "Heading, speed priority: half Delta T always left beside the "
+                           "speed offset (0 < R <= thruster_limit)")
         self.add_parameter("robust_pole_1", 0.85, "",
                            "Robust fallback: first pole of its design on the nominal model")
         self.add_parameter("robust_pole_2", 0.9, "",
@@ -138,6 +145,13 @@ class ControllerSlave(SlaveBase):
             raise ValueError(f"sample_time = {self.sample_time!r} must be finite and > 0")
         validate_limit("thrust_limit", self.thrust_limit)
         validate_limit("thruster_limit", self.thruster_limit)
+        if self.mixing_priority not in PRIORITIES:
+            raise ValueError(f"mixing_priority = {self.mixing_priority!r} is not one of "
+                             f"{list(PRIORITIES)}")
+        if not (math.isfinite(self.turn_reserve)
+                and 0.0 < self.turn_reserve <= self.thruster_limit):
+            raise ValueError(f"turn_reserve = {self.turn_reserve!r} must be in "
+                             f"(0, thruster_limit = {self.thruster_limit!r}] lbf")
         poles = (validate_pole("robust_pole_1", self.robust_pole_1),
                  validate_pole("robust_pole_2", self.robust_pole_2))
         if not (math.isfinite(self.min_b2_fraction) and self.min_b2_fraction > 0.0):
@@ -200,7 +214,8 @@ class ControllerSlave(SlaveBase):
         command = thrust_command(command, *self._thrust_map())
         if self.channel == "heading":
             self.control, self.thrust_port, self.thrust_starboard = mix_heading(
-                command, self.speed, self.thruster_limit)
+                command, self.speed, self.thruster_limit, priority=self.mixing_priority,
+                turn_reserve=self.turn_reserve)
         else:
             self.control = command
             self.thrust_port = 0.0

@@ -21,7 +21,8 @@ ADAPTIVE = SLAVES[:3]
 T = 0.2  # [s]
 COMMON_PARAMETERS = {"channel", "sample_time", "thrust_limit", "thruster_limit",
                      "robust_pole_1", "robust_pole_2", "min_b2_fraction", "robust_bias",
-                     "hold_integral_time", "hold_integral_band", "hold_integral_limit"}
+                     "hold_integral_time", "hold_integral_band", "hold_integral_limit",
+                     "mixing_priority", "turn_reserve"}
 
 
 def make(cls, channel="depth", **parameters):
@@ -68,7 +69,8 @@ def test_law_parameters_and_defaults():
     common = {"channel": "depth", "sample_time": 0.2, "thrust_limit": 5.0,
               "thruster_limit": 5.0, "robust_pole_1": 0.85, "robust_pole_2": 0.9,
               "min_b2_fraction": 0.1, "robust_bias": True, "hold_integral_time": 10.0,
-              "hold_integral_band": 0.01, "hold_integral_limit": 0.2}
+              "hold_integral_band": 0.01, "hold_integral_limit": 0.2,
+              "mixing_priority": "heading", "turn_reserve": 1.0}
     for cls, own in expected.items():
         slave = cls(instance_name="defaults")
         names = {p[0] for p in ports(cls, Fmi2Causality.parameter)}
@@ -242,6 +244,20 @@ def test_heading_priority_and_depth_zero_horizontal_thrust(cls):
     assert depth.thrust_port == 0.0 and depth.thrust_starboard == 0.0
 
 
+@pytest.mark.parametrize("cls", SLAVES)
+def test_speed_priority_keeps_the_forward_thrust_in_a_turn(cls):
+    """At 3 ft/s (3.78 lbf per thruster) a full turn keeps the speed and gets what fits."""
+    heading = make(cls, "heading", mixing_priority="speed")
+    set_estimates(heading, HEADING_NOMINAL, state=0.0)
+    heading.measurement = 0.0
+    heading.reference = heading.desired = heading.desired_next = 90.0  # a big turn
+    heading.speed = 3.78
+    heading.step(0.0, T)
+    assert (heading.thrust_port + heading.thrust_starboard) / 2 == pytest.approx(3.78)
+    assert heading.control == pytest.approx(2.0 * (5.0 - 3.78))  # all that fits
+    assert heading.thrust_port - heading.thrust_starboard == pytest.approx(heading.control)
+
+
 @pytest.mark.parametrize("cls, name, value, message", [
     (PolePlacementController, "pole_1", math.nan, "pole_1 = nan"),
     (PolePlacementController, "pole_2", 1.0, "pole_2 = 1.0"),
@@ -259,6 +275,9 @@ def test_heading_priority_and_depth_zero_horizontal_thrust(cls):
     (PolePlacementController, "hold_integral_time", math.nan, "hold_integral_time = nan"),
     (LQGController, "hold_integral_band", -0.01, "hold_integral_band = -0.01"),
     (RobustController, "hold_integral_limit", 0.0, "hold_integral_limit = 0.0"),
+    (PolePlacementController, "mixing_priority", "turn", "mixing_priority = 'turn'"),
+    (LQGController, "turn_reserve", 0.0, "turn_reserve = 0.0"),
+    (SlidingModeController, "turn_reserve", 5.5, "turn_reserve = 5.5"),
 ])
 def test_bad_parameters_raise_value_error_naming_them(cls, name, value, message):
     slave = cls(instance_name="bad")
