@@ -350,6 +350,15 @@ class EstimatorConfig:
                                    "theta - trim) the depth moves by (0 = off, the thesis's "
                                    "model; needs the pitch input)", "ft/s", valid=">= 0",
                                    bounds=(0.0, 20.0))
+    pitch_rate_feedback: float = parameter(0.0, "Depth EKF with the pitch term: the share of "
+                                           "its rate -u (sin theta - trim) added to "
+                                           "rate_estimate, the rate the laws feed back (0: "
+                                           "the heave part w alone)", valid="[0, 1]",
+                                           bounds=(0.0, 1.0))
+    pitch_feedback_speed: float = parameter(0.0, "Depth EKF: pitch_rate_feedback acts only "
+                                            "while the pitch term's u (pitch_speed, or the "
+                                            "told speed) is at least this (0: at any speed)",
+                                            "ft/s", valid=">= 0", bounds=(0.0, 20.0))
     pitch_trim_time: float = parameter(60.0, "Depth EKF: time constant of the low-pass of sin "
                                        "theta the pitch term is measured from", "s",
                                        valid="> 0", bounds=_TIME_BOUNDS)
@@ -496,6 +505,9 @@ class EstimatorConfig:
         if self.pitch_speed > 0.0 and (self.channel != "depth" or self.method != "ekf"):
             raise ValueError(f"parameter pitch_speed = {self.pitch_speed!r} needs channel "
                              f"'depth' and method 'ekf' (got {self.channel!r}, {self.method!r})")
+        if self.pitch_rate_feedback > 0.0 and self.pitch_speed <= 0.0:
+            raise ValueError(f"parameter pitch_rate_feedback = {self.pitch_rate_feedback!r} "
+                             "needs the pitch term (pitch_speed > 0)")
         if self.r_noise_reference > 0.0 and (self.channel != "depth" or self.method != "ekf"):
             raise ValueError(f"parameter r_noise_reference = {self.r_noise_reference!r} needs "
                              f"channel 'depth' and method 'ekf' (got {self.channel!r}, "

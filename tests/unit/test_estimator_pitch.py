@@ -105,3 +105,45 @@ def test_pitch_speed_needs_the_depth_ekf(setting):
 def test_pitch_speed_out_of_range_names_it():
     with pytest.raises(ValueError, match="pitch_speed = -1"):
         EstimatorConfig(pitch_speed=-1.0).resolved()
+
+
+def _rates(rows, samples=400, **options):
+    """(rate_estimate, the pitch term's rate) per sample of a default-tuned depth estimator."""
+    supervisor = EstimatorSupervisor(EstimatorConfig(channel="depth", pitch_speed=SPEED,
+                                                     **options))
+    trace = []
+    for _, measurement, control, pitch in rows[:samples]:
+        supervisor.sample(measurement, control, 10.0, pitch=pitch)
+        trace.append((supervisor.rate_estimate, supervisor._pitch_rate,
+                      supervisor.state_estimate))
+    return trace
+
+
+def test_pitch_rate_feedback_adds_its_share_of_the_pitch_rate_to_the_rate_estimate():
+    rows = _fly(SPEED)
+    heave = _rates(rows)
+    for share in (1.0, 0.5):
+        fed = _rates(rows, pitch_rate_feedback=share)
+        # the filter itself is untouched: the same depth estimate, bit for bit
+        assert [s for _, _, s in fed] == [s for _, _, s in heave]
+        for (rate, pitch_rate, _), (w, _, _) in zip(fed, heave):
+            assert rate == pytest.approx(w + share * pitch_rate, abs=1e-15)
+    assert max(abs(p) for _, p, _ in heave) > 0.05  # [ft/s] the swing is there to add
+
+
+def test_pitch_rate_feedback_acts_only_from_its_speed_up():
+    rows = _fly(SPEED)
+    heave = _rates(rows)
+    below = _rates(rows, pitch_rate_feedback=1.0, pitch_feedback_speed=2.5)  # told 2 ft/s
+    assert below == heave
+    at = _rates(rows, pitch_rate_feedback=1.0, pitch_feedback_speed=SPEED)
+    assert at == _rates(rows, pitch_rate_feedback=1.0)
+
+
+def test_pitch_rate_feedback_needs_the_pitch_term_and_a_share_in_0_1():
+    with pytest.raises(ValueError, match="pitch_rate_feedback = 1.0 needs the pitch term"):
+        EstimatorConfig(channel="depth", pitch_rate_feedback=1.0).resolved()
+    with pytest.raises(ValueError, match="pitch_rate_feedback = 1.5"):
+        EstimatorConfig(channel="depth", pitch_speed=2.0, pitch_rate_feedback=1.5).resolved()
+    with pytest.raises(ValueError, match="pitch_feedback_speed = -1"):
+        EstimatorConfig(channel="depth", pitch_feedback_speed=-1.0).resolved()
