@@ -168,15 +168,24 @@ def lag_cases() -> tuple:
     return tuple(cases)
 
 
+# Item 2's two options (PolePlacementController and SeaSquirtEstimator readmes).
+SPEED_PRIORITY = ("controller_heading.mixing_priority=speed",)
+PITCH_RATE = ("estimator_depth.pitch_rate_feedback=1",)
+
 # Item 5: speed as a scheduled variable, on `autonomous-speeds` (autonomous's schedule
 # at 2, 1, 3 and 2 ft/s, 480 s each), the estimators told the speed or not.
 SPEED_SCENARIO = "autonomous-speeds"
 SPEED_SEGMENT = 480.0  # [s]
 SPEED_MODES = ("off", "pitch", "relearn", "recall")
+# recall with item 2's options: speed priority, the pitch rate fed back from 2.5 ft/s
+SPEED_IMPROVED = "recall + item 2"
+SPEED_IMPROVED_OVERRIDES = SPEED_PRIORITY + PITCH_RATE + (
+    "estimator_depth.pitch_feedback_speed=2.5",)  # [ft/s]
 
 
 SPEED_ROWS = (("`off` (the thesis's loop)", "learning-speeds-off"),
-              ("`recall` (the scenario's)", "learning-speeds-recall"))
+              ("`recall` (the scenario's)", "learning-speeds-recall"),
+              (f"`{SPEED_IMPROVED}`", "learning-speeds-improved"))
 
 
 def segment_speeds() -> list:
@@ -191,15 +200,19 @@ def segment_speeds() -> list:
 
 def speed_summary(mode: str, seeds=NOMINAL_SEEDS, stop_time: float | None = None,
                   fmu_dir: Path | None = None) -> dict:
-    """`autonomous-speeds` with ``speed_schedule`` = ``mode`` on both estimators.
+    """`autonomous-speeds` with ``speed_schedule`` = ``mode`` on both estimators
+    (:data:`SPEED_IMPROVED`: `recall` with :data:`SPEED_IMPROVED_OVERRIDES`).
 
     Per segment, totals over the seeds of the depth and heading steps starting
     200 s or more into it (:func:`seasquirt.metrics.segment_compliance`, the
     Monte Carlo rows' rule) and meeting the spec; the segment's speed [ft/s]
     (:func:`segment_speeds`).
     """
-    overrides = tuple(f"estimator_{channel}.speed_schedule={mode}"
+    schedule = "recall" if mode == SPEED_IMPROVED else mode
+    overrides = tuple(f"estimator_{channel}.speed_schedule={schedule}"
                       for channel in ("depth", "heading"))
+    if mode == SPEED_IMPROVED:
+        overrides += SPEED_IMPROVED_OVERRIDES
     speeds = segment_speeds()
     totals = [[0, 0, 0, 0] for _ in speeds]
     for seed in seeds:
@@ -265,6 +278,107 @@ def turn_condition_summary(label: str, speed: float, moments, seeds=NOMINAL_SEED
                 calm, calm_in_spec = calm + 1, calm_in_spec + int(met)
     return dict(label=label, excursions=excursions, steps=steps, in_spec=in_spec,
                 calm_steps=calm, calm_in_spec=calm_in_spec)
+
+
+# Item 2 at 3 ft/s (`autonomous-fast`): the mixing rule and the rate the depth laws
+# feed back, one at a time, against the state oracle; and the pitch rate fed back at
+# the slower speeds, where it is not wanted.
+SLOW_PITCH_RATE_SPEEDS = (1.0, 2.0)  # [ft/s] where the pitch rate fed back is measured too
+FAST_SPEED = 3.0  # [ft/s] autonomous-fast's
+FAST_ROWS = (("heading priority (`learning-fast`)", "learning-fast"),
+             ("speed priority", "learning-fast-speed-priority"),
+             ("speed priority + pitch rate fed back", "learning-fast-pitch-rate"))
+
+
+TRIM_STEP = 1.0  # [lbf] the vertical thrust step of the open-loop response
+TRIM_SETTLE = 60.0  # [s] flown before the step, and after it
+TRIM_SPEEDS = (1.0, 2.0, 3.0)  # [ft/s]
+
+
+def trim_at_speed(speed: float) -> dict:
+    """The nominal vehicle's steady flight at ``speed`` [ft/s], and 1 lbf more vertical thrust.
+
+    Open loop, in process (:class:`seasquirt_fmus.plant.sixdof.SixDofVehicle`):
+    the calibrated coefficients with `autonomous`'s net buoyancy, thrusters
+    calibrated, each horizontal thruster at CRUISE_DRAG u^2. The hold thrust
+    is found by bisection (depth unchanged over TRIM_SETTLE); then TRIM_STEP more
+    for TRIM_SETTLE.
+
+    Returns
+    -------
+    dict
+        ``speed``, ``hold`` [lbf], ``pitch`` [deg] at the hold, and per lbf of the
+        step, once steady: ``rate`` [ft/s] and ``pitch_change`` [deg].
+    """
+    from dataclasses import replace
+
+    from seasquirt_fmus.plant.sixdof import SixDofVehicle
+    buoyancy = float(load_scenario("autonomous").components["plant"].parameters["net_buoyancy"])
+    coefficients = replace(CALIBRATED, net_buoyancy=buoyancy)
+    forward = CRUISE_DRAG * speed * speed  # [lbf] per horizontal thruster
+    sample = 0.2  # [s]
+
+    def fly(hold, step=0.0):
+        vehicle = SixDofVehicle(coefficients, initial_speed=speed, initial_depth=100.0)
+        for n in range(int(round(TRIM_SETTLE / sample))):
+            vehicle.advance(n * sample, sample, hold, forward, forward)
+        before = (vehicle.depth, vehicle.pitch_deg)
+        if step:
+            for n in range(int(round(TRIM_SETTLE / sample))):
+                vehicle.advance(TRIM_SETTLE + n * sample, sample, hold + step, forward, forward)
+        return before, (vehicle.depth_rate, vehicle.pitch_deg)
+
+    low, high = -5.0, 5.0  # [lbf]
+    for _ in range(30):
+        hold = 0.5 * (low + high)
+        (depth, _), _ = fly(hold)
+        low, high = (low, hold) if depth > 100.0 else (hold, high)  # sank: less thrust
+    (_, pitch), (rate, stepped_pitch) = fly(hold, TRIM_STEP)
+    return dict(speed=speed, hold=hold, pitch=pitch, rate=rate / TRIM_STEP,
+                pitch_change=(stepped_pitch - pitch) / TRIM_STEP)
+
+
+def fast_cases() -> tuple:
+    """(speed [ft/s], mixing priority, rate the depth laws feed back, scenario, overrides) of
+    item 2's nominal rows at 3 ft/s, then the pitch rate fed back at the slower speeds."""
+    oracle = at_speed(FAST_SPEED)
+    cases = [(FAST_SPEED, "heading (the thesis's)", "w (`autonomous-fast`)", "autonomous-fast",
+              ()),
+             (FAST_SPEED, "heading (the thesis's)", "w + pitch rate", "autonomous-fast",
+              PITCH_RATE),
+             (FAST_SPEED, "heading (the thesis's)", "true rate and depth (state oracle)",
+              "autonomous-state-oracle", oracle),
+             (FAST_SPEED, "speed", "w", "autonomous-fast", SPEED_PRIORITY),
+             (FAST_SPEED, "speed", "w + pitch rate", "autonomous-fast",
+              SPEED_PRIORITY + PITCH_RATE),
+             (FAST_SPEED, "speed", "true rate and depth (state oracle)",
+              "autonomous-state-oracle", oracle + SPEED_PRIORITY)]
+    for speed in SLOW_PITCH_RATE_SPEEDS:
+        cases += [(speed, "heading (the thesis's)", rate, "autonomous", at_speed(speed) + extra)
+                  for rate, extra in (("w", ()), ("w + pitch rate", PITCH_RATE))]
+    return tuple(cases)
+
+
+def fast_case_summary(speed: float, mixing: str, rate: str, scenario: str, overrides,
+                      seeds=NOMINAL_SEEDS, stop_time: float | None = None,
+                      fmu_dir: Path | None = None) -> dict:
+    """The nominal vehicle on ``scenario`` with ``overrides``: totals over the seeds of the
+    late depth and heading steps in spec, the late turns' excursions (:func:`turn_excursions`)
+    and the lowest surge speed after 200 s [ft/s]."""
+    depth = heading = depth_steps = heading_steps = 0
+    excursions, slowest = [], math.inf
+    for seed in seeds:
+        result = _fly(scenario, overrides, seed, stop_time, fmu_dir)
+        d, h = _compliance(result, "depth"), _compliance(result, "heading")
+        depth, depth_steps = depth + d.steps_met, depth_steps + d.steps
+        heading, heading_steps = heading + h.steps_met, heading_steps + h.steps
+        excursions += [excursion for excursion, _ in turn_excursions(result)]
+        late = result.time >= LATE_START
+        if late.any():
+            slowest = min(slowest, float(np.min(result["plant.surge_speed"][late])))
+    return dict(speed=speed, mixing=mixing, rate=rate, depth_met=depth, depth_steps=depth_steps,
+                heading_met=heading, heading_steps=heading_steps, excursions=excursions,
+                slowest=slowest)
 
 
 def turn_excursions(result, start: float = LATE_START) -> list:
@@ -652,18 +766,58 @@ heading steps overshoot a little more (median of the vehicles' largest overshoot
 mean settling 4.29 -> 4.43 s; measured from the campaign tables), which is where the envelope
 is left. So the option stays off by default: turn it on where the compass can burst or stick.
 
-## 2. Turn-induced depth transients: where they matter (measured; no feedforward yet)
+## 2. Turn-induced depth transients (built: `mixing_priority`, `pitch_rate_feedback`)
 
-Before a feedforward from the heading loop to the depth loop is built, where does the coupling
-matter? The nominal vehicle (seeds {seeds}) flies the whole `autonomous` mission at one speed
-(forward thrust {cruise_drag:g} u^2 lbf per thruster, eq. 6.2.3; the pitch term told u), and at
-2 ft/s with the Monte Carlo set's strongest couplings, +50 % on the calibrated Munk moment
-M_uw or on the sway-yaw moment N_uv. Its late turns are the heading steps of 60 and 90 deg
-inside the depth holds; a 1 ft step's band is 0.05 ft, a 2 ft step's 0.1 ft.
+Where does the coupling matter? The nominal vehicle (seeds {seeds}) flies the whole
+`autonomous` mission at one speed (forward thrust {cruise_drag:g} u^2 lbf per thruster, eq.
+6.2.3; the pitch term told u), and at 2 ft/s with the Monte Carlo set's strongest couplings,
++50 % on the calibrated Munk moment M_uw or on the sway-yaw moment N_uv. Its late turns are the
+heading steps of 60 and 90 deg inside the depth holds; a 1 ft step's band is 0.05 ft, a 2 ft
+step's 0.1 ft.
 
 {conditions_table}
 
 {conditions_note}
+
+**Why 3 ft/s, and what removes it.** The vehicle's steady flight, open loop (thrusters
+calibrated, `autonomous`'s buoyancy; then 1 lbf more vertical thrust, {trim_settle:g} s each):
+
+{trim_table}
+
+Each horizontal thruster carries {cruise_drag:g} u^2 lbf, 3.78 lbf at 3 ft/s, and a full turn
+asks for Delta T = 5 lbf. The thesis's mixing gives the heading priority (Section 6.2.1: the
+speed offset yields), so in a turn at 3 ft/s the forward thrust drops to 2.5 lbf per
+thruster. The vehicle slows (the lowest surge speed below), and its pitch swings: the thrust
+line sits 0.091 ft above the c.d., and that thrust trims the vehicle nose down, the more so at
+speed (the table). At -u sin theta the pitch moves the depth at once. Up to 2.4 ft/s
+({cruise_drag:g} u^2 <= 5 - 2.5 lbf) a full turn's Delta T fits beside the forward thrust and
+nothing yields. So at the top of the flight range the coupling sits in the actuator
+allocation, and the multivariable answer built here goes there instead of into a feedforward. `mixing_priority = "speed"` (heading controller) keeps the forward offset
+and limits Delta T to what fits beside it, at least `turn_reserve` = 1 lbf per thruster
+(controller readme, "Mixing"). Turning slower is within the spec, which gives a
+90 deg step 25 s.
+
+The depth loop at 3 ft/s then still misses most of its 1 ft steps, settling a little late.
+The state oracle bounds what is left: fed the true depth and depth rate, the loop meets the
+spec. The laws feed back the EKF's heave rate w, which leaves out the pitch's part, and at
+3 ft/s a thrust step's pitch undoes a larger share of its heave (the table's last two
+columns). `pitch_rate_feedback` = 1 (depth estimator) adds the pitch term's rate
+-u (sin theta - trim) to the rate the laws see (SeaSquirtEstimator readme, "Pitch in the depth
+model"). At 1 and 2 ft/s the same term costs steps (the last rows below), so
+`pitch_feedback_speed` applies it only from a told speed up: 2.5 ft/s in item 5's
+`{speed_improved}` row.
+
+Nominal rows: totals over seeds {seeds}. Monte Carlo rows: the learning study's first {runs}
+vehicles on `autonomous-fast` (600 s, campaigns `learning-fast*`).
+
+{fast_table}
+
+| claim | measured | verdict |
+|---|---|---|
+{fast_claims}
+
+Both options stay off by default, so the thesis's loop is unchanged. For missions above
+about 2.5 ft/s, turn on `mixing_priority = "speed"` and the pitch rate, gated by speed.
 
 ## 3. Thruster dynamics in the model (built: `thrust_time_constant_initial`, `identify_thrust_lag`)
 
@@ -711,14 +865,15 @@ Late steps: those starting 200 s or more into their segment. Totals over seeds {
 |---|---|---|
 {speed_claims}
 
-{speed_note} At 3 ft/s no mode meets the spec, as no loop did at a constant 3 ft/s (item 2):
-the vehicle holds depth nose down with the vertical thruster in reverse, a regime eq. 2.2.2
-with one thrust map does not describe.
+{speed_note} At 3 ft/s no `speed_schedule` mode meets the spec, as the loop did not at a
+constant 3 ft/s with the thesis's mixing (item 2). Item 2's two options are for that speed:
+the `{speed_improved}` row adds speed priority in the mixing and the pitch rate fed back from
+a told 2.5 ft/s up.
 
-On the learning study's first {runs} Monte Carlo vehicles (campaigns `learning-speeds-off` and
-`learning-speeds-recall`: `learning-pp`'s draws flown on `autonomous-speeds`, each segment
-judged with its own late rule), per segment the late depth steps in spec and the vehicles
-meeting every one of them:
+On the learning study's first {runs} Monte Carlo vehicles (campaigns `learning-speeds-off`,
+`learning-speeds-recall` and `learning-speeds-improved`: `learning-pp`'s draws flown on
+`autonomous-speeds`, each segment judged with its own late rule), per segment the late depth
+steps in spec and the vehicles meeting every one of them:
 
 {speed_campaign_table}
 
@@ -882,20 +1037,24 @@ def _speed_campaign_claims(speed_campaigns: list) -> list:
     """(claim, measured, verdict) rows of item 5 on the Monte Carlo vehicles, per segment
     after the first: `recall` against `off`, step shares moving by more than SHARE_MARGIN."""
     by_name = {row["spec"]: row for row in speed_campaigns if row.get("segments")}
-    (_, off_name), (_, recall_name) = SPEED_ROWS
-    if off_name not in by_name or recall_name not in by_name:
-        return []
-    off, recall = by_name[off_name]["segments"], by_name[recall_name]["segments"]
+    (_, off_name), (_, recall_name), (_, improved_name) = SPEED_ROWS
     claims = []
-    for k, speed in enumerate(segment_speeds()[1:len(off)], start=1):
-        before, after = off[k]["depth"], recall[k]["depth"]
-        claims.append((f"Told the speed (`recall`), the Monte Carlo vehicles meet more late "
-                       f"depth steps in segment {k + 1} ({speed:.3g} ft/s)",
-                       f"{_percent(before['step_share'])} -> {_percent(after['step_share'])}"
-                       f"{_share_error(after['step_share'], after['steps'])}; vehicles meeting "
-                       f"every one {_percent(before['vehicle_share'])} -> "
-                       f"{_percent(after['vehicle_share'])}",
-                       _share_verdict(before["step_share"], after["step_share"])))
+    for (first, second, told) in ((off_name, recall_name, "Told the speed (`recall`)"),
+                                  (recall_name, improved_name,
+                                   f"With item 2's options (`{SPEED_IMPROVED}`)")):
+        if first not in by_name or second not in by_name:
+            continue
+        before_rows, after_rows = by_name[first]["segments"], by_name[second]["segments"]
+        for k, speed in enumerate(segment_speeds()[1:len(before_rows)], start=1):
+            before, after = before_rows[k]["depth"], after_rows[k]["depth"]
+            claims.append((f"{told}, the Monte Carlo vehicles meet more late depth steps in "
+                           f"segment {k + 1} ({speed:.3g} ft/s)",
+                           f"{_percent(before['step_share'])} -> "
+                           f"{_percent(after['step_share'])}"
+                           f"{_share_error(after['step_share'], after['steps'])}; vehicles "
+                           f"meeting every one {_percent(before['vehicle_share'])} -> "
+                           f"{_percent(after['vehicle_share'])}",
+                           _share_verdict(before["step_share"], after["step_share"])))
     return claims
 
 
@@ -926,6 +1085,13 @@ def _speed_claims(speeds: list) -> list:
                    f"{total['pitch']} -> {total['relearn']} (`recall` {total['recall']})",
                    _verdict(total["relearn"] > total["pitch"],
                             total["relearn"] < total["pitch"])))
+    if SPEED_IMPROVED in by_mode:
+        for k, speed in enumerate(speeds_of[1:], start=1):
+            claims.append((f"With item 2's options (`{SPEED_IMPROVED}`), the loop meets more "
+                           f"late depth steps in segment {k + 1} ({speed:.3g} ft/s)",
+                           f"{cell('recall', k)} -> {cell(SPEED_IMPROVED, k)}",
+                           _verdict(met(SPEED_IMPROVED, k) > met("recall", k),
+                                    met(SPEED_IMPROVED, k) < met("recall", k))))
     return claims
 
 
@@ -945,6 +1111,98 @@ def _speed_note(speeds: list, conditions: list) -> str:
             f"with the 2 ft/s model it meets {off['depth_met']} of {off['depth_steps']}, and "
             f"with only the pitch term told the speed {pitch['depth_met']}: that term is "
             "-u sin theta, so a u left at 2 ft/s doubles it.")
+
+
+def _trim_table(trims: list) -> str:
+    """The open-loop flight of :func:`trim_at_speed` at each speed."""
+    if not trims:
+        return "Not measured."
+    lines = ["| speed [ft/s] | hold thrust [lbf] | trim pitch [deg] | steady depth rate per lbf "
+             "[ft/s] | pitch per lbf [deg] | its -u sin theta per lbf [ft/s] |",
+             "|---|---|---|---|---|---|"]
+    for trim in trims:
+        pitch_rate = trim["speed"] * math.sin(math.radians(trim["pitch_change"]))
+        lines.append(f"| {trim['speed']:g} | {trim['hold']:.2f} | {trim['pitch']:.1f} | "
+                     f"{trim['rate']:.3f} | {trim['pitch_change']:.2f} | {pitch_rate:.3f} |")
+    return "\n".join(lines)
+
+
+def _fast_table(fast: list, fast_campaigns: list) -> str:
+    """Item 2's 3 ft/s rows (and the pitch rate at the slower speeds), then the Monte Carlo."""
+    if not fast:
+        return "Not measured."
+    lines = ["| speed [ft/s] | mixing priority | rate the depth laws feed back | late depth steps "
+             "in spec | late heading steps in spec | turn excursion mean / max [ft] | lowest "
+             "surge speed after 200 s [ft/s] |", "|---|---|---|---|---|---|---|"]
+    for case in fast:
+        turns = case["excursions"]
+        lines.append(f"| {case['speed']:g} | {case['mixing']} | {case['rate']} | "
+                     f"{case['depth_met']}/{case['depth_steps']} | "
+                     f"{case['heading_met']}/{case['heading_steps']} | "
+                     f"{_number(_mean(turns))} / {_number(max(turns) if turns else math.nan)} | "
+                     f"{_number(case['slowest'])} |")
+    if fast_campaigns:
+        lines += ["", f"| Monte Carlo at 3 ft/s, {fast_campaigns[0]['runs']} vehicles | late "
+                  "depth steps in spec | vehicles: every depth step | late heading steps in "
+                  "spec | vehicles: every heading step | failed runs |",
+                  "|---|---|---|---|---|---|"]
+        for row in fast_campaigns:
+            depth, heading = row["depth"], row["heading"]
+            lines.append(f"| {row['label']} | {_steps_cell(depth)} | "
+                         f"{_percent(depth['vehicle_share'])} | {_steps_cell(heading)} | "
+                         f"{_percent(heading['vehicle_share'])} | {row['failed']} |")
+    return "\n".join(lines)
+
+
+def _find_fast(fast: list, speed: float, mixing: str, rate: str):
+    """The case of :func:`fast_cases` at ``speed`` whose mixing starts so, with that rate."""
+    return next((c for c in fast if c["speed"] == speed and c["mixing"].startswith(mixing)
+                 and c["rate"] == rate), None)
+
+
+def _fast_claims(fast: list, fast_campaigns: list) -> list:
+    """(claim, measured, verdict) rows of item 2's options."""
+    claims = []
+    thesis, speed_w, both = (_find_fast(fast, FAST_SPEED, mixing, rate) for mixing, rate in
+                             (("heading", "w (`autonomous-fast`)"), ("speed", "w"),
+                              ("speed", "w + pitch rate")))
+    if thesis and speed_w and both:
+        turn = [_mean(c["excursions"]) for c in (thesis, speed_w)]
+        claims.append(("At 3 ft/s, speed priority in the mixing takes the turn out of the depth "
+                       "(mean turn excursion, nominal)",
+                       f"{_number(turn[0])} -> {_number(turn[1])} ft; lowest surge speed "
+                       f"{_number(thesis['slowest'])} -> {_number(speed_w['slowest'])} ft/s",
+                       _verdict(turn[1] < 0.5 * turn[0], turn[1] > turn[0])))
+        claims.append(("Speed priority keeps the heading steps in spec (slower turns, 3 ft/s)",
+                       f"{thesis['heading_met']}/{thesis['heading_steps']} -> "
+                       f"{speed_w['heading_met']}/{speed_w['heading_steps']}",
+                       _verdict(speed_w["heading_met"] >= thesis["heading_met"],
+                                speed_w["heading_met"] < thesis["heading_met"])))
+        claims.append(("At 3 ft/s the loop meets the depth spec after learning: speed priority, "
+                       "then the pitch rate fed back (nominal)",
+                       f"{thesis['depth_met']}/{thesis['depth_steps']} -> "
+                       f"{speed_w['depth_met']}/{speed_w['depth_steps']} -> "
+                       f"{both['depth_met']}/{both['depth_steps']}",
+                       _verdict(both["depth_met"] > speed_w["depth_met"] > thesis["depth_met"],
+                                both["depth_met"] < thesis["depth_met"])))
+    by_name = {row["spec"]: row for row in fast_campaigns}
+    names = [name for _, name in FAST_ROWS]
+    if all(name in by_name for name in names):
+        shares = [by_name[name]["depth"]["step_share"] for name in names]
+        claims.append(("The same on the Monte Carlo vehicles at 3 ft/s (late depth steps in "
+                       "spec)", " -> ".join(_percent(share) for share in shares)
+                       + _share_error(shares[-1], by_name[names[-1]]["depth"]["steps"]),
+                       _share_verdict(shares[0], shares[-1])))
+    for speed in SLOW_PITCH_RATE_SPEEDS:
+        without, fed = (_find_fast(fast, speed, "heading", rate) for rate in
+                        ("w", "w + pitch rate"))
+        if without and fed:
+            claims.append((f"The pitch rate fed back helps at {speed:g} ft/s too (nominal)",
+                           f"{without['depth_met']}/{without['depth_steps']} -> "
+                           f"{fed['depth_met']}/{fed['depth_steps']}",
+                           _verdict(fed["depth_met"] > without["depth_met"],
+                                    fed["depth_met"] < without["depth_met"])))
+    return claims
 
 
 def _conditions_table(conditions: list) -> str:
@@ -991,7 +1249,8 @@ def _claim_rows(claims) -> str:
 def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                  stop_time: float | None = None, seeds=NOMINAL_SEEDS, gyro=(),
                  gyro_campaigns=(), conditions=(), lags=(), lag_campaigns=(),
-                 speeds=(), speed_campaigns=()) -> Path:
+                 speeds=(), speed_campaigns=(), fast=(), fast_campaigns=(),
+                 trims=()) -> Path:
     """Write ``docs/beyond.md`` and its figure from :func:`nominal_summary` and campaign rows."""
     from .results import atomic_write_text
     docs = Path(docs)
@@ -1012,6 +1271,10 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
                           cruise_drag=CRUISE_DRAG,
                           conditions_table=_conditions_table(list(conditions)),
                           conditions_note=_conditions_note(list(conditions)),
+                          speed_improved=SPEED_IMPROVED, trim_settle=TRIM_SETTLE,
+                          trim_table=_trim_table(list(trims)),
+                          fast_table=_fast_table(list(fast), list(fast_campaigns)),
+                          fast_claims=_claim_rows(_fast_claims(list(fast), list(fast_campaigns))),
                           lag_tau=LAG_CAMPAIGN_TIME_CONSTANT,
                           lag_table=_lag_tables(list(lags), list(lag_campaigns)),
                           lag_claims=_claim_rows(_lag_claims(list(lags), list(lag_campaigns))),
@@ -1056,20 +1319,27 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
                         fmu_dir=fmu_dir) for loop, scenario, tau, mode in lag_cases()]
     print(f"beyond: thruster lags flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
+    trims = [trim_at_speed(speed) for speed in TRIM_SPEEDS]
+    fast = [fast_case_summary(*case, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
+            for case in fast_cases()]
+    print(f"beyond: 3 ft/s options flown ({wallclock.perf_counter() - started:.0f} s)",
+          file=stream, flush=True)
     speeds = [speed_summary(mode, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
-              for mode in SPEED_MODES]
+              for mode in SPEED_MODES + (SPEED_IMPROVED,)]
     print(f"beyond: speed schedules flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
-    campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS + SPEED_ROWS, runs=runs, out=out,
-                         workers=workers, client=client, fmu_dir=fmu_dir, stop_time=stop_time,
-                         progress=progress, stream=stream)
+    campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS + FAST_ROWS + SPEED_ROWS, runs=runs,
+                         out=out, workers=workers, client=client, fmu_dir=fmu_dir,
+                         stop_time=stop_time, progress=progress, stream=stream)
     gyro_end = len(ROWS) + len(GYRO_ROWS)
     lag_end = gyro_end + len(LAG_ROWS)
+    fast_end = lag_end + len(FAST_ROWS)
     path = write_report(nominal, campaigns[:len(ROWS)], docs, runs=runs, stop_time=stop_time,
                         seeds=tuple(seeds), gyro=gyro,
                         gyro_campaigns=campaigns[len(ROWS):gyro_end], conditions=conditions,
                         lags=lags, lag_campaigns=campaigns[gyro_end:lag_end], speeds=speeds,
-                        speed_campaigns=campaigns[lag_end:])
+                        speed_campaigns=campaigns[fast_end:], fast=fast,
+                        fast_campaigns=campaigns[lag_end:fast_end], trims=trims)
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream)
     return path
 

@@ -1,6 +1,8 @@
 """docs/beyond.md: item 4's nominal and Monte Carlo rows fly the same gyro; item 2's
 conditions fly the mission they say."""
 
+import math
+
 import pytest
 
 from seasquirt.beyond import (GYRO_MISSIONS, GYRO_ON, GYRO_PLANT, GYRO_ROWS, _conditions_note,
@@ -131,7 +133,7 @@ def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
                             vehicle_share=vehicle),
                  heading=dict(steps=800, steps_in_spec=800, step_share=1.0, vehicle_share=1.0))
             for share, vehicle in zip(shares, vehicles)])
-    (_, off), (_, recall) = SPEED_ROWS
+    (_, off), (_, recall) = SPEED_ROWS[:2]
     rows = [row(off, (0.80, 0.44, 0.09, 0.79), (0.45, 0.1, 0.0, 0.4)),
             row(recall, (0.80, 0.70, 0.04, 0.80), (0.45, 0.4, 0.0, 0.48))]
     claims = _speed_campaign_claims(rows)
@@ -143,3 +145,72 @@ def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
     assert "| Monte Carlo, 200 vehicles | segment 1: 2 ft/s" in table
     assert "| 352/800 (44.0 %) / 10.0 % |" in table and table.endswith("| 3200/3200 | 0 |")
     assert _speed_campaign_claims(rows[:1]) == [] and _speed_campaign_table([]) == "Not measured."
+
+
+def test_autonomous_fast_is_autonomous_at_3_ft_s():
+    fast = load_scenario("autonomous-fast")
+    flown = apply_overrides(load_scenario("autonomous"), list(at_speed(3.0)))
+    for component in ("mission", "estimator_depth", "plant", "controller_heading"):
+        wanted = dict(flown.components[component].parameters)
+        got = dict(fast.components[component].parameters)
+        if component == "mission":  # the same rows, written over lines
+            got["schedule"] = " ".join(got["schedule"].split())
+            wanted["schedule"] = " ".join(wanted["schedule"].split())
+        assert got == wanted, component
+    assert fast.experiment == flown.experiment
+
+
+def test_the_fast_campaigns_fly_learning_pps_vehicles_with_one_option_more_each():
+    from seasquirt.beyond import FAST_ROWS
+    from seasquirt.campaign import plan_runs
+    base = plan_runs(load_campaign("learning-pp"))
+    fixed = [load_campaign(name).fixed for _, name in FAST_ROWS]
+    for _, name in FAST_ROWS:
+        spec = load_campaign(name)
+        assert spec.scenario == "autonomous-fast" and plan_runs(spec) == base, name
+    assert fixed[0] == {}
+    assert fixed[1] == {"controller_heading.mixing_priority": "speed"}
+    assert fixed[2] == {**fixed[1], "estimator_depth.pitch_rate_feedback": 1.0}
+
+
+def test_trim_at_rest_is_the_closed_form_of_buoyancy_and_heave_drag():
+    from seasquirt.beyond import TRIM_STEP, trim_at_speed
+    from seasquirt_fmus.plant.sixdof import CALIBRATED
+    buoyancy = load_scenario("autonomous").components["plant"].parameters["net_buoyancy"]
+    trim = trim_at_speed(0.0)
+    # at rest the thruster holds B - W, and 1 lbf more sinks the vehicle at the speed
+    # where the heave drag Z_w|w| w^2 takes it: sqrt(1 / 3.49) (to 0.5 %: the step's
+    # moment about the c.g. pitches the hull by a fraction of a degree)
+    assert trim["hold"] == pytest.approx(buoyancy, abs=1e-4)
+    assert trim["rate"] == pytest.approx(math.sqrt(TRIM_STEP / -CALIBRATED.Z_ww) / TRIM_STEP,
+                                         rel=5e-3)
+
+
+def test_the_fast_claims_read_the_cases_and_rows():
+    from seasquirt.beyond import FAST_ROWS, _fast_claims, _fast_table
+
+    def case(speed, mixing, rate, met, turns, slowest=2.9):
+        return dict(speed=speed, mixing=mixing, rate=rate, depth_met=met, depth_steps=20,
+                    heading_met=20, heading_steps=20, excursions=turns, slowest=slowest)
+    fast = [case(3.0, "heading (the thesis's)", "w (`autonomous-fast`)", 0, [0.2, 0.25], 2.2),
+            case(3.0, "speed", "w", 10, [0.02, 0.01]),
+            case(3.0, "speed", "w + pitch rate", 19, [0.02]),
+            case(2.0, "heading (the thesis's)", "w", 19, []),
+            case(2.0, "heading (the thesis's)", "w + pitch rate", 16, [])]
+
+    def row(name, share):
+        return dict(label=name, spec=name, runs=200, failed=0,
+                    depth=dict(steps=800, steps_in_spec=round(800 * share), step_share=share,
+                               vehicle_share=0.1),
+                    heading=dict(steps=800, steps_in_spec=800, step_share=1.0,
+                                 vehicle_share=1.0))
+    rows = [row(name, share) for (_, name), share in zip(FAST_ROWS, (0.05, 0.4, 0.7))]
+    claims = _fast_claims(fast, rows)
+    assert [verdict for _, _, verdict in claims] == ["yes", "yes", "yes", "yes", "no: worse"]
+    assert claims[0][1] == "0.225 -> 0.015 ft; lowest surge speed 2.2 -> 2.9 ft/s"
+    assert claims[2][1] == "0/20 -> 10/20 -> 19/20"
+    assert claims[3][1] == "5.0 % -> 40.0 % -> 70.0 % (+-1.6)"
+    assert claims[4][0].endswith("at 2 ft/s too (nominal)") and claims[4][1] == "19/20 -> 16/20"
+    table = _fast_table(fast, rows)
+    assert "| 3 | speed | w + pitch rate | 19/20 | 20/20 | 0.02 / 0.02 | 2.9 |" in table
+    assert "| Monte Carlo at 3 ft/s, 200 vehicles |" in table
