@@ -184,8 +184,7 @@ SPEED_IMPROVED_OVERRIDES = SPEED_PRIORITY + PITCH_RATE + (
 
 
 SPEED_ROWS = (("`off` (the thesis's loop)", "learning-speeds-off"),
-              ("`recall` (the scenario's)", "learning-speeds-recall"),
-              (f"`{SPEED_IMPROVED}`", "learning-speeds-improved"))
+              ("`recall` (the scenario's)", "learning-speeds-recall"))
 
 
 def segment_speeds() -> list:
@@ -342,7 +341,10 @@ def fast_cases() -> tuple:
     """(speed [ft/s], mixing priority, rate the depth laws feed back, scenario, overrides) of
     item 2's nominal rows at 3 ft/s, then the pitch rate fed back at the slower speeds."""
     oracle = at_speed(FAST_SPEED)
-    cases = [(FAST_SPEED, "heading (the thesis's)", "w (`autonomous-fast`)", "autonomous-fast",
+    schedule = oracle[0]  # the mission at 3 ft/s, nothing else: the thesis's loop as it is
+    cases = [(FAST_SPEED, "heading (the thesis's)", "w, the thesis's loop (`autonomous-baseline`)",
+              "autonomous-baseline", (schedule,)),
+             (FAST_SPEED, "heading (the thesis's)", "w (`autonomous-fast`)", "autonomous-fast",
               ()),
              (FAST_SPEED, "heading (the thesis's)", "w + pitch rate", "autonomous-fast",
               PITCH_RATE),
@@ -792,10 +794,10 @@ line sits 0.091 ft above the c.d., and that thrust trims the vehicle nose down, 
 speed (the table). At -u sin theta the pitch moves the depth at once. Up to 2.4 ft/s
 ({cruise_drag:g} u^2 <= 5 - 2.5 lbf) a full turn's Delta T fits beside the forward thrust and
 nothing yields. So at the top of the flight range the coupling sits in the actuator
-allocation, and the multivariable answer built here goes there instead of into a feedforward. `mixing_priority = "speed"` (heading controller) keeps the forward offset
-and limits Delta T to what fits beside it, at least `turn_reserve` = 1 lbf per thruster
-(controller readme, "Mixing"). Turning slower is within the spec, which gives a
-90 deg step 25 s.
+allocation, and the multivariable answer built here goes there instead of into a feedforward.
+`mixing_priority = "speed"` (heading controller) keeps the forward offset and limits Delta T to
+what fits beside it, at least `turn_reserve` = 1 lbf per thruster (controller readme,
+"Mixing"). Turning slower is within the spec, which gives a 90 deg step 25 s.
 
 The depth loop at 3 ft/s then still misses most of its 1 ft steps, settling a little late.
 The state oracle bounds what is left: fed the true depth and depth rate, the loop meets the
@@ -870,10 +872,11 @@ constant 3 ft/s with the thesis's mixing (item 2). Item 2's two options are for 
 the `{speed_improved}` row adds speed priority in the mixing and the pitch rate fed back from
 a told 2.5 ft/s up.
 
-On the learning study's first {runs} Monte Carlo vehicles (campaigns `learning-speeds-off`,
-`learning-speeds-recall` and `learning-speeds-improved`: `learning-pp`'s draws flown on
-`autonomous-speeds`, each segment judged with its own late rule), per segment the late depth
-steps in spec and the vehicles meeting every one of them:
+On the learning study's first {runs} Monte Carlo vehicles (campaigns `learning-speeds-off` and
+`learning-speeds-recall`: `learning-pp`'s draws flown on `autonomous-speeds`, each segment
+judged with its own late rule), per segment the late depth steps in spec and the vehicles
+meeting every one of them. (`learning-speeds-improved` adds item 2's options to `recall`; it
+is not in this report yet: item 2's Monte Carlo rows at a constant 3 ft/s are.)
 
 {speed_campaign_table}
 
@@ -1037,24 +1040,20 @@ def _speed_campaign_claims(speed_campaigns: list) -> list:
     """(claim, measured, verdict) rows of item 5 on the Monte Carlo vehicles, per segment
     after the first: `recall` against `off`, step shares moving by more than SHARE_MARGIN."""
     by_name = {row["spec"]: row for row in speed_campaigns if row.get("segments")}
-    (_, off_name), (_, recall_name), (_, improved_name) = SPEED_ROWS
+    (_, off_name), (_, recall_name) = SPEED_ROWS
+    if off_name not in by_name or recall_name not in by_name:
+        return []
+    off, recall = by_name[off_name]["segments"], by_name[recall_name]["segments"]
     claims = []
-    for (first, second, told) in ((off_name, recall_name, "Told the speed (`recall`)"),
-                                  (recall_name, improved_name,
-                                   f"With item 2's options (`{SPEED_IMPROVED}`)")):
-        if first not in by_name or second not in by_name:
-            continue
-        before_rows, after_rows = by_name[first]["segments"], by_name[second]["segments"]
-        for k, speed in enumerate(segment_speeds()[1:len(before_rows)], start=1):
-            before, after = before_rows[k]["depth"], after_rows[k]["depth"]
-            claims.append((f"{told}, the Monte Carlo vehicles meet more late depth steps in "
-                           f"segment {k + 1} ({speed:.3g} ft/s)",
-                           f"{_percent(before['step_share'])} -> "
-                           f"{_percent(after['step_share'])}"
-                           f"{_share_error(after['step_share'], after['steps'])}; vehicles "
-                           f"meeting every one {_percent(before['vehicle_share'])} -> "
-                           f"{_percent(after['vehicle_share'])}",
-                           _share_verdict(before["step_share"], after["step_share"])))
+    for k, speed in enumerate(segment_speeds()[1:len(off)], start=1):
+        before, after = off[k]["depth"], recall[k]["depth"]
+        claims.append((f"Told the speed (`recall`), the Monte Carlo vehicles meet more late "
+                       f"depth steps in segment {k + 1} ({speed:.3g} ft/s)",
+                       f"{_percent(before['step_share'])} -> {_percent(after['step_share'])}"
+                       f"{_share_error(after['step_share'], after['steps'])}; vehicles meeting "
+                       f"every one {_percent(before['vehicle_share'])} -> "
+                       f"{_percent(after['vehicle_share'])}",
+                       _share_verdict(before["step_share"], after["step_share"])))
     return claims
 
 
@@ -1290,6 +1289,22 @@ def write_report(nominal: list, campaigns: list, docs: Path, runs: int,
     return path
 
 
+def _summaries(jobs, workers: int) -> list:
+    """The results of ``jobs``, (function, arguments, keywords), in order: in ``workers``
+    processes of their own when > 1 (each loads its FMUs itself), else here.
+
+    Every flight is seeded, so where it runs does not change its result.
+    """
+    if workers <= 1 or len(jobs) <= 1:
+        return [function(*arguments, **keywords) for function, arguments, keywords in jobs]
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(function, *arguments, **keywords)
+                   for function, arguments, keywords in jobs]
+        return [future.result() for future in futures]
+
+
 def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = DEFAULT_DOCS,
                workers: int = 2, client=None, fmu_dir: Path | None = None,
                stop_time: float | None = None, progress: bool = True, stream=None,
@@ -1298,36 +1313,29 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
 
     The arguments are :func:`seasquirt.learning.run_learning`'s (``runs``: the
     Monte Carlo vehicles per loop), and ``seeds``, the nominal missions' seeds.
+    The nominal flights run in ``workers`` processes (:func:`_summaries`), the
+    longest (the speed missions) first.
     """
     stream = stream or sys.stderr
     started = wallclock.perf_counter()
-    nominal = [nominal_summary(loop, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
-               for loop in LOOPS]
+    flown = dict(seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
+    sections = {
+        "speeds": [(speed_summary, (mode,)) for mode in SPEED_MODES + (SPEED_IMPROVED,)],
+        "nominal": [(nominal_summary, (loop,)) for loop in LOOPS],
+        "gyro": [(gyro_summary, (scenario, window, aided))
+                 for scenario, window in GYRO_MISSIONS for aided in (False, True)],
+        "conditions": [(turn_condition_summary, case) for case in TURN_CONDITIONS],
+        "lags": [(lag_summary, case) for case in lag_cases()],
+        "fast": [(fast_case_summary, case) for case in fast_cases()]}
+    jobs = [(function, arguments, flown) for calls in sections.values()
+            for function, arguments in calls]
+    summaries = iter(_summaries(jobs, workers))
+    done = {name: [next(summaries) for _ in calls] for name, calls in sections.items()}
+    trims = [trim_at_speed(speed) for speed in TRIM_SPEEDS]
     print(f"beyond: nominal vehicle flown ({wallclock.perf_counter() - started:.0f} s)",
           file=stream, flush=True)
-    gyro = [gyro_summary(scenario, window, aided, seeds=tuple(seeds), stop_time=stop_time,
-                         fmu_dir=fmu_dir)
-            for scenario, window in GYRO_MISSIONS for aided in (False, True)]
-    print(f"beyond: gyro missions flown ({wallclock.perf_counter() - started:.0f} s)",
-          file=stream, flush=True)
-    conditions = [turn_condition_summary(label, speed, moments, seeds=tuple(seeds),
-                                         stop_time=stop_time, fmu_dir=fmu_dir)
-                  for label, speed, moments in TURN_CONDITIONS]
-    print(f"beyond: turn conditions flown ({wallclock.perf_counter() - started:.0f} s)",
-          file=stream, flush=True)
-    lags = [lag_summary(loop, scenario, tau, mode, seeds=tuple(seeds), stop_time=stop_time,
-                        fmu_dir=fmu_dir) for loop, scenario, tau, mode in lag_cases()]
-    print(f"beyond: thruster lags flown ({wallclock.perf_counter() - started:.0f} s)",
-          file=stream, flush=True)
-    trims = [trim_at_speed(speed) for speed in TRIM_SPEEDS]
-    fast = [fast_case_summary(*case, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
-            for case in fast_cases()]
-    print(f"beyond: 3 ft/s options flown ({wallclock.perf_counter() - started:.0f} s)",
-          file=stream, flush=True)
-    speeds = [speed_summary(mode, seeds=tuple(seeds), stop_time=stop_time, fmu_dir=fmu_dir)
-              for mode in SPEED_MODES + (SPEED_IMPROVED,)]
-    print(f"beyond: speed schedules flown ({wallclock.perf_counter() - started:.0f} s)",
-          file=stream, flush=True)
+    nominal, gyro, conditions = done["nominal"], done["gyro"], done["conditions"]
+    lags, fast, speeds = done["lags"], done["fast"], done["speeds"]
     campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS + FAST_ROWS + SPEED_ROWS, runs=runs,
                          out=out, workers=workers, client=client, fmu_dir=fmu_dir,
                          stop_time=stop_time, progress=progress, stream=stream)

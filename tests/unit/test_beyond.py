@@ -133,7 +133,7 @@ def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
                             vehicle_share=vehicle),
                  heading=dict(steps=800, steps_in_spec=800, step_share=1.0, vehicle_share=1.0))
             for share, vehicle in zip(shares, vehicles)])
-    (_, off), (_, recall) = SPEED_ROWS[:2]
+    (_, off), (_, recall) = SPEED_ROWS
     rows = [row(off, (0.80, 0.44, 0.09, 0.79), (0.45, 0.1, 0.0, 0.4)),
             row(recall, (0.80, 0.70, 0.04, 0.80), (0.45, 0.4, 0.0, 0.48))]
     claims = _speed_campaign_claims(rows)
@@ -214,3 +214,9 @@ def test_the_fast_claims_read_the_cases_and_rows():
     table = _fast_table(fast, rows)
     assert "| 3 | speed | w + pitch rate | 19/20 | 20/20 | 0.02 / 0.02 | 2.9 |" in table
     assert "| Monte Carlo at 3 ft/s, 200 vehicles |" in table
+
+
+def test_the_nominal_flights_come_back_in_order_from_the_worker_processes():
+    from seasquirt.beyond import _summaries
+    jobs = [(pow, (2, k), {}) for k in range(6)] + [(round, (2.567,), {"ndigits": 1})]
+    assert _summaries(jobs, 2) == _summaries(jobs, 1) == [1, 2, 4, 8, 16, 32, 2.6]
