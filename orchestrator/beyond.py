@@ -1233,10 +1233,11 @@ def _conditions_note(conditions: list) -> str:
             f"{sum(e > 0.1 for e in turns)} of its {len(turns)} turns leave a 2 ft step's band, "
             f"and {worst['in_spec']} of its {worst['steps']} late depth steps meet the spec "
             f"({worst['calm_in_spec']} of the {worst['calm_steps']} whose hold has no turn). "
-            "That is where a feedforward from the heading loop has its case; elsewhere "
-            "a turn moves the depth about as much as the hold does without one."
-            + (" A feedforward alone would not restore the spec there: the steps without a "
-               "turn miss it too, so the depth loop itself flies that condition worse."
+            "That is where the heading loop's coupling to the depth has its case; "
+            "elsewhere a turn moves the depth about as much as the hold does without one."
+            + (" Taking the turn out alone would not restore the spec there: the steps "
+               "without a turn miss it too, so the depth loop itself flies that condition "
+               "worse (below: both, and what removes them)."
                if worst["calm_in_spec"] < worst["calm_steps"] else ""))
 
 

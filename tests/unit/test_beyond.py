@@ -53,7 +53,8 @@ def test_the_conditions_note_names_the_condition_where_turns_add_most():
     assert note.startswith("A turn adds most to the hold's own wander at 3 ft/s: 0.15 ft")
     assert "2 of its 2 turns leave a 2 ft step's band, and 0 of its 4" in note
     assert "(0 of the 1 whose hold has no turn)" in note
-    assert note.endswith("so the depth loop itself flies that condition worse.")
+    assert note.endswith("so the depth loop itself flies that condition worse (below: both, "
+                         "and what removes them).")
     fast.update(calm_in_spec=1)
     assert _conditions_note([quiet, fast]).endswith("as the hold does without one.")
 
