@@ -2,7 +2,7 @@
 
 import pytest
 
-from seasquirt.beyond import GYRO_ROWS, LAG_ROWS, LOOPS, nominal_summary
+from seasquirt.beyond import FAST_ROWS, GYRO_ROWS, LAG_ROWS, LOOPS, SPEED_ROWS, nominal_summary
 from seasquirt.campaign import read_rows
 from seasquirt.cli import main
 
@@ -18,7 +18,7 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
                  "--out", str(out), "--docs", str(docs), "--workers", "2", "--quiet"]
     assert main(arguments) == 0
     for campaign in ([loop.campaign for loop in LOOPS] + [name for _, name in GYRO_ROWS]
-                     + [name for _, name in LAG_ROWS]):
+                     + [name for _, name in LAG_ROWS + FAST_ROWS + SPEED_ROWS]):
         rows = read_rows(out / campaign / "runs.csv")
         assert sorted(int(r["run"]) for r in rows) == [0, 1]
         assert all(r["error"] == "" for r in rows)
@@ -33,8 +33,11 @@ def test_beyond_command_writes_the_report(built_fmus, tmp_path):
     # item 1: five claims; item 4: the calm compass, the burst, the dropout, and
     # three Monte Carlo claims (heading steps, the envelope, the depth loop); item 3:
     # four nominal claims (the lag's cost, known, fitted, the fitted tau) and three
-    # Monte Carlo claims
-    assert len(claims) == 5 + 6 + 7 + 4  # + item 5: three segments and the re-learning
+    # Monte Carlo claims; item 5: three segments and the re-learning, then item 2's
+    # options in the same three segments (the 250 s runs reach no later segment, so no
+    # Monte Carlo claim of item 5); item 2: the turn, the heading steps, the depth
+    # steps nominal and on the vehicles, the pitch rate at 1 and at 2 ft/s
+    assert len(claims) == 5 + 6 + 7 + (4 + 3) + 6
     assert "| `fault-compass-dropout` | gyro-aided |" in report
     assert "| 0.5 s lag, identified |" in report
 
