@@ -168,7 +168,7 @@ def lag_cases() -> tuple:
     return tuple(cases)
 
 
-# Item 2's two options (PolePlacementController and SeaSquirtEstimator readmes).
+# Item 2's two options (controller readme "Mixing", SeaSquirtEstimator readme).
 SPEED_PRIORITY = ("controller_heading.mixing_priority=speed",)
 PITCH_RATE = ("estimator_depth.pitch_rate_feedback=1",)
 
@@ -397,15 +397,12 @@ def turn_excursions(result, start: float = LATE_START) -> list:
             if turn["time"] >= start]
 
 
-def _compliance(result, channel: str, after: float = LATE_START, inside=None):
-    """:func:`seasquirt.metrics.spec_compliance` of one standard channel's true output.
-
-    ``inside``: a mask of the samples to judge (default all).
-    """
+def _compliance(result, channel: str):
+    """:func:`seasquirt.metrics.spec_compliance` of one standard channel's true output,
+    the steps from LATE_START on (a segmented mission: :func:`segment_compliance`)."""
     output, command, _, _ = CHANNELS[channel]
-    mask = slice(None) if inside is None else inside
-    return spec_compliance(result.time[mask], result[output][mask], result[command][mask],
-                           angle=channel == "heading", unit=SPEC_UNITS[channel], after=after)
+    return spec_compliance(result.time, result[output], result[command],
+                           angle=channel == "heading", unit=SPEC_UNITS[channel])
 
 
 def _late_step_metrics(result, compliance) -> list:
