@@ -170,9 +170,6 @@ class EstimatorSupervisor:
         self.innovation = 0.0
         self._pitch_rate = self._previous_pitch_rate = 0.0
         self._pitch_speed = config.pitch_speed  # [ft/s] the pitch term's u (told: speed schedule)
-        # the share of the pitch term's rate in rate_estimate, at told speeds from the second on
-        self._pitch_rate_feedback = config.pitch_rate_feedback
-        self._pitch_feedback_speed = config.pitch_feedback_speed  # [ft/s]
         self.told_speed = math.nan  # [ft/s] the speed the model was last learned at
         self._learned_at = {}  # speed bin -> (b1, a1, a2, b2, c) ('recall')
         self._pitch_trim = RunningMean(self.T, config.pitch_trim_time)
@@ -354,8 +351,9 @@ class EstimatorSupervisor:
         else:
             self.state_estimate = self._wrap(identifier.position)
             self.rate_estimate = float(identifier.rate)
-            if self._pitch_rate_feedback and self._pitch_speed >= self._pitch_feedback_speed:
-                self.rate_estimate += self._pitch_rate_feedback * self._pitch_rate
+            share = self.config.pitch_rate_feedback  # the pitch term's rate the laws see too
+            if share and self._pitch_speed >= self.config.pitch_feedback_speed:
+                self.rate_estimate += share * self._pitch_rate
         self._publish_parameters()
         self.reference = self._wrap(reference)
         self.desired = self._wrap(model.position)
