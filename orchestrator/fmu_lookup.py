@@ -1,4 +1,4 @@
-"""An FMU by model name or path, and its model description and unzip folder, read once per process."""
+"""An FMU by model name or path; its model description and unzip folder, read once per process."""
 
 from __future__ import annotations
 
@@ -19,13 +19,18 @@ _EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir in the per-us
 def resolve_fmu(reference: str, fmu_dir: Path | None = None) -> Path:
     """A model name in the FMU directory, or a path to an .fmu file.
 
+    A scenario file's relative paths are absolute by now (resolved against the
+    file that names them, :mod:`seasquirt.scenario`); a relative path built in
+    code is taken from the current folder.
+
     Without ``fmu_dir`` the name is looked up in :func:`default_fmu_dir`, where
     the FMUs are built on first use (:func:`seasquirt.build.ensure_built`).
     """
     path = Path(reference)
     if path.suffix == ".fmu":
-        if not path.exists():
-            raise ScenarioError(f"FMU file {reference!r} does not exist")
+        if not path.is_file():
+            raise ScenarioError(f"FMU file {reference!r} does not exist (looked for "
+                                f"{path.absolute()})")
         return path
     if fmu_dir is None and not (default_fmu_dir() / f"{reference}.fmu").exists() \
             and reference in {spec.model_name for spec in discover()}:

@@ -133,12 +133,7 @@ class Master:
     def _set_start(self, instance: Instance, name: str, value) -> None:
         port = instance.ports.get(name)
         if port is None or port.causality not in ("parameter", "input"):
-            settable = [p.name for p in instance.ports.values()
-                        if p.causality in ("parameter", "input")]
-            close = difflib.get_close_matches(name, settable, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ScenarioError(f"{self.scenario.source}: component {instance.name!r} "
-                                f"({instance.path.name}) has no parameter {name!r}{hint}")
+            raise ScenarioError(self._unknown_parameter(instance, name))
         vr = [port.value_reference]
         accepted = {"Real": (int, float), "Integer": int, "Boolean": bool, "String": str}[port.type]
         if not isinstance(value, accepted) or (isinstance(value, bool) and port.type != "Boolean"):
@@ -150,6 +145,30 @@ class Master:
                   "Boolean": instance.fmu.setBoolean, "String": instance.fmu.setString}[port.type]
         self._guarded(instance, f"fmi2Set{port.type}({name})", self.experiment.start_time,
                       setter, vr, [value])
+
+    def _unknown_parameter(self, instance: Instance, name: str) -> str:
+        """The message for a parameter ``instance``'s FMU lacks: the close match, the base.
+
+        A parameter a base scenario set (``extends``) is named with that file
+        and the ``unset`` that drops it, so a foreign FMU can fly in a scenario
+        whose bases were written for another.
+        """
+        settable = sorted(p.name for p in instance.ports.values()
+                          if p.causality in ("parameter", "input"))
+        close = difflib.get_close_matches(name, settable, n=1)
+        shown = ", ".join(settable[:12]) + (f", ... ({len(settable)} in all)"
+                                           if len(settable) > 12 else "")
+        hint = (f"; did you mean {close[0]!r}?" if close
+                else f"; its parameters and inputs: {shown}" if settable
+                else "; it has no parameters or inputs")
+        message = (f"{self.scenario.source}: component {instance.name!r} "
+                   f"({instance.path.name}) has no parameter {name!r}{hint}")
+        component = self.scenario.components.get(instance.name)
+        origin = component.origins.get(name) if component is not None else None
+        if origin is not None and origin != self.scenario.source:
+            message += (f"; {name!r} is inherited from {origin}: drop it with "
+                        f'unset = ["{name}"] in [components.{instance.name}]')
+        return message
 
     def _wire(self) -> None:
         self.values, self._snapshot, self.index = wire(self.scenario, self.instances)

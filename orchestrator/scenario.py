@@ -4,7 +4,7 @@ A scenario is TOML::
 
     name = "depth-step"
     description = "Robust depth control of the reduced model"
-    extends = "other-scenario"        # optional: start from a built-in scenario or a file
+    extends = "other-scenario"        # optional: a built-in name or a .toml file, or a list
 
     [experiment]
     stop_time = 120.0                 # [s]
@@ -14,8 +14,9 @@ A scenario is TOML::
     seed = 1                          # scenario seed, spread to each component's `seed`
 
     [components.plant]
-    fmu = "SeaSquirtPlant"            # a built model name, or a path to an .fmu
+    fmu = "SeaSquirtPlant"            # a built model's name, or a path to an .fmu file
     parameters = { model = "reduced" }
+    unset = ["channel"]               # with extends: drop parameters the bases set
 
     [[connections]]
     from = "plant.depth_measured"
@@ -28,37 +29,61 @@ A scenario is TOML::
     order = ["mission", "controller", "plant"]   # Gauss-Seidel order (top level)
     record = ["plant.depth", "controller.control"]   # optional; default: every output
 
-Every key is checked: a misspelt key fails with a message that names it and the
-closest valid key. Parameters and variables are checked against each FMU's
-modelDescription when the system is loaded (see :mod:`seasquirt.master`).
+Names and paths. A reference ending in ``.toml`` (``extends``) or ``.fmu``
+(``fmu``) is a file; a relative one is resolved against the folder of the
+scenario file that writes it, also when that file is a base reached through
+``extends``, never against the current folder. Any other reference is a
+built-in: a scenario of ``orchestrator/scenarios/`` or a model built into the
+FMU directory. (The scenario given to :func:`load_scenario` or ``seasquirt
+run`` is the one exception: an existing file of that name, else a built-in.) A
+missing file is an error that gives the absolute path tried and the file that
+named it. A campaign spec's ``scenario`` follows the same rule against the
+spec's folder (:mod:`seasquirt.campaign.spec`).
+
+``extends`` and layers. ``extends = ["autonomous-lqg", "autonomous-accelerometer"]``
+composes: the files are linearized depth first (each file once, after its
+bases, the bases in list order: here autonomous, autonomous-lqg,
+autonomous-accelerometer, this file) and each file's own table is applied in
+that order, so where two layers set one key the later wins, and the second
+base, which extends autonomous too, does not restore the PP controller the
+first replaced. A file's tables merge deeply into what the layers before it
+built (a component's parameters key by key), ``order`` and ``record`` are
+replaced, a connection to an input already fed replaces the old one; ``name``
+and ``description`` are never inherited (the name defaults to the file's
+stem). A loop in ``extends`` is an error that shows the chain.
+
+``unset`` drops inherited parameters, so an FMU that lacks one (a controller of
+your own without ``channel``) keeps its own defaults: it applies after the
+bases are merged and before this file's own parameters, and naming a parameter
+no base sets is an error. Every parameter remembers the file that set it, so a
+parameter the FMU does not have is reported with the base that set it and the
+``unset`` that drops it (:mod:`seasquirt.master`).
+
+Every key is checked: a misspelt key fails with a message that names it, its
+file and the closest valid key. Parameters and variables are checked against
+each FMU's modelDescription when the system is loaded (see :mod:`seasquirt.master`).
 """
 
 from __future__ import annotations
 
-import copy
-import difflib
+import dataclasses
 import math
 import tomllib
 import zlib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
+
+from .scenario_layers import (COMPONENT_KEYS, EXPERIMENT_KEYS, ScenarioError, builtin_scenarios,
+                              read_layers)
+from .scenario_layers import check_keys as _check_keys
+from .scenario_layers import suggest as _suggest
 
 __all__ = ["ScenarioError", "Scenario", "Component", "Connection", "Experiment",
            "load_scenario", "builtin_scenarios", "format_builtin_scenarios", "component_seed",
            "apply_overrides", "expand_connections"]
 
-TOP_LEVEL_KEYS = {"name", "description", "extends", "experiment", "components",
-                  "connections", "order", "record"}
-EXPERIMENT_KEYS = {"stop_time", "step_size", "communication_step", "mode", "seed",
-                   "start_time"}
-COMPONENT_KEYS = {"fmu", "parameters"}
 CONNECTION_KEYS = {"from", "to"}
 MODES = ("gauss-seidel", "jacobi")
-
-
-class ScenarioError(ValueError):
-    """A scenario file is wrong; the message names the file and the key."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +104,10 @@ class Experiment:
 @dataclass(frozen=True)
 class Component:
     name: str
-    fmu: str
+    fmu: str  # a built model's name, or an absolute .fmu path once loaded from a file
     parameters: dict = field(default_factory=dict)
+    # parameter -> the scenario file that set it, for messages (not part of equality)
+    origins: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -164,27 +191,7 @@ class Scenario:
 
     def with_experiment(self, **changes) -> "Scenario":
         data = {**self.experiment.__dict__, **changes}
-        experiment = _experiment_from(data, self.source)
-        return Scenario(self.name, self.description, experiment, self.components,
-                        self.connections, self.order, self.record, self.source)
-
-
-def _suggest(key: str, allowed) -> str:
-    close = difflib.get_close_matches(key, sorted(allowed), n=1)
-    return f"; did you mean {close[0]!r}?" if close else f"; allowed: {sorted(allowed)}"
-
-
-def _check_keys(table: dict, allowed: set, where: str, source: str) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ScenarioError(f"{source}: unknown key {key!r} in {where}{_suggest(key, allowed)}")
-
-
-def builtin_scenarios() -> dict:
-    """{name: Path} of the scenarios shipped in the package."""
-    folder = resources.files("seasquirt") / "scenarios"
-    return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir()
-            if str(p).endswith(".toml")}
+        return dataclasses.replace(self, experiment=_experiment_from(data, self.source))
 
 
 def format_builtin_scenarios() -> str:
@@ -201,50 +208,6 @@ def format_builtin_scenarios() -> str:
             description = f"(invalid: {error})"
         lines.append(f"{name:28s} {description}")
     return "\n".join(lines)
-
-
-def _read(reference: str, seen: tuple = ()) -> tuple[dict, str]:
-    """Raw TOML of a scenario name or path, with `extends` merged in."""
-    builtins = builtin_scenarios()
-    path = Path(reference)
-    if reference in builtins and not path.exists():
-        path = builtins[reference]
-    elif not path.exists():
-        raise ScenarioError(f"unknown scenario {reference!r}: not a file and not a built-in "
-                            f"scenario{_suggest(reference, builtins)}")
-    source = str(path)
-    if source in seen:
-        raise ScenarioError(f"{source}: 'extends' loops back on itself via {list(seen)}")
-    try:
-        with path.open("rb") as stream:
-            data = tomllib.load(stream)
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{source}: not valid TOML: {error}") from None
-    _check_keys(data, TOP_LEVEL_KEYS, "the top level", source)
-    if "extends" in data:
-        base, _ = _read(str(data.pop("extends")), seen + (source,))
-        data = _merge(base, data)
-    return data, source
-
-
-def _merge(base: dict, override: dict) -> dict:
-    """Deep merge for tables; connections of the override are appended, lists replaced."""
-    merged = copy.deepcopy(base)
-    for key, value in override.items():
-        if key == "connections":
-            merged["connections"] = _merge_connections(merged.get("connections", []), value)
-        elif isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = _merge(merged[key], value)
-        else:
-            merged[key] = copy.deepcopy(value)
-    return merged
-
-
-def _merge_connections(base: list, extra: list) -> list:
-    # A connection to an input already fed replaces the old one, so a derived
-    # scenario can re-wire an input without restating the whole list.
-    targets = {c.get("to") for c in extra}
-    return [c for c in base if c.get("to") not in targets] + list(extra)
 
 
 def _experiment_from(table: dict, source: str) -> Experiment:
@@ -275,7 +238,7 @@ def _experiment_from(table: dict, source: str) -> Experiment:
     return Experiment(communication_step=h, mode=mode, seed=seed, **values)
 
 
-def _parse(data: dict, source: str) -> Scenario:
+def _parse(data: dict, source: str, origins: dict) -> Scenario:
     experiment = _experiment_from(data.get("experiment", {}), source)
     components = {}
     for name, table in data.get("components", {}).items():
@@ -286,7 +249,10 @@ def _parse(data: dict, source: str) -> Scenario:
             raise ScenarioError(f"{source}: components.{name} has no 'fmu' key")
         if "." in name:
             raise ScenarioError(f"{source}: component name {name!r} must not contain '.'")
-        components[name] = Component(name, str(table["fmu"]), dict(table.get("parameters", {})))
+        parameters = dict(table.get("parameters", {}))
+        components[name] = Component(name, str(table["fmu"]), parameters,
+                                     {p: f for p, f in origins.get(name, {}).items()
+                                      if p in parameters})
     if not components:
         raise ScenarioError(f"{source}: no [components]")
     connections = []
@@ -301,7 +267,8 @@ def _parse(data: dict, source: str) -> Scenario:
             component = endpoint.split(".", 1)[0]
             if component not in components:
                 raise ScenarioError(f"{source}: connection {number}: unknown component "
-                                    f"{component!r} in {endpoint!r}{_suggest(component, components)}")
+                                    f"{component!r} in {endpoint!r}"
+                                    f"{_suggest(component, components)}")
         wildcards = [table[k].endswith(".*") for k in ("from", "to")]
         if any(wildcards) and not all(wildcards):
             raise ScenarioError(f"{source}: connection {number}: 'from' and 'to' must both end "
@@ -333,13 +300,14 @@ def _parse(data: dict, source: str) -> Scenario:
 
 def load_scenario(reference: str) -> Scenario:
     """Load a built-in scenario by name or a scenario file by path."""
-    data, source = _read(reference)
-    return _parse(data, source)
+    data, source, origins = read_layers(reference)
+    return _parse(data, source, origins)
 
 
 def apply_overrides(scenario: Scenario, assignments) -> Scenario:
     """Apply ``component.parameter=value`` strings (value parsed as TOML, else string)."""
-    components = {n: Component(c.name, c.fmu, dict(c.parameters))
+    components = {n: dataclasses.replace(c, parameters=dict(c.parameters),
+                                         origins=dict(c.origins))
                   for n, c in scenario.components.items()}
     for assignment in assignments:
         target, sep, text = assignment.partition("=")
@@ -354,8 +322,8 @@ def apply_overrides(scenario: Scenario, assignments) -> Scenario:
         except tomllib.TOMLDecodeError:
             value = text
         components[component].parameters[parameter] = value
-    return Scenario(scenario.name, scenario.description, scenario.experiment, components,
-                    scenario.connections, scenario.order, scenario.record, scenario.source)
+        components[component].origins.pop(parameter, None)  # set here, not by a file
+    return dataclasses.replace(scenario, components=components)
 
 
 def component_seed(scenario_seed: int, component_name: str) -> int:

@@ -6,7 +6,7 @@ pass a name or a path)::
     name = "hydro-mc"
     description = "Hydrodynamic coefficients within +-50 %"
     extends = "autonomous-mc"      # optional: start from a built-in spec or a file beside this one
-    scenario = "autonomous"        # built-in scenario name or path (relative to the spec)
+    scenario = "autonomous"        # a built-in scenario's name, or a .toml file (see below)
     method = "monte-carlo"         # or "grid": the product of every `values` axis
     runs = 1000                    # monte-carlo: number of runs
     repeats = 1                    # grid: runs per grid point (different seeds)
@@ -27,6 +27,13 @@ pass a name or a path)::
     component = "plant"            # optional, default "plant"
     "*" = { uniform = [0.5, 1.5] } # every hydrodynamic coefficient independently
     Z_ww = { values = [0.5, 1.0, 1.5] }   # a named one (overrides "*")
+
+``scenario`` is a built-in scenario's name, or, ending in ``.toml``, a scenario
+file: a relative path is resolved against the folder of the spec that names it
+(for a base reached through ``extends``, the base's folder), never the current
+folder, and a missing file is an error naming the absolute path tried. Inside
+the scenario file its own relative paths (``extends``, ``fmu``) resolve against
+the scenario's folder (:mod:`seasquirt.scenario`).
 
 ``ceiling = true`` makes each run the learning study's ceiling
 (:mod:`seasquirt.ceiling`): an identification run of the vehicle with its
@@ -299,13 +306,21 @@ def _top_level(data: dict, source: str):
 
 
 def _scenario_reference(data: dict, source: str, path: Path) -> str:
-    """The spec's scenario: a built-in name, or a .toml path resolved beside the spec."""
+    """The spec's scenario: a built-in name, or a .toml path resolved beside the spec.
+
+    A relative ``.toml`` path is made absolute against the folder of ``path``,
+    the spec that names it (never the current folder); a missing file is an
+    error that says where it looked.
+    """
     scenario = str(data.get("scenario", ""))
     if not scenario:
         raise CampaignError(f"{source}: no 'scenario' key")
-    relative = path.parent / scenario
-    if scenario.endswith(".toml") and not Path(scenario).is_absolute() and relative.exists():
-        scenario = str(relative.resolve())
+    if scenario.endswith(".toml"):
+        resolved = (Path(path).absolute().parent / scenario).resolve()
+        if not resolved.is_file():
+            raise CampaignError(f"{source}: scenario = {scenario!r}: no such file {resolved} "
+                                "(a relative scenario path is resolved against the spec's folder)")
+        scenario = str(resolved)
     return scenario
 
 

@@ -4,7 +4,7 @@ import textwrap
 
 import pytest
 
-from seasquirt.scenario import (ScenarioError, apply_overrides, builtin_scenarios,
+from seasquirt.scenario import (Connection, ScenarioError, apply_overrides, builtin_scenarios,
                                 component_seed, load_scenario)
 
 GOOD = """\
@@ -125,3 +125,156 @@ def test_builtin_scenarios_all_load():
     assert "depth-step" in names
     for name in names:
         load_scenario(name)
+
+
+# -- composition: extends lists, layers, unset, relative paths ------------------------
+ACCELEROMETER_BY_HAND = """\
+name = "lqg-accelerometer-by-hand"
+extends = "autonomous-lqg"
+[components.plant.parameters]
+accelerometer_noise_std = 0.003
+accelerometer_bias = 0.03
+[components.estimator_depth.parameters]
+accelerometer_noise = 0.003
+[[connections]]
+from = "plant.vertical_acceleration_measured"
+to = "estimator_depth.acceleration"
+"""
+
+
+def test_an_extends_list_composes_layers_as_a_hand_written_scenario(tmp_path):
+    composed = load_scenario(_write(tmp_path, 'name = "c"\nextends = ["autonomous-lqg", '
+                                              '"autonomous-accelerometer"]\n'))
+    by_hand = load_scenario(_write(tmp_path, ACCELEROMETER_BY_HAND, "by-hand.toml"))
+    # The second base extends autonomous too; its layer must not bring PP back.
+    assert composed.components["controller_depth"].fmu == "LQGController"
+    assert composed.components["controller_heading"].parameters["q1"] == pytest.approx(1 / 3600)
+    assert composed.components == by_hand.components
+    assert composed.connections == by_hand.connections
+    assert (composed.order, composed.record, composed.experiment) == \
+        (by_hand.order, by_hand.record, by_hand.experiment)
+    # autonomous's connections and the accelerometer's, once
+    assert composed.connections == load_scenario("autonomous").connections + (
+        Connection("plant.vertical_acceleration_measured", "estimator_depth.acceleration"),)
+
+
+def test_name_and_description_are_not_inherited(tmp_path):
+    scenario = load_scenario(_write(tmp_path, 'extends = "autonomous"\n', "mine.toml"))
+    assert (scenario.name, scenario.description) == ("mine", "")
+
+
+def _bases_setting_one_key(tmp_path):
+    _write(tmp_path, GOOD, "root.toml")
+    for name, schedule in (("a", "0 1 0 0"), ("b", "0 2 0 0")):
+        _write(tmp_path, f'extends = "root.toml"\n[components.mission.parameters]\n'
+                         f'schedule = "{schedule}"\n[components.probe.parameters]\n'
+                         f'only_{name} = 1\n', f"{name}.toml")
+
+
+@pytest.mark.parametrize("bases, schedule", [('["a.toml", "b.toml"]', "0 2 0 0"),
+                                             ('["b.toml", "a.toml"]', "0 1 0 0")])
+def test_the_later_layer_wins_where_two_set_one_key(tmp_path, bases, schedule):
+    _bases_setting_one_key(tmp_path)
+    scenario = load_scenario(_write(tmp_path, f"extends = {bases}\n", "top.toml"))
+    assert scenario.components["mission"].parameters["schedule"] == schedule
+    assert scenario.components["probe"].parameters == {"only_a": 1, "only_b": 1}
+
+
+def test_an_extends_loop_fails_showing_the_chain(tmp_path):
+    _write(tmp_path, 'extends = "b.toml"\n' + GOOD, "a.toml")
+    _write(tmp_path, 'extends = ["a.toml"]\n', "b.toml")
+    with pytest.raises(ScenarioError, match="loops back on itself") as error:
+        load_scenario(str(tmp_path / "a.toml"))
+    a, b = tmp_path.resolve() / "a.toml", tmp_path.resolve() / "b.toml"
+    assert f"{a} -> {b} -> {a}" in str(error.value)
+
+
+def test_unset_drops_an_inherited_parameter_before_the_files_own(tmp_path):
+    text = ('extends = "autonomous"\n[components.controller_depth]\n'
+            'unset = ["channel"]\n[components.estimator_depth]\nunset = ["channel"]\n'
+            'parameters = { channel = "heading" }\n')
+    scenario = load_scenario(_write(tmp_path, text))
+    assert scenario.components["controller_depth"].parameters == {}
+    # unset applies before this file's own parameters, so they stay
+    assert scenario.components["estimator_depth"].parameters == {"channel": "heading",
+                                                                 "pitch_speed": 2.0}
+    assert load_scenario("autonomous").components["controller_depth"].parameters == \
+        {"channel": "depth"}
+
+
+def test_unset_of_a_parameter_no_base_sets_is_named(tmp_path):
+    text = 'extends = "autonomous"\n[components.controller_depth]\nunset = ["chanel"]\n'
+    with pytest.raises(ScenarioError, match=r"components.controller_depth.unset names 'chanel',"
+                                            r" which no base scenario sets \(its bases set "
+                                            r"\['channel'\]\)"):
+        load_scenario(_write(tmp_path, text))
+    with pytest.raises(ScenarioError, match="must be a list of parameter names"):
+        load_scenario(_write(tmp_path, text.replace('["chanel"]', '"channel"')))
+
+
+def test_parameters_remember_the_file_that_set_them(tmp_path):
+    path = _write(tmp_path, 'extends = "autonomous-lqg"\n[components.plant.parameters]\n'
+                            'net_buoyancy = 0.1\n')
+    scenario = load_scenario(path)
+    builtins = builtin_scenarios()
+    assert scenario.components["plant"].origins["net_buoyancy"] == path
+    assert scenario.components["plant"].origins["model"] == str(builtins["autonomous"])
+    assert scenario.components["controller_heading"].origins["q1"] == \
+        str(builtins["autonomous-lqg"])
+    overridden = apply_overrides(scenario, ["plant.model=reduced"])
+    assert "model" not in overridden.components["plant"].origins
+
+
+def test_relative_paths_resolve_against_the_file_that_writes_them(tmp_path, monkeypatch):
+    (tmp_path / "vehicle" / "sub").mkdir(parents=True)
+    fmu = tmp_path / "vehicle" / "sub" / "Mine.fmu"
+    fmu.write_bytes(b"not read at load time")
+    _write(tmp_path / "vehicle", 'extends = "autonomous"\n[components.controller_depth]\n'
+                                 'fmu = "sub/Mine.fmu"\nunset = ["channel"]\n', "base.toml")
+    top = _write(tmp_path, 'extends = "vehicle/base.toml"\n', "top.toml")
+    monkeypatch.chdir(tmp_path / "vehicle" / "sub")  # the current folder plays no part
+    scenario = load_scenario(top)
+    assert scenario.components["controller_depth"].fmu == str(fmu.resolve())
+    assert scenario.components["controller_depth"].parameters == {}
+
+
+def test_a_missing_file_says_where_it_looked_and_who_named_it(tmp_path):
+    named_by = _write(tmp_path, 'extends = "autonomous"\n[components.controller_depth]\n'
+                                'fmu = "Mine.fmu"\n')
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(named_by)
+    assert str(error.value) == (f"{named_by}: components.controller_depth.fmu = 'Mine.fmu': "
+                                f"no such file {tmp_path.resolve() / 'Mine.fmu'} (a relative "
+                                "path is resolved against the folder of the file that names it)")
+    named_by = _write(tmp_path, 'extends = "my-base.toml"\n', "derived.toml")
+    with pytest.raises(ScenarioError, match=f"{named_by}: extends 'my-base.toml': no such file "
+                                            f"{tmp_path.resolve() / 'my-base.toml'}"):
+        load_scenario(named_by)
+    with pytest.raises(ScenarioError, match="extends 'autonomus' is not a built-in scenario; "
+                                            "did you mean 'autonomous'"):
+        load_scenario(_write(tmp_path, 'extends = "autonomus"\n'))
+    with pytest.raises(ScenarioError, match=r"scenario file 'nowhere.toml' does not exist "
+                                            r"\(looked for /"):
+        load_scenario("nowhere.toml")
+
+
+def test_a_base_files_misspelt_key_names_the_base(tmp_path):
+    base = _write(tmp_path, GOOD.replace("fmu = \"Probe\"", "fmu = \"Probe\"\nunsett = []"),
+                  "base.toml")
+    with pytest.raises(ScenarioError, match=f"{base}: unknown key 'unsett' in "
+                                            r"\[components.probe\]; did you mean 'unset'"):
+        load_scenario(_write(tmp_path, 'extends = "base.toml"\n'))
+
+
+def test_a_campaign_specs_scenario_path_resolves_beside_the_spec(tmp_path, monkeypatch):
+    from seasquirt.campaign import load_campaign
+
+    (tmp_path / "study" / "vehicles").mkdir(parents=True)
+    _write(tmp_path / "study" / "vehicles", 'extends = "depth-step"\nname = "mine"\n', "mine.toml")
+    spec = _write(tmp_path / "study", 'scenario = "vehicles/mine.toml"\n', "spec.toml")
+    monkeypatch.chdir(tmp_path)
+    assert load_campaign(spec).scenario == str(tmp_path.resolve() / "study/vehicles/mine.toml")
+    missing = _write(tmp_path / "study", 'scenario = "mine.toml"\n', "missing.toml")
+    with pytest.raises(ScenarioError, match=f"{missing}: scenario = 'mine.toml': no such file "
+                                            f"{tmp_path.resolve() / 'study' / 'mine.toml'}"):
+        load_campaign(missing)
