@@ -39,7 +39,9 @@ ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
         ("PP without the hold trim", "learning-no-trim"),
         ("PP without pitch", "learning-no-pitch"),
         ("PP, R from the gauge noise", "learning-noise-r"),
-        ("PP + accelerometer", "learning-accelerometer"), ("baseline", "learning-baseline"),
+        ("PP + accelerometer", "learning-accelerometer"),
+        ("LQG + accelerometer", "learning-lqg-accelerometer"),
+        ("SM + accelerometer", "learning-sm-accelerometer"), ("baseline", "learning-baseline"),
         ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"),
         ("state oracle", "learning-state-oracle"))
 SOURCE_ROOT = Path(__file__).resolve().parents[1]

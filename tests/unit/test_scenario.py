@@ -278,3 +278,21 @@ def test_a_campaign_specs_scenario_path_resolves_beside_the_spec(tmp_path, monke
     with pytest.raises(ScenarioError, match=f"{missing}: scenario = 'mine.toml': no such file "
                                             f"{tmp_path.resolve() / 'study' / 'mine.toml'}"):
         load_campaign(missing)
+
+
+@pytest.mark.parametrize("name, law", [("autonomous-lqg-accelerometer", "LQGController"),
+                                       ("autonomous-sm-accelerometer", "SlidingModeController")])
+def test_the_built_in_compositions_fly_their_law_with_the_accelerometer(name, law):
+    from seasquirt.campaign import load_campaign
+
+    scenario = load_scenario(name)
+    law_only, accelerometer = (load_scenario(n) for n in (name.rsplit("-", 1)[0],
+                                                          "autonomous-accelerometer"))
+    for channel in ("controller_depth", "controller_heading"):
+        assert scenario.components[channel] == law_only.components[channel]
+        assert scenario.components[channel].fmu == law
+    for component in ("plant", "estimator_depth"):
+        assert scenario.components[component] == accelerometer.components[component]
+    assert scenario.connections == accelerometer.connections
+    spec = load_campaign(f"learning-{name.split('-', 1)[1]}")
+    assert spec.scenario == name and spec.runs == 1000
