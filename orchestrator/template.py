@@ -280,7 +280,7 @@ def next_commands(name: str, channel: str = "depth") -> list[tuple[str, str]]:
     """The commands that build, check, fly and grade ``name``, each with what it does."""
     return [(f"pythonfmu build -f {name}.py", f"writes {name}.fmu"),
             (f"seasquirt check {name}.fmu --channel {channel}",
-             "the port contract and a short live test"),
+             "ports, validation and a live test"),
             (f"seasquirt run {name}.toml", "flies the autonomous mission"),
             (f"seasquirt grade {name}.fmu --channel {channel} --runs 60",
              "against PP, LQG and SM")]
