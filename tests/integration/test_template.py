@@ -11,6 +11,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
+from seasquirt.cli import main
 from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
 from seasquirt.template import write_controller
@@ -53,6 +54,14 @@ def _window(time, values, start, end):
 def test_fmpy_validates_the_built_fmu_without_a_problem(generated, channel):
     fmu, _ = generated[channel]
     assert validate_fmu(str(fmu)) == []
+
+
+@pytest.mark.parametrize("channel", ["depth", "heading"])
+def test_seasquirt_check_passes_the_built_fmu(generated, channel, capsys):
+    fmu, _ = generated[channel]
+    assert main(["check", str(fmu), "--channel", channel]) == 0
+    printed = capsys.readouterr().out
+    assert f"can fly the controller of the {channel} channel" in printed
 
 
 def test_depth_pd_follows_the_first_depth_step(generated):
