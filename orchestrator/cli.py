@@ -51,13 +51,16 @@ def cmd_run(args) -> int:
                               progress=None if args.quiet else progress_printer(),
                               echo_log=args.verbose, plot=not args.no_plot,
                               checkpoint_every=args.checkpoint_every,
-                              checkpoint_path=args.checkpoint, resume_from=args.resume)
+                              checkpoint_path=args.checkpoint, resume_from=args.resume,
+                              strict=args.strict)
     except CheckpointError as error:
         print(f"seasquirt: error: {error}", file=sys.stderr)
         return 2
     print(format_summary(output.summary))
     for kind, path in output.files.items():
         print(f"wrote {kind}: {path}")
+    for warning in output.summary["warnings"]:
+        print(f"seasquirt: warning: {warning}", file=sys.stderr)
     if output.error:
         reason = output.failure.brief if output.failure is not None else output.error
         print(f"seasquirt: run stopped after {output.summary['steps_completed']} of "
@@ -109,6 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plot", action="store_true", help="skip the PNG")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--verbose", action="store_true", help="echo FMU warnings and errors")
+    run.add_argument("--strict", action="store_true",
+                     help="an input a connection would feed but the FMU lacks (a contract "
+                          "input of a wildcard, an inherited connection's) is an error before "
+                          "the first step, not a warning")
     run.add_argument("--checkpoint-every", type=int, metavar="N",
                      help="write the full state (every FMU's fmi2FMUstate, rows so far) "
                           "atomically every N steps")

@@ -26,16 +26,23 @@ class SimulationError(RuntimeError):
 
     ``instance``, ``call``, ``time``, ``status`` (the fmi2Status) and ``reasons``
     (the instance's logged messages of status Discard or worse, oldest first)
-    say what failed; :attr:`brief` is one line of it for a terminal.
+    say what failed; ``carried`` names each connection that brought the failing
+    instance a non-finite value in that step (``"a.x -> b.y carried nan at t =
+    12.4 s"``, also the message's first words); ``unrecorded_non_finite`` counts
+    the non-finite outputs read in the failing step, which no recorded row
+    holds. :attr:`brief` is one line of it for a terminal.
     """
 
-    def __init__(self, message, instance="", call="", time=None, reasons=(), status=None):
+    def __init__(self, message, instance="", call="", time=None, reasons=(), status=None,
+                 carried=()):
         super().__init__(message)
         self.instance = instance
         self.call = call
         self.time = time
         self.reasons = tuple(reasons)
         self.status = status
+        self.carried = tuple(carried)
+        self.unrecorded_non_finite = 0  # set by the step loop that caught it
 
     @property
     def brief(self) -> str:

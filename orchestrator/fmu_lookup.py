@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import difflib
+import zipfile
 from pathlib import Path
 
 from fmpy import read_model_description
+from fmpy.model_description import ValidationError
 
 from .build import default_fmu_dir, discover, ensure_built
+from .contract import explain_validation_problem
 from .extraction import extracted
 from .scenario import ScenarioError
 
@@ -51,9 +54,43 @@ def load_fmu(path: Path):
 
     Both are kept for the life of the process, so every master that loads the
     same FMU file reads and extracts it once.
+
+    Raises
+    ------
+    ScenarioError
+        The file is no FMU (not a zip, no modelDescription.xml), not an FMI 2.0
+        co-simulation FMU, or its modelDescription fails fmpy's validation: one
+        line per problem, naming the FMU, the variable and the fix
+        (:func:`seasquirt.contract.explain_validation_problem`).
     """
     key = str(path.resolve())
     if key not in _EXTRACTED:
-        description = read_model_description(key)
+        description = _read_description(Path(key))
         _EXTRACTED[key] = (description, str(extracted(key)))
     return _EXTRACTED[key]
+
+
+def _read_description(path: Path):
+    """fmpy's model description of ``path``, every way it can be unusable a ScenarioError."""
+    try:
+        description = read_model_description(str(path))
+    except ValidationError as error:
+        lines = [explain_validation_problem(path.name, problem) for problem in error.problems]
+        raise ScenarioError(f"{path}: its modelDescription.xml is not valid FMI ("
+                            f"{len(lines)} problem(s), each with its fix):\n  "
+                            + "\n  ".join(lines)) from None
+    except zipfile.BadZipFile:
+        raise ScenarioError(f"{path}: not an FMU (an FMU is a zip archive with a "
+                            "modelDescription.xml)") from None
+    except KeyError:
+        raise ScenarioError(f"{path}: not an FMU: the archive has no modelDescription.xml")\
+            from None
+    except Exception as error:  # noqa: BLE001 - fmpy raises a bare Exception for the version
+        if "Unsupported FMI version" not in str(error):
+            raise
+        raise ScenarioError(explain_validation_problem(path.name, str(error))) from None
+    if description.fmiVersion != "2.0" or description.coSimulation is None:
+        kind = "co-simulation" if description.coSimulation is not None else "model exchange"
+        raise ScenarioError(f"{path}: an FMI {description.fmiVersion} {kind} FMU; seasquirt "
+                            "runs FMI 2.0 co-simulation FMUs (export it as such)")
+    return description

@@ -27,7 +27,10 @@ such hooks (:mod:`seasquirt.step_hooks`).
 
 The parts of a master live beside it: :mod:`seasquirt.fmu_lookup` finds and
 reads the FMU files, :mod:`seasquirt.fmu_log` routes the FMUs' messages and
-defines :class:`SimulationError`, :mod:`seasquirt.wiring` connects the ports.
+defines :class:`SimulationError`, :mod:`seasquirt.wiring` connects the ports,
+:mod:`seasquirt.master_checks` checks them against the port contract at wiring
+and names the connection that carried a non-finite value at a failure (nothing
+of it runs per step).
 This module re-exports their public names, so ``from seasquirt.master import
 ...`` keeps working.
 """
@@ -46,6 +49,7 @@ from .fmpy_api import raw_functions
 from .fmu_log import STATUS_NAMES, LogRecord, SimulationError, drop_sink, make_callbacks, \
     message_text
 from .fmu_lookup import load_fmu, resolve_fmu
+from .master_checks import contract_warnings, non_finite_inputs, unrecorded_non_finite
 from .scenario import Scenario, ScenarioError, component_seed
 from .step_hooks import chain_hooks, progress_hook
 from .wiring import TYPES, Instance, Port, concrete_connections, wire
@@ -67,9 +71,21 @@ class Master:
         Where model names are looked up (default: build/fmus of the source tree).
     echo_log : bool
         Print FMU log messages of status WARNING or worse as they arrive.
+    strict : bool
+        A contract input a wildcard connection would feed but the target's FMU
+        lacks, or an inherited connection's input it lacks, is a
+        :class:`ScenarioError` here, before the first step, instead of a warning.
+
+    Attributes
+    ----------
+    warnings : list of str
+        What the master found wrong with the system but can fly: the inputs a
+        component's FMU lacks (:func:`seasquirt.master_checks.contract_warnings`),
+        also in ``log`` as WARNING records of category "master".
     """
 
-    def __init__(self, scenario: Scenario, fmu_dir: Path | None = None, echo_log: bool = False):
+    def __init__(self, scenario: Scenario, fmu_dir: Path | None = None, echo_log: bool = False,
+                 *, strict: bool = False):
         self.scenario = scenario
         self.experiment = scenario.experiment
         # The most recent messages, bounded so a day-long run does not grow
@@ -80,12 +96,14 @@ class Master:
         self._echo_log = echo_log
         self._sink_key, self._callbacks = make_callbacks(self._receive_log)
         self.instances: dict = {}
+        self.warnings: list = []
         self._terminated = False
         try:
             for name in scenario.order:
                 component = scenario.components[name]
                 self.instances[name] = self._instantiate(component, fmu_dir)
             self._wire()
+            self._check_contract(strict)
         except BaseException:
             self.close()
             raise
@@ -171,15 +189,29 @@ class Master:
         return message
 
     def _wire(self) -> None:
-        self.values, self._snapshot, self.index = wire(self.scenario, self.instances)
+        self.values, self._snapshot, self.index, self._unfed = wire(self.scenario,
+                                                                    self.instances)
+
+    def _check_contract(self, strict: bool) -> None:
+        """Warn (or with ``strict`` fail) where a connection would feed inputs the FMU lacks."""
+        found = contract_warnings(self.scenario, self.instances, self._unfed)
+        if strict and found:
+            raise ScenarioError(f"{self.scenario.source}: " + "; ".join(t for _, t in found)
+                                + " (strict: every input a connection feeds must be an input "
+                                  "of its FMU)")
+        for component, text in found:
+            self.warnings.append(text)
+            self._receive_log(LogRecord(component, 1, "master", text))
 
     def concrete_connections(self):
         """Expand 'a.*' -> 'b.*' to every output of a that b has as an input.
 
         Explicit connections to an input override a wildcard's
-        (:func:`seasquirt.wiring.concrete_connections`).
+        (:func:`seasquirt.wiring.concrete_connections`); an inherited one to an
+        input the FMU lacks, which the master left out, is not listed.
         """
-        return concrete_connections(self.scenario, self.instances)
+        return [c for c in concrete_connections(self.scenario, self.instances)
+                if c not in self._unfed]
 
     # -- running ---------------------------------------------------------------
     def _check(self, instance: Instance, call: str, status: int, t: float) -> None:
@@ -187,9 +219,11 @@ class Master:
             reasons = [r.message for r in self.log[-20:] if r.instance == instance.name
                        and r.status >= 2]
             detail = ("\n  " + "\n  ".join(reasons)) if reasons else ""
-            raise SimulationError(f"{instance.name} ({instance.path.name}): {call} at "
+            carried = non_finite_inputs(instance, call, t)
+            lead = "".join(f"{text}; " for text in carried)
+            raise SimulationError(f"{lead}{instance.name} ({instance.path.name}): {call} at "
                                   f"t = {t:g} s returned {STATUS_NAMES[status]}{detail}",
-                                  instance.name, call, t, reasons, status)
+                                  instance.name, call, t, reasons, status, carried=carried)
 
     def _guarded(self, instance: Instance, call: str, t: float, function, *args):
         """An fmpy call whose failure (FMICallException) becomes a SimulationError."""
@@ -300,39 +334,44 @@ class Master:
         record_after = [p[0].name for p in plan if not p[0].continuous]
         snapshot_pairs = [(self._snapshot[t], self.values[t]) for t in TYPES]
         copyto = np.copyto
-        for n in range(first, steps):
-            t = t0 + n * h
-            if jacobi:
-                for snapshot, values in snapshot_pairs:
-                    copyto(snapshot, values)
-            if recorder is not None:
-                recorder.record_components(n, record_before, self.values)
-            for instance, component, setters, do_step, getters in plan:
-                for source, indices, buffer, set_values, vrs, count, pointer, call in setters:
-                    source.take(indices, out=buffer)
-                    status = set_values(component, vrs, count, pointer)
+        # A try block costs nothing per step until an FMU fails in one.
+        try:
+            for n in range(first, steps):
+                t = t0 + n * h
+                if jacobi:
+                    for snapshot, values in snapshot_pairs:
+                        copyto(snapshot, values)
+                if recorder is not None:
+                    recorder.record_components(n, record_before, self.values)
+                for instance, component, setters, do_step, getters in plan:
+                    for source, indices, buffer, set_in, vrs, count, pointer, call in setters:
+                        source.take(indices, out=buffer)
+                        status = set_in(component, vrs, count, pointer)
+                        if status > 1:
+                            self._check(instance, call, status, t)
+                    status = do_step(component, t, h, fmi2True)
                     if status > 1:
-                        self._check(instance, call, status, t)
-                status = do_step(component, t, h, fmi2True)
-                if status > 1:
-                    self._check(instance, "fmi2DoStep", status, t)
-                if not jacobi:
-                    for get_values, vrs, count, pointer, call in getters:
-                        status = get_values(component, vrs, count, pointer)
-                        if status > 1:
-                            self._check(instance, call, status, t)
-            if jacobi:
-                for instance, component, _, _, getters in plan:
-                    for get_values, vrs, count, pointer, call in getters:
-                        status = get_values(component, vrs, count, pointer)
-                        if status > 1:
-                            self._check(instance, call, status, t)
-            if recorder is not None:
-                recorder.record_components(n, record_after, self.values)
-                recorder.rows_done = n + 1
-            # The time handed to the hook comes from the counter too, never from t + h.
-            if on_step is not None and on_step(n + 1, t0 + (n + 1) * h) is False:
-                return n + 1
+                        self._check(instance, "fmi2DoStep", status, t)
+                    if not jacobi:
+                        for get_values, vrs, count, pointer, call in getters:
+                            status = get_values(component, vrs, count, pointer)
+                            if status > 1:
+                                self._check(instance, call, status, t)
+                if jacobi:
+                    for instance, component, _, _, getters in plan:
+                        for get_values, vrs, count, pointer, call in getters:
+                            status = get_values(component, vrs, count, pointer)
+                            if status > 1:
+                                self._check(instance, call, status, t)
+                if recorder is not None:
+                    recorder.record_components(n, record_after, self.values)
+                    recorder.rows_done = n + 1
+                # The time handed to the hook comes from the counter too, never from t + h.
+                if on_step is not None and on_step(n + 1, t0 + (n + 1) * h) is False:
+                    return n + 1
+        except SimulationError as failure:
+            failure.unrecorded_non_finite = unrecorded_non_finite(failure, plan, jacobi)
+            raise
         return steps
 
     def close(self) -> None:

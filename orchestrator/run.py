@@ -10,13 +10,16 @@ import time as wallclock
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .master import Master, SimulationError, chain_hooks, progress_hook
 from .metrics import summarize
 from .results import Recorder, Result, file_sha256, write_summary, atomic_write_text
 from .scenario import Scenario
 
-__all__ = ["RunOutput", "run_scenario", "write_outputs", "format_summary", "progress_printer"]
+__all__ = ["RunOutput", "run_scenario", "write_outputs", "format_summary", "progress_printer",
+           "non_finite_warnings"]
 
 
 @dataclass
@@ -32,11 +35,17 @@ class RunOutput:
 def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path | None = None,
                  progress=None, echo_log: bool = False, plot: bool = True,
                  checkpoint_every: int | None = None, checkpoint_path: Path | None = None,
-                 resume_from: Path | None = None) -> RunOutput:
+                 resume_from: Path | None = None, *, strict: bool = False) -> RunOutput:
     """Run ``scenario``; write CSV, JSON summary, log and plot into ``out_dir`` if given.
 
     An FMU error stops the run; the rows finished before it are still returned
-    and written, and the summary's ``error`` says what failed.
+    and written, and the summary's ``error`` says what failed. The summary's
+    ``warnings`` list what the master found but flew: the inputs a connection
+    would feed and the FMU lacks (``strict`` makes them a ScenarioError before
+    the first step, :class:`seasquirt.master.Master`),
+    and non-finite values among the recorded outputs of a completed run. Its
+    ``metrics.non_finite_values`` also counts the non-finite outputs of a
+    failing step, which never reach a recorded row.
 
     ``checkpoint_every`` N writes the full state to ``checkpoint_path``
     (default ``out_dir/<name>.checkpoint``) after every N steps, atomically;
@@ -64,7 +73,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None, fmu_dir: Path 
 
     checkpoint_path = _checkpoint_path(scenario, out_dir, checkpoint_every, checkpoint_path)
     checkpoint = load_checkpoint(resume_from) if resume_from is not None else None
-    master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log)
+    master = Master(scenario, fmu_dir=fmu_dir, echo_log=echo_log, strict=strict)
     started = wallclock.perf_counter()
     # An FMU error or a Ctrl-C ends the loop with its rows kept (_run_with_hooks
     # catches both), so the rows finished are always summarized and written below;
@@ -213,6 +222,13 @@ def _summary(scenario: Scenario, master: Master, result: Result, fmus: dict, ela
         ``RunOutput.summary``, in the key order the JSON file keeps.
     """
     experiment = scenario.experiment
+    metrics = summarize(result) if len(result.time) > 1 else {}
+    unrecorded = stop.failure.unrecorded_non_finite if stop.failure is not None else 0
+    if unrecorded:
+        metrics["non_finite_values"] = metrics.get("non_finite_values", 0) + unrecorded
+    warnings = list(master.warnings)
+    if stop.error is None:
+        warnings += non_finite_warnings(result)
     # One step's length added: the rows are the starts of the steps done.
     simulated = float(result.time[-1] - result.time[0] + experiment.communication_step) \
         if len(result.time) else 0.0
@@ -236,8 +252,31 @@ def _summary(scenario: Scenario, master: Master, result: Result, fmus: dict, ela
         "error": stop.error,
         "resumed_at_step": stop.resumed_at,
         "log_counts": dict(master.log_counts),
-        "metrics": summarize(result) if len(result.time) > 1 else {},
+        "warnings": warnings,
+        "metrics": metrics,
     }
+
+
+def non_finite_warnings(result: Result) -> list:
+    """One warning per recorded output holding non-finite values: how many, the first time.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from seasquirt.results import Result
+    >>> result = Result(np.array([0.0, 0.2, 0.4]), ["c.u", "c.y"], ["", ""],
+    ...                 np.array([[1.0, 2.0], [np.nan, 2.0], [np.inf, 2.0]]))
+    >>> non_finite_warnings(result)
+    ['c.u: 2 non-finite recorded value(s), the first (nan) at t = 0.2 s']
+    """
+    bad = ~np.isfinite(result.data)
+    warnings = []
+    for column in np.flatnonzero(bad.any(axis=0)):
+        first = int(np.flatnonzero(bad[:, column])[0])
+        warnings.append(f"{result.names[column]}: {int(bad[:, column].sum())} non-finite "
+                        f"recorded value(s), the first ({float(result.data[first, column])}) "
+                        f"at t = {float(result.time[first]):g} s")
+    return warnings
 
 
 class _StepBoundaryInterrupt:

@@ -114,6 +114,8 @@ class Component:
 class Connection:
     source: str  # "component.variable"
     target: str
+    # the scenario file that wrote it, for messages (not part of equality)
+    origin: str = field(default="", compare=False, repr=False)
 
     @property
     def source_component(self) -> str:
@@ -250,9 +252,9 @@ def _parse(data: dict, source: str, origins: dict) -> Scenario:
         if "." in name:
             raise ScenarioError(f"{source}: component name {name!r} must not contain '.'")
         parameters = dict(table.get("parameters", {}))
+        set_by = origins["parameters"].get(name, {})
         components[name] = Component(name, str(table["fmu"]), parameters,
-                                     {p: f for p, f in origins.get(name, {}).items()
-                                      if p in parameters})
+                                     {p: f for p, f in set_by.items() if p in parameters})
     if not components:
         raise ScenarioError(f"{source}: no [components]")
     connections = []
@@ -277,7 +279,8 @@ def _parse(data: dict, source: str, origins: dict) -> Scenario:
             raise ScenarioError(f"{source}: input {table['to']!r} is fed twice (connections "
                                 f"{fed[table['to']]} and {number})")
         fed[table["to"]] = number
-        connections.append(Connection(table["from"], table["to"]))
+        connections.append(Connection(table["from"], table["to"],
+                                      origins["connections"].get(table["to"], source)))
     order = tuple(data.get("order", components))
     for name in order:
         if name not in components:

@@ -156,7 +156,8 @@ def read_layers(reference: str) -> tuple[dict, str, dict]:
     tuple
         ``(data, source, origins)``: the tables of every layer applied in order
         (``extends`` gone, FMU paths absolute), the file named (as given), and
-        ``{component: {parameter: file that set it}}``.
+        ``{"parameters": {component: {parameter: file that set it}},
+        "connections": {"to" endpoint: file whose connection feeds it}}``.
 
     Raises
     ------
@@ -169,17 +170,21 @@ def read_layers(reference: str) -> tuple[dict, str, dict]:
     layers: list = []
     _linearize(path, (), set(), layers)
     merged: dict = {}
-    origins: dict = {}
+    parameters: dict = {}
+    connections: dict = {}
     for layer_path, data in layers:
         merged.pop("name", None)
         merged.pop("description", None)
-        _apply_unset(merged, data, origins, str(layer_path))
+        _apply_unset(merged, data, parameters, str(layer_path))
         _absolute_fmu_paths(data, layer_path)
         for name, table in data.get("components", {}).items():
             for parameter in table.get("parameters", {}):
-                origins.setdefault(name, {})[parameter] = str(layer_path)
+                parameters.setdefault(name, {})[parameter] = str(layer_path)
+        for table in data.get("connections", []):
+            if isinstance(table, dict):
+                connections[table.get("to")] = str(layer_path)
         merged = _merge(merged, data)
-    return merged, str(path), origins
+    return merged, str(path), {"parameters": parameters, "connections": connections}
 
 
 def _apply_unset(merged: dict, data: dict, origins: dict, source: str) -> None:

@@ -47,6 +47,9 @@ class Instance:
     continuous: bool
     inputs: dict = field(default_factory=dict)  # type -> (vr array, buffer, pointer, src idx)
     outputs: dict = field(default_factory=dict)  # type -> (vr array, slice of global, pointer)
+    # type -> the connection feeding each entry of that input buffer, "a.x -> b.y", for
+    # a failure's message (never read while stepping)
+    input_connections: dict = field(default_factory=dict)
 
 
 def concrete_connections(scenario, instances: dict) -> list:
@@ -64,6 +67,12 @@ def wire(scenario, instances: dict):
     Fills each instance's ``outputs`` (views into the value arrays) and
     ``inputs`` (buffers with the indices they are taken from).
 
+    An explicit connection a base scenario wrote (``extends``) to an input the
+    component's FMU lacks is left out and returned, not an error: a foreign FMU
+    that does not declare an input the built-in one had (a controller without
+    ``measurement``) flies, and the master says what it does not see. A
+    connection the scenario file itself wrote must fit.
+
     Parameters
     ----------
     scenario : Scenario
@@ -74,9 +83,10 @@ def wire(scenario, instances: dict):
     Returns
     -------
     tuple
-        ``(values, snapshot, index)``: ``{type: array}`` of every output's
-        current value, an array of the same shape per type for Jacobi's
-        start-of-step copy, and ``{"component.variable": (type, global index)}``.
+        ``(values, snapshot, index, unfed)``: ``{type: array}`` of every
+        output's current value, an array of the same shape per type for
+        Jacobi's start-of-step copy, ``{"component.variable": (type, global
+        index)}``, and the inherited connections left out (Connection list).
 
     Raises
     ------
@@ -84,8 +94,8 @@ def wire(scenario, instances: dict):
         When a connection names no such output or input, or joins two types.
     """
     values, snapshot, index = _lay_out_outputs(instances)
-    _connect_inputs(scenario, instances, index)
-    return values, snapshot, index
+    unfed = _connect_inputs(scenario, instances, index)
+    return values, snapshot, index, unfed
 
 
 def _lay_out_outputs(instances: dict):
@@ -116,8 +126,15 @@ def _lay_out_outputs(instances: dict):
     return values, snapshot, index
 
 
-def _connect_inputs(scenario, instances: dict, index: dict) -> None:
+def _inherited(scenario, connection) -> str:
+    """`` (a connection of FILE)`` for a connection a base scenario wrote, else ""."""
+    inherited = connection.origin and connection.origin != scenario.source
+    return f" (a connection of {connection.origin})" if inherited else ""
+
+
+def _connect_inputs(scenario, instances: dict, index: dict) -> list:
     by_target = {}
+    unfed = []
     for connection in concrete_connections(scenario, instances):
         source = instances[connection.source_component]
         target = instances[connection.target_component]
@@ -126,8 +143,12 @@ def _connect_inputs(scenario, instances: dict, index: dict) -> None:
             close = difflib.get_close_matches(connection.source_variable, outputs, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ScenarioError(f"{scenario.source}: {connection.source!r} is not an "
-                                f"output of {source.path.name}{hint}")
+                                f"output of {source.path.name}{hint}"
+                                f"{_inherited(scenario, connection)}")
         port = target.ports.get(connection.target_variable)
+        if port is None and _inherited(scenario, connection):
+            unfed.append(connection)
+            continue
         if port is None or port.causality != "input":
             inputs = [p.name for p in target.ports.values() if p.causality == "input"]
             close = difflib.get_close_matches(connection.target_variable, inputs, n=1)
@@ -139,10 +160,12 @@ def _connect_inputs(scenario, instances: dict, index: dict) -> None:
             raise ScenarioError(f"{scenario.source}: cannot connect {source_type} "
                                 f"{connection.source!r} to {port.type} {connection.target!r}")
         by_target.setdefault((target.name, port.type), []).append(
-            (port.value_reference, source_index))
+            (port.value_reference, source_index, f"{connection.source} -> {connection.target}"))
     for (name, type_), pairs in by_target.items():
-        vrs = (c_uint * len(pairs))(*[vr for vr, _ in pairs])
+        vrs = (c_uint * len(pairs))(*[vr for vr, _, _ in pairs])
         buffer = np.zeros(len(pairs), dtype=_NUMPY[type_])
-        sources = np.array([source_index for _, source_index in pairs], dtype=np.intp)
+        sources = np.array([source_index for _, source_index, _ in pairs], dtype=np.intp)
         pointer = buffer.ctypes.data_as(POINTER(_CTYPES[type_]))
         instances[name].inputs[type_] = (vrs, buffer, pointer, sources)
+        instances[name].input_connections[type_] = tuple(text for _, _, text in pairs)
+    return unfed
