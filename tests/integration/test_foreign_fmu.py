@@ -12,6 +12,7 @@ import shutil
 import pytest
 from fmpy import read_model_description
 
+from seasquirt.campaign.report import run_metrics
 from seasquirt.cli import main
 from seasquirt.master import Master, SimulationError
 from seasquirt.run import run_scenario
@@ -151,6 +152,8 @@ def test_a_nan_names_the_connection_that_carried_it_and_is_counted(tmp_path, own
     # the step's row holds it and the plant refuses it one step later.
     assert output.summary["metrics"]["non_finite_values"] == 1
     assert failure.unrecorded_non_finite == (1 if mode == "gauss-seidel" else 0)
+    # what a campaign's table takes from the summary
+    assert run_metrics(output.summary)["non_finite_values"] == 1
     assert output.summary["steps_completed"] == round(failing_time / T)
 
 
@@ -184,3 +187,13 @@ def test_the_pd_in_either_form_flies_the_whole_mission_through_seasquirt_run(tmp
     late = spec_compliance(result.time, result["plant.depth"], result["mission.depth_command"])
     # examples/own-controller/README.md: the four depth steps after 200 s meet the spec
     assert late.met == [True] * 4
+
+
+def test_a_file_that_is_no_fmu_is_named_and_exit_2(tmp_path, capsys, built_fmus):
+    (tmp_path / "Mine.fmu").write_bytes(b"a text file, not a zip archive")
+    path = tmp_path / "swap.toml"
+    path.write_text(SWAP.format(name="swap", fmu="Mine.fmu"))
+    assert main(["run", str(path), "--out", str(tmp_path), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"seasquirt: error: {(tmp_path / 'Mine.fmu').resolve()}: not an FMU (an FMU is a zip "
+        "archive with a modelDescription.xml)")
