@@ -83,6 +83,7 @@ class RoleContract:
     component: str  # the role's component in the default scenario
     inputs: tuple  # of ContractPort
     outputs: tuple  # of ContractPort
+    default_parameters: tuple = ()  # names the default scenario sets on the component
 
     @property
     def required_outputs(self) -> tuple:
@@ -164,6 +165,7 @@ def role_contract(role: str = "controller", channel: str = "depth") -> RoleContr
 
     return RoleContract(
         role=role, channel=channel, component=component,
+        default_parameters=tuple(scenario.components[component].parameters),
         inputs=tuple(ContractPort(p, "input", peers(p.name, "input")) for p in inputs),
         outputs=tuple(ContractPort(p, "output", peers(p.name, "output"),
                                    required=f"{component}.{p.name}" in explicit)

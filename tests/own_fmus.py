@@ -20,6 +20,8 @@ continuous_boolean Python ``safety_net_active`` keeps pythonfmu's default variab
 no_control         Python the output is called ``thrust``: no ``control``
 nan_control        Python ``control`` is NaN from the doStep at t >= 5 s (:data:`NAN_AFTER`)
 no_state_estimate  Python ``state_estimate`` is not declared: the law reads 0 ft for it
+reversed_sign      Python the law's thrust has the wrong sign (depth and T_v are positive down)
+wrong_unit         C      ``c`` is declared in newtons, not lbf
 hang               Python the doStep at t >= 1 s (:data:`HANG_AFTER`) never returns
 ================== ====== ========================================================
 
@@ -40,7 +42,7 @@ from pathlib import Path
 import fmpy
 
 __all__ = ["EXAMPLE", "PYTHON_SOURCE", "C_SOURCE", "C_MODEL_DESCRIPTION", "FLAWS", "NAN_AFTER",
-           "HANG_AFTER", "build_python_pd", "build_c_pd", "OwnFmuCache"]
+           "HANG_AFTER", "build_python_pd", "build_c_pd", "pythonfmu_build", "OwnFmuCache"]
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "own-controller"
@@ -59,6 +61,7 @@ _CONTROL_OUTPUT = 'Real("control", causality=Fmi2Causality.output,'
 _READ_REALS = 'READ_REALS = ("state_estimate", "rate_estimate",'
 _INIT = "        super().__init__(**kwargs)\n"
 _STEP_RETURN = "        return True\n"
+_LAW = "        thrust = (POSITION_GAIN * (self.desired - self.state_estimate)"
 
 # flaw -> {form: [(anchor, replacement), ...]}
 FLAWS = {
@@ -78,6 +81,15 @@ FLAWS = {
     "no_state_estimate": {
         "python": [(_READ_REALS, 'READ_REALS = ("rate_estimate",'),
                    (_INIT, _INIT + "        self.state_estimate = 0.0  # never declared\n")],
+    },
+    "reversed_sign": {
+        "python": [(_LAW, _LAW.replace("thrust = (", "thrust = -("))],
+    },
+    "wrong_unit": {
+        "c": [('<Unit name="lbf">', '<Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>\n'
+               '    <Unit name="lbf">'),
+              ('description="Estimated thrust bias">\n      <Real unit="lbf"',
+               'description="Estimated thrust bias">\n      <Real unit="N"')],
     },
     "hang": {
         "python": [(_STEP_RETURN, f"        while current_time >= {HANG_AFTER!r} - 1e-9:\n"
@@ -140,11 +152,20 @@ def build_python_pd(directory, *, flaw: str | None = None, model_name: str | Non
     # the module name is the builder's import name: one per variant, so none shadows another
     script = source_dir / f"{model_name.lower()}_slave.py"
     script.write_text(text)
-    fmu = directory / f"{model_name}.fmu"
+    return pythonfmu_build(script, directory / f"{model_name}.fmu")
+
+
+def pythonfmu_build(script, fmu) -> Path:
+    """Build ``script`` into ``fmu`` with the stock pythonfmu builder, in a child process.
+
+    The builder imports the script by its module name and keeps it in
+    ``sys.modules``; a child process keeps the test process free of that.
+    """
+    script, fmu = Path(script), Path(fmu)
     build = ("import sys; from pythonfmu.builder import FmuBuilder; "
              "FmuBuilder.build_FMU(sys.argv[1], dest=sys.argv[2])")
     done = subprocess.run([sys.executable, "-c", build, str(script), str(fmu)],
-                          capture_output=True, text=True, cwd=source_dir)
+                          capture_output=True, text=True, cwd=script.parent)
     if done.returncode != 0 or not fmu.is_file():
         raise RuntimeError(f"pythonfmu could not build {script}:\n{done.stderr}")
     return fmu

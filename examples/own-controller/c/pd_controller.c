@@ -57,8 +57,19 @@ static void log_message(Instance *instance, fmi2Status status, const char *categ
     if (instance->callbacks.logger == NULL || (status < fmi2Error && !instance->logging_on)) {
         return;
     }
+    /* The message is the logger's format string, with any '%' doubled, and no further
+     * arguments: a host whose logger does not format variadic arguments shows it as is. */
+    char format[512];
+    size_t used = 0;
+    for (const char *p = message; *p != '\0' && used + 2 < sizeof format; p++) {
+        if (*p == '%') {
+            format[used++] = '%';
+        }
+        format[used++] = *p;
+    }
+    format[used] = '\0';
     instance->callbacks.logger(instance->callbacks.componentEnvironment,
-                               instance->instance_name, status, category, "%s", message);
+                               instance->instance_name, status, category, format);
 }
 
 static double thrust_command(double thrust, double forward_error, double reverse_error) {
@@ -329,7 +340,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)currentCommunicationPoint, (void)communicationStepSize;
     (void)noSetFMUStatePriorToCurrentPoint;
     apply_law(&((Instance *)c)->state);
