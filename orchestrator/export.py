@@ -44,6 +44,10 @@ def _scenario_from_args(args) -> Scenario:
 def cmd_export(args) -> int:
     scenario = _scenario_from_args(args)
     plan = build_plan(scenario, args.fmu_dir)
+    for connection in plan.left_out:
+        print(f"seasquirt: warning: {connection.source} -> {connection.target} of "
+              f"{connection.origin} is left out: {connection.target_component}'s FMU has no "
+              f"input {connection.target_variable!r}", file=sys.stderr)
     if args.format == "ssp":
         from .ssp import write_ssp
         out = Path(args.out) if args.out else Path(f"{scenario.name}.ssp")

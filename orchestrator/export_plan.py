@@ -63,6 +63,9 @@ class ExportPlan:
     connections: list  # PlannedConnection, explicit ones after the wildcard ones
     parameters: dict  # component -> {name: (type, value)}
     model_names: dict = field(default_factory=dict)  # component -> modelName
+    # Connections a base scenario wrote to an input the component's FMU lacks: left
+    # out, as the master leaves them out (seasquirt.wiring.wire), and reported.
+    left_out: list = field(default_factory=list)
 
     @property
     def components(self) -> tuple:
@@ -139,13 +142,19 @@ def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
             values["sample_time"] = scenario.experiment.step_size
         parameters[name] = {p: _typed(scenario, name, variables[name].get(p), p, v)
                             for p, v in values.items()}
-    connections = _expand(scenario, variables)
-    return ExportPlan(scenario, fmu_paths, variables, connections, parameters, model_names)
+    connections, left_out = _expand(scenario, variables)
+    return ExportPlan(scenario, fmu_paths, variables, connections, parameters, model_names,
+                      left_out)
 
 
-def _expand(scenario: Scenario, variables: dict) -> list:
-    """Concrete, checked connections (wildcards by :func:`.scenario.expand_connections`)."""
-    connections = []
+def _expand(scenario: Scenario, variables: dict) -> tuple:
+    """Concrete, checked connections (wildcards by :func:`.scenario.expand_connections`).
+
+    Returns the connections and the inherited ones left out because the
+    target's FMU lacks their input (the master's rule, so an export of a
+    foreign controller's scenario is the system the master runs).
+    """
+    connections, left_out = [], []
     for c in expand_connections(scenario, variables):
         sc, sv, tc, tv = (c.source_component, c.source_variable, c.target_component,
                           c.target_variable)
@@ -153,13 +162,16 @@ def _expand(scenario: Scenario, variables: dict) -> list:
         target = variables[tc].get(tv)
         if source is None or source.causality != "output":
             raise ScenarioError(f"{scenario.source}: {sc}.{sv} is not an output")
+        if target is None and c.origin and c.origin != scenario.source:
+            left_out.append(c)
+            continue
         if target is None or target.causality != "input":
             raise ScenarioError(f"{scenario.source}: {tc}.{tv} is not an input")
         if source.type != target.type:
             raise ScenarioError(f"{scenario.source}: cannot connect {source.type} {sc}.{sv} "
                                 f"to {target.type} {tc}.{tv}")
         connections.append(PlannedConnection(sc, sv, tc, tv, source.type))
-    return connections
+    return connections, left_out
 
 
 def format_value(type_: str, value) -> str:

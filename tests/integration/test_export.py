@@ -223,3 +223,27 @@ def test_a_misspelt_parameter_is_named(built_fmus):
             build_plan(scenario)
     finally:
         del scenario.components["plant"].parameters["initial_dept"]
+
+
+def test_a_foreign_controllers_scenario_exports_the_system_the_master_runs(tmp_path, capsys,
+                                                                          built_fmus):
+    # The C PD of tests/own_fmus.py has no `measurement` input, which autonomous wires to
+    # controller_depth: the export leaves that inherited connection out, as the master does.
+    from tests.own_fmus import build_c_pd
+
+    fmu = build_c_pd(tmp_path)
+    path = tmp_path / "swap.toml"
+    path.write_text(f'extends = "autonomous"\n[components.controller_depth]\nfmu = "{fmu.name}"\n'
+                    'unset = ["channel"]\n')
+    scenario = load_scenario(str(path))
+    plan = build_plan(scenario)
+    assert [(c.source, c.target) for c in plan.left_out] == [
+        ("plant.depth_measured", "controller_depth.measurement")]
+    inputs = {v.name for v in read_model_description(str(fmu)).modelVariables
+              if v.causality == "input"}
+    with Master(scenario) as master:
+        fed = {c.target_variable for c in master.concrete_connections()
+               if c.target_component == "controller_depth" and c.target_variable in inputs}
+    assert set(plan.connected_inputs("controller_depth")) == fed
+    assert main(["export", "ssp", str(path), "--out", str(tmp_path / "swap.ssp")]) == 0
+    assert "plant.depth_measured -> controller_depth.measurement" in capsys.readouterr().err
