@@ -285,7 +285,9 @@ def _initial_unknowns_fix(groups: dict) -> str:
     if actual - expected:
         parts.append("remove " + ", ".join(sorted(actual - expected)))
     return ("<ModelStructure><InitialUnknowns> must list exactly the outputs with initial "
-            "approx or calculated: " + "; ".join(parts or ["check it"]))
+            "approx or calculated: " + "; ".join(parts or ["check it"])
+            + " (pythonfmu 0.7 writes no InitialUnknowns: declare each output with "
+            "initial=Fmi2Initial.exact and give it a value before register_variable)")
 
 
 def _one_line(text: str) -> str:

@@ -139,6 +139,7 @@ def test_initial_unknowns_mismatch_names_what_to_add_and_remove():
                "Expected {control, robust_active} but was {control, desired}.")
     line = contract.explain_validation_problem("PD.fmu", problem)
     assert "add robust_active" in line and "remove desired" in line
+    assert "initial=Fmi2Initial.exact" in line  # what a pythonfmu author can do about it
 
 
 def test_unknown_message_passes_through_on_one_line_with_the_fmu():
