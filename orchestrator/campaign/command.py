@@ -2,13 +2,36 @@
 
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 from pathlib import Path
 
+from .isolation import DEFAULT_RUN_TIMEOUT
 from .runner import run_campaign, start_client
 from .spec import builtin_campaigns, load_campaign
 
-__all__ = ["cmd_campaign", "register"]
+__all__ = ["cmd_campaign", "register", "add_run_timeout_argument", "RUN_TIMEOUT_HELP"]
+
+RUN_TIMEOUT_HELP = (f"end a run that outlives S seconds of wall-clock time (a hung FMU) and "
+                    f"record it as failed (default {DEFAULT_RUN_TIMEOUT:g}: some 90 times the "
+                    "longest built-in run; 0 = no limit, each run in its worker process)")
+
+
+def add_run_timeout_argument(parser) -> None:
+    """``--run-timeout S``, shared by the commands that fly campaigns."""
+    parser.add_argument("--run-timeout", type=_seconds, default=DEFAULT_RUN_TIMEOUT,
+                        metavar="S", help=RUN_TIMEOUT_HELP)
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number of seconds >= 0")
+    return value
 
 
 def cmd_campaign(args) -> int:
@@ -22,7 +45,8 @@ def cmd_campaign(args) -> int:
     try:
         report = run_campaign(spec, out_dir, client=client, workers=args.workers,
                               resume=args.resume, limit=args.limit, fmu_dir=args.fmu_dir,
-                              progress=not args.quiet, plot=not args.no_plot)
+                              progress=not args.quiet, plot=not args.no_plot,
+                              run_timeout=args.run_timeout)
     finally:
         if client is not None:
             client.close()
@@ -53,6 +77,7 @@ def register(subparsers) -> None:
     parser.add_argument("--out", help="output directory (default: results/campaigns/<name>)")
     parser.add_argument("--limit", type=int, default=None,
                         help="start at most this many of the remaining runs")
+    add_run_timeout_argument(parser)
     parser.add_argument("--no-plot", action="store_true", help="skip the summary PNG")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_campaign)

@@ -22,7 +22,8 @@ from ..metrics import LEARNING_COLUMNS, SAFETY_NET_LIMITS, learning_metrics
 from ..scenario import Scenario
 from .spec import CampaignSpec
 
-__all__ = ["METRIC_COLUMNS", "run_metrics", "safety_net_limits", "plot_summary", "float_column"]
+__all__ = ["METRIC_COLUMNS", "HASH_PREFIX", "run_metrics", "safety_net_limits", "plot_summary",
+           "float_column"]
 
 # Per-run scalar metrics, in table order. A fixed list, so the header can be
 # written before the first run finishes and rows never change shape.
@@ -36,6 +37,9 @@ METRIC_COLUMNS = tuple(
     + [f"estimator_{channel}.{m}" for channel in ("depth", "heading") for m in _SUPERVISOR_METRICS]
     + list(LEARNING_COLUMNS)
     + ["non_finite_values", "steps_completed", "wall_time_s", "real_time_factor"])
+# Column fmu_sha256.<component>: the SHA-256 of the component's FMU file, after
+# the metrics (seasquirt.campaign.task.hash_columns).
+HASH_PREFIX = "fmu_sha256."
 
 
 
@@ -126,7 +130,7 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     from ..ceiling import FIT_COLUMNS
     from ..plot import save_png
     varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in FIT_COLUMNS
-              and c not in ("run", "seed", "error")]
+              and c not in ("run", "seed", "error") and not c.startswith(HASH_PREFIX)]
     scatter = varied[:6]
     panels = len(_PLOTTED) + len(scatter)
     columns = 3

@@ -4,9 +4,13 @@ Results: ``DIR/runs.csv`` holds one row per finished run (header first,
 appended and fsync'd as each run finishes, so an interrupted campaign keeps its
 rows); ``--resume`` runs only the runs not in it. ``DIR/campaign.json`` records
 the spec and its fingerprint (a resumed campaign must have the same plan);
-``DIR/summary.png`` plots the metric distributions. Each dask worker loads the
-FMUs itself (nothing from fmpy crosses a process boundary); the local cluster
-listens on 127.0.0.1 only, one single-threaded process per worker.
+``DIR/summary.png`` plots the metric distributions. Each row records, besides
+the run's values and metrics, the SHA-256 of every component's FMU file
+(``fmu_sha256.<component>``), so a table says which builds flew it. Each dask
+worker loads the FMUs itself (nothing from fmpy crosses a process boundary),
+by default in a child process that ends a run past its wall-clock limit
+(:mod:`.isolation`); the local cluster listens on 127.0.0.1 only, one
+single-threaded process per worker.
 """
 
 from __future__ import annotations
@@ -20,10 +24,13 @@ import sys
 import time as wallclock
 from pathlib import Path
 
-from ..metrics import segment_columns, segment_metrics
-from .plan import plan_runs, recorded_values, scenario_for
-from .report import METRIC_COLUMNS, plot_summary, run_metrics, safety_net_limits
-from .spec import CampaignError, CampaignSpec, base_scenario, campaign_from_data
+from ..metrics import segment_columns
+from .isolation import DEFAULT_RUN_TIMEOUT
+from .plan import plan_runs, recorded_values
+from .report import METRIC_COLUMNS, plot_summary
+from .spec import CampaignError, CampaignSpec, base_scenario
+# The task a worker runs lives in .task; its names stay importable from here.
+from .task import component_hashes, hash_columns, run_task, segment_count
 
 __all__ = ["run_campaign", "run_task", "start_client", "read_rows", "segment_count",
            "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE"]
@@ -31,46 +38,6 @@ __all__ = ["run_campaign", "run_task", "start_client", "read_rows", "segment_cou
 ROWS_FILE = "runs.csv"
 SPEC_FILE = "campaign.json"
 PLOT_FILE = "summary.png"
-
-
-def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> dict:
-    """Run one planned run in this process (a dask task); return its table row.
-
-    ``spec_payload`` is the spec's parsed TOML with its source (plain data, so a
-    worker on another machine needs no copy of the spec file; a scenario given
-    by path, and the FMU directory, must exist there). The FMUs are loaded by
-    this process's own Master: nothing from fmpy is pickled across processes.
-    """
-    from ..run import run_scenario
-
-    spec = campaign_from_data(spec_payload["data"], spec_payload["source"],
-                              Path(spec_payload["base_dir"]))
-    scenario = scenario_for(spec, run)
-    fmu_path = Path(fmu_dir) if fmu_dir else None
-    row = {"run": run["run"], "seed": run["seed"], **recorded_values(spec, run)}
-    if spec.ceiling:
-        from ..ceiling import run_ceiling
-        output, fit_columns, error = run_ceiling(scenario, fmu_path)
-        row.update(fit_columns)
-        if error:
-            row["error"] = error
-            return row
-    else:
-        output = run_scenario(scenario, out_dir=None, fmu_dir=fmu_path, plot=False)
-    row.update(run_metrics(output.summary, output.result, safety_net_limits(scenario)))
-    if spec.segment_length:
-        row.update(segment_metrics(output.result, spec.segment_length,
-                                   segment_count(spec, scenario)))
-    row["error"] = output.error or ""
-    return row
-
-
-def segment_count(spec: CampaignSpec, scenario=None) -> int:
-    """Segments of ``spec.segment_length`` from t = 0 to its runs' stop time (0 without)."""
-    if not spec.segment_length:
-        return 0
-    scenario = scenario or base_scenario(spec)
-    return int(math.ceil(scenario.experiment.stop_time / spec.segment_length - 1e-9))
 
 
 def _columns(runs: list, spec: CampaignSpec) -> list:
@@ -81,7 +48,8 @@ def _columns(runs: list, spec: CampaignSpec) -> list:
         from ..ceiling import FIT_COLUMNS
         fit_columns = list(FIT_COLUMNS)
     return (["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS)
-            + list(segment_columns(segment_count(spec))) + ["error"])
+            + list(segment_columns(segment_count(spec))) + hash_columns(base_scenario(spec))
+            + ["error"])
 
 
 def _cell(value) -> str:
@@ -120,7 +88,8 @@ class _Table:
                     stream.truncate(data.rfind(b"\n") + 1)
             first = data.split(b"\n", 1)[0].decode() if data else ""
             if first and next(csv.reader([first])) != columns:
-                raise CampaignError(f"{self.path}: its columns differ from this campaign's")
+                raise CampaignError(_columns_differ(self.path, next(csv.reader([first])),
+                                                   columns))
         self.stream = open(self.path, "a", newline="")
         if self.stream.tell() == 0:
             self._write(columns)
@@ -137,6 +106,25 @@ class _Table:
 
     def close(self):
         self.stream.close()
+
+
+def _columns_differ(path: Path, found: list, expected: list) -> str:
+    """What is wrong with a table of other columns, and what to do about it."""
+    missing = [c for c in expected if c not in found]
+    extra = [c for c in found if c not in expected]
+    names = "; ".join(part for part in (
+        f"it lacks {_few(missing)}" if missing else "", f"it has {_few(extra)} besides" if extra
+        else "", "" if missing or extra else "its columns are in another order") if part)
+    return (f"{path}: its columns differ from this campaign's ({names}): it was written by "
+            "another version of seasquirt or another spec, and rows of two layouts cannot "
+            f"share a table. Move {path.parent} aside (its finished runs are kept there) and "
+            "run again to fly the campaign afresh, or write this one to another output "
+            "directory")
+
+
+def _few(columns: list, shown: int = 3) -> str:
+    text = ", ".join(columns[:shown])
+    return text + (f" and {len(columns) - shown} more" if len(columns) > shown else "")
 
 
 class ProgressBar:
@@ -197,10 +185,14 @@ def start_client(scheduler: str | None = None, workers: int = 2):
 
 def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 2,
                  resume: bool = False, limit: int | None = None, fmu_dir: Path | None = None,
-                 progress: bool = True, plot: bool = True) -> dict:
+                 progress: bool = True, plot: bool = True,
+                 run_timeout: float = DEFAULT_RUN_TIMEOUT) -> dict:
     """Run the runs of ``spec`` not yet in ``out_dir/runs.csv``; return a short report.
 
     ``limit`` caps the runs started in this call (an interruption on purpose).
+    ``run_timeout`` [s] ends a run that outlives it (recorded as failed, the
+    campaign goes on; see :mod:`.isolation`); 0 flies every run in its worker
+    process, without a limit.
     """
     out_dir = Path(out_dir)
     runs = plan_runs(spec)
@@ -221,7 +213,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         if todo:
             if own_client:
                 client, cluster = start_client(None, workers)
-            _run_on_client(client, spec, todo, fmu_dir, table, report, progress)
+            _run_on_client(client, spec, todo, fmu_dir, table, report, progress, run_timeout)
     finally:
         table.close()
         if own_client and client is not None:
@@ -264,7 +256,7 @@ def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: lis
 
 
 def _run_on_client(client, spec: CampaignSpec, todo: list, fmu_dir, table, report: dict,
-                   progress: bool) -> None:
+                   progress: bool, run_timeout: float) -> None:
     """Submit ``todo`` as dask tasks and append each row to ``table`` as it finishes.
 
     A run that raises becomes a row with its ``error``; Ctrl-C cancels what is
@@ -274,8 +266,8 @@ def _run_on_client(client, spec: CampaignSpec, todo: list, fmu_dir, table, repor
     payload = {"data": spec.raw, "source": spec.source,
                "base_dir": str(Path(spec.source).resolve().parent)}
     fingerprint = spec.fingerprint()
-    futures = [client.submit(run_task, payload, run,
-                             str(fmu_dir) if fmu_dir else None,
+    futures = [client.submit(run_task, payload, run, str(fmu_dir) if fmu_dir else None,
+                             float(run_timeout),
                              key=f"seasquirt-{fingerprint}-run-{run['run']}", pure=False)
                for run in todo]
     bar = ProgressBar(len(todo)) if progress else None
@@ -283,10 +275,11 @@ def _run_on_client(client, spec: CampaignSpec, todo: list, fmu_dir, table, repor
         for future in as_completed(futures):
             try:
                 row = future.result()
-            except Exception as error:  # noqa: BLE001 - record and go on
+            except Exception as error:  # noqa: BLE001 - the worker failed: record, go on
                 run = todo[futures.index(future)]
                 row = {"run": run["run"], "seed": run["seed"],
-                       **recorded_values(spec, run),
+                       **recorded_values(spec, run), **component_hashes(base_scenario(spec),
+                                                                        fmu_dir),
                        "error": f"{type(error).__name__}: {error}".replace("\n", " ")}
             table.append(row)
             failed = bool(row.get("error"))

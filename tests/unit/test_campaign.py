@@ -10,7 +10,7 @@ import pytest
 from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, _Table, builtin_campaigns,
                                 derived_seed, load_campaign, plan_runs, read_rows, run_metrics,
                                 scenario_for)
-from seasquirt.scenario import builtin_scenarios
+from seasquirt.scenario import builtin_scenarios, load_scenario
 from seasquirt_fmus.plant.sixdof import TABLE_A2_1, parse_overrides
 
 
@@ -230,7 +230,6 @@ def test_learning_columns_come_from_the_result_with_the_scenarios_envelope():
     from seasquirt.campaign import safety_net_limits
     from seasquirt.metrics import LEARNING_COLUMNS
     from seasquirt.results import Result
-    from seasquirt.scenario import load_scenario
 
     assert set(LEARNING_COLUMNS) <= set(METRIC_COLUMNS)
     time = np.round(np.arange(0.0, 300.0, 0.2), 10)
@@ -252,9 +251,12 @@ def test_learning_columns_come_from_the_result_with_the_scenarios_envelope():
 
 
 def test_the_split_package_keeps_every_name_of_the_old_module():
-    """campaign.py became campaign/{spec,plan,runner,report,command}.py: the names stay."""
+    """campaign.py became campaign/{spec,plan,runner,report,command}.py: the names stay.
+
+    The run time limit added two (the default limit and the hash columns' prefix).
+    """
     import seasquirt.campaign as campaign
-    from seasquirt.campaign import command, plan, report, runner, spec
+    from seasquirt.campaign import command, isolation, plan, report, runner, spec, task
 
     before = ["ALL_COEFFICIENTS", "COEFFICIENT_COMPONENT_KEY", "CampaignError", "CampaignSpec",
               "DISTRIBUTIONS", "Distribution", "HYDRODYNAMIC_PREFIXES", "METHODS",
@@ -263,9 +265,9 @@ def test_the_split_package_keeps_every_name_of_the_old_module():
               "cmd_campaign", "derived_seed", "load_campaign", "plan_runs", "plot_summary",
               "read_rows", "register", "run_campaign", "run_metrics", "run_task",
               "safety_net_limits", "scenario_for", "start_client"]
-    assert sorted(campaign.__all__) == sorted(before)
+    assert sorted(campaign.__all__) == sorted(before + ["DEFAULT_RUN_TIMEOUT", "HASH_PREFIX"])
     homes = {}
-    for module in (spec, plan, runner, report, command):
+    for module in (spec, plan, task, runner, report, command, isolation):
         for name in module.__all__:
             homes.setdefault(name, module)
     for name in before:
@@ -358,3 +360,67 @@ def test_segment_length_is_checked_and_adds_each_segments_columns(tmp_path):
     assert segment_count(unsegmented) == 0
     assert not [c for c in _columns(plan_runs(unsegmented), unsegmented)
                 if c.startswith("segment")]
+
+
+def test_a_table_of_other_columns_says_which_and_what_to_do(tmp_path):
+    path = tmp_path / "campaign" / "runs.csv"
+    old = ["run", "seed", "depth.iae", "error"]  # an older layout: no FMU hashes
+    table = _Table(path, old)
+    table.append({"run": 0, "seed": 1, "depth.iae": 2.0, "error": ""})
+    table.close()
+    new = ["run", "seed", "depth.iae", "fmu_sha256.plant", "fmu_sha256.mission", "error"]
+    with pytest.raises(CampaignError) as error:
+        _Table(path, new)
+    message = str(error.value)
+    assert message.startswith(f"{path}: its columns differ from this campaign's (it lacks "
+                              "fmu_sha256.plant, fmu_sha256.mission)")
+    assert f"Move {path.parent} aside" in message and "another output directory" in message
+    with pytest.raises(CampaignError, match=r"it has depth\.iae besides"):
+        _Table(path, ["run", "seed", "error"])
+    with pytest.raises(CampaignError, match="in another order"):
+        _Table(path, ["seed", "run", "depth.iae", "error"])
+    assert [r["run"] for r in read_rows(path)] == ["0"]  # the finished run is kept
+
+
+def test_every_row_has_a_hash_column_per_component_before_the_error(tmp_path):
+    from seasquirt.campaign.runner import _columns
+    spec = load_campaign(str(_spec(tmp_path, MC)))
+    columns = _columns(plan_runs(spec), spec)
+    hashes = [c for c in columns if c.startswith("fmu_sha256.")]
+    assert hashes == [f"fmu_sha256.{name}" for name in load_scenario("autonomous").components]
+    assert columns[-len(hashes) - 1:] == hashes + ["error"]
+
+
+def test_component_hashes_are_the_files_sha256_or_the_summarys(tmp_path):
+    import hashlib
+
+    from seasquirt.campaign.task import component_hashes
+    scenario = load_scenario("depth-step")
+    names = {c.fmu for c in scenario.components.values()}
+    fmu_dir = tmp_path / "fmus"
+    fmu_dir.mkdir()
+    for name in sorted(names)[1:]:  # the first model is missing from this FMU folder
+        (fmu_dir / f"{name}.fmu").write_bytes(name.encode() * 1000)
+    hashes = component_hashes(scenario, fmu_dir)
+    for component in scenario.components.values():
+        expected = ("" if component.fmu == sorted(names)[0] else
+                    hashlib.sha256(component.fmu.encode() * 1000).hexdigest())
+        assert hashes[f"fmu_sha256.{component.name}"] == expected, component.name
+    # A run that loaded the FMUs recorded their hashes in its summary: those win.
+    summary = {"fmus": {name: {"sha256": f"{k:064x}"} for k, name in
+                        enumerate(scenario.components)}}
+    assert list(component_hashes(scenario, fmu_dir, summary).values()) == \
+        [f"{k:064x}" for k in range(len(scenario.components))]
+
+
+def test_run_timeout_option_has_the_documented_default_and_refuses_negatives(capsys):
+    from seasquirt.campaign import DEFAULT_RUN_TIMEOUT
+    from seasquirt.cli import build_parser
+    parser = build_parser()
+    assert DEFAULT_RUN_TIMEOUT == 600.0
+    assert parser.parse_args(["campaign", "x"]).run_timeout == 600.0
+    assert parser.parse_args(["campaign", "x", "--run-timeout", "0"]).run_timeout == 0.0
+    for bad in ("-1", "nan", "soon"):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["campaign", "x", "--run-timeout", bad])
+        assert "must be a number of seconds >= 0" in capsys.readouterr().err
