@@ -18,7 +18,8 @@ from .campaign.report import float_column
 from .metrics import LATE_START
 
 __all__ = ["TARGETS", "BINS", "REPORT_FILE", "FIGURE_FILE", "row_summary", "segment_summary",
-           "plot_learned_by", "write_report"]
+           "plot_learned_by", "write_report", "results_table", "step_size_table",
+           "targets_paragraph"]
 
 # Issue 13's targets for the 1000 Monte Carlo vehicles (stated for pole placement).
 TARGETS = {"depth_step_share": 0.90, "heading_step_share": 0.95, "depth_vehicle_share": 0.70,
@@ -322,6 +323,22 @@ def _results_table(summaries: list) -> str:
             f"{_number(heading['envelope_max'])} | {s['non_finite']} ({s['non_finite_runs']}) | "
             f"{_number(s['thrust_held_std_median'])} / {_number(s['thrust_actual_std_median'])} |")
     return "\n".join(table)
+
+
+# The report's parts, for other reports that judge rows as this one does (seasquirt grade).
+def results_table(summaries: list) -> str:
+    """The learning table (Markdown) of :func:`row_summary` results, one line per row."""
+    return _results_table(summaries)
+
+
+def step_size_table(summaries: list) -> str:
+    """The late depth steps in spec by the step's size (1 ft, larger), one line per row."""
+    return _step_size_table(summaries)
+
+
+def targets_paragraph(summaries: list) -> str:
+    """One bullet per row: its shares against :data:`TARGETS`."""
+    return _targets_paragraph(summaries)
 
 
 _SMALL_RUN_NOTE = (" This is a small run: the study is 1000 vehicles per row (`seasquirt learning "
