@@ -151,7 +151,9 @@ def _grade_row(flights: _Flights, label: str, spec: CampaignSpec, directories: t
         vehicles=row_summary(label, spec.name, vehicle_rows,
                              draws={run["run"]: run["values"] for run in plan_runs(spec)}),
         nominal=row_summary(label, nominal.name, nominal_rows),
-        errors=Counter(r["error"] for r in every if r.get("error")), yours=yours)
+        # by the error's first line: the FMU's logged reasons after it name run-specific values
+        errors=Counter(r["error"].splitlines()[0] for r in every if r.get("error")),
+        yours=yours)
 
 
 def fly_trace(scenario: str, seed: int, stop_time: float | None = None,
@@ -330,7 +332,8 @@ def _summary_line(row: GradeRow) -> str:
             f"{vehicles['heading_steps']}, vehicles on every depth step "
             f"{'-' if every is None else every}/{vehicles['runs']}, failed "
             f"{vehicles['failed_runs']}; nominal depth {nominal['depth_steps_in_spec']}/"
-            f"{nominal['depth_steps']}, failed {nominal['failed_runs']}")
+            f"{nominal['depth_steps']}, heading {nominal['heading_steps_in_spec']}/"
+            f"{nominal['heading_steps']}, failed {nominal['failed_runs']}")
 
 
 def _cmd_grade(args) -> int:

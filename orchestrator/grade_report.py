@@ -37,7 +37,7 @@ class GradeRow:
     """One row of a grade: a controller on the learning vehicles and on the nominal one.
 
     ``vehicles`` and ``nominal`` are :func:`row_summary` results; ``errors``
-    counts the distinct errors of the failed runs of both.
+    counts the failed runs of both by the first line of their error.
     """
 
     label: str
@@ -173,7 +173,7 @@ def _failures(rows: list) -> str:
     lines = []
     for row in rows:
         for error, count in row.errors.most_common(5):
-            lines.append(f"- {row.label}: {count} run(s): {error[:300]}")
+            lines.append(f"- {row.label}: {count} run(s): {' '.join(error.split())[:300]}")
     if not lines:
         return "No run failed.\n"
     return "Runs that failed, by their error:\n\n" + "\n".join(lines) + "\n"

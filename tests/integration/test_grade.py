@@ -80,6 +80,24 @@ def test_the_pp_fmu_graded_is_the_pp_row_and_the_learning_campaigns(pp_grade, le
     assert report["figure"].stat().st_size > 10_000
 
 
+def test_a_profile_is_flown_as_it_is_with_only_the_controller_replaced(
+        pp_grade, built_fmus, client, learning_out, tmp_path):
+    # PP's FMU graded on the accelerometer profile flies the learning study's
+    # "PP + accelerometer" row: the profile's plant, estimator and wiring, bit for bit.
+    run_rows((("PP + accelerometer", "learning-accelerometer"),), runs=RUNS, out=learning_out,
+             client=client, stop_time=STOP, progress=False)
+    report = _grade(built_fmus["PolePlacementController"], tmp_path / "accelerometer",
+                    learning_out, client, profile="autonomous-accelerometer")
+    graded = json.loads(report["json"].read_text())
+    assert graded["profile"] == "autonomous-accelerometer" and graded["unset"] == []
+    assert 'extends = ["autonomous-accelerometer"]' in \
+        (tmp_path / "accelerometer" / "scenario.toml").read_text()
+    flown = _metrics(read_rows(tmp_path / "accelerometer" / "vehicles" / "runs.csv"))
+    assert flown == _metrics(read_rows(learning_out / "learning-accelerometer" / "runs.csv"))
+    plain = _metrics(read_rows(learning_out / "learning-pp" / "runs.csv"))
+    assert all(flown[k]["depth.iae"] != plain[k]["depth.iae"] for k in flown)  # it mattered
+
+
 def test_a_controller_that_commands_no_thrust_meets_no_depth_step(pp_grade, client,
                                                                   learning_out, own, tmp_path,
                                                                   capsys):
