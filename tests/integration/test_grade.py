@@ -16,6 +16,7 @@ from seasquirt.grade import run_grade
 from seasquirt.grade_report import COUNT_KEYS
 from seasquirt.learning import run_rows
 from tests.grade_fmus import build_hanging, build_zero_thrust
+from tests.own_fmus import build_c_pd, build_python_pd
 # A 2-worker loopback cluster for the module, and rows compared run by run without
 # their timing: the campaign tests'.
 from tests.integration.test_campaign_cluster import _metrics, client  # noqa: F401
@@ -37,7 +38,8 @@ def learning_out(tmp_path_factory):
 @pytest.fixture(scope="module")
 def own(tmp_path_factory):
     directory = tmp_path_factory.mktemp("own")
-    return {"zero": build_zero_thrust(directory), "hang": build_hanging(directory)}
+    return {"zero": build_zero_thrust(directory), "hang": build_hanging(directory),
+            "python_pd": build_python_pd(directory), "c_pd": build_c_pd(directory)}
 
 
 def _grade(fmu, out, learning_out, client, **options):
@@ -152,6 +154,23 @@ def test_a_hanging_controller_fails_its_runs_at_the_limit_and_the_grade_finishes
     text = report["md"].read_text()
     assert "HangingController: 6 run(s): run timed out after 3 s" in text
     assert graded["rows"][1]["failed_runs"] == 0  # PP, reused, is untouched
+
+
+@pytest.mark.parametrize("form", ["python_pd", "c_pd"])
+def test_a_users_pd_in_python_or_c_is_graded(pp_grade, client, learning_out, own, tmp_path,
+                                             form):
+    # examples/own-controller's PD: only the inputs its law reads, no `channel`.
+    report = run_grade(own[form], "depth", runs=1, out=tmp_path / form,
+                       learning_out=learning_out, client=client, stop_time=STOP,
+                       progress=False)
+    graded = json.loads(report["json"].read_text())
+    pd = graded["rows"][0]
+    assert graded["unset"] == ["channel"]
+    assert pd["failed_runs"] == 0 and pd["nominal"]["failed_runs"] == 0
+    assert pd["depth_steps"] == 1 and pd["nominal"]["depth_steps"] == 5
+    # It flies: the nominal 5 -> 7 ft step meets the spec on (nearly) every seed, where the
+    # zero-thrust floor meets it on none.
+    assert pd["nominal"]["depth_steps_in_spec"] >= 4
 
 
 def test_an_fmu_that_cannot_be_graded_is_one_line_before_any_run(tmp_path, capsys):
