@@ -15,7 +15,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import beyond, build, campaign, export, learning, studies
+from . import beyond, build, campaign, check, export, grade, learning, studies, template
 from .master import SimulationError, default_fmu_dir
 from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 
@@ -23,8 +23,8 @@ __all__ = ["main", "build_parser", "COMMANDS", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = "autonomous"
 # Every sub-command, in the order of `seasquirt --help`.
-COMMANDS = ("run", "scenarios", "fmus", "plot", "build", "study", "export", "campaign",
-            "learning", "beyond")
+COMMANDS = ("run", "scenarios", "fmus", "plot", "check", "new", "build", "study", "export",
+            "campaign", "learning", "beyond", "grade")
 
 
 def cmd_run(args) -> int:
@@ -140,12 +140,15 @@ def build_parser() -> argparse.ArgumentParser:
     # The larger commands live in their own modules, each with register(subparsers),
     # named here one by one, never discovered: a module that is missing or renamed
     # fails at import, loudly, instead of its command quietly leaving the CLI.
+    check.register(sub)
+    template.register(sub)
     build.register(sub)
     studies.register(sub)
     export.register(sub)
     campaign.register(sub)
     learning.register(sub)
     beyond.register(sub)
+    grade.register(sub)
     return parser
 
 

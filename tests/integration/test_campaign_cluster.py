@@ -7,6 +7,7 @@ import pytest
 
 from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, load_campaign, read_rows,
                                 run_campaign, start_client)
+from seasquirt.campaign.spec import base_scenario
 from seasquirt.cli import main
 
 pytestmark = pytest.mark.integration
@@ -67,8 +68,10 @@ def test_small_campaign_table(client, spec, tmp_path):
     assert report["finished"] == 4 and report["failed"] == 0
     rows = read_rows(out / "runs.csv")
     assert sorted(int(r["run"]) for r in rows) == [0, 1, 2, 3]
+    components = base_scenario(spec).components  # each FMU's SHA-256, before the error
     assert list(rows[0]) == (["run", "seed", "plant.net_buoyancy", "coefficient.Z_ww",
-                              "coefficient.M_uw"] + list(METRIC_COLUMNS) + ["error"])
+                              "coefficient.M_uw"] + list(METRIC_COLUMNS)
+                             + [f"fmu_sha256.{name}" for name in components] + ["error"])
     for row in rows:
         assert row["error"] == ""
         assert int(row["steps_completed"]) == 150  # 30 s / 0.2 s
