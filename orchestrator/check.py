@@ -48,6 +48,8 @@ DEFAULT_TIMEOUT = 30.0  # [s] wall-clock limit of the live test (a built-in FMU 
 # cannot hold a commanded position: rates integrate to a position only up to a constant.
 POSITION_FEEDBACK = ("state_estimate", "measurement")
 _RUNNABLE_VARIABILITY = ("discrete", "continuous")  # what an input or a computed output takes
+# Roles whose FMUs are sampled at T: a continuous output there is a timing slip, not physics.
+_DISCRETE_ROLE = {"controller": True, "estimator": True, "mission": True, "plant": False}
 
 
 class CheckError(ValueError):
@@ -190,6 +192,13 @@ def _check_port(contract_port, variable, report: CheckReport) -> str:
                      f"{port.unit!r} (declare unit=\"{port.unit}\" and convert in the FMU)")
     type_variability = variable.type != "Real" and variable.variability == "continuous"
     report.problems.extend(found)
+    if (want == "output" and variable.variability == "continuous" and not found
+            and not type_variability and _DISCRETE_ROLE.get(report.role)):
+        report.warnings.append(
+            f"output {port.name} is continuous (pythonfmu's default): seasquirt's master "
+            "records a continuous output before its FMU's step, as the plant's, so it lands "
+            f"one sample earlier than a {report.role}'s discrete outputs; declare it "
+            "variability=\"discrete\" (pythonfmu: variability=Fmi2Variability.discrete)")
     return "problem" if found or type_variability else "ok"
 
 

@@ -23,6 +23,7 @@ no_state_estimate  Python ``state_estimate`` is not declared: the law reads 0 ft
 reversed_sign      Python the law's thrust has the wrong sign (depth and T_v are positive down)
 wrong_unit         C      ``c`` is declared in newtons, not lbf
 hang               Python the doStep at t >= 1 s (:data:`HANG_AFTER`) never returns
+continuous_output  Python ``control`` keeps pythonfmu's default variability (continuous)
 ================== ====== ========================================================
 
 Each Python variant is the example's source with one exact text edit; an edit
@@ -58,6 +59,8 @@ _CLASS = "class PDController(Fmi2Slave):"
 _BOOLEAN_DISCRETE = (',\n                                       '
                      'variability=Fmi2Variability.discrete)')
 _CONTROL_OUTPUT = 'Real("control", causality=Fmi2Causality.output,'
+_CONTROL_DISCRETE = """causality=Fmi2Causality.output,
+                                    variability=Fmi2Variability.discrete,"""
 _READ_REALS = 'READ_REALS = ("state_estimate", "rate_estimate",'
 _INIT = "        super().__init__(**kwargs)\n"
 _STEP_RETURN = "        return True\n"
@@ -90,6 +93,9 @@ FLAWS = {
                '    <Unit name="lbf">'),
               ('description="Estimated thrust bias">\n      <Real unit="lbf"',
                'description="Estimated thrust bias">\n      <Real unit="N"')],
+    },
+    "continuous_output": {
+        "python": [(_CONTROL_DISCRETE, "causality=Fmi2Causality.output,")],
     },
     "hang": {
         "python": [(_STEP_RETURN, f"        while current_time >= {HANG_AFTER!r} - 1e-9:\n"

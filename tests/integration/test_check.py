@@ -128,6 +128,14 @@ def test_missing_state_estimate_is_named_with_what_the_law_does_not_see(own_fmus
     assert _cli(capsys, own_fmus.python_pd("no_state_estimate"))[0] == 1
 
 
+def test_a_continuous_control_output_is_warned_with_the_fix(own_fmus):
+    report = check_fmu(own_fmus.python_pd("continuous_output"))
+    assert report.ok, report.problems
+    (warning,) = [w for w in report.warnings if w.startswith("output control is continuous")]
+    assert "one sample earlier" in warning and "Fmi2Variability.discrete" in warning
+    assert not any(w.startswith("output ") for w in check_fmu(own_fmus.python_pd()).warnings)
+
+
 def test_reversed_sign_is_warned(own_fmus):
     report = check_fmu(own_fmus.python_pd("reversed_sign"))
     sign = [w for w in report.warnings if "check the law's signs" in w]
