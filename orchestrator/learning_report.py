@@ -173,6 +173,7 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     styles = ("-", "--", "-.", ":", (0, (5, 1)))
+    widths = (2.4, 1.5, 0.9)  # a tier per round of styles: 15 rows stay apart (13 today)
     for ax, channel in zip(axes, ("depth", "heading")):
         everything = np.concatenate([s[channel]["learned_by"] for s in summaries] + [[]])
         finite = everything[np.isfinite(everything)]
@@ -189,7 +190,7 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
             y = np.concatenate([[0.0], np.arange(1, learned.size + 1) / runs if runs else [],
                                 [share if learned.size else 0.0]])
             ax.step(x, y, where="post", linestyle=styles[k % len(styles)],
-                    linewidth=2.4 - 0.35 * k, label=f"{summary['label']} ({_percent(share)})")
+                    linewidth=widths[k // len(styles) % len(widths)], label=f"{summary['label']} ({_percent(share)})")
         ax.set_xlim(left, right)
         ax.set_title(f"{channel}: every later step meets the spec", fontsize=10)
         ax.set_xlabel("learned-by time [s] (start of the first step of the good run)")
@@ -373,6 +374,9 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
   accelerometer's bias with the gauge (`accelerometer_noise`, scenario
   `autonomous-accelerometer`; SeaSquirtEstimator readme). The estimator still learns from the
   gauge alone;
+- **LQG + accelerometer**, **SM + accelerometer**: the LQG and SM rows on the accelerometer
+  vehicle (scenarios `autonomous-lqg-accelerometer` and `autonomous-sm-accelerometer`, each
+  only `extends = ["autonomous-lqg", "autonomous-accelerometer"]` or its SM twin);
 - **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
   identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
   accepting every window;
