@@ -40,6 +40,7 @@ import numpy as np
 from seasquirt_fmus.mission.schedule import format_schedule, parse_schedule
 from seasquirt_fmus.plant.sixdof import CALIBRATED
 
+from .campaign.isolation import DEFAULT_RUN_TIMEOUT
 from .learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .learning_report import _number, _percent
 from .metrics import (CHANNELS, LATE_START, SPEC_UNITS, channel_metrics, command_steps,
@@ -1306,7 +1307,7 @@ def _summaries(jobs, workers: int) -> list:
 def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = DEFAULT_DOCS,
                workers: int = 2, client=None, fmu_dir: Path | None = None,
                stop_time: float | None = None, progress: bool = True, stream=None,
-               seeds=NOMINAL_SEEDS) -> Path:
+               seeds=NOMINAL_SEEDS, run_timeout: float = DEFAULT_RUN_TIMEOUT) -> Path:
     """Fly :data:`LOOPS` on the nominal vehicle and the Monte Carlo vehicles; write the report.
 
     The arguments are :func:`seasquirt.learning.run_learning`'s (``runs``: the
@@ -1336,7 +1337,8 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
     lags, fast, speeds = done["lags"], done["fast"], done["speeds"]
     campaigns = run_rows(ROWS + GYRO_ROWS + LAG_ROWS + FAST_ROWS + SPEED_ROWS, runs=runs,
                          out=out, workers=workers, client=client, fmu_dir=fmu_dir,
-                         stop_time=stop_time, progress=progress, stream=stream)
+                         stop_time=stop_time, progress=progress, stream=stream,
+                         run_timeout=run_timeout)
     gyro_end = len(ROWS) + len(GYRO_ROWS)
     lag_end = gyro_end + len(LAG_ROWS)
     fast_end = lag_end + len(FAST_ROWS)

@@ -25,6 +25,8 @@ import sys
 import time as wallclock
 from pathlib import Path
 
+from .campaign.command import add_run_timeout_argument
+from .campaign.isolation import DEFAULT_RUN_TIMEOUT
 from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from .campaign.plan import plan_runs
 from .campaign.spec import campaign_from_data, load_campaign
@@ -67,7 +69,7 @@ def _selected_rows(path: Path, runs: int) -> list:
 def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = DEFAULT_DOCS,
                  workers: int = 2, client=None, fmu_dir: Path | None = None,
                  stop_time: float | None = None, rows=ROWS, progress: bool = True,
-                 stream=None) -> Path:
+                 stream=None, run_timeout: float = DEFAULT_RUN_TIMEOUT) -> Path:
     """Run (or resume) every campaign of ``rows`` on its first ``runs`` vehicles; write the report.
 
     Parameters
@@ -92,6 +94,8 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
         Show each campaign's progress bar.
     stream : file, optional
         Where the per-row progress lines go (default: sys.stderr).
+    run_timeout : float
+        [s] Wall-clock limit of one run (0: none), :func:`run_campaign`'s.
 
     Returns
     -------
@@ -100,7 +104,8 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
     """
     started = wallclock.perf_counter()
     summaries = run_rows(rows, runs=runs, out=out, workers=workers, client=client,
-                         fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream)
+                         fmu_dir=fmu_dir, stop_time=stop_time, progress=progress, stream=stream,
+                         run_timeout=run_timeout)
     path = write_report(summaries, docs, stop_time=stop_time)
     print(f"wrote {path} ({wallclock.perf_counter() - started:.0f} s)", file=stream or sys.stderr)
     return path
@@ -108,7 +113,8 @@ def run_learning(runs: int | None = None, out: Path = DEFAULT_OUT, docs: Path = 
 
 def run_rows(rows, runs: int | None = None, out: Path = DEFAULT_OUT, workers: int = 2,
              client=None, fmu_dir: Path | None = None, stop_time: float | None = None,
-             progress: bool = True, stream=None) -> list:
+             progress: bool = True, stream=None,
+             run_timeout: float = DEFAULT_RUN_TIMEOUT) -> list:
     """Run (or resume) the campaigns of ``rows`` on their first ``runs`` vehicles.
 
     The arguments are :func:`run_learning`'s; returns one :func:`row_summary`
@@ -131,7 +137,8 @@ def run_rows(rows, runs: int | None = None, out: Path = DEFAULT_OUT, workers: in
             if client is None:
                 client, own = start_client(None, workers)
             run_campaign(spec, directory, client=client, resume=True, limit=missing,
-                         fmu_dir=fmu_dir, progress=progress, plot=False)
+                         fmu_dir=fmu_dir, progress=progress, plot=False,
+                         run_timeout=run_timeout)
     finally:
         if own is not None:
             client.close()
@@ -158,7 +165,7 @@ def run_with_client(args, run, **arguments) -> int:
     try:
         run(runs=args.runs, out=args.out, docs=args.docs, workers=args.workers, client=client,
             fmu_dir=args.fmu_dir, stop_time=args.stop_time, progress=not args.quiet,
-            **arguments)
+            run_timeout=args.run_timeout, **arguments)
     finally:
         if client is not None:
             client.close()
@@ -180,6 +187,7 @@ def add_study_arguments(parser, report: str) -> None:
                         help="replace the specs' stop time [s] (smoke test: a new plan, use "
                              "another --out)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_run_timeout_argument(parser)
 
 
 def _cmd_learning(args) -> int:
