@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import zipfile
 from pathlib import Path
@@ -136,7 +137,8 @@ def test_ssp_default_experiment_has_the_osp_fixed_step_annotation(ssp, autonomou
 
 def _libcosim_osp_schema() -> bytes:
     """The OspSystemStructure XSD libcosim validates against (embedded in libcosimc.so)."""
-    import libcosimpy
+    libcosimpy = pytest.importorskip("libcosimpy", reason="libcosim (libcosimpy) is in the hosts "
+                                     "extra: pip install 'seasquirt-fmi[hosts]'")
 
     library = Path(libcosimpy.__file__).parent / "libcosimc" / "libcosimc.so"
     data = library.read_bytes()
@@ -171,6 +173,8 @@ def test_osp_file_is_valid_for_libcosims_own_schema(autonomous, tmp_path):
 
 
 def test_container_validates_clean_and_exposes_every_output(autonomous, tmp_path):
+    pytest.importorskip("fmu_manipulation_toolbox", reason="the container FMU's toolbox is in "
+                        "the hosts extra: pip install 'seasquirt-fmi[hosts]'")
     from fmpy.validation import validate_fmu
 
     plan = build_plan(autonomous)
@@ -196,10 +200,16 @@ def test_container_validates_clean_and_exposes_every_output(autonomous, tmp_path
 def test_cli_writes_all_three(built_fmus, tmp_path, capsys):
     assert main(["export", "ssp", "depth-step", "--out", str(tmp_path / "d.ssp")]) == 0
     assert main(["export", "osp", "depth-step", "--out", str(tmp_path / "osp")]) == 0
-    assert main(["export", "container", "depth-step", "--out", str(tmp_path / "d.fmu")]) == 0
-    assert (tmp_path / "d.ssp").exists() and (tmp_path / "d.fmu").exists()
+    container = main(["export", "container", "depth-step", "--out", str(tmp_path / "d.fmu")])
+    captured = capsys.readouterr()
+    if importlib.util.find_spec("fmu_manipulation_toolbox") is None:
+        # without the hosts extra the command says which extra to install
+        assert container == 2 and "seasquirt-fmi[hosts]" in captured.err
+    else:
+        assert container == 0 and (tmp_path / "d.fmu").exists()
+        assert "wrote container" in captured.out
+    assert (tmp_path / "d.ssp").exists()
     assert (tmp_path / "osp" / "OspSystemStructure.xml").exists()
-    assert "wrote container" in capsys.readouterr().out
     assert main(["export", "ssp", "no-such-scenario"]) == 2
     assert "unknown scenario" in capsys.readouterr().err
 

@@ -125,8 +125,20 @@ FMPY_SCRIPT = textwrap.dedent("""
 """) % {"stop": STOP, "keys": RECORD}
 
 
+HOSTS_EXTRA = "pip install 'seasquirt-fmi[hosts]'"
+
+
+def need_hosts_extra() -> None:
+    """Skip, saying why and what to install, when a host of the ``[hosts]`` extra is missing."""
+    for module, host in (("libcosimpy", "libcosim"),
+                         ("fmu_manipulation_toolbox", "the container FMU's toolbox")):
+        pytest.importorskip(module, reason=f"{host} ({module}) is in the hosts extra: "
+                                           f"{HOSTS_EXTRA}")
+
+
 @pytest.fixture(scope="module")
 def runs(built_fmus, tmp_path_factory):
+    need_hosts_extra()
     folder = tmp_path_factory.mktemp("hosts")
     plan_t, plan_q = build_plan(_scenario(T)), build_plan(_scenario(QUARTER))
     ssp_t, ssp_q = write_ssp(plan_t, folder / "t.ssp"), write_ssp(plan_q, folder / "q.ssp")
@@ -185,7 +197,7 @@ def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs):
     import importlib.util
 
     if importlib.util.find_spec("ecospy") is None:  # imported by run_ecos, after TBB
-        pytest.skip("Ecos (ecospy) is in the hosts extra")
+        pytest.skip(f"Ecos (ecospy) is in the hosts extra: {HOSTS_EXTRA}")
     from seasquirt.ssp import run_ecos
 
     _, values = run_ecos(runs["_files"]["ssp"], STOP, RECORD)
@@ -331,6 +343,7 @@ def test_depth_step_scenario_in_libcosim_and_the_container(built_fmus, tmp_path)
     """The 3-FMU scenario (reduced model, robust law): the same agreement."""
     from fmpy import simulate_fmu
 
+    need_hosts_extra()
     scenario = load_scenario("depth-step").with_experiment(stop_time=30.0)
     plan = build_plan(scenario)
     keys = ["plant.depth", "controller.control"]
