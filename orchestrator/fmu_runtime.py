@@ -4,7 +4,9 @@ fmus/runtime/fmi2_runtime.c returns the FMI statuses as the standard defines
 them; where it cannot be compiled (no compiler, no Python headers, not Linux)
 the FMUs keep pythonfmu's own binary, which reports errors as fmi2Fatal or
 fmi2Discard. :mod:`seasquirt.build` asks :func:`runtime` once per build folder
-and puts the binary into each FMU with :func:`replace_binary`.
+and puts the binary into each FMU with :func:`replace_binary`. The same compiler
+builds the C libraries an FMU loads itself (:func:`compile_library`: the plant's
+compiled six-dof core).
 """
 
 from __future__ import annotations
@@ -22,11 +24,14 @@ from pathlib import Path
 
 import seasquirt_fmus
 
-__all__ = ["RUNTIME_SOURCE", "RUNTIME_FLAGS", "Runtime", "runtime", "replace_binary"]
+__all__ = ["RUNTIME_SOURCE", "RUNTIME_FLAGS", "LIBRARY_FLAGS", "Runtime", "CompiledLibrary",
+           "runtime", "compile_library", "library_identity", "replace_binary"]
 
 RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
 # Stable ABI, no libpython linked (the host's interpreter is used), never unloaded.
 RUNTIME_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
+# A plain C library an FMU loads itself (ctypes), before the module's own flags.
+LIBRARY_FLAGS = ("-shared", "-fPIC", "-fvisibility=hidden")
 
 
 @dataclass(frozen=True)
@@ -59,9 +64,9 @@ def runtime(cache_dir: Path) -> Runtime:
         return fallback("SEASQUIRT_RUNTIME=pythonfmu")
     if not sys.platform.startswith("linux"):
         return fallback(f"the runtime is built on Linux only, not {sys.platform}")
-    compiler = shutil.which(os.environ.get("CC", "cc"))
+    compiler, missing = _compiler()
     if compiler is None:
-        return fallback(f"no C compiler {os.environ.get('CC', 'cc')!r} on PATH")
+        return fallback(missing)
     include = Path(sysconfig.get_paths()["include"])
     if not (include / "Python.h").exists():
         return fallback(f"no Python.h in {include} (install the Python development headers)")
@@ -79,6 +84,58 @@ def runtime(cache_dir: Path) -> Runtime:
             return fallback(f"{' '.join(command)} failed: {completed.stderr.strip()[-500:]}")
         partial.replace(binary)
     return Runtime("seasquirt", binary, f"seasquirt-{identity}")
+
+
+def _compiler():
+    """(path of ``$CC``, default ``cc``, "") or (None, why there is none)."""
+    name = os.environ.get("CC", "cc")
+    compiler = shutil.which(name)
+    return (compiler, "") if compiler else (None, f"no C compiler {name!r} on PATH")
+
+
+@dataclass(frozen=True)
+class CompiledLibrary:
+    """A C library compiled for an FMU: ``path`` None when it could not be (``reason``)."""
+
+    path: Path | None
+    identity: str  # part of the FMU's build stamp: the compiler, or "none"
+    reason: str = ""
+
+
+def library_identity() -> str:
+    """What a C library built now would be built with: the compiler's path, or "none"."""
+    return _compiler()[0] or "none"
+
+
+def compile_library(source: str, name: str, cache_dir: Path, flags=()) -> CompiledLibrary:
+    """Compile C ``source`` into ``cache_dir/.runtime/<name>-<hash>.so`` once per version.
+
+    The compiler is the runtime's (``CC``, default ``cc``), the flags
+    :data:`LIBRARY_FLAGS` then ``flags``, linked with libm. Without a compiler,
+    or when it fails, ``path`` is None and ``reason`` says why.
+    """
+    compiler, missing = _compiler()
+    if compiler is None:
+        return CompiledLibrary(None, "none", missing)
+    if not sys.platform.startswith("linux"):
+        return CompiledLibrary(None, "none", f"compiled on Linux only, not {sys.platform}")
+    command = [compiler, *LIBRARY_FLAGS, *flags]
+    digest = hashlib.sha256("|".join([source, *command]).encode()).hexdigest()[:12]
+    library = Path(cache_dir) / ".runtime" / f"{name}-{digest}.so"
+    if not library.exists():
+        library.parent.mkdir(parents=True, exist_ok=True)
+        partial = library.with_suffix(f".{os.getpid()}.partial")
+        written = partial.with_suffix(".c")
+        written.write_text(source)
+        command += ["-o", str(partial), str(written), "-lm"]
+        completed = subprocess.run(command, capture_output=True, text=True)
+        written.unlink()
+        if completed.returncode != 0:
+            partial.unlink(missing_ok=True)
+            return CompiledLibrary(None, "none", f"{' '.join(command)} failed: "
+                                                 f"{completed.stderr.strip()[-500:]}")
+        partial.replace(library)
+    return CompiledLibrary(library, compiler)
 
 
 def replace_binary(fmu: Path, model_identifier: str, binary: Path) -> None:
