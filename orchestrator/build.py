@@ -7,6 +7,12 @@ Each ``fmus/<dir>/fmus.toml`` lists FMUs::
     slave = "controller.robust_slave:RobustController"    # module under fmus/ : class
     packages = ["common", "controller"]                   # fmus/ sub-dirs this FMU needs
     readme = "controller/readme.md"                       # copied to documentation/
+    c_library = "plant.sixdof_c"                          # optional: a C library it loads
+
+A ``c_library`` module has ``c_source()`` (the C text), ``LIBRARY_FILE`` and
+``C_FLAGS``; the build compiles it with the FMI runtime's compiler into
+``LIBRARY_FILE`` beside the module inside the FMU, or, without a compiler,
+says so and builds the FMU without it (the FMU's Python then runs instead).
 
 Why the vendoring: pythonfmu FMUs loaded into one process share one Python
 interpreter, so two FMUs that bundle a module of the same name silently share
@@ -36,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib
 import importlib.metadata
 import os
 import shutil
@@ -49,7 +56,8 @@ from pathlib import Path
 import seasquirt_fmus
 
 from .extraction import cache_root
-from .fmu_runtime import RUNTIME_SOURCE, replace_binary, runtime
+from .fmu_runtime import (RUNTIME_SOURCE, compile_library, library_identity, replace_binary,
+                          runtime)
 
 SOURCE_DIR = Path(seasquirt_fmus.__file__).resolve().parent
 # The repository root when running from a source checkout (build_fmus.py beside fmus/).
@@ -110,6 +118,7 @@ class FmuSpec:
     packages: tuple
     readme: str | None
     source_dir: Path
+    c_library: str | None = None  # module (dotted, relative to fmus/) of a C library
 
     def source_files(self):
         for package in sorted(self.packages):
@@ -148,7 +157,7 @@ def discover(source_dir: Path = SOURCE_DIR) -> list[FmuSpec]:
         if unknown:
             raise ValueError(f"{registry}: unknown key(s) {sorted(unknown)}")
         for entry in data.get("fmu", []):
-            allowed = {"model_name", "slave", "packages", "readme"}
+            allowed = {"model_name", "slave", "packages", "readme", "c_library"}
             extra = set(entry) - allowed
             if extra:
                 raise ValueError(f"{registry}: unknown key(s) {sorted(extra)} in [[fmu]]")
@@ -156,7 +165,7 @@ def discover(source_dir: Path = SOURCE_DIR) -> list[FmuSpec]:
             specs.append(FmuSpec(
                 model_name=entry["model_name"], module=module, class_name=class_name,
                 packages=tuple(entry["packages"]), readme=entry.get("readme"),
-                source_dir=source_dir))
+                source_dir=source_dir, c_library=entry.get("c_library")))
     names = [s.model_name for s in specs]
     duplicates = {n for n in names if names.count(n) > 1}
     if duplicates:
@@ -173,7 +182,8 @@ def _stage(spec: FmuSpec, staging: Path) -> tuple[Path, Path]:
         f'"""Vendored code of {spec.model_name} (source hash {spec.content_hash()})."""\n')
     for sub in spec.packages:
         shutil.copytree(spec.source_dir / sub, package_dir / sub,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.toml", "*.csv"))
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.toml", "*.csv",
+                                                      "*.so"))
     names = dict(model_name=spec.model_name, package=package, module=spec.module,
                  class_name=spec.class_name)
     (package_dir / "_fmu.py").write_text(SLAVE_MODULE_TEMPLATE.format(**names))
@@ -194,13 +204,19 @@ def build_one(spec: FmuSpec, dest_dir: Path | None = None, force: bool = False) 
     stamp = dest_dir / f"{spec.model_name}.hash"
     binary = runtime(dest_dir)
     content_hash = spec.content_hash()
-    # The runtime is part of what was built, not of the vendored package's name.
+    # The runtime and the C library's compiler are part of what was built, not of
+    # the vendored package's name (the C is generated from the hashed sources).
     built = f"{content_hash} {binary.identity}"
+    if spec.c_library:
+        built += f" c_library:{library_identity()}"
     if not force and fmu_path.exists() and stamp.exists() and stamp.read_text() == built:
         return fmu_path
     with tempfile.TemporaryDirectory(prefix=f"build_{spec.model_name}_") as tmp:
         staging = Path(tmp) / "src"
         entry, package_dir = _stage(spec, staging)
+        if spec.c_library:  # a failed compile is stamped "none": the next build retries
+            built = (f"{content_hash} {binary.identity} "
+                     f"c_library:{_c_library(spec, staging, package_dir, dest_dir)}")
         documentation = None
         if spec.readme:
             documentation = Path(tmp) / "documentation"
@@ -219,6 +235,32 @@ def build_one(spec: FmuSpec, dest_dir: Path | None = None, force: bool = False) 
         partial.replace(fmu_path)
     stamp.write_text(built)
     return fmu_path
+
+
+def _c_library(spec: FmuSpec, staging: Path, package_dir: Path, dest_dir: Path) -> str:
+    """Compile the FMU's C library into its staged package; the compiler, or "none".
+
+    The C is generated by the staged (vendored) copy of the module, so it comes
+    from exactly the sources the FMU ships (pythonfmu's builder imports that
+    copy next, too). Without a compiler the FMU is built without the library,
+    and the build says so on stderr.
+    """
+    sys.path.insert(0, str(staging))
+    try:
+        module = importlib.import_module(f"{package_dir.name}.{spec.c_library}")
+        source = module.c_source()
+    finally:
+        sys.path.remove(str(staging))
+    compiled = compile_library(source, f"{spec.model_name}-{Path(module.LIBRARY_FILE).stem}",
+                               dest_dir, module.C_FLAGS)
+    if compiled.path is None:
+        print(f"seasquirt build: {spec.model_name} without its compiled {spec.c_library} "
+              f"({compiled.reason}): it runs its Python code instead, slower",
+              file=sys.stderr)
+        return compiled.identity
+    module_dir = package_dir.joinpath(*spec.c_library.split(".")[:-1])
+    shutil.copy2(compiled.path, module_dir / module.LIBRARY_FILE)
+    return compiled.identity
 
 
 def build_all(dest_dir: Path | None = None, source_dir: Path = SOURCE_DIR,

@@ -12,11 +12,12 @@ from dataclasses import replace
 import math
 
 import numpy as np
-from pythonfmu.enums import Fmi2Variability
+from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
 from ..common.fmi import SlaveBase
 from ..common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedParameters
+from .compiled_core import default_core
 from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
@@ -38,6 +39,7 @@ PARAMETERS = (
     ("sample_time", 0.2, "s", "Sampling period T: sensors sample and the reduced model steps at k T", "Real"),
     ("seed", 0, "", "Seed of the sensor-noise random generator", "Integer"),
     ("internal_step", DEFAULT_INTERNAL_STEP, "s", "Fixed RK4 step of the six-dof model; the default T/8 keeps the depth and heading within 1/1000 of an A/D count (readme)", "Real"),
+    ("compiled_core", True, "", "Six-dof model: run the RK4 steps in C, compiled by the build from the Python core's own equations, with the same floats (readme, Compiled core); false, or an FMU built without a C compiler: the Python core", "Boolean"),
     ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
     ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
     ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),
@@ -287,7 +289,21 @@ class SeaSquirtPlant(SlaveBase):
                              initial_heading=self.initial_heading,
                              initial_speed=self.initial_speed,
                              initial_pitch=self.initial_pitch,
-                             initial_roll=self.initial_roll, **thrusters)
+                             initial_roll=self.initial_roll, core=self._core(), **thrusters)
+
+    def _core(self):
+        """The compiled core unless compiled_core is false or the FMU carries none; logged."""
+        if not self.compiled_core:
+            self.log(f"{self.instance_name}: six-dof core: Python (compiled_core = false)")
+            return None
+        core, reason = default_core(self.resources)
+        if core is None:
+            self.log(f"{self.instance_name}: compiled_core = true, but {reason} (an FMU built "
+                     f"without a C compiler has none): the six-dof model runs its Python core, "
+                     f"same results, slower", Fmi2Status.warning)
+            return None
+        self.log(f"{self.instance_name}: six-dof core: compiled C ({core.path.name})")
+        return core
 
     # -- stepping ---------------------------------------------------------------
     def step(self, current_time, step_size):
