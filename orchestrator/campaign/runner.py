@@ -9,8 +9,12 @@ the run's values and metrics, the SHA-256 of every component's FMU file
 (``fmu_sha256.<component>``), so a table says which builds flew it. Each dask
 worker loads the FMUs itself (nothing from fmpy crosses a process boundary),
 by default in a child process that ends a run past its wall-clock limit
-(:mod:`.isolation`); the local cluster listens on 127.0.0.1 only, one
-single-threaded process per worker.
+(:mod:`.isolation`). Before the first run, every worker starts that child and
+loads the campaign's FMUs in it, all workers at once (:func:`warm_workers`), so
+the report tells the start-up (``start_up_s``) from the runs (``runs_wall_s``).
+The local cluster listens on 127.0.0.1 only, one single-threaded process per
+worker, its housekeeping slowed to what second-long tasks need
+(:data:`LOCAL_CLUSTER_CONFIG`).
 """
 
 from __future__ import annotations
@@ -30,14 +34,27 @@ from .plan import plan_runs, recorded_values
 from .report import METRIC_COLUMNS, plot_summary
 from .spec import CampaignError, CampaignSpec, base_scenario
 # The task a worker runs lives in .task; its names stay importable from here.
-from .task import component_hashes, hash_columns, run_task, segment_count
+from .task import component_hashes, hash_columns, run_task, segment_count, warm_task
 
-__all__ = ["run_campaign", "run_task", "start_client", "read_rows", "segment_count",
-           "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE"]
+__all__ = ["run_campaign", "run_task", "start_client", "warm_workers", "read_rows",
+           "segment_count", "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE",
+           "LOCAL_CLUSTER_CONFIG"]
 
 ROWS_FILE = "runs.csv"
 SPEC_FILE = "campaign.json"
 PLOT_FILE = "summary.png"
+
+# dask's housekeeping on a local cluster, slowed to what a campaign of second-long
+# tasks needs. With dask's defaults an idle cluster of 2 workers burns about 6 % of
+# a 2-core machine, CPU its runs then lack (most of it the workers' statistical
+# profiler sampling every 10 ms and the 20 ms event-loop health ticks); with these,
+# about 1 % (benchmarks/system_campaign.py measures it).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,  # feeds only the dashboard's profile page
+    "distributed.admin.tick.interval": "1s",  # event-loop health check; it warns after 3 s
+    "distributed.admin.system-monitor.interval": "5s",  # the dashboard's CPU and memory plots
+    "distributed.worker.memory.monitor-interval": "1s",  # spill, pause and terminate checks
+}
 
 
 def _columns(runs: list, spec: CampaignSpec) -> list:
@@ -171,16 +188,60 @@ def start_client(scheduler: str | None = None, workers: int = 2):
     """A dask Client: of ``scheduler``, or of a new loopback LocalCluster.
 
     Every socket of the local cluster (scheduler, its always-on HTTP server on a
-    free port, nannies, workers) listens on 127.0.0.1 only.
+    free port, nannies, workers) listens on 127.0.0.1 only. The cluster runs
+    with :data:`LOCAL_CLUSTER_CONFIG` (the nannies hand it to the worker
+    processes); an existing scheduler keeps its own configuration.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         return Client(scheduler), None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                           worker_dashboard_address=None, silence_logs=40)
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                               worker_dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
+
+
+def warm_workers(client, spec_payload: dict, fmu_dir=None,
+                 run_timeout: float = DEFAULT_RUN_TIMEOUT) -> dict:
+    """Start every worker's run child and load the campaign's FMUs in it, all at once.
+
+    What each worker's first run would otherwise do on its own time (start an
+    interpreter, import seasquirt, numpy and scipy, read and extract the FMUs,
+    load their libraries): done here on every worker in parallel, so the runs
+    that follow are runs. A warm-up that fails is reported, never raised: the
+    runs then record their own error.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client
+        Its workers are warmed, one task pinned to each.
+    spec_payload : dict
+        The payload the runs get (:func:`~seasquirt.campaign.task.run_task`).
+    fmu_dir : path, optional
+        Where model names are looked up.
+    run_timeout : float
+        [s] The runs' limit, also the warm-up's; 0 warms the worker process itself.
+
+    Returns
+    -------
+    dict
+        ``{worker address: seconds the warm-up took there, or the error text}``.
+    """
+    workers = sorted(client.scheduler_info()["workers"])
+    futures = {address: client.submit(warm_task, spec_payload,
+                                      str(fmu_dir) if fmu_dir else None, float(run_timeout),
+                                      workers=[address], allow_other_workers=False, pure=False)
+               for address in workers}
+    outcome = {}
+    for address, future in futures.items():
+        try:
+            outcome[address] = future.result()
+        except Exception as error:  # noqa: BLE001 - the worker is unwell: its runs will say
+            outcome[address] = f"{type(error).__name__}: {error}"
+    return outcome
 
 
 def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 2,
@@ -192,7 +253,10 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
     ``limit`` caps the runs started in this call (an interruption on purpose).
     ``run_timeout`` [s] ends a run that outlives it (recorded as failed, the
     campaign goes on; see :mod:`.isolation`); 0 flies every run in its worker
-    process, without a limit.
+    process, without a limit. ``wall_time_s`` in the report is the whole call's;
+    ``start_up_s`` the cluster's start and the workers' warm-up
+    (:func:`warm_workers`), ``runs_wall_s`` the runs' from the first submission
+    to the last row.
     """
     out_dir = Path(out_dir)
     runs = plan_runs(spec)
@@ -213,7 +277,12 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         if todo:
             if own_client:
                 client, cluster = start_client(None, workers)
-            _run_on_client(client, spec, todo, fmu_dir, table, report, progress, run_timeout)
+            payload = _payload(spec)
+            report["warm_up"] = warm_workers(client, payload, fmu_dir, run_timeout)
+            report["start_up_s"] = wallclock.perf_counter() - started
+            _run_on_client(client, payload, spec, todo, fmu_dir, table, report, progress,
+                           run_timeout)
+            report["runs_wall_s"] = wallclock.perf_counter() - started - report["start_up_s"]
     finally:
         table.close()
         if own_client and client is not None:
@@ -255,16 +324,20 @@ def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: lis
                                             default=str) + "\n")
 
 
-def _run_on_client(client, spec: CampaignSpec, todo: list, fmu_dir, table, report: dict,
-                   progress: bool, run_timeout: float) -> None:
+def _payload(spec: CampaignSpec) -> dict:
+    """The spec as plain data for the workers (:func:`~seasquirt.campaign.task.run_task`)."""
+    return {"data": spec.raw, "source": spec.source,
+            "base_dir": str(Path(spec.source).resolve().parent)}
+
+
+def _run_on_client(client, payload: dict, spec: CampaignSpec, todo: list, fmu_dir, table,
+                   report: dict, progress: bool, run_timeout: float) -> None:
     """Submit ``todo`` as dask tasks and append each row to ``table`` as it finishes.
 
     A run that raises becomes a row with its ``error``; Ctrl-C cancels what is
     left and marks ``report["interrupted"]``. ``report`` counts what finished.
     """
     from dask.distributed import as_completed
-    payload = {"data": spec.raw, "source": spec.source,
-               "base_dir": str(Path(spec.source).resolve().parent)}
     fingerprint = spec.fingerprint()
     futures = [client.submit(run_task, payload, run, str(fmu_dir) if fmu_dir else None,
                              float(run_timeout),

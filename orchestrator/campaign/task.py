@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import time as wallclock
 from pathlib import Path
 
 from ..metrics import segment_metrics
@@ -21,8 +22,8 @@ from .plan import recorded_values, scenario_for
 from .report import HASH_PREFIX, run_metrics, safety_net_limits
 from .spec import CampaignSpec, base_scenario, campaign_from_data
 
-__all__ = ["run_task", "evaluate_run", "segment_count", "hash_columns", "component_hashes",
-           "failed_row", "HASH_PREFIX"]
+__all__ = ["run_task", "evaluate_run", "warm_task", "warm_up", "segment_count", "hash_columns",
+           "component_hashes", "failed_row", "HASH_PREFIX"]
 
 _HASHES: dict = {}  # (path, size, mtime_ns) -> SHA-256, per process
 
@@ -61,6 +62,47 @@ def run_task(spec_payload: dict, run: dict, fmu_dir: str | None = None,
         error = str(failure)
     spec = _spec(spec_payload)
     return failed_row(spec, run, error, scenario_for(spec, run), fmu_dir)
+
+
+def warm_task(spec_payload: dict, fmu_dir: str | None = None, run_timeout: float = 0.0):
+    """Get a worker ready for the campaign's runs (a dask task, one per worker).
+
+    With a run timeout, start this thread's run child and warm it
+    (:func:`warm_up` there, under the same limit); with none, warm this process.
+
+    Returns
+    -------
+    float or str
+        The seconds it took, or what went wrong (a warm-up never raises: the
+        runs record their own error).
+    """
+    started = wallclock.perf_counter()
+    try:
+        if run_timeout:
+            call_isolated("seasquirt.campaign.task:warm_up", (spec_payload, fmu_dir),
+                          run_timeout)
+        else:
+            warm_up(spec_payload, fmu_dir)
+    except (RunTimeout, RunnerDied, RunnerError) as failure:
+        return f"warm-up failed: {failure}"
+    except Exception as error:  # noqa: BLE001 - the runs will report it in their rows
+        return f"warm-up failed: {type(error).__name__}: {error}"
+    return wallclock.perf_counter() - started
+
+
+def warm_up(spec_payload: dict, fmu_dir: str | None = None) -> None:
+    """Import what a run needs and load the base scenario's FMUs once in this process.
+
+    The FMUs are read, extracted and instantiated by a :class:`~seasquirt.master.Master`
+    that is closed again: their descriptions, extractions and libraries stay loaded
+    for the runs (:mod:`seasquirt.fmu_lookup`).
+    """
+    from ..master import Master
+    from ..run import run_scenario  # noqa: F401 - imported for the runs
+
+    master = Master(base_scenario(_spec(spec_payload)), fmu_dir=Path(fmu_dir) if fmu_dir
+                    else None)
+    master.close()
 
 
 def _spec(payload: dict) -> CampaignSpec:

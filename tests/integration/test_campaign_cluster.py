@@ -7,6 +7,7 @@ import pytest
 
 from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, load_campaign, read_rows,
                                 run_campaign, start_client)
+from seasquirt.campaign.runner import LOCAL_CLUSTER_CONFIG, warm_workers
 from seasquirt.campaign.spec import base_scenario
 from seasquirt.cli import main
 
@@ -82,6 +83,44 @@ def test_small_campaign_table(client, spec, tmp_path):
     # Different hydrodynamics give different responses.
     assert len({r["depth.iae"] for r in rows}) == 4
     assert (out / "summary.png").stat().st_size > 10_000
+
+
+def test_the_workers_run_with_the_quieter_housekeeping(client):
+    import dask
+
+    def settings():
+        return {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG}
+
+    for found in client.run(settings).values():  # what the nannies handed each worker
+        assert found == LOCAL_CLUSTER_CONFIG
+    assert dask.config.get("distributed.worker.profile.enabled")  # this process's own config
+
+
+def test_every_worker_is_warmed_before_the_runs(client, spec, tmp_path):
+    report = run_campaign(spec, tmp_path / "out", client=client, progress=False, plot=False)
+    warmed = report["warm_up"]
+    assert sorted(warmed) == sorted(client.scheduler_info()["workers"])
+    assert all(isinstance(seconds, float) and seconds > 0 for seconds in warmed.values())
+    assert 0 < report["start_up_s"] and 0 < report["runs_wall_s"]
+    assert report["start_up_s"] + report["runs_wall_s"] <= report["wall_time_s"]
+
+
+def test_a_warm_up_that_fails_says_why_and_the_runs_record_their_error(client, tmp_path):
+    path = tmp_path / "missing.toml"
+    path.write_text(textwrap.dedent(SPEC).replace('scenario = "autonomous"',
+                                                  'scenario = "no-such.toml"'))
+    (tmp_path / "no-such.toml").write_text(
+        'extends = ["autonomous"]\n[components.plant]\nfmu = "NoSuchPlant"\n')
+    spec = load_campaign(str(path))
+    payload = {"data": spec.raw, "source": spec.source, "base_dir": str(tmp_path)}
+    for timeout in (0.0, 60.0):  # in the worker, and in its run child
+        outcome = warm_workers(client, payload, run_timeout=timeout)
+        assert len(outcome) == 2
+        assert all(text.startswith("warm-up failed: ") and "NoSuchPlant" in text
+                   for text in outcome.values()), outcome
+    report = run_campaign(spec, tmp_path / "out", client=client, progress=False, plot=False)
+    assert report["finished"] == 4 and report["failed"] == 4
+    assert all("NoSuchPlant" in row["error"] for row in read_rows(tmp_path / "out" / "runs.csv"))
 
 
 def test_interrupted_campaign_resumes_only_missing_runs(client, spec, tmp_path):
