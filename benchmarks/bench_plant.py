@@ -9,7 +9,7 @@ wall time; the load average is recorded):
   today's and the oracle's;
 - ``slave``: SeaSquirtPlant.do_step in-process (thrusters, sensors, output copies);
 - ``fmu``: one setReal of the 3 inputs, doStep, one getReal of the 19 outputs through
-  fmpy's FMU2Slave (only when build/fmus/SeaSquirtPlant.fmu exists or can be built);
+  fmpy's FMU2Slave (the FMU where the runs look it up, built there if missing);
   with ``--before REVISION`` also the plant FMU built from that revision, at its own
   defaults on the calibrated vehicle, interleaved with today's.
 Measurements, not assertions: ``python benchmarks/bench_plant.py [--steps N]``; writes
@@ -131,11 +131,15 @@ def build_plant_at(revision: str, scratch: Path) -> Path:
 def fmu_runs(scratch, before: str | None = None):
     """{name: run} through fmpy: today's FMU (six-dof at its default step and at 0.02 s,
     reduced) and, with ``before``, that revision's FMU at its defaults on the same vehicle."""
-    path = ROOT / "build" / "fmus" / "SeaSquirtPlant.fmu"
+    from seasquirt.build import default_fmu_dir
+
+    # where the runs look FMUs up ($SEASQUIRT_FMU_DIR, else build/fmus)
+    path = default_fmu_dir() / "SeaSquirtPlant.fmu"
     if not path.exists():
         try:
             import build_fmus
-            path = build_fmus.build_all(only=["SeaSquirtPlant"])["SeaSquirtPlant"]
+            path = build_fmus.build_all(dest_dir=default_fmu_dir(),
+                                        only=["SeaSquirtPlant"])["SeaSquirtPlant"]
         except Exception as error:  # noqa: BLE001 - the benchmark reports, never fails
             return {"skipped": f"no FMU: {error!r}"}, []
     from fmpy import extract, read_model_description

@@ -10,15 +10,22 @@ round kept, CPU time), so the ratios compare like with like on a shared machine:
   contract's variables (benchmarks/system_masters.py);
 - ``floor_*``: the same six components, ports and connections on pass-through FMUs
   (benchmarks/system_floor.py): the cost of the FMI boundary and the master alone;
+- ``*_python_core``: the same with the plant's ``compiled_core`` false, and the
+  plant FMU alone on the mission's inputs, compiled against Python core
+  (benchmarks/system_plant.py), when the plant FMU has the parameter;
 - per part: every FMI call timed inside (doStep per component, all get/set), so the
   master's own Python is its CPU time minus the time inside the FMI calls;
+- ``instructions``: the same systems counted by valgrind's callgrind, per step and
+  per FMU (benchmarks/system_callgrind.py): the ratios of CPU work free of the load;
 - ``libcosim``: the same FMUs (real and floor) in libcosim, if installed;
 - ``in_process``: the slave classes called directly, per component (the controllers'
   and the mission's per-sample cost), cProfile's hot spots (system_inprocess.py);
-- ``campaign``: ten-minute missions on 1 and 2 workers (system_campaign.py).
+- ``campaign``: learning missions on 1 and 2 workers, and where the second worker's
+  share goes (system_campaign.py).
 
-Writes results/bench_system.json and results/bench_system.md (system_report.py
-renders it). Measurements, not assertions. ``--help`` for the knobs.
+The speed targets (benchmarks/system_targets.py) are ratios of this one run. Writes
+results/bench_system.json and results/bench_system.md (system_report.py renders
+it). Measurements, not assertions. ``--help`` for the knobs.
 """
 
 from __future__ import annotations
@@ -36,22 +43,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.system_campaign import campaign_throughput  # noqa: E402
+from benchmarks.system_callgrind import instruction_counts  # noqa: E402
+from benchmarks.system_campaign import campaign_efficiency  # noqa: E402
 from benchmarks.system_floor import build_floor, floor_scenario  # noqa: E402
 from benchmarks.system_inprocess import (algorithm_costs, component_breakdown,  # noqa: E402
                                          hot_spots, time_in_process)
 from benchmarks.system_masters import (time_libcosim, time_master,  # noqa: E402
                                        time_master_startup, time_plain_fmpy)
+from benchmarks.system_plant import (compiled_core_parameter, time_plant_cores,  # noqa: E402
+                                     with_core)
 from benchmarks.system_report import render_markdown  # noqa: E402
+from benchmarks.system_targets import speed_targets  # noqa: E402
 from seasquirt.scenario import apply_overrides, load_scenario  # noqa: E402
 
 RESULTS = ROOT / "results"
 T = 0.2  # [s] sample period
-TARGET_RTF = 800.0  # [-] issue 14: >= 800 x real time under the project's master
-STRETCH_RTF = 1000.0  # [-] issue 14's stretch
-TARGET_FMPY_FLOOR_RATIO = 3.0  # [-] issue 14: six FMUs <= 3 x the floor under plain fmpy
-TARGET_CAMPAIGN_S = 720.0  # [s] issue 14: 1000 ten-minute missions on 2 cores in 12 min
-TARGET_EFFICIENCY = 0.8  # [-] issue 14: parallel efficiency of the second worker
 
 
 def per_step_us(measurement: dict) -> float:
@@ -116,10 +122,12 @@ def _arguments(argv) -> argparse.Namespace:
     parser.add_argument("--stop-time", type=float, default=120.0,
                         help="simulated seconds of each timed system run (default 120)")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (best kept)")
-    parser.add_argument("--missions", type=int, default=20,
-                        help="ten-minute missions of the campaign measurement (default 20)")
-    parser.add_argument("--mission-time", type=float, default=600.0, help="[s] per mission")
+    parser.add_argument("--missions", type=int, default=40,
+                        help="learning missions of the campaign on 2 workers (default 40)")
+    parser.add_argument("--callgrind-steps", type=int, default=30,
+                        help="steps counted per callgrind measurement (default 30)")
     parser.add_argument("--skip-campaign", action="store_true")
+    parser.add_argument("--skip-callgrind", action="store_true")
     parser.add_argument("--skip-libcosim", action="store_true")
     return parser.parse_args(argv)
 
@@ -131,35 +139,43 @@ def measure(args: argparse.Namespace) -> dict:
     Parameters
     ----------
     args : argparse.Namespace
-        ``stop_time``, ``rounds``, ``missions``, ``mission_time``, ``skip_campaign``,
-        ``skip_libcosim`` (see ``--help``).
+        See ``--help``.
 
     Returns
     -------
     dict
         ``us`` (CPU us per step, best round), ``wall_us``, ``rtf``, ``part_us``,
-        ``breakdown``, ``same_results``, ``profile``, ``algorithms``, ``startup``,
-        ``ratios`` and ``campaign`` (None when skipped).
+        ``breakdown``, ``same_results``, ``compiled_core`` (whether the plant FMU
+        has the parameter), ``plant_cores``, ``profile``, ``algorithms``,
+        ``startup``, ``ratios``, ``instructions`` and ``campaign`` (None when skipped).
     """
     scenario = load_scenario("autonomous").with_experiment(stop_time=args.stop_time)
     tmp = Path(tempfile.mkdtemp(prefix="bench_system_"))
     try:
-        floor = floor_scenario(scenario, build_floor(tmp))
-        systems, instrumented = _systems(scenario, floor, args.skip_libcosim)
+        floor_fmus = build_floor(tmp)
+        floor = floor_scenario(scenario, floor_fmus)
+        compiled = compiled_core_parameter(scenario)
+        systems, instrumented = _systems(scenario, floor, compiled, args.skip_libcosim)
         measured = _interleaved_rounds(systems, instrumented, scenario, args.rounds)
+        measured["compiled_core"] = compiled
+        measured["plant_cores"] = time_plant_cores(scenario, scenario.experiment.steps) \
+            if compiled else None
         measured["profile"] = hot_spots(scenario)
         measured["algorithms"] = algorithm_costs()
         measured["startup"] = time_master_startup(scenario)
         measured["ratios"] = _ratios(measured["us"])
+        measured["instructions"] = None if args.skip_callgrind else instruction_counts(
+            scenario, {name: str(path) for name, path in floor_fmus.items()}, compiled, tmp,
+            steps=args.callgrind_steps)
         # The campaign writes its missions' results under tmp, removed with the floor FMUs.
-        measured["campaign"] = None if args.skip_campaign else campaign_throughput(
-            args.missions, args.mission_time, tmp)
+        measured["campaign"] = None if args.skip_campaign else campaign_efficiency(
+            args.missions, tmp / "campaign")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return measured
 
 
-def _systems(scenario, floor, skip_libcosim: bool) -> tuple[dict, dict]:
+def _systems(scenario, floor, compiled: bool, skip_libcosim: bool) -> tuple[dict, dict]:
     """The timed runs of one round: name -> a call returning one measurement.
 
     Parameters
@@ -168,6 +184,8 @@ def _systems(scenario, floor, skip_libcosim: bool) -> tuple[dict, dict]:
         The autonomous mission.
     floor : Scenario
         The same on pass-through FMUs.
+    compiled : bool
+        The plant FMU has ``compiled_core``: fly the Python core beside the default.
     skip_libcosim : bool
         Leave libcosim out (it is optional).
 
@@ -191,6 +209,10 @@ def _systems(scenario, floor, skip_libcosim: bool) -> tuple[dict, dict]:
         "master_plant_step_0.05": lambda: time_master(coarse),
         "in_process": lambda: time_in_process(scenario),
     }
+    if compiled:
+        python_core = with_core(scenario, False)
+        systems["master_python_core"] = lambda: time_master(python_core)
+        systems["fmpy_master_python_core"] = lambda: time_plain_fmpy(python_core)
     if not skip_libcosim:
         systems["libcosim"] = lambda: time_libcosim(scenario)
         systems["floor_libcosim"] = lambda: time_libcosim(floor)
@@ -251,7 +273,7 @@ def _interleaved_rounds(systems: dict, instrumented: dict, scenario, rounds: int
 
 
 def _ratios(us: dict) -> dict:
-    """The ratios between systems of the same run (libcosim's only when it ran)."""
+    """The CPU-time ratios between systems of the same run (the optional ones when run)."""
     ratios = {
         "master_over_floor": us["master"] / us["floor_master"],
         "fmpy_master_over_its_floor": us["fmpy_master"] / us["floor_fmpy_master"],
@@ -262,6 +284,10 @@ def _ratios(us: dict) -> dict:
         "fmi_boundary_us_per_step": us["master"] - us["in_process"],
         "master_plant_step_0.05_over_master": us["master_plant_step_0.05"] / us["master"],
     }
+    if "master_python_core" in us:
+        ratios["master_python_core_over_compiled"] = us["master_python_core"] / us["master"]
+        ratios["fmpy_master_python_core_over_its_floor"] = (us["fmpy_master_python_core"]
+                                                            / us["floor_fmpy_master"])
     if "libcosim" in us:
         ratios["libcosim_over_master"] = us["libcosim"] / us["master"]
         ratios["libcosim_over_master_jacobi"] = us["libcosim"] / us["master_jacobi"]
@@ -270,29 +296,6 @@ def _ratios(us: dict) -> dict:
 
 
 # -- the document ------------------------------------------------------------------
-def _targets(rtf: dict, ratios: dict, campaign: dict | None) -> dict:
-    """Issue 14's targets: each with its target, the measured value and whether it is met."""
-    targets = {
-        "rtf_800": {"target": TARGET_RTF, "measured": rtf["master"],
-                    "met": rtf["master"] >= TARGET_RTF,
-                    "share_of_stretch_1000": rtf["master"] / STRETCH_RTF},
-        "fmpy_within_3x_floor": {"target": TARGET_FMPY_FLOOR_RATIO,
-                                 "measured": ratios["fmpy_master_over_its_floor"],
-                                 "met": ratios["fmpy_master_over_its_floor"]
-                                 <= TARGET_FMPY_FLOOR_RATIO},
-    }
-    if campaign:
-        extrapolated = campaign["extrapolated_1000_missions_2_workers_s"]
-        efficiency = campaign["parallel_efficiency_1_to_2"]
-        targets["campaign_1000_in_12_min"] = {"target": TARGET_CAMPAIGN_S,
-                                              "measured": extrapolated,
-                                              "met": extrapolated <= TARGET_CAMPAIGN_S}
-        targets["parallel_efficiency_0_8"] = {"target": TARGET_EFFICIENCY,
-                                              "measured": efficiency,
-                                              "met": efficiency >= TARGET_EFFICIENCY}
-    return targets
-
-
 def build_document(args: argparse.Namespace, load_at_start: tuple, measured: dict) -> dict:
     """The JSON document of one benchmark run; nothing is measured here but the load.
 
@@ -317,12 +320,15 @@ def build_document(args: argparse.Namespace, load_at_start: tuple, measured: dic
         "cpus": os.cpu_count(), "load_average_at_start": load_at_start,
         "load_average_at_end": os.getloadavg(),
         "stop_time_s": args.stop_time, "rounds": args.rounds,
+        "compiled_core_parameter": measured["compiled_core"],
         "us_per_step": measured["us"], "wall_us_per_step": measured["wall_us"],
         "real_time_factor": measured["rtf"],
         "parts_us_per_step": measured["part_us"],
         "fmpy_master_same_final_outputs_as_master": measured["same_results"],
         "ratios": measured["ratios"],
-        "targets": _targets(measured["rtf"], measured["ratios"], measured["campaign"]),
+        "plant_doStep_us": measured["plant_cores"],
+        "instructions": measured["instructions"],
+        "targets": speed_targets(measured),
         "in_process_component_us_per_step": measured["breakdown"],
         "algorithm_us_per_call": measured["algorithms"],
         "profile_hot_spots": measured["profile"],

@@ -197,6 +197,33 @@ def time_libcosim(scenario: Scenario, fmu_dir=None) -> dict:
     return {"wall_s": wall, "cpu_s": cpu, "steps": steps - 1}
 
 
+def load_component(scenario: Scenario, name: str, scratch: Path, fmu_dir=None) -> tuple:
+    """One component of the scenario as an instantiated fmpy FMU2Slave, parameters set.
+
+    Extracted under ``scratch``; its seed and sample time as the project's Master
+    sets them. Returns the FMU and its model variables by name.
+    """
+    experiment = scenario.experiment
+    component = scenario.components[name]
+    path = resolve_fmu(component.fmu, fmu_dir)
+    description = read_model_description(str(path))
+    unzipped = extract(str(path), unzipdir=str(scratch / f"{name}-{time.time_ns()}"))
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
+                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName=name)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=experiment.start_time, stopTime=experiment.stop_time)
+    by_name = {v.name: v for v in description.modelVariables}
+    parameters = dict(component.parameters)
+    if "seed" in by_name and "seed" not in parameters:
+        parameters["seed"] = component_seed(experiment.seed, name)
+    if "sample_time" in by_name and "sample_time" not in parameters:
+        parameters["sample_time"] = experiment.step_size
+    for parameter, value in parameters.items():
+        variable = by_name[parameter]
+        getattr(fmu, f"set{variable.type}")([variable.valueReference], [value])
+    return fmu, by_name
+
+
 class PlainFmpyMaster:
     """The scenario on fmpy's public FMU2Slave API: what a user's own fmpy loop costs.
 
@@ -216,28 +243,10 @@ class PlainFmpyMaster:
         self.scenario = scenario
         self._scratch = tempfile.TemporaryDirectory() if scratch is None else None
         scratch = Path(self._scratch.name) if scratch is None else scratch
-        experiment = scenario.experiment
         self.fmus, variables = {}, {}
         for name in scenario.order:
-            component = scenario.components[name]
-            path = resolve_fmu(component.fmu, fmu_dir)
-            description = read_model_description(str(path))
-            unzipped = extract(str(path), unzipdir=str(scratch / f"{name}-{time.time_ns()}"))
-            fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
-                            modelIdentifier=description.coSimulation.modelIdentifier,
-                            instanceName=name)
-            fmu.instantiate()
-            fmu.setupExperiment(startTime=experiment.start_time, stopTime=experiment.stop_time)
-            by_name = {v.name: v for v in description.modelVariables}
-            parameters = dict(component.parameters)
-            if "seed" in by_name and "seed" not in parameters:
-                parameters["seed"] = component_seed(experiment.seed, name)
-            if "sample_time" in by_name and "sample_time" not in parameters:
-                parameters["sample_time"] = experiment.step_size
-            for parameter, value in parameters.items():
-                variable = by_name[parameter]
-                getattr(fmu, f"set{variable.type}")([variable.valueReference], [value])
-            self.fmus[name], variables[name] = fmu, by_name
+            self.fmus[name], variables[name] = load_component(scenario, name, scratch,
+                                                              fmu_dir=fmu_dir)
         # the connected outputs of each component, per type, and where each input reads
         outputs = {}  # (component, type) -> [source variable names]
         for c in connections:
@@ -273,17 +282,29 @@ class PlainFmpyMaster:
             for get, vrs, key in getters:
                 self.values[key] = get(vrs)
 
-    def run(self) -> None:
+    def run(self, first: int = 0, last: int | None = None, capture: str | None = None) -> list:
+        """Steps ``first`` ... ``last`` - 1 (default: to the end).
+
+        ``capture`` names a component whose inputs are kept: the returned list
+        holds, per step, the values of each of its setters (:class:`PlantAlone`'s
+        inputs); otherwise it is empty.
+        """
         experiment = self.scenario.experiment
         h, t0, values = experiment.communication_step, experiment.start_time, self.values
-        for n in range(experiment.steps):
+        captured = self.fmus.get(capture)
+        inputs = []
+        for n in range(first, experiment.steps if last is None else last):
             t = t0 + n * h
             for fmu, setters, getters in self.plan:
                 for set_values, vrs, sources in setters:
-                    set_values(vrs, [values[key][index] for key, index in sources])
+                    step_values = [values[key][index] for key, index in sources]
+                    if fmu is captured:
+                        inputs.append(step_values)
+                    set_values(vrs, step_values)
                 fmu.doStep(t, h)
                 for get, vrs, key in getters:
                     values[key] = get(vrs)
+        return inputs
 
     def final(self) -> dict:
         return {name: float(value) for key, names in self.output_names.items()
