@@ -19,7 +19,9 @@ round kept, CPU time), so the ratios compare like with like on a shared machine:
   per FMU (benchmarks/system_callgrind.py): the ratios of CPU work free of the load;
 - ``libcosim``: the same FMUs (real and floor) in libcosim, if installed;
 - ``in_process``: the slave classes called directly, per component (the controllers'
-  and the mission's per-sample cost), cProfile's hot spots (system_inprocess.py);
+  and the mission's per-sample cost), cProfile's hot spots (system_inprocess.py); they
+  fly the plant's Python core (its compiled library ships inside the FMU only), so the
+  FMI boundary is the master with the Python core minus this;
 - ``campaign``: learning missions on 1 and 2 workers, and where the second worker's
   share goes (system_campaign.py).
 
@@ -274,14 +276,17 @@ def _interleaved_rounds(systems: dict, instrumented: dict, scenario, rounds: int
 
 def _ratios(us: dict) -> dict:
     """The CPU-time ratios between systems of the same run (the optional ones when run)."""
+    # The slave classes in process fly the Python core (the compiled library ships inside
+    # the plant FMU only), so the FMI boundary is measured on the master with that core.
+    like_in_process = us.get("master_python_core", us["master"])
     ratios = {
         "master_over_floor": us["master"] / us["floor_master"],
         "fmpy_master_over_its_floor": us["fmpy_master"] / us["floor_fmpy_master"],
         "fmpy_master_over_master": us["fmpy_master"] / us["master"],
         "floor_fmpy_over_floor_master": us["floor_fmpy_master"] / us["floor_master"],
         "master_recorded_over_floor": us["master_recorded"] / us["floor_master"],
-        "master_over_in_process": us["master"] / us["in_process"],
-        "fmi_boundary_us_per_step": us["master"] - us["in_process"],
+        "master_over_in_process": like_in_process / us["in_process"],
+        "fmi_boundary_us_per_step": like_in_process - us["in_process"],
         "master_plant_step_0.05_over_master": us["master_plant_step_0.05"] / us["master"],
     }
     if "master_python_core" in us:

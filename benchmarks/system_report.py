@@ -13,7 +13,7 @@ LABELS = {"master_recorded": "project master, Gauss-Seidel, recording every outp
           "master_plant_step_0.05": "project master, plant internal_step = 0.05 s",
           "master_python_core": "project master, plant compiled_core = false",
           "fmpy_master_python_core": "plain fmpy master, plant compiled_core = false",
-          "in_process": "slave classes in process, no FMI"}
+          "in_process": "slave classes in process, no FMI (the plant's Python core)"}
 
 
 def _systems(d: dict) -> list:
