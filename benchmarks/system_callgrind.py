@@ -115,7 +115,7 @@ def measure(jobs: dict, tmp: Path, library: Path) -> dict:
 
 
 def instruction_counts(scenario, floor: dict, compiled: bool, tmp: Path, *, steps: int = 30,
-                       warm: int = 10) -> dict:
+                       warm: int = 100) -> dict:
     """The instruction counts behind the speed ratios and the per-FMU table.
 
     Parameters
@@ -129,7 +129,8 @@ def instruction_counts(scenario, floor: dict, compiled: bool, tmp: Path, *, step
     tmp : Path
         Scratch folder (the library, the jobs, the dumps).
     steps, warm : int
-        Steps counted, after ``warm`` steps not counted.
+        Steps counted, after ``warm`` steps not counted (20 s of the mission: past its
+        first transients; the count per step varies by about 3 % along the mission).
 
     Returns
     -------
