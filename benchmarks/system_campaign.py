@@ -36,15 +36,10 @@ from benchmarks.cpu_accounts import accounts, snapshot
 SPEC = "learning-pp"  # the learning study's first row: its vehicles and missions
 IDLE_SECONDS = 6.0  # [s] of the idle cluster in each housekeeping measurement
 PAIRING_ROUNDS = 4  # alone, then paired, this many times
-# A fixed piece of pure-Python work (the six-dof core's Python RK4, about 1 s of CPU):
-# its process's CPU seconds, printed.
-PAIRING_WORK = ("import math, time\n"
-                "from seasquirt_fmus.plant.sixdof import SixDofVehicle\n"
-                "vehicle = SixDofVehicle(initial_depth=5.0)\n"
-                "start = time.process_time()\n"
-                "for n in range(6000):\n"
-                "    vehicle.advance(n * 0.2, 0.2, 2.0 + 1.5 * math.sin(0.03 * n), 1.7, 1.6)\n"
-                "print(time.process_time() - start)\n")
+# One learning mission flown in a process of its own, its FMUs loaded first (the
+# campaign's own work without dask): the run's CPU seconds, printed.
+PAIRING_WORK = ("import sys; sys.path.insert(0, '.')\n"
+                "from benchmarks.system_campaign import pairing_probe; pairing_probe()\n")
 
 
 def campaign_efficiency(missions: int, tmp: Path, fmu_dir=None) -> dict:
@@ -251,15 +246,35 @@ def housekeeping() -> dict:
     return result
 
 
+def pairing_probe(run: int = 1) -> None:
+    """Print the CPU seconds of learning mission ``run``, flown after a warm-up run."""
+    from seasquirt.campaign.plan import plan_runs
+    from seasquirt.campaign.runner import _payload
+    from seasquirt.campaign.spec import campaign_from_data, load_campaign
+    from seasquirt.campaign.task import evaluate_run
+
+    spec = load_campaign(SPEC)
+    payload = _payload(spec)
+    short = dict(payload, data=dict(spec.raw, stop_time=0.4))  # loads the FMUs, 2 steps
+    evaluate_run(short, plan_runs(campaign_from_data(short["data"], spec.source,
+                                                     Path(payload["base_dir"])))[0])
+    planned = plan_runs(spec)[run]
+    start = time.process_time()
+    evaluate_run(payload, planned)
+    print(time.process_time() - start)
+
+
 def pairing(rounds: int = PAIRING_ROUNDS) -> dict:
-    """CPU seconds of the same pure-Python work alone and with a twin beside it, alternating.
+    """CPU seconds of the same learning mission alone and with a twin beside it, alternating.
 
     What two workers' runs lose to sharing the machine (caches, memory, the host's
     scheduling of the two virtual CPUs), apart from any dask or campaign code; the
     spread of the alone runs is the machine's own drift between seconds.
     """
+    root = Path(__file__).resolve().parents[1]
+
     def fly(copies: int) -> list:
-        processes = [subprocess.Popen([sys.executable, "-c", PAIRING_WORK],
+        processes = [subprocess.Popen([sys.executable, "-c", PAIRING_WORK], cwd=root,
                                       stdout=subprocess.PIPE, text=True)
                      for _ in range(copies)]
         return [float(process.communicate()[0]) for process in processes]

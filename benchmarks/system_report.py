@@ -75,8 +75,9 @@ def _campaign(c: dict) -> list:
     lines += [f"| {name} | {share:.1%} |" for name, share in c["breakdown_2_workers"].items()]
     pair = c.get("pairing")
     if pair:
-        lines += ["", f"The same pure-Python work with a twin beside it costs "
-                  f"{pair['paired_over_alone']:.3f} x its CPU time alone (medians of "
+        lines += ["", "The same learning mission, flown in a process of its own with a twin "
+                  f"beside it, costs {pair['paired_over_alone']:.3f} x its CPU time alone "
+                  "(medians of "
                   f"{len(pair['alone_cpu_s'])} alternating runs; the alone runs spread by "
                   f"{pair['alone_spread']:.0%}): what sharing the machine itself costs a run."]
     house = c.get("housekeeping")
