@@ -1,10 +1,10 @@
-"""Cost of one 0.2 s plant step: six-dof (today's and the pre-issue-14 oracle) and reduced.
+"""Cost of one 0.2 s plant step: six-dof (today's and the older integrator, the oracle) and reduced.
 
 Prints a JSON document, CPU microseconds per 0.2 s step, best of interleaved rounds
 (time.process_time: other processes' load on a shared machine inflates it less than
 wall time; the load average is recorded):
 - ``vehicle``: the bare algorithm objects: SixDofVehicle.advance at its default step,
-  the same at the old 0.02 s, the pre-issue-14 integrator (tests/unit/sixdof_oracle.py)
+  the same at the old 0.02 s, the older integrator (tests/unit/sixdof_oracle.py)
   at 0.02 s, ReducedVehicle.sample_step; ``rhs_us``: one right-hand side evaluation,
   today's and the oracle's;
 - ``slave``: SeaSquirtPlant.do_step in-process (thrusters, sensors, output copies);
@@ -85,8 +85,8 @@ def vehicle_runs():
             old_rhs(state, 1.0, 1.5, 1.7, 80.5, 0.0)
 
     steps = {"sixdof": advancing(today), "sixdof_at_0.02s": advancing(old_step),
-             "sixdof_before_issue_14_at_0.02s": advancing(oracle), "reduced": run_reduced}
-    rhs = {"rhs_today": rhs_today, "rhs_before_issue_14": rhs_oracle}
+             "sixdof_oracle_at_0.02s": advancing(oracle), "reduced": run_reduced}
+    rhs = {"rhs_today": rhs_today, "rhs_oracle": rhs_oracle}
     return steps, rhs, today.internal_step
 
 
@@ -218,10 +218,10 @@ def main(argv=None):
     vehicle = report["vehicle"]
     report["ratios"] = {
         "restructured_over_before_at_0.02s": vehicle["sixdof_at_0.02s"]
-        / vehicle["sixdof_before_issue_14_at_0.02s"],
+        / vehicle["sixdof_oracle_at_0.02s"],
         "default_over_before_at_0.02s": vehicle["sixdof"]
-        / vehicle["sixdof_before_issue_14_at_0.02s"],
-        "rhs_today_over_before": report["rhs"]["rhs_today"] / report["rhs"]["rhs_before_issue_14"]}
+        / vehicle["sixdof_oracle_at_0.02s"],
+        "rhs_today_over_before": report["rhs"]["rhs_today"] / report["rhs"]["rhs_oracle"]}
     if args.before and "fmu" in report and f"sixdof_{args.before}" in report["fmu"]:
         report["ratios"][f"fmu_default_over_{args.before}"] = (
             report["fmu"]["sixdof"] / report["fmu"][f"sixdof_{args.before}"])

@@ -50,7 +50,7 @@ def _square(t: float, half_period: float, shift: float = 0.0) -> float:
 
 
 def aggressive_hover(t: float) -> tuple:
-    """[lbf] issue 14: T_v +-6.5 reversing every 5 s, full differential turns (+-6.5 / -+6.5)
+    """[lbf] T_v +-6.5 reversing every 5 s, full differential turns (+-6.5 / -+6.5)
     reversing every 5 s, 2.5 s out of phase with the vertical reversals."""
     turn = _square(t, 5.0, 2.5)
     return FULL * _square(t, 5.0), FULL * turn, -FULL * turn
