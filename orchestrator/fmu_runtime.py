@@ -73,16 +73,10 @@ def runtime(cache_dir: Path) -> Runtime:
     source = RUNTIME_SOURCE.read_bytes()
     identity = hashlib.sha256(source + "|".join(RUNTIME_FLAGS).encode()).hexdigest()[:12]
     binary = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-{identity}.so"
-    if not binary.exists():
-        binary.parent.mkdir(parents=True, exist_ok=True)
-        partial = binary.with_suffix(f".{os.getpid()}.partial")
-        command = [compiler, *RUNTIME_FLAGS, f"-I{include}", "-o", str(partial),
-                   str(RUNTIME_SOURCE)]
-        completed = subprocess.run(command, capture_output=True, text=True)
-        if completed.returncode != 0:
-            partial.unlink(missing_ok=True)
-            return fallback(f"{' '.join(command)} failed: {completed.stderr.strip()[-500:]}")
-        partial.replace(binary)
+    failure = _compile_once(binary, [compiler, *RUNTIME_FLAGS, f"-I{include}"],
+                            source_file=RUNTIME_SOURCE)
+    if failure:
+        return fallback(failure)
     return Runtime("seasquirt", binary, f"seasquirt-{identity}")
 
 
@@ -122,20 +116,38 @@ def compile_library(source: str, name: str, cache_dir: Path, flags=()) -> Compil
     command = [compiler, *LIBRARY_FLAGS, *flags]
     digest = hashlib.sha256("|".join([source, *command]).encode()).hexdigest()[:12]
     library = Path(cache_dir) / ".runtime" / f"{name}-{digest}.so"
-    if not library.exists():
-        library.parent.mkdir(parents=True, exist_ok=True)
-        partial = library.with_suffix(f".{os.getpid()}.partial")
-        written = partial.with_suffix(".c")
-        written.write_text(source)
-        command += ["-o", str(partial), str(written), "-lm"]
-        completed = subprocess.run(command, capture_output=True, text=True)
-        written.unlink()
-        if completed.returncode != 0:
-            partial.unlink(missing_ok=True)
-            return CompiledLibrary(None, "none", f"{' '.join(command)} failed: "
-                                                 f"{completed.stderr.strip()[-500:]}")
-        partial.replace(library)
+    failure = _compile_once(library, command, source_text=source, libraries=("-lm",))
+    if failure:
+        return CompiledLibrary(None, "none", failure)
     return CompiledLibrary(library, compiler)
+
+
+def _compile_once(target: Path, command: list, *, source_file: Path | None = None,
+                  source_text: str | None = None, libraries=()) -> str:
+    """Compile into ``target`` unless it exists; "" when it is there, else why not.
+
+    ``command`` is the compiler and its flags; the source is ``source_file``, or
+    ``source_text`` written beside the output for the compile. The output is
+    written under a per-process name and renamed, so concurrent builds sharing
+    a cache never load half a file.
+    """
+    if target.exists():
+        return ""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    partial = target.with_suffix(f".{os.getpid()}.partial")
+    written = None
+    if source_text is not None:
+        written = source_file = partial.with_suffix(".c")
+        written.write_text(source_text)
+    command = [*command, "-o", str(partial), str(source_file), *libraries]
+    completed = subprocess.run(command, capture_output=True, text=True)
+    if written is not None:
+        written.unlink()
+    if completed.returncode != 0:
+        partial.unlink(missing_ok=True)
+        return f"{' '.join(command)} failed: {completed.stderr.strip()[-500:]}"
+    partial.replace(target)
+    return ""
 
 
 def replace_binary(fmu: Path, model_identifier: str, binary: Path) -> None:
