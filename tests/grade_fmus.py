@@ -13,14 +13,12 @@ no ``channel``; ``control`` is the parameter ``thrust`` [lbf] whatever they read
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
-__all__ = ["HANG_AFTER", "build_zero_thrust", "build_hanging"]
+from tests.own_fmus import HANG_AFTER, pythonfmu_build
 
-HANG_AFTER = 1.0  # [s] the hanging controller's first doStep time that never returns
+__all__ = ["HANG_AFTER", "build_zero_thrust", "build_hanging"]
 
 _SOURCE = textwrap.dedent('''\
     """A depth controller that commands a constant thrust (and may hang): a test FMU."""
@@ -61,14 +59,7 @@ def _build(directory, name: str, hang_after: float) -> Path:
     source_dir.mkdir(parents=True, exist_ok=True)
     script = source_dir / f"{name.lower()}.py"
     script.write_text(_SOURCE.format(name=name, hang_after=float(hang_after)))
-    fmu = Path(directory) / f"{name}.fmu"
-    build = ("import sys; from pythonfmu.builder import FmuBuilder; "
-             "FmuBuilder.build_FMU(sys.argv[1], dest=sys.argv[2])")
-    done = subprocess.run([sys.executable, "-c", build, str(script), str(fmu)],
-                          capture_output=True, text=True, cwd=source_dir)
-    if done.returncode != 0 or not fmu.is_file():
-        raise RuntimeError(f"pythonfmu could not build {script}:\n{done.stderr}")
-    return fmu
+    return pythonfmu_build(script, Path(directory) / f"{name}.fmu")
 
 
 def build_zero_thrust(directory) -> Path:
