@@ -29,8 +29,6 @@ from __future__ import annotations
 import difflib
 import sys
 import textwrap
-import xml.etree.ElementTree as ElementTree
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,34 +113,18 @@ def _resolve(reference) -> Path:
         raise CheckError(str(error)) from None
 
 
-def _read_model(path: Path) -> tuple[ElementTree.Element, dict]:
-    """The modelDescription's root and ``{name: _Variable}``, read without fmpy's strictness."""
+def _read_model(path: Path) -> tuple[str, dict]:
+    """The model name and ``{name: _Variable}``, read without fmpy's validation."""
+    from .fmu_lookup import read_fmu_description
+
     try:
-        with zipfile.ZipFile(path) as archive:
-            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    except (zipfile.BadZipFile, IsADirectoryError):
-        raise CheckError(f"{path}: not an FMU (an FMU is a zip archive with a "
-                         "modelDescription.xml)") from None
-    except KeyError:
-        raise CheckError(f"{path}: not an FMU: the archive has no modelDescription.xml") from None
-    except ElementTree.ParseError as error:
-        raise CheckError(f"{path}: its modelDescription.xml is not XML: {error}") from None
-    version = root.get("fmiVersion", "?")
-    if version != "2.0":
-        raise CheckError(f"{path}: an FMI {version} FMU; seasquirt runs FMI 2.0 co-simulation "
-                         "FMUs (export it as FMI 2.0)")
-    if root.find("CoSimulation") is None:
-        raise CheckError(f"{path}: a model-exchange-only FMU; seasquirt runs FMI 2.0 "
-                         "co-simulation FMUs (export it for co-simulation)")
-    variables = {}
-    for element in root.iter("ScalarVariable"):
-        typed = next(iter(element), None)
-        variables[element.get("name")] = _Variable(
-            name=element.get("name"), type=typed.tag if typed is not None else "?",
-            causality=element.get("causality", "local"),
-            variability=element.get("variability", "continuous"),  # FMI 2.0's default
-            unit=(typed.get("unit") or "") if typed is not None else "")
-    return root, variables
+        description = read_fmu_description(path, validate=False)
+    except ScenarioError as error:
+        raise CheckError(str(error)) from None
+    variables = {v.name: _Variable(name=v.name, type=v.type, causality=v.causality,
+                                   variability=v.variability, unit=v.unit or "")
+                 for v in description.modelVariables}
+    return description.modelName or path.stem, variables
 
 
 def _validation(path: Path) -> tuple[list, list]:
@@ -291,10 +273,10 @@ def check_fmu(path, *, role: str = "controller", channel: str = "depth",
     if not timeout > 0:
         raise CheckError(f"timeout = {timeout!r} s; give a positive number of seconds")
     path = _resolve(path)
-    root, variables = _read_model(path)
+    model_name, variables = _read_model(path)
     contract = role_contract(role, channel)
     report = CheckReport(path=path, role=role, channel=channel,
-                         model_name=root.get("modelName", path.stem))
+                         model_name=model_name)
     _contract_rows(contract, variables, report)
     _extra_rows(contract, variables, report)
     _feedback_problem(contract, variables, report)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import zipfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 from fmpy import read_model_description
 from fmpy.model_description import ValidationError
@@ -14,7 +15,7 @@ from .contract import explain_validation_problem
 from .extraction import extracted
 from .scenario import ScenarioError
 
-__all__ = ["resolve_fmu", "load_fmu"]
+__all__ = ["resolve_fmu", "load_fmu", "read_fmu_description"]
 
 _EXTRACTED: dict = {}  # fmu path -> (model description, unzip dir in the per-user cache)
 
@@ -65,32 +66,50 @@ def load_fmu(path: Path):
     """
     key = str(path.resolve())
     if key not in _EXTRACTED:
-        description = _read_description(Path(key))
+        description = read_fmu_description(Path(key))
         _EXTRACTED[key] = (description, str(extracted(key)))
     return _EXTRACTED[key]
 
 
-def _read_description(path: Path):
-    """fmpy's model description of ``path``, every way it can be unusable a ScenarioError."""
+def read_fmu_description(path: Path, *, validate: bool = True):
+    """fmpy's model description of the FMI 2.0 co-simulation FMU at ``path``.
+
+    Every way the file can be unusable is one :class:`ScenarioError` naming it:
+    not a zip archive, no modelDescription.xml, an XML or fmpy reading error,
+    another FMI version, no co-simulation interface; with ``validate`` also
+    fmpy's validation problems, one line each with the fix
+    (:func:`seasquirt.contract.explain_validation_problem`). ``validate=False``
+    reads an FMU the master would refuse, for ``seasquirt check`` to say why.
+    """
+    path = Path(path)
     try:
-        description = read_model_description(str(path))
-    except ValidationError as error:
-        lines = [explain_validation_problem(path.name, problem) for problem in error.problems]
-        raise ScenarioError(f"{path}: its modelDescription.xml is not valid FMI ("
-                            f"{len(lines)} problem(s), each with its fix):\n  "
-                            + "\n  ".join(lines)) from None
-    except zipfile.BadZipFile:
+        with zipfile.ZipFile(path) as archive:
+            xml = archive.read("modelDescription.xml")
+        root = ElementTree.fromstring(xml)
+    except (zipfile.BadZipFile, IsADirectoryError):
         raise ScenarioError(f"{path}: not an FMU (an FMU is a zip archive with a "
                             "modelDescription.xml)") from None
     except KeyError:
         raise ScenarioError(f"{path}: not an FMU: the archive has no modelDescription.xml")\
             from None
-    except Exception as error:  # noqa: BLE001 - fmpy raises a bare Exception for the version
-        if "Unsupported FMI version" not in str(error):
-            raise
-        raise ScenarioError(explain_validation_problem(path.name, str(error))) from None
-    if description.fmiVersion != "2.0" or description.coSimulation is None:
-        kind = "co-simulation" if description.coSimulation is not None else "model exchange"
-        raise ScenarioError(f"{path}: an FMI {description.fmiVersion} {kind} FMU; seasquirt "
-                            "runs FMI 2.0 co-simulation FMUs (export it as such)")
+    except ElementTree.ParseError as error:
+        raise ScenarioError(f"{path}: its modelDescription.xml is not XML: {error}") from None
+    version = root.get("fmiVersion", "?")
+    if version != "2.0":
+        raise ScenarioError(f"{path}: an FMI {version} FMU; seasquirt runs FMI 2.0 "
+                            "co-simulation FMUs (export it as FMI 2.0)")
+    if root.find("CoSimulation") is None:
+        raise ScenarioError(f"{path}: a model-exchange-only FMU; seasquirt runs FMI 2.0 "
+                            "co-simulation FMUs (export it for co-simulation)")
+    try:
+        description = read_model_description(str(path), validate=validate)
+    except ValidationError as error:
+        lines = [explain_validation_problem(path.name, problem) for problem in error.problems]
+        raise ScenarioError(f"{path}: its modelDescription.xml is not valid FMI ("
+                            f"{len(lines)} problem(s), each with its fix):\n  "
+                            + "\n  ".join(lines)) from None
+    except Exception as error:  # noqa: BLE001 - fmpy raises bare Exceptions for the XML
+        first = (str(error).splitlines() or [""])[0]
+        raise ScenarioError(f"{path}: fmpy cannot read its modelDescription.xml: "
+                            f"{type(error).__name__}: {first}") from None
     return description
