@@ -190,7 +190,8 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
             y = np.concatenate([[0.0], np.arange(1, learned.size + 1) / runs if runs else [],
                                 [share if learned.size else 0.0]])
             ax.step(x, y, where="post", linestyle=styles[k % len(styles)],
-                    linewidth=widths[k // len(styles) % len(widths)], label=f"{summary['label']} ({_percent(share)})")
+                    linewidth=widths[k // len(styles) % len(widths)],
+                    label=f"{summary['label']} ({_percent(share)})")
         ax.set_xlim(left, right)
         ax.set_title(f"{channel}: every later step meets the spec", fontsize=10)
         ax.set_xlabel("learned-by time [s] (start of the first step of the good run)")
@@ -213,7 +214,8 @@ def _gap(value, target) -> str:
     return f"{100.0 * (target - value):.1f} points short"
 
 
-def _targets_paragraph(summaries: list) -> str:
+def targets_paragraph(summaries: list) -> str:
+    """One bullet per row: its shares against :data:`TARGETS`."""
     lines = []
     for s in summaries:
         depth, heading = s["depth"], s["heading"]
@@ -246,7 +248,8 @@ def _identification_note(summaries: list) -> str:
     return "".join(notes)
 
 
-def _step_size_table(summaries: list) -> str:
+def step_size_table(summaries: list) -> str:
+    """The late depth steps in spec by the step's size (1 ft, larger), one line per row."""
     lines = ["| row | late depth steps of 1 ft (band 0.05 ft) in spec | larger steps in spec "
              "(the mission's are 2 ft: band 0.1 ft) |", "|---|---|---|"]
     for s in summaries:
@@ -293,17 +296,17 @@ def write_report(summaries: list, docs: Path, stop_time: float | None = None) ->
     small = counts and max(counts) < 1000
     text = _REPORT.format(
         count_text=" / ".join(str(c) for c in counts) or "0", smoke=smoke,
-        small_note=_SMALL_RUN_NOTE if small else "", table=_results_table(summaries),
+        small_note=_SMALL_RUN_NOTE if small else "", table=results_table(summaries),
         figure=os.path.relpath(figure, docs), identification=_identification_note(summaries),
-        bins=_bins_table(summaries), step_sizes=_step_size_table(summaries),
-        targets=_targets_paragraph(summaries))
+        bins=_bins_table(summaries), step_sizes=step_size_table(summaries),
+        targets=targets_paragraph(summaries))
     path = docs / REPORT_FILE
     from .results import atomic_write_text
     atomic_write_text(path, text)
     return path
 
 
-def _results_table(summaries: list) -> str:
+def results_table(summaries: list) -> str:
     """The report's table: one line per row of every step, vehicle, envelope and thrust figure."""
     header = ("| row | spec | runs (failed) | depth steps in spec | heading steps in spec | "
               "vehicles: every depth step | vehicles: every heading step | depth learned-by "
@@ -324,22 +327,6 @@ def _results_table(summaries: list) -> str:
             f"{_number(heading['envelope_max'])} | {s['non_finite']} ({s['non_finite_runs']}) | "
             f"{_number(s['thrust_held_std_median'])} / {_number(s['thrust_actual_std_median'])} |")
     return "\n".join(table)
-
-
-# The report's parts, for other reports that judge rows as this one does (seasquirt grade).
-def results_table(summaries: list) -> str:
-    """The learning table (Markdown) of :func:`row_summary` results, one line per row."""
-    return _results_table(summaries)
-
-
-def step_size_table(summaries: list) -> str:
-    """The late depth steps in spec by the step's size (1 ft, larger), one line per row."""
-    return _step_size_table(summaries)
-
-
-def targets_paragraph(summaries: list) -> str:
-    """One bullet per row: its shares against :data:`TARGETS`."""
-    return _targets_paragraph(summaries)
 
 
 _SMALL_RUN_NOTE = (" This is a small run: the study is 1000 vehicles per row (`seasquirt learning "
