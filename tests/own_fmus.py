@@ -28,8 +28,8 @@ continuous_output  Python ``control`` keeps pythonfmu's default variability (con
 
 Each Python variant is the example's source with one exact text edit; an edit
 whose anchor is gone fails the build loudly. :class:`OwnFmuCache` builds each
-(form, flaw) once per directory, for a session-scoped fixture
-(``own_fmus = OwnFmuCache(tmp_path_factory.mktemp("own_fmus"))``).
+(form, flaw) once per directory; the session fixture ``own_fmus`` of
+tests/integration/conftest.py holds one for every integration test.
 """
 
 from __future__ import annotations
@@ -213,11 +213,7 @@ class OwnFmuCache:
 
     Examples
     --------
-    In a test module::
-
-        @pytest.fixture(scope="session")
-        def own_fmus(tmp_path_factory):
-            return OwnFmuCache(tmp_path_factory.mktemp("own_fmus"))
+    With the session fixture ``own_fmus`` of tests/integration/conftest.py::
 
         def test_pd(own_fmus):
             fmu = own_fmus.python_pd()              # or .python_pd("hang"), .c_pd()

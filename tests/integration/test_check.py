@@ -17,14 +17,9 @@ from seasquirt.check import CheckError, check_fmu
 from seasquirt.check_live import COMMANDS, TypicalInputs
 from seasquirt.cli import main
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
-from tests.own_fmus import HANG_AFTER, NAN_AFTER, OwnFmuCache
+from tests.own_fmus import HANG_AFTER, NAN_AFTER
 
 pytestmark = pytest.mark.integration
-
-
-@pytest.fixture(scope="module")
-def own_fmus(tmp_path_factory):
-    return OwnFmuCache(tmp_path_factory.mktemp("own_fmus"))
 
 
 def _row(report, name):

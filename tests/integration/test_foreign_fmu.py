@@ -18,7 +18,7 @@ from seasquirt.master import Master, SimulationError
 from seasquirt.run import run_scenario
 from seasquirt.scenario import ScenarioError, builtin_scenarios, load_scenario
 from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
-from tests.own_fmus import NAN_AFTER, OwnFmuCache
+from tests.own_fmus import NAN_AFTER
 
 pytestmark = pytest.mark.integration
 
@@ -30,11 +30,6 @@ extends = "autonomous"
 fmu = "{fmu}"
 unset = ["channel"]
 """
-
-
-@pytest.fixture(scope="session")
-def own_fmus(tmp_path_factory):
-    return OwnFmuCache(tmp_path_factory.mktemp("own_fmus"))
 
 
 def _beside(tmp_path, fmu, name="swap", extra=""):
