@@ -33,6 +33,7 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from .campaign.child import call_target
 from .campaign.command import add_run_timeout_argument
 from .campaign.isolation import (DEFAULT_RUN_TIMEOUT, RunnerDied, RunnerError, RunnerProcess,
                                  RunTimeout, timeout_message)
@@ -178,9 +179,7 @@ def fly_trace(scenario: str, seed: int, stop_time: float | None = None,
 def _call(target: str, arguments: tuple, run_timeout: float):
     """``target(*arguments)`` under the run time limit: in a child, or here if there is none."""
     if not run_timeout:
-        import importlib
-        module, _, function = target.partition(":")
-        return getattr(importlib.import_module(module), function)(*arguments)
+        return call_target(target, arguments)
     runner = RunnerProcess()
     try:
         return runner.call(target, arguments, run_timeout)

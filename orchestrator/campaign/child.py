@@ -31,7 +31,8 @@ def _watch_parent(parent: int) -> None:
             os._exit(0)
 
 
-def _call(target: str, arguments: tuple):
+def call_target(target: str, arguments: tuple):
+    """``module:function(*arguments)`` in this process: what the child does with a request."""
     module_name, _, function_name = target.partition(":")
     function = getattr(importlib.import_module(module_name), function_name)
     return function(*arguments)
@@ -45,7 +46,7 @@ def serve(requests: Connection, responses: Connection) -> None:
         except EOFError:
             return
         try:
-            answer = ("ok", _call(target, arguments))
+            answer = ("ok", call_target(target, arguments))
         except Exception as error:  # noqa: BLE001 - every failure goes back to the parent
             answer = ("error", f"{type(error).__name__}: {error}")
         try:
