@@ -16,7 +16,6 @@ from seasquirt.grade import run_grade
 from seasquirt.grade_report import COUNT_KEYS
 from seasquirt.learning import run_rows
 from tests.grade_fmus import build_hanging, build_zero_thrust
-from tests.own_fmus import build_c_pd, build_python_pd
 # A 2-worker loopback cluster for the module, and rows compared run by run without
 # their timing: the campaign tests'.
 from tests.integration.test_campaign_cluster import _metrics, client  # noqa: F401
@@ -36,10 +35,10 @@ def learning_out(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def own(tmp_path_factory):
+def own(tmp_path_factory, own_fmus):
     directory = tmp_path_factory.mktemp("own")
     return {"zero": build_zero_thrust(directory), "hang": build_hanging(directory),
-            "python_pd": build_python_pd(directory), "c_pd": build_c_pd(directory)}
+            "python_pd": own_fmus.python_pd(), "c_pd": own_fmus.c_pd()}
 
 
 def _grade(fmu, out, learning_out, client, **options):
