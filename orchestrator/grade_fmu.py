@@ -16,12 +16,11 @@ run, in the master's words, not a table of failed runs.
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
-from xml.etree import ElementTree
 from pathlib import Path
 
 from .campaign.spec import CampaignError
+from .fmu_lookup import read_fmu_description
 from .results import atomic_write_text, file_sha256
 from .scenario import ScenarioError, load_scenario
 
@@ -75,29 +74,10 @@ def read_user_fmu(reference) -> UserFmu:
     path = Path(reference).expanduser().absolute()
     if not path.is_file():
         raise GradeError(f"FMU file {str(reference)!r} does not exist (looked for {path})")
-    if not zipfile.is_zipfile(path):
-        raise GradeError(f"{path} is not an FMU: not a zip archive (an FMU is a zip with "
-                         "modelDescription.xml and binaries/)")
-    with zipfile.ZipFile(path) as archive:
-        if "modelDescription.xml" not in archive.namelist():
-            raise GradeError(f"{path} is not an FMU: it has no modelDescription.xml")
-        xml = archive.read("modelDescription.xml")
     try:
-        version = ElementTree.fromstring(xml).get("fmiVersion")
-    except ElementTree.ParseError as error:
-        raise GradeError(f"{path}: its modelDescription.xml is not XML: {error}") from None
-    if version != "2.0":
-        raise GradeError(f"{path} is an FMI {version} FMU; the grade flies FMI 2.0 "
-                         "co-simulation FMUs (export it as FMI 2.0 co-simulation)")
-    try:
-        description = fmpy.read_model_description(str(path), validate=False)
-    except Exception as error:  # noqa: BLE001 - lxml and fmpy raise many kinds
-        first = (str(error).splitlines() or [""])[0]
-        raise GradeError(f"{path}: fmpy cannot read its modelDescription.xml: "
-                         f"{type(error).__name__}: {first}") from None
-    if description.coSimulation is None:
-        raise GradeError(f"{path} has no co-simulation interface (model exchange only); the "
-                         "grade flies FMI 2.0 co-simulation FMUs")
+        description = read_fmu_description(path, validate=False)
+    except ScenarioError as error:
+        raise GradeError(str(error)) from None
     platforms = fmpy.supported_platforms(str(path))
     if fmpy.platform not in platforms:
         raise GradeError(f"{path} has no binary for this platform ({fmpy.platform}); it has: "

@@ -62,10 +62,12 @@ def _empty_zip(path):
 
 @pytest.mark.parametrize("make, message", [
     (lambda p: p, r"FMU file '.*nothing\.fmu' does not exist \(looked for /.*nothing\.fmu\)"),
-    (_text, "is not an FMU: not a zip archive"),
-    (_empty_zip, "is not an FMU: it has no modelDescription"),
-    (lambda p: _fmu(p, version="3.0"), "is an FMI 3.0 FMU; the grade flies FMI 2.0 co-sim"),
-    (lambda p: _fmu(p, cosimulation=False), "has no co-simulation interface"),
+    (_text, r"nothing\.fmu: not an FMU \(an FMU is a zip archive with a modelDescription"),
+    (_empty_zip, "nothing\\.fmu: not an FMU: the archive has no modelDescription\\.xml"),
+    (lambda p: _fmu(p, version="3.0"), "nothing\\.fmu: an FMI 3\\.0 FMU; seasquirt runs FMI 2\\.0 "
+                                       "co-simulation FMUs"),
+    (lambda p: _fmu(p, cosimulation=False), "nothing\\.fmu: a model-exchange-only FMU; "
+                                            "seasquirt runs FMI 2\\.0 co-simulation FMUs"),
     (lambda p: _fmu(p, platforms=("win64",)), r"has no binary for this platform \(linux64\); "
                                               "it has: win64"),
 ])
