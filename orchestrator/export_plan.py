@@ -6,7 +6,10 @@ the scenario resolved against the built FMUs' modelDescriptions, so every
 wildcard connection (``a.*`` -> ``b.*``) is expanded to concrete, typed
 connections, exactly as :class:`seasquirt.master.Master` expands them (an
 explicit connection to an input wins over a wildcard), and every parameter
-carries its FMI type. The parameters a host must set are those of the scenario
+carries the FMI type a host sets it with, checked as the master checks it
+(:mod:`seasquirt.start_values`): a choice as the Integer of its item (the one
+form libcosim and Ecos both apply), a table's text as its numeric variables,
+so the exports of the built-in scenarios carry no String. The parameters a host must set are those of the scenario
 plus what our master adds: each component's ``seed`` (derived from the scenario
 seed and the component name) and ``sample_time`` (the scenario's T).
 
@@ -24,6 +27,7 @@ from fmpy import read_model_description
 
 from .master import resolve_fmu
 from .scenario import Scenario, ScenarioError, component_seed, expand_connections
+from .start_values import declarations, numeric_form, rename_hint, renamed_to, start_value
 
 __all__ = ["ExportPlan", "PlannedConnection", "Variable", "build_plan", "format_value"]
 
@@ -33,7 +37,7 @@ class Variable:
     """One FMU variable as the exports need it."""
 
     name: str
-    type: str  # Real | Integer | Boolean | String
+    type: str  # Real | Integer | Boolean | String | Enumeration
     causality: str
     variability: str
     unit: str
@@ -61,7 +65,7 @@ class ExportPlan:
     fmu_paths: dict  # component -> Path of its .fmu
     variables: dict  # component -> {name: Variable}
     connections: list  # PlannedConnection, explicit ones after the wildcard ones
-    parameters: dict  # component -> {name: (type, value)}
+    parameters: dict  # component -> {name: (setter type, value)}, a choice ("Integer", n)
     model_names: dict = field(default_factory=dict)  # component -> modelName
     # Connections a base scenario wrote to an input the component's FMU lacks: left
     # out, as the master leaves them out (seasquirt.wiring.wire), and reported.
@@ -106,31 +110,41 @@ def _variables(description) -> dict:
             for v in description.modelVariables}
 
 
-def _typed(scenario: Scenario, component: str, variable: Variable | None, name: str, value):
-    if variable is None or variable.causality not in ("parameter", "input"):
-        raise ScenarioError(f"{scenario.source}: component {component!r} has no parameter "
-                            f"{name!r}")
-    checks = {"Real": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
-              "Integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
-              "Boolean": lambda v: isinstance(v, bool),
-              "String": lambda v: isinstance(v, str)}
-    if not checks[variable.type](value):
-        raise ScenarioError(f"{scenario.source}: {component}.{name} = {value!r}: expected a "
-                            f"{variable.type}")
-    if variable.type == "Real":
-        value = float(value)
-    return (variable.type, value)
+def _typed(scenario: Scenario, component: str, description, values: dict) -> dict:
+    """``{name: (type, value)}`` a host sets: choices as Integers, tables in numeric form.
+
+    Every value is checked as the master checks it (:func:`.start_values.start_value`):
+    a choice's name becomes its item value, so an Enumeration is written as the
+    Integer both libcosim and Ecos set; a table's text becomes its numeric
+    variables (:func:`.start_values.numeric_form`), so no host needs a String
+    for it.
+    """
+    where = f"{scenario.source}: {component}"
+    variables = {v.name: v for v in description.modelVariables}
+    declared = declarations(description.modelName)
+    for name in values:
+        variable = variables.get(name)
+        if variable is None or variable.causality not in ("parameter", "input"):
+            new = renamed_to(name, variables, declared)
+            hint = rename_hint(component, name, new) if new is not None else ""
+            raise ScenarioError(f"{scenario.source}: component {component!r} has no parameter "
+                                f"{name!r}{hint}")
+    numeric = numeric_form(values, variables, declared, where=where)
+    return {name: start_value(variables[name], value, declared=declared,
+                              where=f"{where}.{name}")
+            for name, value in numeric.items()}
 
 
 def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
     """Resolve ``scenario`` against the built FMUs (no FMU is instantiated)."""
-    fmu_paths, variables, model_names = {}, {}, {}
+    fmu_paths, variables, model_names, descriptions = {}, {}, {}, {}
     for name in scenario.order:
         path = resolve_fmu(scenario.components[name].fmu, fmu_dir)
         description = read_model_description(str(path))
         fmu_paths[name] = path
         variables[name] = _variables(description)
         model_names[name] = description.modelName
+        descriptions[name] = description
     parameters = {}
     for name in scenario.order:
         component = scenario.components[name]
@@ -140,8 +154,7 @@ def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
             values["seed"] = component_seed(scenario.experiment.seed, name)
         if "sample_time" in variables[name] and "sample_time" not in values:
             values["sample_time"] = scenario.experiment.step_size
-        parameters[name] = {p: _typed(scenario, name, variables[name].get(p), p, v)
-                            for p, v in values.items()}
+        parameters[name] = _typed(scenario, name, descriptions[name], values)
     connections, left_out = _expand(scenario, variables)
     return ExportPlan(scenario, fmu_paths, variables, connections, parameters, model_names,
                       left_out)

@@ -51,6 +51,7 @@ from .fmu_log import STATUS_NAMES, LogRecord, SimulationError, drop_sink, make_c
 from .fmu_lookup import load_fmu, resolve_fmu
 from .master_checks import contract_warnings, non_finite_inputs, unrecorded_non_finite
 from .scenario import Scenario, ScenarioError, component_seed
+from .start_values import declarations, rename_hint, renamed_to, start_value
 from .step_hooks import chain_hooks, progress_hook
 from .wiring import TYPES, Instance, Port, concrete_connections, wire
 
@@ -121,10 +122,9 @@ class Master:
     def _instantiate(self, component, fmu_dir) -> Instance:
         path = resolve_fmu(component.fmu, fmu_dir)
         description, unzip_dir = load_fmu(path)
-        ports = {}
-        for v in description.modelVariables:
-            ports[v.name] = Port(v.name, v.type, v.valueReference, v.unit or "",
-                                 v.causality, v.variability, v.start)
+        variables = {v.name: v for v in description.modelVariables}
+        ports = {v.name: Port(v.name, v.type, v.valueReference, v.unit or "", v.causality,
+                              v.variability, v.start) for v in variables.values()}
         fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
                         modelIdentifier=description.coSimulation.modelIdentifier,
                         instanceName=component.name)
@@ -142,30 +142,31 @@ class Master:
                           fmu.setupExperiment, None, self.experiment.start_time,
                           self.experiment.stop_time)
             for name, value in parameters.items():
-                self._set_start(instance, name, value)
+                self._set_start(instance, name, value, variables=variables,
+                                model_name=description.modelName)
         except BaseException:
             fmu.fmi2FreeInstance(fmu.component)  # not yet in self.instances
             raise
         return instance
 
-    def _set_start(self, instance: Instance, name: str, value) -> None:
-        port = instance.ports.get(name)
-        if port is None or port.causality not in ("parameter", "input"):
-            raise ScenarioError(self._unknown_parameter(instance, name))
-        vr = [port.value_reference]
-        accepted = {"Real": (int, float), "Integer": int, "Boolean": bool, "String": str}[port.type]
-        if not isinstance(value, accepted) or (isinstance(value, bool) and port.type != "Boolean"):
-            raise ScenarioError(f"{self.scenario.source}: {instance.name}.{name} = {value!r}: "
-                                f"expected a {port.type}")
-        if port.type == "Real":
-            value = float(value)
+    def _set_start(self, instance: Instance, name: str, value, *, variables: dict,
+                   model_name: str) -> None:
+        """Set one start value, checked against the modelDescription first (a choice by name)."""
+        variable = variables.get(name)
+        if variable is None or variable.causality not in ("parameter", "input"):
+            raise ScenarioError(self._unknown_parameter(instance, name, model_name))
+        # A slave class's declarations are read only for an Integer given a name.
+        declared = (declarations(model_name)
+                    if variable.type == "Integer" and isinstance(value, str) else None)
+        type_, value = start_value(variable, value, declared=declared,
+                                   where=f"{self.scenario.source}: {instance.name}.{name}")
         setter = {"Real": instance.fmu.setReal, "Integer": instance.fmu.setInteger,
-                  "Boolean": instance.fmu.setBoolean, "String": instance.fmu.setString}[port.type]
-        self._guarded(instance, f"fmi2Set{port.type}({name})", self.experiment.start_time,
-                      setter, vr, [value])
+                  "Boolean": instance.fmu.setBoolean, "String": instance.fmu.setString}[type_]
+        self._guarded(instance, f"fmi2Set{type_}({name})", self.experiment.start_time,
+                      setter, [variable.valueReference], [value])
 
-    def _unknown_parameter(self, instance: Instance, name: str) -> str:
-        """The message for a parameter ``instance``'s FMU lacks: the close match, the base.
+    def _unknown_parameter(self, instance: Instance, name: str, model_name: str) -> str:
+        """The message for a parameter ``instance``'s FMU lacks: its new name, the base.
 
         A parameter a base scenario set (``extends``) is named with that file
         and the ``unset`` that drops it, so a foreign FMU can fly in a scenario
@@ -174,9 +175,11 @@ class Master:
         settable = sorted(p.name for p in instance.ports.values()
                           if p.causality in ("parameter", "input"))
         close = difflib.get_close_matches(name, settable, n=1)
+        new = renamed_to(name, instance.ports, declarations(model_name))
         shown = ", ".join(settable[:12]) + (f", ... ({len(settable)} in all)"
                                            if len(settable) > 12 else "")
-        hint = (f"; did you mean {close[0]!r}?" if close
+        hint = (rename_hint(instance.name, name, new) if new is not None
+                else f"; did you mean {close[0]!r}?" if close
                 else f"; its parameters and inputs: {shown}" if settable
                 else "; it has no parameters or inputs")
         message = (f"{self.scenario.source}: component {instance.name!r} "
