@@ -3,6 +3,7 @@
 The archive::
 
     SystemStructure.ssd        components, typed connectors with units, connections,
+                               OpenModelica FixedStepMaster annotation on the System,
                                DefaultExperiment (+ OSP FixedStepAlgorithm annotation)
     resources/<Model>.fmu      each FMU file once (two instances may share one)
     resources/<component>.ssv  the component's parameter values (component-level binding)
@@ -68,14 +69,20 @@ from fmpy import read_model_description
 
 from .export_plan import ExportPlan, format_value
 from .fmpy_api import ssp_runner_fixes
+from .omsimulator import run_omsimulator
 
-__all__ = ["write_ssp", "run_libcosim", "run_fmpy_ssp", "SSD", "SSC", "SSV", "OSP_SSP"]
+__all__ = ["write_ssp", "run_libcosim", "run_omsimulator", "run_fmpy_ssp", "SSD", "SSC", "SSV",
+           "OSP_SSP", "OMS_SSP"]
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP_SSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP_SSP)):
+# OMSimulator matches its annotation's tags by the literal prefix "oms:" (pugixml, no
+# namespace resolution), so the prefix registered here is part of the format.
+OMS_SSP = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP_SSP),
+                      ("oms", OMS_SSP)):
     register_namespace(_prefix, _uri)
 
 
@@ -130,6 +137,23 @@ def _unit_definitions(plan: ExportPlan) -> dict:
     return units
 
 
+def _add_openmodelica_master(system: Element, step_size: float) -> None:
+    """Annotate ``system`` as OMSimulator's fixed-step master (oms-ma) stepping every ``step_size``.
+
+    OMSimulator's command-line tool adds a system only with this annotation ("Unable
+    to add System" otherwise). Its schema (oms.xsd) types both numbers xs:decimal, so
+    they are written positional (no exponent); ``relativeTolerance`` is required
+    there and is OMSimulator's own default, read by it only for variable-step masters.
+    """
+    annotations = SubElement(system, _q(SSD, "Annotations"))
+    annotation = SubElement(annotations, _q(SSC, "Annotation"), type="org.openmodelica")
+    information = SubElement(SubElement(annotation, _q(OMS_SSP, "Annotations")),
+                             _q(OMS_SSP, "SimulationInformation"))
+    SubElement(information, _q(OMS_SSP, "FixedStepMaster"), description="oms-ma",
+               stepSize=np.format_float_positional(step_size, trim="-"),
+               relativeTolerance="0.0001")
+
+
 def build_ssd(plan: ExportPlan) -> Element:
     """The SystemStructure.ssd tree of ``plan``."""
     scenario = plan.scenario
@@ -174,6 +198,7 @@ def build_ssd(plan: ExportPlan) -> Element:
         SubElement(connections, _q(SSD, "Connection"), startElement=c.source_component,
                    startConnector=c.source_variable, endElement=c.target_component,
                    endConnector=c.target_variable)
+    _add_openmodelica_master(system, plan.communication_step)
     if used_units:
         definitions = _unit_definitions(plan)
         units = SubElement(root, _q(SSD, "Units"))
