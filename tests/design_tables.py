@@ -20,8 +20,8 @@ from pathlib import Path
 
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
-from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, EstimatorConfig, channel_default,
-                                             fmi_type)
+from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, ESTIMATOR_TABLES,
+                                             EstimatorConfig, channel_default, fmi_type)
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = ROOT / "docs" / "design.md"
@@ -104,7 +104,7 @@ def _valid_cell(spec) -> str:
     meta = spec.metadata
     parts = []
     if meta["choices"]:
-        parts.append(", ".join(meta["choices"]))
+        parts.append(", ".join(meta["choices"].items))
     if meta["valid"]:
         parts.append(meta["valid"] + (f" or {meta['also'][0]:g}" if meta["also"] else ""))
     if meta["bounds"]:
@@ -119,10 +119,23 @@ def parameter_table() -> str:
     lines = ["| parameter | type | default | unit | valid | meaning |",
              "|---|---|---|---|---|---|"]
     for spec in fields(EstimatorConfig):
+        if spec.metadata["table"]:
+            lines.append(_table_row(spec))
+            continue
         meaning = spec.metadata["description"].replace("|", "\\|")
         lines.append(f"| `{spec.name}` | {fmi_type(spec)} | {_default_cell(spec)} | "
                      f"{_unit_cell(spec)} | {_valid_cell(spec)} | {meaning} |")
     return "\n".join(lines)
+
+
+def _table_row(spec) -> str:
+    """A field filled by a table: its String and numeric variables in one row."""
+    table = next(t for t in ESTIMATOR_TABLES if t.name == spec.name)
+    numbers = f"`{table.cell_name(1, 1)}` ... `{table.cell_name(1, len(table.columns))}`"
+    default = " ".join(_number(v) for v in spec.default)
+    meaning = (f"{spec.metadata['description']}; as Reals {numbers}, or as the String "
+               f"`{table.name}` {table.text_form} (non-empty replaces the Reals)")
+    return f"| `{spec.name}` | Real table | {default} | - | - | {meaning} |"
 
 
 BLOCKS = {"ports": port_tables, "connections": connection_table}

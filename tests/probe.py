@@ -18,15 +18,18 @@ FAIL_AFTER = {fail_after}  # [s] step() raises after this time (None: never)
 PROBE_SLAVE = '''\
 """A probe FMU: samples u at each doStep, outputs GAIN * u until the next one."""
 from ..common.fmi import SlaveBase
+from ..common.parameters import Parameter
 from . import law
 
 
 class ProbeSlave(SlaveBase):
     description = "Probe FMU for the build and master tests"
+    parameters = (Parameter("offset", 0.0, "Added to the output", unit="ft",
+                            bounds=(-100.0, 100.0)),)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("offset", 0.0, "ft", "Added to the output", bounds=(-100.0, 100.0))
+        self.declare_parameters()
         self.add_input("u", 0.0, "ft", "Probe input", bounds=(-1000.0, 1000.0))
         self.add_output("y", 0.0, "ft", "GAIN times the input sampled at the last doStep")
         self.add_output("gain", 0.0, "", "The GAIN constant this FMU's own code carries")

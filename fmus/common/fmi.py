@@ -1,8 +1,9 @@
 """The FMI face shared by every slave: variables with units, guarded calls, full state.
 
-A slave class derives from :class:`SlaveBase`, declares its variables with
-:meth:`SlaveBase.add_parameter`, :meth:`add_input`, :meth:`add_output`, and
-implements :meth:`initialize` (called at exitInitializationMode, after the
+A slave class derives from :class:`SlaveBase`, declares its parameters once as
+the class attributes ``parameters`` and ``tables`` (:mod:`.parameters`),
+registers them with :meth:`SlaveBase.declare_parameters` and its ports with
+:meth:`add_ports` (or :meth:`add_input`, :meth:`add_output`), and implements :meth:`initialize` (called at exitInitializationMode, after the
 parameters are set) and :meth:`step` (called once per doStep).
 
 Two binaries can run a slave, and the statuses a host sees depend on which:
@@ -11,7 +12,8 @@ Two binaries can run a slave, and the statuses a host sees depend on which:
   build) calls the ``_fmi2_*`` methods below, which return the FMI status of the
   call. A bad value (NaN, infinite, out of bounds, not one of the choices) is
   fmi2Error from the ``fmi2Set<Type>`` that received it, logged with the
-  variable's name and value; the last good value is kept. A parameter rejected
+  variable's name and value; the last good value is kept. A choice is an
+  Enumeration, set with ``fmi2SetInteger``; the attribute holds the item name. A parameter rejected
   before initialization also fails ``fmi2ExitInitializationMode`` (fmi2Error),
   as does a failed ``initialize``; every later ``fmi2DoStep`` is fmi2Error. A
   call of the wrong type (``fmi2SetReal`` on a Boolean) raises TypeError, which
@@ -79,7 +81,8 @@ _CATEGORY_BY_STATUS = {status: f"logStatus{status.name.capitalize()}"
                        for status in Fmi2Status
                        if f"logStatus{status.name.capitalize()}" in Fmi2Slave.log_categories}
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String,
+          "Enumeration": Integer}
 
 # Keys of __dict__ that are pythonfmu's plumbing, not model state.
 _NOT_STATE = frozenset({"vars", "log_queue", "_meta", "_access_plans"})
@@ -106,6 +109,9 @@ class SlaveBase(Fmi2Slave):
         self._access_plans = {}
 
     # -- declaring variables -------------------------------------------------
+    parameters = ()  # the class's Parameter declarations (common/parameters.py)
+    tables = ()  # its Table declarations; their variables follow the parameters
+
     def _declare(self, name, start, unit, description, type_, causality,
                  variability, bounds, choices):
         if type_ == "Real" and unit and unit not in UNIT_DEFINITIONS:
@@ -114,19 +120,43 @@ class SlaveBase(Fmi2Slave):
         self._meta[name] = dict(unit=unit, type=type_, bounds=bounds,
                                 choices=choices, causality=causality)
         kind = _TYPES[type_]
-        setter = None
+        setter = getter = None
         if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
             setter = (lambda value, name=name: self._checked_set(name, value))
+        if type_ == "Enumeration":
+            # the attribute holds the item's name; hosts see its value 1..n
+            getter = (lambda name=name, choices=choices: choices.value(getattr(self, name)))
         text = f"{description} [{unit}]" if unit else description
         self.register_variable(kind(name, causality=causality, variability=variability,
-                                    description=text, setter=setter))
+                                    description=text, setter=setter, getter=getter))
 
-    def add_parameter(self, name, start, unit="", description="", type_="Real",
-                      bounds=None, choices=None, tunable=False):
-        """A parameter; ``bounds`` = (low, high) inclusive, either may be None."""
-        self._declare(name, start, unit, description, type_, Fmi2Causality.parameter,
-                      Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
-                      bounds, choices)
+    def declare_parameters(self):
+        """Register the class's ``parameters`` and ``tables`` as FMI parameters."""
+        for table in self.tables:
+            if any(p.name == table.name for p in self.parameters):
+                raise KeyError(f"{table.name!r} is declared both as a parameter and a table")
+        for parameter in self.parameters + tuple(p for t in self.tables for p in t.parameters()):
+            start = parameter.default
+            type_ = parameter.fmi_type
+            if type_ == "Real":
+                start = float(start)
+            self._declare(parameter.name, start, parameter.unit, parameter.description, type_,
+                          Fmi2Causality.parameter,
+                          Fmi2Variability.tunable if parameter.tunable
+                          else Fmi2Variability.fixed,
+                          parameter.bounds, parameter.choices)
+
+    def check_parameters(self):
+        """Every declared parameter's value against its declaration; ValueError naming it."""
+        for parameter in self.parameters:
+            value = getattr(self, parameter.name)
+            problem = parameter.problem(value)
+            if problem is not None:
+                raise ValueError(f"parameter {parameter.name} = {value!r} {problem}")
+
+    def table_rows(self, table):
+        """The rows of ``table`` in use: its text if set, else its numeric form."""
+        return table.rows_of(self.__dict__)
 
     def add_input(self, name, start, unit="", description="", type_="Real", bounds=None):
         variability = Fmi2Variability.discrete if type_ != "Real" else self.input_variability
@@ -172,24 +202,22 @@ class SlaveBase(Fmi2Slave):
     def _checked_set(self, name, value):
         meta = self._meta[name]
         problem = None
-        if meta["type"] == "Real":
-            if not math.isfinite(value):
-                problem = "is not finite"
-            elif meta["bounds"] is not None:
-                low, high = meta["bounds"]
-                if (low is not None and value < low) or (high is not None and value > high):
-                    problem = f"is outside [{low}, {high}]"
-        elif meta["type"] == "Integer" and meta["bounds"] is not None:
+        if meta["type"] == "Enumeration":
+            try:
+                value = meta["choices"].name(value)
+            except KeyError:
+                problem = f"is not one of {meta['choices'].listing()}"
+        elif meta["type"] == "Real" and not math.isfinite(value):
+            problem = "is not finite"
+        elif meta["type"] in ("Real", "Integer") and meta["bounds"] is not None:
             low, high = meta["bounds"]
             if (low is not None and value < low) or (high is not None and value > high):
                 problem = f"is outside [{low}, {high}]"
-        elif meta["type"] == "String" and meta["choices"] is not None:
-            if value not in meta["choices"]:
-                problem = f"is not one of {sorted(meta['choices'])}"
         if problem is None:
             setattr(self, name, value)
             return
-        message = f"{meta['causality'].name} {name} = {value!r} {problem}; keeping {getattr(self, name)!r}"
+        message = (f"{meta['causality'].name} {name} = {value!r} {problem}; "
+                   f"keeping {getattr(self, name)!r}")
         self.log(message, Fmi2Status.error)
         self._pending_error = message
 
@@ -215,7 +243,8 @@ class SlaveBase(Fmi2Slave):
             if not isinstance(var, kind):
                 raise TypeError(f"Variable with valueReference={vr} is not of type {type_}!")
             names.append(var.name)
-        declared = all(name in self._meta and "." not in name for name in names)
+        declared = all(name in self._meta and "." not in name
+                       and self._meta[name]["type"] != "Enumeration" for name in names)
         if direction == "get":
             plan = _getter(names) if declared else None
         else:
@@ -285,6 +314,7 @@ class SlaveBase(Fmi2Slave):
         try:
             if self._pending_error is not None:
                 raise ValueError(self._pending_error)
+            self.check_parameters()
             self.initialize()
         except Exception as error:  # noqa: BLE001 - must not escape into pythonfmu
             self._failed = f"initialization failed: {error}"
@@ -403,11 +433,25 @@ class SlaveBase(Fmi2Slave):
                 SubElement(node, "BaseUnit", attrib)
             position = list(root).index(root.find("CoSimulation")) + 1
             root.insert(position, unit_defs)
+        choices = {}
         for variable in root.find("ModelVariables"):
             meta = self._meta.get(variable.get("name"))
-            real = variable.find("Real")
-            if meta is not None and real is not None and meta["unit"]:
-                real.set("unit", meta["unit"])
+            if meta is not None:
+                _complete_variable(variable, meta, choices)
+        if choices:
+            definitions = Element("TypeDefinitions")
+            for choice in sorted(choices.values(), key=attrgetter("type_name")):
+                simple = SubElement(definitions, "SimpleType", name=choice.type_name)
+                enumeration = SubElement(simple, "Enumeration")
+                for value, item in enumerate(choice.items, start=1):
+                    attrib = dict(name=item, value=str(value))
+                    if choice.descriptions:
+                        attrib["description"] = choice.descriptions[value - 1]
+                    SubElement(enumeration, "Item", attrib)
+            anchor = root.find("UnitDefinitions")
+            if anchor is None:
+                anchor = root.find("CoSimulation")
+            root.insert(list(root).index(anchor) + 1, definitions)
         old_experiment = root.find("DefaultExperiment")
         if old_experiment is not None:
             root.remove(old_experiment)
@@ -426,6 +470,32 @@ class SlaveBase(Fmi2Slave):
                 SubElement(outputs, "Unknown", index=str(index), dependencies="")
                 SubElement(initial, "Unknown", index=str(index), dependencies="")
         return root
+
+
+def _complete_variable(variable, meta, choices):
+    """Unit, min/max and the Enumeration type of one ScalarVariable, from its metadata."""
+    if meta["type"] == "Enumeration":
+        element = variable.find("Integer")
+        element.tag = "Enumeration"
+        choice = meta["choices"]
+        known = choices.setdefault(choice.type_name, choice)
+        if known != choice:
+            raise ValueError(f"two Enumerations are named {choice.type_name!r}: "
+                             f"{known.items} and {choice.items}")
+        element.set("declaredType", choice.type_name)
+        return
+    element = variable.find(meta["type"])
+    if element is None:
+        return
+    if meta["type"] == "Real" and meta["unit"]:
+        element.set("unit", meta["unit"])
+    if meta["type"] in ("Real", "Integer") and meta["bounds"] is not None:
+        low, high = meta["bounds"]
+        text = repr if meta["type"] == "Real" else str
+        if low is not None:
+            element.set("min", text(float(low) if meta["type"] == "Real" else int(low)))
+        if high is not None:
+            element.set("max", text(float(high) if meta["type"] == "Real" else int(high)))
 
 
 def _getter(names):

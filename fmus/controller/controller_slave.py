@@ -30,6 +30,7 @@ import math
 from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
+from ..common.parameters import Choice, Parameter
 from ..common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from ..common.thrust_map import SETPOINT_ERROR_LIMIT, thrust_command
 from .hold_integral import HoldIntegral
@@ -37,7 +38,7 @@ from .law_common import validate_limit, validate_pole
 from .mixing import PRIORITIES, mix_heading
 from .robust import NOMINAL_MODELS, RobustLaw
 
-__all__ = ["ControllerSlave", "CHANNELS"]
+__all__ = ["ControllerSlave", "CHANNELS", "CONTROLLER_PARAMETERS", "FEEDFORWARD"]
 
 CHANNELS = ("depth", "heading")
 
@@ -45,49 +46,55 @@ CHANNELS = ("depth", "heading")
 # (communication points are floats from the host).
 
 
+CHANNEL = Choice("Channel", CHANNELS)
+MIXING_PRIORITY = Choice("MixingPriority", PRIORITIES)
+
+# The parameters every controller FMU has; each law's follow them (``parameters``).
+CONTROLLER_PARAMETERS = (
+    Parameter("channel", "depth", "Channel: depth or heading", choices=CHANNEL),
+    Parameter("sample_time", DEFAULT_STEP_SIZE,
+              "Sampling period T; the law acts at multiples of it", unit="s",
+              bounds=(1e-3, 10.0), valid="> 0"),
+    Parameter("thrust_limit", 5.0, "Limit on the control T_v or Delta T (Section 3.2.1)",
+              unit="lbf"),
+    Parameter("thruster_limit", 5.0,
+              "Heading: per-thruster limit on T_p and T_s (Section 6.2.1)", unit="lbf"),
+    Parameter("mixing_priority", "heading",
+              "Heading: which yields at the thruster limit, the speed offset ('heading', the "
+              "thesis's rule, Section 6.2.1) or Delta T ('speed'; mixing.py)",
+              choices=MIXING_PRIORITY),
+    Parameter("turn_reserve", 1.0, "Heading, speed priority: half Delta T always left beside "
+              "the speed offset (0 < R <= thruster_limit)", unit="lbf"),
+    Parameter("robust_pole_1", 0.85,
+              "Robust fallback: first pole of its design on the nominal model"),
+    Parameter("robust_pole_2", 0.9,
+              "Robust fallback: second pole of its design on the nominal model"),
+    Parameter("robust_bias", True, "The robust fallback cancels the estimator's c (false: "
+              "the thesis's law, no bias term; robust.py)"),
+    Parameter("min_b2_fraction", 0.1, "Adaptive design used only when b2 >= this fraction of "
+              "the channel's nominal b2; else the robust law acts", valid="> 0"),
+    Parameter("hold_integral_time", 10.0, "Integral action in holds: time constant tau_I of "
+              "the position trim (hold_integral.py); 0: off, the thesis's laws", unit="s"),
+    Parameter("hold_integral_band", 0.01, "Trim integrates only while |reference - desired| "
+              "<= this (channel units: ft or deg)"),
+    Parameter("hold_integral_limit", 0.2,
+              "Bound on the trim's magnitude (channel units: ft or deg)"),
+)
+FEEDFORWARD = Parameter(
+    "feedforward", True, "Follow the reference model (feedforward + tracking-error feedback, "
+    "law_common.state_feedback); false: eq. 3.2.5's regulator as the thesis prints it")
+
+
 class ControllerSlave(SlaveBase):
     """Base of PolePlacementController, LQGController, SlidingModeController, RobustController."""
 
     description = "Sea Squirt controller"
+    parameters = CONTROLLER_PARAMETERS
     always_robust = False  # RobustController: the robust law at every sample
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("channel", "depth", description="Channel: depth or heading",
-                           type_="String", choices=set(CHANNELS))
-        self.add_parameter("sample_time", DEFAULT_STEP_SIZE, "s",
-                           "Sampling period T; the law acts at multiples of it",
-                           bounds=(1e-3, 10.0))
-        self.add_parameter("thrust_limit", 5.0, "lbf",
-                           "Limit on the control T_v or Delta T (Section 3.2.1)")
-        self.add_parameter("thruster_limit", 5.0, "lbf",
-                           "Heading: per-thruster limit on T_p and T_s (Section 6.2.1)")
-        self.add_parameter("mixing_priority", "heading", description="Heading: which yields "
-                           "at the thruster limit, the speed offset ('heading', the thesis's "
-                           "rule, Section 6.2.1) or Delta T ('speed'; mixing.py)",
-                           type_="String", choices=set(PRIORITIES))
-        self.add_parameter("turn_reserve", 1.0, "lbf",
-                           "Heading, speed priority: half Delta T always left beside the "
-                           "speed offset (0 < R <= thruster_limit)")
-        self.add_parameter("robust_pole_1", 0.85, "",
-                           "Robust fallback: first pole of its design on the nominal model")
-        self.add_parameter("robust_pole_2", 0.9, "",
-                           "Robust fallback: second pole of its design on the nominal model")
-        self.add_parameter("robust_bias", True, description="The robust fallback cancels the "
-                           "estimator's c (false: the thesis's law, no bias term; robust.py)",
-                           type_="Boolean")
-        self.add_parameter("min_b2_fraction", 0.1, "",
-                           "Adaptive design used only when b2 >= this fraction of the "
-                           "channel's nominal b2; else the robust law acts")
-        self.add_parameter("hold_integral_time", 10.0, "s",
-                           "Integral action in holds: time constant tau_I of the position trim "
-                           "(hold_integral.py); 0: off, the thesis's laws")
-        self.add_parameter("hold_integral_band", 0.01, "",
-                           "Trim integrates only while |reference - desired| <= this "
-                           "(channel units: ft or deg)")
-        self.add_parameter("hold_integral_limit", 0.2, "",
-                           "Bound on the trim's magnitude (channel units: ft or deg)")
-        self.add_law_parameters()
+        self.declare_parameters()
         limits = (-SETPOINT_ERROR_LIMIT, SETPOINT_ERROR_LIMIT)
         self.add_ports(CONTROLLER_INPUTS, "input",
                        bounds={"forward_setpoint_error": limits,
@@ -114,21 +121,12 @@ class ControllerSlave(SlaveBase):
         return forward, reverse
 
     # -- for the state-feedback laws (pole placement, LQG) -------------------------
-    def add_feedforward_parameter(self):
-        self.add_parameter("feedforward", True, description="Follow the reference model "
-                           "(feedforward + tracking-error feedback, law_common.state_feedback); "
-                           "false: eq. 3.2.5's regulator as the thesis prints it",
-                           type_="Boolean")
-
     def feedforward_inputs(self) -> dict:
         """The keyword inputs of a state-feedback law's ``control`` for model following."""
         return dict(a2=self.a2, desired=self.desired, desired_rate=self.desired_rate,
                     desired_rate_next=self.desired_rate_next)
 
     # -- subclass hooks --------------------------------------------------------
-    def add_law_parameters(self):
-        """Declare the law's own parameters."""
-
     def build_law(self, sample_time, limit, min_b2, wrap):
         """Return the law object, validating its parameters (ValueError)."""
         return None
@@ -139,23 +137,14 @@ class ControllerSlave(SlaveBase):
 
     # -- FMI -------------------------------------------------------------------
     def initialize(self):
-        if self.channel not in CHANNELS:
-            raise ValueError(f"channel = {self.channel!r} is not one of {list(CHANNELS)}")
-        if not (math.isfinite(self.sample_time) and self.sample_time > 0.0):
-            raise ValueError(f"sample_time = {self.sample_time!r} must be finite and > 0")
         validate_limit("thrust_limit", self.thrust_limit)
         validate_limit("thruster_limit", self.thruster_limit)
-        if self.mixing_priority not in PRIORITIES:
-            raise ValueError(f"mixing_priority = {self.mixing_priority!r} is not one of "
-                             f"{list(PRIORITIES)}")
         if not (math.isfinite(self.turn_reserve)
                 and 0.0 < self.turn_reserve <= self.thruster_limit):
             raise ValueError(f"turn_reserve = {self.turn_reserve!r} must be in "
                              f"(0, thruster_limit = {self.thruster_limit!r}] lbf")
         poles = (validate_pole("robust_pole_1", self.robust_pole_1),
                  validate_pole("robust_pole_2", self.robust_pole_2))
-        if not (math.isfinite(self.min_b2_fraction) and self.min_b2_fraction > 0.0):
-            raise ValueError(f"min_b2_fraction = {self.min_b2_fraction!r} must be finite and > 0")
         wrap = self.channel == "heading"
         self.robust = RobustLaw.for_channel(self.channel, poles, self.sample_time,
                                             self.thrust_limit)

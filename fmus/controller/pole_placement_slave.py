@@ -1,6 +1,7 @@
 """PolePlacementController FMU: the adaptive pole-placement law of eq. 3.2.5 / 6.2.2."""
 
-from .controller_slave import ControllerSlave
+from ..common.parameters import Parameter
+from .controller_slave import CONTROLLER_PARAMETERS, FEEDFORWARD, ControllerSlave
 from .pole_placement import PolePlacementLaw
 
 __all__ = ["PolePlacementController"]
@@ -12,10 +13,11 @@ class PolePlacementController(ControllerSlave):
     description = ("Sea Squirt adaptive pole-placement controller (Clauberg 1991, eq. 3.2.5); "
                    "pure Python, needs no numpy or scipy")
 
-    def add_law_parameters(self):
-        self.add_parameter("pole_1", 0.7, "", "First closed-loop pole (|pole| < 1)")
-        self.add_parameter("pole_2", 0.8, "", "Second closed-loop pole (|pole| < 1)")
-        self.add_feedforward_parameter()
+    parameters = CONTROLLER_PARAMETERS + (
+        Parameter("pole_1", 0.7, "First closed-loop pole (|pole| < 1)"),
+        Parameter("pole_2", 0.8, "Second closed-loop pole (|pole| < 1)"),
+        FEEDFORWARD,
+    )
 
     def build_law(self, sample_time, limit, min_b2, wrap):
         return PolePlacementLaw((self.pole_1, self.pole_2), sample_time, limit, min_b2, wrap,

@@ -1,6 +1,7 @@
 """SlidingModeController FMU: the adaptive sliding-mode law of eq. 3.2.24."""
 
-from .controller_slave import ControllerSlave
+from ..common.parameters import Parameter
+from .controller_slave import CONTROLLER_PARAMETERS, ControllerSlave
 from .sliding_mode import SlidingModeLaw
 
 __all__ = ["SlidingModeController"]
@@ -12,15 +13,15 @@ class SlidingModeController(ControllerSlave):
     description = ("Sea Squirt adaptive sliding-mode controller (Clauberg 1991, eq. 3.2.24); "
                    "pure Python, needs no numpy or scipy")
 
-    def add_law_parameters(self):
-        self.add_parameter("lambda_slope", 1.0, "1/s",
-                           "Sliding-surface slope lambda; surface pole 1 - lambda T")
-        self.add_parameter("mu", 0.9, "", "Contraction of s per sample, 0 < mu < 1 (eq. 3.2.15)")
-        self.add_parameter("eta", 0.1, "", "Reaching gain eta [ft/s or deg/s] (eq. 3.2.17)")
-        self.add_parameter("phi", 0.5, "", "Boundary-layer thickness Phi [ft/s or deg/s]")
-        self.add_parameter("include_b1", False, description=(
-            "False: neglect b1 as eq. 3.2.24 does; True: divide by b2 + lambda b1 "
-            "(exact s dynamics)"), type_="Boolean")
+    parameters = CONTROLLER_PARAMETERS + (
+        Parameter("lambda_slope", 1.0,
+                  "Sliding-surface slope lambda; surface pole 1 - lambda T", unit="1/s"),
+        Parameter("mu", 0.9, "Contraction of s per sample, 0 < mu < 1 (eq. 3.2.15)"),
+        Parameter("eta", 0.1, "Reaching gain eta [ft/s or deg/s] (eq. 3.2.17)"),
+        Parameter("phi", 0.5, "Boundary-layer thickness Phi [ft/s or deg/s]"),
+        Parameter("include_b1", False, "False: neglect b1 as eq. 3.2.24 does; True: divide by "
+                  "b2 + lambda b1 (exact s dynamics)"),
+    )
 
     def build_law(self, sample_time, limit, min_b2, wrap):
         return SlidingModeLaw(self.lambda_slope, self.mu, self.eta, self.phi,

@@ -12,22 +12,26 @@ it is stale).
 
 from dataclasses import dataclass, field, fields, replace
 import math
-import re
 
 from ..common.instruments import DEPTH_GAUGE_RANGE
+from ..common.parameters import Choice, Column, Parameter, Table, declared_type, range_problem
 from ..common.thrust_lag import LAG_TIME_CONSTANT_RANGE
 from .ekf import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
            "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH", "METHODS", "parameter",
-           "fmu_description", "fmi_type", "channel_default"]
+           "fmu_description", "fmi_type", "channel_default", "declaration",
+           "ESTIMATOR_TABLES", "SPEED_SCHEDULES", "THESIS_CORRUPTION"]
 
 SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
+# Section 6.2.2's corrupted estimates (b1, a1, a2, b2, c) [ft/lbf, -, s/ft, ft/s/lbf, lbf]
+THESIS_CORRUPTION = (0.0, 0.5, 0.0, 0.01, -1.0)
 # Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
 # while exciting (default); y - desired always; y - parallel model always; the
 # EKF innovation.
 RESIDUAL_SOURCES = ("tracking_output_error", "tracking", "output_error", "innovation")
 METHODS = ("ekf", "rls", "nlms", "oem")
+SPEED_SCHEDULES = ("off", "pitch", "relearn", "recall")
 
 # Heading defaults are the depth ones carried over by a change of units: with
 # 1 ft of depth ~ 18 deg of heading (the ratio of the safety-net limits, 1 ft
@@ -98,9 +102,6 @@ THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d",
                               q_forward_error=0.0, fbi_thrust_spread_limit=1000.0,
                               pitch_speed=0.0)
 
-# Ranges of a single value: "> 0" / ">= 0" or an interval "(0, 1]", "[0, 1)".
-_COMPARISON = re.compile(r"^(>=|>) (\S+)$")
-_INTERVAL = re.compile(r"^([\[(])(\S+), (\S+)([\])])$")
 _FORWARD_ERROR_RANGE = "[{:g}, {:g}]".format(*FORWARD_ERROR_BOUNDS)
 # Real FMU bounds refuse, at the set, the extreme values that would overflow a
 # sample count or a covariance (the fuzz found "cannot convert float infinity to
@@ -111,7 +112,7 @@ _CHANNEL_SUFFIX = f" ({SENTINEL:g} = channel default)"
 
 
 def parameter(default, description, unit="", *, valid=None, bounds=None, choices=None,
-              channel_default=None, channel_units=None, also=None):
+              channel_default=None, channel_units=None, also=None, table=False):
     """Declare one estimator parameter: a dataclass field with its metadata.
 
     Parameters
@@ -129,8 +130,8 @@ def parameter(default, description, unit="", *, valid=None, bounds=None, choices
         defaults are filled in: ``"> 0"``, ``">= 0"`` or an interval such as ``"(0, 1]"``.
     bounds : tuple of (float or None), optional
         Inclusive (low, high) of the FMU variable, refused at the set.
-    choices : tuple of str, optional
-        The values a String may take (FMU and validation).
+    choices : Choice, optional
+        The items of an Enumeration (FMU and validation).
     channel_default : str or tuple of (str, int), optional
         Key of CHANNEL_DEFAULTS (with an index into a tuple entry) the value
         takes when left at SENTINEL.
@@ -138,6 +139,9 @@ def parameter(default, description, unit="", *, valid=None, bounds=None, choices
         The (depth, heading) units of a channel-dependent quantity, for the readme.
     also : tuple of (float, str), optional
         One value accepted outside ``valid`` and what it means, e.g. (-1, "never").
+    table : bool
+        The value comes from a :class:`Table` of the FMU (``ESTIMATOR_TABLES``), not
+        from one parameter.
 
     Returns
     -------
@@ -145,8 +149,21 @@ def parameter(default, description, unit="", *, valid=None, bounds=None, choices
     """
     metadata = dict(description=description, unit=unit, valid=valid, bounds=bounds,
                     choices=choices, channel_default=channel_default,
-                    channel_units=channel_units, also=also)
+                    channel_units=channel_units, also=also, table=table)
     return field(default=default, metadata=metadata)
+
+
+def declaration(spec) -> Parameter:
+    """The FMU parameter a field of :class:`EstimatorConfig` declares (common/parameters.py).
+
+    Its ``valid`` range is left to :meth:`EstimatorConfig.validate`, which applies it
+    after the channel defaults are filled in.
+    """
+    meta = spec.metadata
+    type_ = fmi_type(spec)
+    return Parameter(spec.name, float(spec.default) if type_ == "Real" else spec.default,
+                     fmu_description(spec), unit=meta["unit"] if type_ == "Real" else "",
+                     bounds=meta["bounds"], choices=meta["choices"])
 
 
 def fmu_description(spec) -> str:
@@ -164,25 +181,6 @@ def channel_default(spec, channel: str):
     return CHANNEL_DEFAULTS[channel][key]
 
 
-def _range_problem(value, valid: str, unit: str):
-    """Why ``value`` is outside ``valid``, or None when it is inside."""
-    comparison = _COMPARISON.match(valid)
-    if comparison:
-        operator, bound = comparison.group(1), float(comparison.group(2))
-        inside = value > bound if operator == ">" else value >= bound
-        return None if inside else f"must be {valid}"
-    interval = _INTERVAL.match(valid)
-    if interval is None:
-        raise ValueError(f"range {valid!r} is neither '> x', '>= x' nor an interval")
-    opening, low, high, closing = interval.groups()
-    low, high = float(low), float(high)
-    above = value >= low if opening == "[" else value > low
-    below = value <= high if closing == "]" else value < high
-    if above and below:
-        return None
-    return f"is not in {valid}" + (f" {unit}" if unit else "")
-
-
 @dataclass
 class EstimatorConfig:
     """Every parameter of the estimator, named as the FMU parameters.
@@ -192,9 +190,9 @@ class EstimatorConfig:
     """
 
     channel: str = parameter("depth", "Channel: depth or heading",
-                             choices=tuple(CHANNEL_DEFAULTS))
+                             choices=Choice("Channel", tuple(CHANNEL_DEFAULTS)))
     method: str = parameter("ekf", "Identification method: ekf (4.1), rls (3.1.1), "
-                            "nlms (3.1.2), oem (3.1.3)", choices=METHODS)
+                            "nlms (3.1.2), oem (3.1.3)", choices=Choice("Method", METHODS))
     sample_time: float = parameter(0.2, "Sampling period T; the estimator acts at multiples "
                                    "of it", "s", valid="> 0", bounds=(1e-3, 10.0))
     # EKF weights, eq. 4.1.9 (Q) and 4.1.8 (R)
@@ -301,7 +299,7 @@ class EstimatorConfig:
                                      "tracking_output_error (measurement - desired, but "
                                      "measurement - parallel model while exciting), tracking, "
                                      "output_error or innovation (readme)",
-                                     choices=RESIDUAL_SOURCES)
+                                     choices=Choice("ResidualSource", RESIDUAL_SOURCES))
     # -1 is resolved by a rule (hold_time, innovation 0), not by CHANNEL_DEFAULTS
     residual_settle_time: float = parameter(SENTINEL, "Residual average counts only samples "
                                             "this long after a command change and needs a "
@@ -312,9 +310,10 @@ class EstimatorConfig:
                                        "with corruption_estimates and reset P to P0 at this "
                                        "time (-1 = never)", "s", valid=">= 0",
                                        bounds=(-1.0, 1e7), also=(-1.0, "never"))
-    corruption_estimates: str = parameter("0 0.5 0 0.01 -1", "Estimates 'b1 a1 a2 b2 c' "
-                                          "written at corruption_time (Section 6.2.2: "
-                                          "0 0.5 0 0.01 -1)")
+    # a table (vector) of the FMU: the String and corruption_estimates[1..5]
+    corruption_estimates: tuple = parameter(THESIS_CORRUPTION, "Estimates (b1, a1, a2, b2, c) "
+                                            "written at corruption_time (Section 6.2.2: "
+                                            "0 0.5 0 0.01 -1)", table=True)
     corruption_restarts_fbi: bool = parameter(True, "The corruption also restarts the FBI "
                                               "window (the pre-change thrust history is "
                                               "treated as stale)")
@@ -435,7 +434,7 @@ class EstimatorConfig:
                                     "parameters' covariance and adapt for hold_time; 'recall' "
                                     "the same, starting from the estimates last learned at "
                                     "that speed (both with the pitch term told)",
-                                    choices=("off", "pitch", "relearn", "recall"))
+                                    choices=Choice("SpeedSchedule", SPEED_SCHEDULES))
     # [lbf/(ft/s)^2]: no FMI unit for it in UNIT_DEFINITIONS, so in the text
     cruise_drag: float = parameter(0.42, "Forward thrust per thruster over u^2 at a steady "
                                    "cruise [lbf/(ft/s)^2] (eq. 6.2.3: 1.68 lbf at 2 ft/s): the "
@@ -474,9 +473,9 @@ class EstimatorConfig:
         for spec in fields(self):
             choices = spec.metadata["choices"]
             value = getattr(self, spec.name)
-            if choices is not None and value not in choices:
+            if choices is not None and value not in choices.items:
                 raise ValueError(f"parameter {spec.name} = {value!r} is not one of "
-                                 f"{', '.join(map(repr, choices))}")
+                                 f"{', '.join(map(repr, choices.items))}")
 
     def validate(self):
         """Check every value against its declared range (after :meth:`resolved`).
@@ -496,7 +495,7 @@ class EstimatorConfig:
                 spec.metadata["also"]
             if valid is None or (also is not None and value == also[0]):
                 continue
-            problem = _range_problem(value, valid, spec.metadata["unit"])
+            problem = range_problem(value, valid, spec.metadata["unit"])
             if problem is not None:
                 if also is not None:
                     problem += f" or {also[0]:g} ({also[1]})"
@@ -541,16 +540,13 @@ class EstimatorConfig:
 
     @property
     def corruption_parameters(self):
-        """(b1, a1, a2, b2, c) parsed from ``corruption_estimates``."""
-        text = self.corruption_estimates.replace(",", " ").replace(";", " ")
-        try:
-            values = tuple(float(v) for v in text.split())
-        except ValueError:
-            values = ()
-        if len(values) != 5 or not all(math.isfinite(v) for v in values):
-            raise ValueError(f"parameter corruption_estimates = {self.corruption_estimates!r} "
-                             "must be five finite numbers 'b1 a1 a2 b2 c'")
-        return values
+        """(b1, a1, a2, b2, c) of ``corruption_estimates``, checked."""
+        values = tuple(self.corruption_estimates)
+        if len(values) != 5 or not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                       for v in values):
+            raise ValueError(f"parameter corruption_estimates = {values!r} must be five "
+                             "finite numbers (b1, a1, a2, b2, c)")
+        return tuple(float(v) for v in values)
 
     @property
     def initial_parameters(self):
@@ -559,9 +555,29 @@ class EstimatorConfig:
                 self.c_initial)
 
 
-_FMI_TYPES = ((bool, "Boolean"), (int, "Integer"), (float, "Real"), (str, "String"))
-
-
 def fmi_type(spec) -> str:
-    """FMI type name of a field, from its default's Python type (bool before int)."""
-    return next(name for kind, name in _FMI_TYPES if isinstance(spec.default, kind))
+    """FMI type of a field: Enumeration with choices, else from its default's Python type."""
+    if spec.metadata["choices"] is not None:
+        return "Enumeration"
+    return declared_type(spec.default)
+
+
+def _corruption_row(text, parameter_name):
+    values = text.replace(",", " ").replace(";", " ").split()
+    try:
+        row = tuple(float(v) for v in values)
+    except ValueError:
+        row = ()
+    if len(row) != 5 or not all(math.isfinite(v) for v in row):
+        raise ValueError(f"{parameter_name} = {text!r} must be five finite numbers "
+                         "'b1 a1 a2 b2 c'")
+    return [row]
+
+
+CORRUPTION_ESTIMATES = Table(
+    "corruption_estimates", "Estimates (b1, a1, a2, b2, c) written at corruption_time "
+    "(Section 6.2.2: 0 0.5 0 0.01 -1)",
+    columns=tuple(Column(name) for name in ("b1", "a1", "a2", "b2", "c")),
+    parse=_corruption_row, default_rows=(THESIS_CORRUPTION,), text_form="'b1 a1 a2 b2 c'")
+# The tables of the estimator FMU: each fills the field of the same name.
+ESTIMATOR_TABLES = (CORRUPTION_ESTIMATES,)

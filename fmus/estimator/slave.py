@@ -19,7 +19,7 @@ from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi import SlaveBase, sample_indices
 from ..common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
-from .config import EstimatorConfig, fmi_type, fmu_description
+from .config import ESTIMATOR_TABLES, EstimatorConfig, declaration, fmi_type
 from .supervisor import EstimatorSupervisor
 
 __all__ = ["SeaSquirtEstimator"]
@@ -40,16 +40,15 @@ class SeaSquirtEstimator(SlaveBase):
                    "gating and excitation, reference model and safety-net decision. "
                    "Needs numpy in the host Python.")
 
+    # Every parameter as EstimatorConfig declares it (config.py); a field filled
+    # by a table (corruption_estimates) is that table's String and numbers.
+    parameters = tuple(declaration(spec) for spec in fields(EstimatorConfig)
+                       if not spec.metadata["table"])
+    tables = ESTIMATOR_TABLES
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        # Every parameter as EstimatorConfig declares it (config.py): type from
-        # the default, unit, description, FMU bounds and String choices.
-        for spec in fields(EstimatorConfig):
-            meta, type_ = spec.metadata, fmi_type(spec)
-            start = float(spec.default) if type_ == "Real" else spec.default
-            self.add_parameter(spec.name, start, meta["unit"] if type_ == "Real" else "",
-                               fmu_description(spec), type_=type_, bounds=meta["bounds"],
-                               choices=meta["choices"])
+        self.declare_parameters()
         self.add_ports(ESTIMATOR_INPUTS, "input",
                        bounds={"control": (-100.0, 100.0),  # [lbf] 20 x the thrust limit
                                "measurement": (-1e4, 1e4),
@@ -62,11 +61,16 @@ class SeaSquirtEstimator(SlaveBase):
         self.supervisor = None
         self.last_sample_index = None
 
+    def check_parameters(self):
+        """Left to EstimatorConfig, which checks the ranges after the channel defaults."""
+
     def initialize(self):
         # pythonfmu hands Integers and Booleans back as set; the config wants Python's types
         convert = {"Integer": int, "Boolean": bool}
         values = {spec.name: convert.get(fmi_type(spec), _same)(getattr(self, spec.name))
-                  for spec in fields(EstimatorConfig)}
+                  for spec in fields(EstimatorConfig) if not spec.metadata["table"]}
+        for table in self.tables:
+            values[table.name] = self.table_rows(table)[0]
         self.supervisor = EstimatorSupervisor(EstimatorConfig(**values))
         self.last_sample_index = None
         self._publish()

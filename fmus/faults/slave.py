@@ -10,14 +10,14 @@ out-of-range ``signal_in`` is a logged error naming it and that doStep is
 discarded, the last good value kept.
 """
 
-import math
-
 from ..common.fmi import SlaveBase, DEFAULT_STEP_SIZE, sample_indices
+from ..common.parameters import Choice, Parameter
 from .injector import MODES, FaultInjector, FaultSettings
 
 __all__ = ["SignalFaultInjector", "SIGNAL_BOUND"]
 
 SIGNAL_BOUND = 1e9  # [signal unit] |signal_in| above this is a bad input, not a signal
+FAULT_MODE = Choice("FaultMode", MODES)
 
 
 class SignalFaultInjector(SlaveBase):
@@ -27,33 +27,37 @@ class SignalFaultInjector(SlaveBase):
                    "dropout, stuck, bias or noise burst on one connection between "
                    "start_time and end_time. Needs numpy in the host Python.")
 
+    parameters = (
+        Parameter("mode", "none", "Fault: none, dropout, stuck, bias, noise_burst",
+                  choices=FAULT_MODE),
+        Parameter("sample_time", DEFAULT_STEP_SIZE,
+                  "Sampling period T; the injector acts at multiples of it", unit="s",
+                  bounds=(1e-6, None), valid="> 0"),
+        Parameter("start_time", 0.0, "Fault window start (inclusive)", unit="s",
+                  bounds=(0.0, None)),
+        Parameter("end_time", 1e9, "Fault window end (exclusive)", unit="s",
+                  bounds=(0.0, None)),
+        Parameter("dropout_hold", True,
+                  "Dropout: hold the last value before the window (false: report "
+                  "dropout_value)"),
+        Parameter("dropout_value", 0.0, "Dropout: value reported when not holding "
+                  "[signal unit]", bounds=(-SIGNAL_BOUND, SIGNAL_BOUND)),
+        Parameter("stuck_at_value", False,
+                  "Stuck: at stuck_value (false: frozen at the window's first sample)"),
+        Parameter("stuck_value", 0.0, "Stuck: the stuck value [signal unit]",
+                  bounds=(-SIGNAL_BOUND, SIGNAL_BOUND)),
+        Parameter("bias", 0.0, "Bias: added offset [signal unit]",
+                  bounds=(-SIGNAL_BOUND, SIGNAL_BOUND)),
+        Parameter("noise_std", 0.0, "Noise burst: standard deviation [signal unit]",
+                  bounds=(0.0, SIGNAL_BOUND)),
+        Parameter("seed", 0, "Seed of numpy.random.default_rng for the noise burst",
+                  bounds=(0, None)),
+        Parameter("wrap", False, "Wrap the output to (-180, 180] deg (compass signals)"),
+    )
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("mode", "none", description="Fault: none, dropout, stuck, bias, "
-                           "noise_burst", type_="String", choices=set(MODES))
-        self.add_parameter("sample_time", DEFAULT_STEP_SIZE, "s",
-                           "Sampling period T; the injector acts at multiples of it",
-                           bounds=(1e-6, None))
-        self.add_parameter("start_time", 0.0, "s", "Fault window start (inclusive)",
-                           bounds=(0.0, None))
-        self.add_parameter("end_time", 1e9, "s", "Fault window end (exclusive)",
-                           bounds=(0.0, None))
-        self.add_parameter("dropout_hold", True, description="Dropout: hold the last value "
-                           "before the window (false: report dropout_value)", type_="Boolean")
-        self.add_parameter("dropout_value", 0.0, description="Dropout: value reported when "
-                           "not holding [signal unit]", bounds=(-SIGNAL_BOUND, SIGNAL_BOUND))
-        self.add_parameter("stuck_at_value", False, description="Stuck: at stuck_value "
-                           "(false: frozen at the window's first sample)", type_="Boolean")
-        self.add_parameter("stuck_value", 0.0, description="Stuck: the stuck value "
-                           "[signal unit]", bounds=(-SIGNAL_BOUND, SIGNAL_BOUND))
-        self.add_parameter("bias", 0.0, description="Bias: added offset [signal unit]",
-                           bounds=(-SIGNAL_BOUND, SIGNAL_BOUND))
-        self.add_parameter("noise_std", 0.0, description="Noise burst: standard deviation "
-                           "[signal unit]", bounds=(0.0, SIGNAL_BOUND))
-        self.add_parameter("seed", 0, description="Seed of numpy.random.default_rng for the "
-                           "noise burst", type_="Integer", bounds=(0, None))
-        self.add_parameter("wrap", False, description="Wrap the output to (-180, 180] deg "
-                           "(compass signals)", type_="Boolean")
+        self.declare_parameters()
         self.add_input("signal_in", 0.0, description="Signal before the fault [signal unit]",
                        bounds=(-SIGNAL_BOUND, SIGNAL_BOUND))
         self.add_output("signal_out", 0.0, description="Signal after the fault [signal unit]")
@@ -63,9 +67,6 @@ class SignalFaultInjector(SlaveBase):
         self.last_sample_index = None
 
     def initialize(self):
-        if not (math.isfinite(self.sample_time) and self.sample_time > 0.0):
-            raise ValueError(f"parameter sample_time = {self.sample_time!r} must be finite "
-                             "and > 0")
         settings = FaultSettings(
             mode=self.mode, start_time=self.start_time, end_time=self.end_time,
             dropout_hold=bool(self.dropout_hold), dropout_value=self.dropout_value,

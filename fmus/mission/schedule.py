@@ -6,8 +6,9 @@ newlines, each row ``time depth heading speed`` in s, ft, deg, lbf::
     0 5 0 0; 60 6 90 2.5; 120 6 -90 2.5
 
 At time t the commands are those of the last row whose time is <= t (the first
-row before its time). Text, because FMI 2.0 has no array parameters and every
-host can set a String.
+row before its time). The FMU also takes the rows as numbers
+(``schedule_rows`` and ``schedule[i,j]``), for hosts that set no Strings; both
+forms obey the rules of :func:`schedule_rows`.
 """
 
 from dataclasses import dataclass
@@ -16,7 +17,8 @@ import math
 
 from ..common.angles import wrap_deg
 
-__all__ = ["MissionRow", "MissionSchedule", "parse_schedule", "format_schedule"]
+__all__ = ["MissionRow", "MissionSchedule", "parse_schedule", "schedule_rows",
+           "format_schedule"]
 
 
 @dataclass(frozen=True)
@@ -37,20 +39,34 @@ def parse_schedule(text: str) -> list:
             raise ValueError(f"schedule row {number} {chunk!r}: expected 4 numbers "
                              f"(time depth heading speed), got {len(fields)}")
         try:
-            time, depth, heading, speed = (float(f) for f in fields)
+            rows.append(tuple(float(f) for f in fields))
         except ValueError:
             raise ValueError(f"schedule row {number} {chunk!r}: not numbers") from None
+    return schedule_rows(rows, shown=[c for c in chunks if c])
+
+
+def schedule_rows(rows, shown=None) -> list:
+    """Check rows of (time, depth, heading, speed) and make them MissionRows.
+
+    The text and the numeric form of the FMU obey the same rules: finite values,
+    times >= 0 and increasing, at least one row. ``shown`` is how each row is
+    named in a message (its text); by default the numbers.
+    """
+    checked = []
+    for number, row in enumerate(rows, start=1):
+        chunk = shown[number - 1] if shown else " ".join(f"{v:g}" for v in row)
+        time, depth, heading, speed = row
         if not all(math.isfinite(v) for v in (time, depth, heading, speed)):
             raise ValueError(f"schedule row {number} {chunk!r}: values must be finite")
         if time < 0.0:
             raise ValueError(f"schedule row {number} {chunk!r}: time {time} < 0")
-        if rows and time <= rows[-1].time:
+        if checked and time <= checked[-1].time:
             raise ValueError(f"schedule row {number} {chunk!r}: times must increase "
-                             f"(previous row at {rows[-1].time} s)")
-        rows.append(MissionRow(time, depth, wrap_deg(heading), speed))
-    if not rows:
+                             f"(previous row at {checked[-1].time} s)")
+        checked.append(MissionRow(time, depth, wrap_deg(heading), speed))
+    if not checked:
         raise ValueError("schedule is empty: give at least one row 'time depth heading speed'")
-    return rows
+    return checked
 
 
 def format_schedule(rows) -> str:

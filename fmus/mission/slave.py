@@ -1,10 +1,27 @@
 """FMI face of the mission schedule (thin adapter over schedule.MissionSchedule)."""
 
 from ..common.fmi import SAMPLE_TOLERANCE, SlaveBase
+from ..common.parameters import Column, Parameter, Table
 from ..common.ports import MISSION_OUTPUTS
-from .schedule import MissionSchedule, parse_schedule
+from .schedule import MissionSchedule, parse_schedule, schedule_rows
 
-DEFAULT_SCHEDULE = "0 5 0 0; 20 6 0 0; 60 4 0 0; 100 5 0 0"
+__all__ = ["MissionScheduleSlave", "SCHEDULE", "DEFAULT_ROWS"]
+
+DEFAULT_ROWS = ((0.0, 5.0, 0.0, 0.0), (20.0, 6.0, 0.0, 0.0), (60.0, 4.0, 0.0, 0.0),
+                (100.0, 5.0, 0.0, 0.0))  # [s, ft, deg, lbf]
+MAX_ROWS = 64  # [-] rows of the numeric form; the text form has no limit
+
+
+def _parse(text, _name):
+    return [(r.time, r.depth, r.heading, r.speed) for r in parse_schedule(text)]
+
+
+SCHEDULE = Table(
+    "schedule", "Mission rows (time, depth, heading, speed) [s, ft, deg, lbf]",
+    columns=(Column("time", "s", bounds=(0.0, None)), Column("depth", "ft"),
+             Column("heading", "deg"), Column("speed", "lbf")),
+    parse=_parse, max_rows=MAX_ROWS, default_rows=DEFAULT_ROWS,
+    text_form="'time depth heading speed' rows separated by ';'")
 
 
 class MissionScheduleSlave(SlaveBase):
@@ -13,17 +30,18 @@ class MissionScheduleSlave(SlaveBase):
     description = ("Sea Squirt mission schedule: piecewise-constant depth [ft], heading [deg] "
                    "and speed [lbf] commands. Pure Python: needs only the host's Python 3.")
 
+    parameters = (Parameter("sample_time", 0.2, "Sample period T", unit="s",
+                            bounds=(1e-6, None)),)
+    tables = (SCHEDULE,)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("schedule", DEFAULT_SCHEDULE, type_="String",
-                           description="Rows 'time depth heading speed' [s ft deg lbf] "
-                                       "separated by ';'")
-        self.add_parameter("sample_time", 0.2, "s", "Sample period T", bounds=(1e-6, None))
+        self.declare_parameters()
         self.add_ports(MISSION_OUTPUTS, "output")
         self._schedule = None
 
     def initialize(self):
-        self._schedule = MissionSchedule(parse_schedule(self.schedule))
+        self._schedule = MissionSchedule(schedule_rows(self.table_rows(SCHEDULE)))
         self._publish(self._schedule.at(0.0))
 
     def _publish(self, row):

@@ -8,13 +8,14 @@ the output variables. See readme.md for the timing of the discrete reduced
 model and of the sensors when h is not T.
 """
 
-from dataclasses import replace
+from dataclasses import fields, replace
 import math
 
 import numpy as np
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
 from ..common.fmi import SlaveBase
+from ..common.parameters import Choice, Column, Parameter, Table
 from ..common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL, ReducedParameters
 from .compiled_core import default_core
@@ -22,7 +23,8 @@ from .disturbances import DisturbanceParameters, parse_buoyancy_events
 from .reduced_vehicle import ReducedVehicle
 from .sensors import SensorParameters, SensorSuite
 from .sixdof import (COEFFICIENT_SETS, DEFAULT_COEFFICIENT_SET, DEFAULT_INTERNAL_STEP,
-                     TABLE_A2_1, SixDofVehicle, apply_overrides)
+                     TABLE_A2_1, SixDofVehicle)
+from .sixdof_coefficients import OVERRIDE_LIMIT, SixDofCoefficients, parse_overrides
 from .thrusters import MAX_THRUST, ThrusterParameters
 
 __all__ = ["SeaSquirtPlant", "PARAMETERS"]
@@ -32,118 +34,208 @@ TIME_TOLERANCE = 1e-6  # [-] fraction of T within which a time counts as a sampl
 ACCELEROMETER_STREAM = 1  # [-] second entropy word of the accelerometer's generator
 NOMINAL_VOLTAGE = 22.0  # [V] two 12-cell silver-zinc packs in parallel (Section 2.1.2)
 
-# (name, default, unit, description, type). The unit goes into the description
-# when it is not one of common.fmi.UNIT_DEFINITIONS.
+DYNAMICS = Choice("Dynamics", MODELS, ("six degrees of freedom, Appendix 2",
+                                       "eqs. 2.2.2 and 6.2.1, discrete at T"))
+COEFFICIENT_SET = Choice("CoefficientSet", tuple(COEFFICIENT_SETS))
+COEFFICIENT = Choice("SixDofCoefficient", tuple(f.name for f in fields(SixDofCoefficients)))
+
+# Bounds are physical ranges, inclusive: wide enough for any study of this 80 lb
+# vehicle, narrow enough that no accepted value overflows the six-dof state; a
+# value outside is refused at the set, logged with its name (fmi2Error).
 PARAMETERS = (
-    ("model", "sixdof", "", "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)", "String"),
-    ("sample_time", 0.2, "s", "Sampling period T: sensors sample and the reduced model steps at k T", "Real"),
-    ("seed", 0, "", "Seed of the sensor-noise random generator", "Integer"),
-    ("internal_step", DEFAULT_INTERNAL_STEP, "s", "Fixed RK4 step of the six-dof model; the default T/8 keeps the depth and heading within 1/1000 of an A/D count (readme)", "Real"),
-    ("compiled_core", True, "", "Six-dof model: run the RK4 steps in C, compiled by the build from the Python core's own equations, with the same floats (readme, Compiled core); false, or an FMU built without a C compiler: the Python core", "Boolean"),
-    ("mass", TABLE_A2_1.mass, "slug", "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)", "Real"),
-    ("weight", TABLE_A2_1.weight, "lbf", "Weight W", "Real"),
-    ("net_buoyancy", TABLE_A2_1.net_buoyancy, "lbf", "Net buoyancy B - W of the six-dof model, > 0 rises", "Real"),
-    ("coefficient_set", DEFAULT_COEFFICIENT_SET, "", "Six-dof vehicle: calibrated (Table A2.1 with M_uw = 0.29, N_uv = -0.05, the vehicle the thesis flew) or table_a2_1 (as printed)", "String"),
-    ("coefficient_overrides", "", "", "Six-dof coefficient overrides 'Z_ww=-3.2; M_uq=-0.4' (SixDofCoefficients names), applied on top of coefficient_set", "String"),
-    ("initial_depth", 5.0, "ft", "Initial depth, positive down", "Real"),
-    ("initial_heading", 0.0, "deg", "Initial heading", "Real"),
-    ("initial_speed", 0.0, "ft/s", "Initial forward speed u (six-dof)", "Real"),
-    ("initial_pitch", 0.0, "deg", "Initial pitch, positive nose up (six-dof)", "Real"),
-    ("initial_roll", 0.0, "deg", "Initial roll, positive starboard down (six-dof)", "Real"),
-    ("depth_b1", DEPTH_IDENTIFIED.b1, "", "Reduced depth model b1 of eq. 2.2.2 [ft/lbf]", "Real"),
-    ("depth_a1", DEPTH_IDENTIFIED.a1, "", "Reduced depth model a1 of eq. 2.2.2 [-]", "Real"),
-    ("depth_a2", DEPTH_IDENTIFIED.a2, "", "Reduced depth model a2 of eq. 2.2.2 [s/ft]", "Real"),
-    ("depth_b2", DEPTH_IDENTIFIED.b2, "", "Reduced depth model b2 of eq. 2.2.2 [ft/s/lbf]", "Real"),
-    ("depth_c", DEPTH_IDENTIFIED.c, "lbf", "Reduced depth model bias c = W - B of eq. 2.2.2", "Real"),
-    ("heading_b1", HEADING_NOMINAL.b1, "", "Reduced heading model hb1 of eq. 6.2.1 [deg/lbf]", "Real"),
-    ("heading_a1", HEADING_NOMINAL.a1, "", "Reduced heading model ha1 of eq. 6.2.1 [-]", "Real"),
-    ("heading_a2", HEADING_NOMINAL.a2, "", "Reduced heading model ha2 of eq. 6.2.1 [s/deg]", "Real"),
-    ("heading_b2", HEADING_NOMINAL.b2, "", "Reduced heading model hb2 of eq. 6.2.1 [deg/s/lbf]", "Real"),
-    ("heading_c", HEADING_NOMINAL.c, "lbf", "Reduced heading model bias hc of eq. 6.2.1", "Real"),
-    ("reduced_depth_quantization", 0.05, "ft", "Depth A/D step of the reduced model (Section 4.1)", "Real"),
-    ("max_thrust", MAX_THRUST, "lbf", "Saturation of each thruster at full duty", "Real"),
-    ("thruster_dead_zone_forward", 0.5, "lbf", "True forward dead-zone edge of each thruster (drive, Fig. 2.2)", "Real"),
-    ("thruster_dead_zone_reverse", 0.5, "lbf", "True reverse dead-zone edge of each thruster, magnitude", "Real"),
-    ("vertical_forward_setpoint_error", 0.0, "lbf", "Vertical thruster forward set-point error (6.1.1: 1.8)", "Real"),
-    ("vertical_reverse_setpoint_error", 0.0, "lbf", "Vertical thruster reverse set-point error", "Real"),
-    ("port_forward_setpoint_error", 0.0, "lbf", "Port thruster forward set-point error (6.2.2: 0.5 mismatch)", "Real"),
-    ("port_reverse_setpoint_error", 0.0, "lbf", "Port thruster reverse set-point error", "Real"),
-    ("starboard_forward_setpoint_error", 0.0, "lbf", "Starboard thruster forward set-point error", "Real"),
-    ("starboard_reverse_setpoint_error", 0.0, "lbf", "Starboard thruster reverse set-point error", "Real"),
-    ("battery_voltage", NOMINAL_VOLTAGE, "V", "Thruster battery voltage; thrust scales with (V/V_nominal)^2", "Real"),
-    ("battery_voltage_nominal", NOMINAL_VOLTAGE, "V", "Voltage the thruster driver is calibrated for", "Real"),
-    ("thrust_time_constant", 0.0, "s", "First-order thrust lag of every thruster, 0 = none (six-dof)", "Real"),
-    ("depth_gauge_range", 60.0, "ft", "Depth gauge full scale (reading clipped to [0, range])", "Real"),
-    ("depth_quantization", 60.0 / 1023.0, "ft", "Depth A/D step of the six-dof model (10 bits over 60 ft)", "Real"),
-    ("depth_noise_std", 0.0, "ft", "Depth sensor noise STANDARD DEVIATION, added before quantization", "Real"),
-    ("heading_quantization", 360.0 / 1024.0, "deg", "Compass quantization step", "Real"),
-    ("heading_noise_std", 0.0, "deg", "Compass noise standard deviation", "Real"),
-    ("attitude_quantization", 90.0 / 1023.0, "deg", "Pitch and roll sensor quantization step", "Real"),
-    ("pitch_noise_std", 0.0, "deg", "Pitch sensor noise standard deviation", "Real"),
-    ("roll_noise_std", 0.0, "deg", "Roll sensor noise standard deviation", "Real"),
-    ("yaw_rate_quantization", 200.0 / 1023.0, "deg/s", "Yaw-rate gyro quantization step", "Real"),
-    ("yaw_rate_noise_std", 0.0, "deg/s", "Yaw-rate gyro noise standard deviation", "Real"),
-    ("yaw_rate_bias", 0.0, "deg/s", "Initial yaw-rate gyro bias", "Real"),
-    ("yaw_rate_drift", 0.0, "", "Gyro bias random-walk intensity [deg/s/sqrt(s)]", "Real"),
-    ("accelerometer_noise_std", 0.0, "ft/s2", "Vertical accelerometer (beyond Table 2.1): noise standard deviation of one interval's mean acceleration", "Real"),
-    ("accelerometer_bias", 0.0, "ft/s2", "Vertical accelerometer: initial bias, positive down", "Real"),
-    ("accelerometer_bias_drift", 0.0, "", "Vertical accelerometer: bias random-walk intensity [ft/s^2/sqrt(s)]", "Real"),
-    ("thrust_disturbance_amplitude", 0.0, "lbf", "Sinusoidal vertical force disturbance amplitude (4.2.2: 1)", "Real"),
-    ("thrust_disturbance_period", 20.0, "s", "Period of the sinusoidal thrust disturbance", "Real"),
-    ("current_speed", 0.0, "ft/s", "Horizontal current speed (six-dof)", "Real"),
-    ("current_direction", 0.0, "deg", "Direction the current flows towards, clockwise from north", "Real"),
-    ("yaw_torque_disturbance", 0.0, "ft.lbf", "Constant cross-flow yaw moment, positive clockwise", "Real"),
-    ("buoyancy_events", "", "", "Net-buoyancy step changes 't1:dB1; t2:dB2' [s:lbf], cumulative", "String"),
+    Parameter("dynamics", "sixdof",
+              "Plant model: sixdof (Appendix 2) or reduced (eqs. 2.2.2, 6.2.1)",
+              choices=DYNAMICS, renamed_from=("model",)),
+    Parameter("sample_time", 0.2,
+              "Sampling period T: sensors sample and the reduced model steps at k T",
+              unit="s", bounds=(1e-3, 10.0), valid="> 0"),
+    Parameter("seed", 0, "Seed of the sensor-noise random generator", valid=">= 0"),
+    Parameter("internal_step", DEFAULT_INTERNAL_STEP,
+              "Fixed RK4 step of the six-dof model; the default T/8 keeps the depth and heading "
+              "within 1/1000 of an A/D count (readme)",
+              unit="s", bounds=(1e-4, 1.0), valid="> 0"),
+    Parameter("compiled_core", True,
+              "Six-dof model: run the RK4 steps in C, compiled by the build from the Python core's "
+              "own equations, with the same floats (readme, Compiled core); false, or an FMU built "
+              "without a C compiler: the Python core"),
+    Parameter("mass", TABLE_A2_1.mass,
+              "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)",
+              unit="slug", bounds=(0.1, 100.0), valid="> 0"),
+    Parameter("weight", TABLE_A2_1.weight,
+              "Weight W",
+              unit="lbf", bounds=(1.0, 2000.0), valid="> 0"),
+    Parameter("net_buoyancy", TABLE_A2_1.net_buoyancy,
+              "Net buoyancy B - W of the six-dof model, > 0 rises",
+              unit="lbf", bounds=(-50.0, 50.0)),
+    Parameter("coefficient_set", DEFAULT_COEFFICIENT_SET,
+              "Six-dof vehicle: calibrated (Table A2.1 with M_uw = 0.29, N_uv = -0.05, the vehicle "
+              "the thesis flew) or table_a2_1 (as printed)",
+              choices=COEFFICIENT_SET),
+    Parameter("initial_depth", 5.0,
+              "Initial depth, positive down",
+              unit="ft", bounds=(-5.0, 2000.0), valid="[0, 1000]"),
+    Parameter("initial_heading", 0.0,
+              "Initial heading",
+              unit="deg", bounds=(-1e4, 1e4)),  # [deg] wrapped on use
+    Parameter("initial_speed", 0.0,
+              "Initial forward speed u (six-dof)",
+              unit="ft/s", bounds=(-10.0, 10.0)),  # [ft/s] top speed is about 5
+    Parameter("initial_pitch", 0.0,
+              "Initial pitch, positive nose up (six-dof)",
+              unit="deg", bounds=(-80.0, 80.0)),  # [deg] Euler angles singular at 90
+    Parameter("initial_roll", 0.0,
+              "Initial roll, positive starboard down (six-dof)",
+              unit="deg", bounds=(-80.0, 80.0)),
+    Parameter("depth_b1", DEPTH_IDENTIFIED.b1,
+              "Reduced depth model b1 of eq. 2.2.2 [ft/lbf]",
+              bounds=(-10.0, 10.0)),
+    Parameter("depth_a1", DEPTH_IDENTIFIED.a1,
+              "Reduced depth model a1 of eq. 2.2.2 [-]",
+              bounds=(-10.0, 10.0)),  # reduced model, generous
+    Parameter("depth_a2", DEPTH_IDENTIFIED.a2,
+              "Reduced depth model a2 of eq. 2.2.2 [s/ft]",
+              bounds=(-100.0, 100.0)),  # reduced model, generous
+    Parameter("depth_b2", DEPTH_IDENTIFIED.b2,
+              "Reduced depth model b2 of eq. 2.2.2 [ft/s/lbf]",
+              bounds=(-10.0, 10.0)),
+    Parameter("depth_c", DEPTH_IDENTIFIED.c,
+              "Reduced depth model bias c = W - B of eq. 2.2.2",
+              unit="lbf", bounds=(-50.0, 50.0)),
+    Parameter("heading_b1", HEADING_NOMINAL.b1,
+              "Reduced heading model hb1 of eq. 6.2.1 [deg/lbf]",
+              bounds=(-100.0, 100.0)),
+    Parameter("heading_a1", HEADING_NOMINAL.a1,
+              "Reduced heading model ha1 of eq. 6.2.1 [-]",
+              bounds=(-10.0, 10.0)),
+    Parameter("heading_a2", HEADING_NOMINAL.a2,
+              "Reduced heading model ha2 of eq. 6.2.1 [s/deg]",
+              bounds=(-100.0, 100.0)),
+    Parameter("heading_b2", HEADING_NOMINAL.b2,
+              "Reduced heading model hb2 of eq. 6.2.1 [deg/s/lbf]",
+              bounds=(-100.0, 100.0)),
+    Parameter("heading_c", HEADING_NOMINAL.c,
+              "Reduced heading model bias hc of eq. 6.2.1",
+              unit="lbf", bounds=(-50.0, 50.0)),
+    Parameter("reduced_depth_quantization", 0.05,
+              "Depth A/D step of the reduced model (Section 4.1)",
+              unit="ft", bounds=(0.0, 60.0), valid="> 0"),
+    Parameter("max_thrust", MAX_THRUST,
+              "Saturation of each thruster at full duty",
+              unit="lbf", bounds=(0.0, 100.0), valid="> 0"),
+    Parameter("thruster_dead_zone_forward", 0.5,
+              "True forward dead-zone edge of each thruster (drive, Fig. 2.2)",
+              unit="lbf", bounds=(0.0, 20.0), valid=">= 0"),
+    Parameter("thruster_dead_zone_reverse", 0.5,
+              "True reverse dead-zone edge of each thruster, magnitude",
+              unit="lbf", bounds=(0.0, 20.0), valid=">= 0"),
+    Parameter("vertical_forward_setpoint_error", 0.0,
+              "Vertical thruster forward set-point error (6.1.1: 1.8)",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("vertical_reverse_setpoint_error", 0.0,
+              "Vertical thruster reverse set-point error",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("port_forward_setpoint_error", 0.0,
+              "Port thruster forward set-point error (6.2.2: 0.5 mismatch)",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("port_reverse_setpoint_error", 0.0,
+              "Port thruster reverse set-point error",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("starboard_forward_setpoint_error", 0.0,
+              "Starboard thruster forward set-point error",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("starboard_reverse_setpoint_error", 0.0,
+              "Starboard thruster reverse set-point error",
+              unit="lbf", bounds=(-20.0, 20.0)),
+    Parameter("battery_voltage", NOMINAL_VOLTAGE,
+              "Thruster battery voltage; thrust scales with (V/V_nominal)^2",
+              unit="V", bounds=(0.1, 100.0), valid="> 0"),
+    Parameter("battery_voltage_nominal", NOMINAL_VOLTAGE,
+              "Voltage the thruster driver is calibrated for",
+              unit="V", bounds=(0.1, 100.0), valid="> 0"),
+    Parameter("thrust_time_constant", 0.0,
+              "First-order thrust lag of every thruster, 0 = none (six-dof)",
+              unit="s", bounds=(0.0, 100.0), valid=">= 0"),
+    Parameter("depth_gauge_range", 60.0,
+              "Depth gauge full scale (reading clipped to [0, range])",
+              unit="ft", bounds=(0.0, 1e4), valid="> 0"),
+    Parameter("depth_quantization", 60.0 / 1023.0,
+              "Depth A/D step of the six-dof model (10 bits over 60 ft)",
+              unit="ft", bounds=(0.0, 60.0), valid="> 0"),
+    Parameter("depth_noise_std", 0.0,
+              "Depth sensor noise STANDARD DEVIATION, added before quantization",
+              unit="ft", bounds=(0.0, 100.0), valid=">= 0"),
+    Parameter("heading_quantization", 360.0 / 1024.0,
+              "Compass quantization step",
+              unit="deg", bounds=(0.0, 90.0), valid="> 0"),
+    Parameter("heading_noise_std", 0.0,
+              "Compass noise standard deviation",
+              unit="deg", bounds=(0.0, 180.0), valid=">= 0"),
+    Parameter("attitude_quantization", 90.0 / 1023.0,
+              "Pitch and roll sensor quantization step",
+              unit="deg", bounds=(0.0, 90.0), valid="> 0"),
+    Parameter("pitch_noise_std", 0.0,
+              "Pitch sensor noise standard deviation",
+              unit="deg", bounds=(0.0, 90.0), valid=">= 0"),
+    Parameter("roll_noise_std", 0.0,
+              "Roll sensor noise standard deviation",
+              unit="deg", bounds=(0.0, 90.0), valid=">= 0"),
+    Parameter("yaw_rate_quantization", 200.0 / 1023.0,
+              "Yaw-rate gyro quantization step",
+              unit="deg/s", bounds=(0.0, 1000.0), valid="> 0"),
+    Parameter("yaw_rate_noise_std", 0.0,
+              "Yaw-rate gyro noise standard deviation",
+              unit="deg/s", bounds=(0.0, 1000.0), valid=">= 0"),
+    Parameter("yaw_rate_bias", 0.0,
+              "Initial yaw-rate gyro bias",
+              unit="deg/s", bounds=(-1000.0, 1000.0)),
+    Parameter("yaw_rate_drift", 0.0,
+              "Gyro bias random-walk intensity [deg/s/sqrt(s)]",
+              bounds=(0.0, 100.0), valid=">= 0"),
+    Parameter("accelerometer_noise_std", 0.0,
+              "Vertical accelerometer (beyond Table 2.1): noise standard deviation of one "
+              "interval's mean acceleration",
+              unit="ft/s2", bounds=(0.0, 1000.0), valid=">= 0"),
+    Parameter("accelerometer_bias", 0.0,
+              "Vertical accelerometer: initial bias, positive down",
+              unit="ft/s2", bounds=(-1000.0, 1000.0)),
+    Parameter("accelerometer_bias_drift", 0.0,
+              "Vertical accelerometer: bias random-walk intensity [ft/s^2/sqrt(s)]",
+              bounds=(0.0, 100.0), valid=">= 0"),
+    Parameter("thrust_disturbance_amplitude", 0.0,
+              "Sinusoidal vertical force disturbance amplitude (4.2.2: 1)",
+              unit="lbf", bounds=(0.0, 50.0)),
+    Parameter("thrust_disturbance_period", 20.0,
+              "Period of the sinusoidal thrust disturbance",
+              unit="s", bounds=(0.0, 1e6), valid="> 0"),
+    Parameter("current_speed", 0.0,
+              "Horizontal current speed (six-dof)",
+              unit="ft/s", bounds=(0.0, 20.0), valid=">= 0"),
+    Parameter("current_direction", 0.0,
+              "Direction the current flows towards, clockwise from north",
+              unit="deg", bounds=(-1e4, 1e4)),
+    Parameter("yaw_torque_disturbance", 0.0,
+              "Constant cross-flow yaw moment, positive clockwise",
+              unit="ft.lbf", bounds=(-50.0, 50.0)),
 )
 
 
-# Physical ranges, inclusive, (low, high); None = unbounded on that side. Wide
-# enough for any study of this 80 lb vehicle, narrow enough that no accepted
-# value overflows the six-dof state: a value outside is refused at the set,
-# logged with its name, and the next doStep returns fmi2Discard.
-PARAMETER_BOUNDS = {
-    "sample_time": (1e-3, 10.0),  # [s]
-    "internal_step": (1e-4, 1.0),  # [s]
-    "mass": (0.1, 100.0),  # [slug]
-    "weight": (1.0, 2000.0),  # [lbf]
-    "net_buoyancy": (-50.0, 50.0),  # [lbf]
-    "initial_depth": (-5.0, 2000.0),  # [ft]
-    "initial_heading": (-1e4, 1e4),  # [deg] wrapped on use
-    "initial_speed": (-10.0, 10.0),  # [ft/s] top speed is about 5
-    "initial_pitch": (-80.0, 80.0),  # [deg] Euler angles singular at 90
-    "initial_roll": (-80.0, 80.0),  # [deg]
-    "depth_a1": (-10.0, 10.0), "depth_a2": (-100.0, 100.0),  # reduced model, generous
-    "depth_b1": (-10.0, 10.0), "depth_b2": (-10.0, 10.0), "depth_c": (-50.0, 50.0),
-    "heading_a1": (-10.0, 10.0), "heading_a2": (-100.0, 100.0),
-    "heading_b1": (-100.0, 100.0), "heading_b2": (-100.0, 100.0), "heading_c": (-50.0, 50.0),
-    "reduced_depth_quantization": (0.0, 60.0),  # [ft]
-    "max_thrust": (0.0, 100.0),  # [lbf]
-    "thruster_dead_zone_forward": (0.0, 20.0), "thruster_dead_zone_reverse": (0.0, 20.0),
-    "vertical_forward_setpoint_error": (-20.0, 20.0),
-    "vertical_reverse_setpoint_error": (-20.0, 20.0),
-    "port_forward_setpoint_error": (-20.0, 20.0), "port_reverse_setpoint_error": (-20.0, 20.0),
-    "starboard_forward_setpoint_error": (-20.0, 20.0),
-    "starboard_reverse_setpoint_error": (-20.0, 20.0),
-    "battery_voltage": (0.1, 100.0), "battery_voltage_nominal": (0.1, 100.0),  # [V]
-    "thrust_time_constant": (0.0, 100.0),  # [s]
-    "depth_gauge_range": (0.0, 1e4),  # [ft]
-    "depth_quantization": (0.0, 60.0),  # [ft]
-    "depth_noise_std": (0.0, 100.0),  # [ft]
-    "heading_quantization": (0.0, 90.0), "heading_noise_std": (0.0, 180.0),  # [deg]
-    "attitude_quantization": (0.0, 90.0),  # [deg]
-    "pitch_noise_std": (0.0, 90.0), "roll_noise_std": (0.0, 90.0),  # [deg]
-    "yaw_rate_quantization": (0.0, 1000.0), "yaw_rate_noise_std": (0.0, 1000.0),  # [deg/s]
-    "yaw_rate_bias": (-1000.0, 1000.0),  # [deg/s]
-    "yaw_rate_drift": (0.0, 100.0),  # [deg/s/sqrt(s)]
-    "accelerometer_noise_std": (0.0, 1000.0),  # [ft/s^2]
-    "accelerometer_bias": (-1000.0, 1000.0),  # [ft/s^2]
-    "accelerometer_bias_drift": (0.0, 100.0),  # [ft/s^2/sqrt(s)]
-    "thrust_disturbance_amplitude": (0.0, 50.0),  # [lbf]
-    "thrust_disturbance_period": (0.0, 1e6),  # [s]
-    "current_speed": (0.0, 20.0),  # [ft/s]
-    "current_direction": (-1e4, 1e4),  # [deg]
-    "yaw_torque_disturbance": (-50.0, 50.0),  # [ft.lbf]
-}
+def _events(text, parameter):
+    return list(parse_buoyancy_events(text, parameter))
+
+
+def _overrides(text, parameter):
+    return list(parse_overrides(text, parameter).items())
+
+
+BUOYANCY_EVENTS = Table(
+    "buoyancy_events", "Net-buoyancy step changes (time, change of B - W) [s, lbf], cumulative",
+    columns=(Column("time", "s", bounds=(0.0, None)), Column("change", "lbf")),
+    parse=_events, max_rows=16, text_form="'t1:dB1; t2:dB2'")
+COEFFICIENT_OVERRIDES = Table(
+    "coefficient_overrides", "Six-dof coefficients (SixDofCoefficients names) set on top "
+    "of coefficient_set", columns=(Column("name", choices=COEFFICIENT),
+                                   Column("value", bounds=(-OVERRIDE_LIMIT, OVERRIDE_LIMIT))),
+    parse=_overrides, max_rows=32, text_form="'Z_ww=-3.2; M_uq=-0.4'")
 
 
 class SeaSquirtPlant(SlaveBase):
@@ -157,12 +249,12 @@ class SeaSquirtPlant(SlaveBase):
     input_variability = Fmi2Variability.continuous
     output_variability = Fmi2Variability.continuous
 
+    parameters = PARAMETERS
+    tables = (COEFFICIENT_OVERRIDES, BUOYANCY_EVENTS)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, text, type_ in PARAMETERS:
-            choices = {"model": MODELS, "coefficient_set": tuple(COEFFICIENT_SETS)}.get(name)
-            self.add_parameter(name, default, unit, text, type_, choices=choices,
-                               bounds=PARAMETER_BOUNDS.get(name))
+        self.declare_parameters()
         self.add_ports(PLANT_INPUTS, "input")
         self.add_ports(PLANT_OUTPUTS, "output")
         self.start_time = 0.0  # [s] from fmi2SetupExperiment
@@ -176,17 +268,6 @@ class SeaSquirtPlant(SlaveBase):
         self.start_time = float(start_time)
 
     # -- parameters -> algorithm objects ---------------------------------------
-    def _check_finite(self):
-        for name, _, _, _, type_ in PARAMETERS:
-            value = getattr(self, name)
-            if type_ == "Real" and not math.isfinite(value):
-                raise ValueError(f"parameter {name} = {value!r} is not finite")
-
-    def _check_positive(self, *names):
-        for name in names:
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
-
     def _thruster(self, prefix):
         parameters = ThrusterParameters(
             max_thrust=self.max_thrust,
@@ -200,29 +281,7 @@ class SeaSquirtPlant(SlaveBase):
         return parameters
 
     def initialize(self):
-        if self.model not in MODELS:
-            raise ValueError(f"parameter model = {self.model!r} is not one of {list(MODELS)}")
-        if self.coefficient_set not in COEFFICIENT_SETS:
-            raise ValueError(f"parameter coefficient_set = {self.coefficient_set!r} is not one "
-                             f"of {list(COEFFICIENT_SETS)}")
-        self._check_finite()
-        self._check_positive("sample_time", "reduced_depth_quantization", "max_thrust",
-                             "battery_voltage", "battery_voltage_nominal",
-                             "depth_gauge_range", "depth_quantization",
-                             "heading_quantization", "attitude_quantization",
-                             "yaw_rate_quantization", "thrust_disturbance_period")
-        for name in ("thrust_time_constant", "depth_noise_std", "heading_noise_std",
-                     "pitch_noise_std", "roll_noise_std", "yaw_rate_noise_std",
-                     "yaw_rate_drift", "accelerometer_noise_std", "accelerometer_bias_drift",
-                     "current_speed", "thruster_dead_zone_forward",
-                     "thruster_dead_zone_reverse"):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
-        if not 0.0 <= self.initial_depth <= 1000.0:
-            raise ValueError(f"parameter initial_depth = {self.initial_depth!r} must be in [0, 1000] ft")
-        if self.seed < 0:
-            raise ValueError(f"parameter seed = {self.seed!r} must be >= 0")
-        events = parse_buoyancy_events(self.buoyancy_events, "parameter buoyancy_events")
+        events = tuple(sorted(self.table_rows(BUOYANCY_EVENTS)))
         disturbances = DisturbanceParameters(
             thrust_amplitude=self.thrust_disturbance_amplitude,
             thrust_period=self.thrust_disturbance_period,
@@ -235,7 +294,7 @@ class SeaSquirtPlant(SlaveBase):
                          starboard=self._thruster("starboard"))
         sensor_parameters = SensorParameters(
             depth_range=self.depth_gauge_range,
-            depth_quantization=(self.depth_quantization if self.model == "sixdof"
+            depth_quantization=(self.depth_quantization if self.dynamics == "sixdof"
                                 else self.reduced_depth_quantization),
             depth_noise_std=self.depth_noise_std,
             heading_quantization=self.heading_quantization,
@@ -251,7 +310,7 @@ class SeaSquirtPlant(SlaveBase):
             accelerometer_bias=self.accelerometer_bias,
             accelerometer_bias_drift=self.accelerometer_bias_drift)
         sensor_parameters.validate()
-        if self.model == "reduced":
+        if self.dynamics == "reduced":
             depth = ReducedParameters(self.depth_b1, self.depth_a1, self.depth_a2,
                                       self.depth_b2, self.depth_c)
             heading = ReducedParameters(self.heading_b1, self.heading_a1, self.heading_a2,
@@ -272,18 +331,18 @@ class SeaSquirtPlant(SlaveBase):
         self._sample_sensors()
 
     def _build_sixdof(self, disturbances, thrusters):
-        self._check_positive("internal_step", "mass", "weight")
         coefficients = replace(COEFFICIENT_SETS[self.coefficient_set], mass=self.mass,
-                               weight=self.weight, net_buoyancy=self.net_buoyancy)
-        coefficients = apply_overrides(coefficients, self.coefficient_overrides,
-                                       "parameter coefficient_overrides")
+                               weight=self.weight, net_buoyancy=self.net_buoyancy,
+                               **dict(self.table_rows(COEFFICIENT_OVERRIDES)))
+        # as the host gave them: the text, or the numeric form's rows
+        overrides = self.coefficient_overrides or self.table_rows(COEFFICIENT_OVERRIDES)
         try:
             coefficients.validate()
         except ValueError as error:
             raise ValueError(f"{error} (parameters mass = {self.mass!r}, weight = "
                              f"{self.weight!r}, net_buoyancy = {self.net_buoyancy!r}, "
                              f"coefficient_set = {self.coefficient_set!r}, "
-                             f"coefficient_overrides = {self.coefficient_overrides!r})") from None
+                             f"coefficient_overrides = {overrides!r})") from None
         return SixDofVehicle(coefficients, self.internal_step, disturbances=disturbances,
                              initial_depth=self.initial_depth,
                              initial_heading=self.initial_heading,
@@ -313,7 +372,7 @@ class SeaSquirtPlant(SlaveBase):
         first = math.ceil(begin - TIME_TOLERANCE)
         last = math.floor(end + TIME_TOLERANCE)
         command = (self.thrust_vertical, self.thrust_port, self.thrust_starboard)
-        if self.model == "reduced":
+        if self.dynamics == "reduced":
             # its state changes only at a sample, where _step_reduced copies it
             self._step_reduced(first, last, end, command)
         elif not self._step_sixdof(current_time, step_size, first, last, begin, command):
@@ -369,7 +428,7 @@ class SeaSquirtPlant(SlaveBase):
         if not (math.isfinite(depth) and math.isfinite(heading)
                 and math.isfinite(yaw_rate) and math.isfinite(depth_rate)):
             raise FloatingPointError(
-                f"the {self.model} vehicle state is no longer finite (depth {depth!r}, "
+                f"the {self.dynamics} vehicle state is no longer finite (depth {depth!r}, "
                 f"heading {heading!r}); the parameters drive it out of range")
         self.depth = depth
         self.depth_rate = depth_rate

@@ -1,8 +1,11 @@
 /* seasquirt's FMI 2.0 co-simulation runtime: runs an FMU's Python slave.
  *
  * build_fmus.py compiles this file with the system C compiler into every FMU's
- * binaries/linux64/<modelIdentifier>.so in place of pythonfmu 0.7's binary (which
- * stays the fallback where no compiler exists). Why a runtime of our own:
+ * binaries/linux64/seasquirt_runtime.so; the library the host loads,
+ * <modelIdentifier>.so, is fmi2_loader.c, which finds an interpreter and then
+ * loads this one and forwards every FMI call to it. Both replace pythonfmu 0.7's
+ * binary (which stays the fallback where no compiler exists). Why a runtime of
+ * our own:
  *
  *  - Statuses as FMI 2.0 defines them. pythonfmu turns every Python exception into
  *    fmi2Fatal ("all instances irreparably corrupted") and has no way to return
@@ -33,9 +36,8 @@
  * log_queue of objects with status, category and msg, drained after each call.
  *
  * The Python C API is used through the stable ABI (Py_LIMITED_API 3.11), so one
- * binary serves every CPython >= 3.11. libpython is not linked: the host's
- * interpreter is used when the process has one (a non-Python host preloads
- * libpython, as with pythonfmu's binary).
+ * binary serves every CPython >= 3.11. libpython is not linked: the process's
+ * interpreter is used, the host's own or the one the loader started.
  */
 #define PY_SSIZE_T_CLEAN
 #define Py_LIMITED_API 0x030B0000

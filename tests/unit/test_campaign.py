@@ -133,7 +133,7 @@ def test_factors_scale_the_coefficient_set_the_plant_flies(tmp_path, plant_param
         name = "bare"
         extends = "depth-step"
         [components.plant.parameters]
-        model = "sixdof"
+        dynamics = "sixdof"
         {plant_parameters}
         """, name="bare.toml")
     spec = load_campaign(str(_spec(tmp_path, f"""\

@@ -7,12 +7,15 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.variables import Boolean, Integer, Real
 
 from seasquirt_fmus.common.fmi import SlaveBase
+from seasquirt_fmus.common.parameters import Parameter
 
 
 class _Slave(SlaveBase):
+    parameters = (Parameter("gain", 2.0, "Gain", bounds=(0.0, None)),)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("gain", 2.0, "", "Gain", bounds=(0.0, None))
+        self.declare_parameters()
         self.add_input("u", 0.0, "ft", "Input", bounds=(-10.0, 10.0))
         self.add_input("free", 0.0, "ft", "Unbounded input")
         self.add_input("flag", False, "", "Flag", type_="Boolean")

@@ -283,6 +283,7 @@ def test_bad_parameters_raise_value_error_naming_them(cls, name, value, message)
     slave = cls(instance_name="bad")
     setattr(slave, name, value)
     with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        slave.check_parameters()  # what fmi2ExitInitializationMode runs first
         slave.initialize()
 
 

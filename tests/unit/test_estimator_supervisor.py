@@ -7,6 +7,7 @@ import pytest
 from scipy import signal
 
 from seasquirt_fmus.common.angles import wrap_deg
+from seasquirt_fmus.estimator.config import CORRUPTION_ESTIMATES
 from seasquirt_fmus.estimator.excitation import SquareWaveExcitation
 from seasquirt_fmus.estimator.fbi import FastBuoyancyIdentification
 from seasquirt_fmus.estimator.gating import AdaptationGate, ResidualAverage
@@ -325,11 +326,17 @@ def test_corruption_overwrites_estimates_and_resets_covariance_at_its_sample():
     # overwritten at sample 5 (t = 1 s), then the filter moved on with P = P0
     assert abs(sup.c - (-1.0)) < 0.2 and abs(sup.a1 - 0.5) < 0.1
     assert any("estimates corrupted" in text for _, text in sup.drain_messages())
-    custom = EstimatorConfig(corruption_estimates="0.001, 0.8, -0.1, 0.03, 0.5").resolved()
+    custom = EstimatorConfig(corruption_estimates=(0.001, 0.8, -0.1, 0.03, 0.5)).resolved()
     assert custom.corruption_parameters == (0.001, 0.8, -0.1, 0.03, 0.5)
-    for bad in ("0 0.5 0 0.01", "a b c d e", "0 0.5 0 0.01 nan"):
+    for bad in ((0.0, 0.5, 0.0, 0.01), (0.0, 0.5, 0.0, 0.01, math.nan)):
         with pytest.raises(ValueError, match="corruption_estimates"):
             EstimatorConfig(corruption_estimates=bad).resolved()
+    # the FMU's text form: the same five numbers, or a message naming the parameter
+    assert CORRUPTION_ESTIMATES.text_to_values("0.001, 0.8, -0.1, 0.03, 0.5") == {
+        f"corruption_estimates[{j}]": v for j, v in enumerate((0.001, 0.8, -0.1, 0.03, 0.5), 1)}
+    for bad in ("0 0.5 0 0.01", "a b c d e", "0 0.5 0 0.01 nan"):
+        with pytest.raises(ValueError, match="corruption_estimates"):
+            CORRUPTION_ESTIMATES.text_to_values(bad)
     with pytest.raises(ValueError, match="corruption_time"):
         EstimatorConfig(corruption_time=-2.0).resolved()
     with pytest.raises(ValueError, match="residual_source"):

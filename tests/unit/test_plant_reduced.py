@@ -15,7 +15,7 @@ T = 0.2  # [s]
 def make_plant(**parameters):
     plant = SeaSquirtPlant(instance_name="plant")
     plant.setup_experiment(0.0)
-    plant.model = "reduced"
+    plant.dynamics = "reduced"
     for name, value in parameters.items():
         setattr(plant, name, value)
     plant.exit_initialization_mode()
@@ -65,12 +65,12 @@ def test_communication_step_of_T_over_4_gives_the_same_samples():
         assert fine.thrust_vertical_held == coarse.thrust_vertical_held
 
 
-def test_unknown_model_is_rejected_naming_the_parameter():
+def test_unknown_dynamics_is_rejected_naming_the_parameter():
     plant = SeaSquirtPlant(instance_name="p")
     plant.setup_experiment(0.0)
-    plant.model = "bogus"  # bypasses the checked setter: initialize() must catch it
+    plant.dynamics = "bogus"  # bypasses the checked setter: initialize() must catch it
     plant.exit_initialization_mode()
-    assert "model" in plant._failed and "bogus" in plant._failed
+    assert "dynamics" in plant._failed and "bogus" in plant._failed
     assert plant.do_step(0.0, T) is False
 
 

@@ -34,10 +34,10 @@ def drive(plant, steps, start=0, step_size=T, thrusts=lambda n: (1.0, 2.0, 1.5))
 def test_default_model_is_sixdof_and_every_port_exists():
     plant = make_plant()
     assert plant._failed is None
-    assert plant.model == "sixdof"
+    assert plant.dynamics == "sixdof"
     names = {v.name for v in plant.vars.values()}
     assert {p.name for p in PLANT_INPUTS + PLANT_OUTPUTS} <= names
-    assert {p[0] for p in PARAMETERS} <= names
+    assert {p.name for p in PARAMETERS} <= names
 
 
 def test_the_default_vehicle_is_the_calibrated_one_and_the_table_one_value_away():
@@ -70,7 +70,7 @@ def test_the_default_vehicle_is_the_calibrated_one_and_the_table_one_value_away(
     ("buoyancy_events", "10:x", "buoyancy_events"),
     ("coefficient_overrides", "Z_foo=1", "coefficient_overrides"),
     ("coefficient_overrides", "I_yy=-2.3", "I_yy"),
-    ("model", "fivedof", "model"),
+    ("dynamics", "fivedof", "dynamics"),
     ("coefficient_set", "table_a2_2", "coefficient_set"),
     ("weight", -80.0, "weight"),
 ])
@@ -82,16 +82,16 @@ def test_bad_parameters_fail_at_initialization_naming_parameter_and_value(name, 
     assert plant.do_step(0.0, T) is False
 
 
-def test_the_fmi_setter_rejects_nan_and_unknown_model_with_the_name():
+def test_the_fmi_setter_rejects_nan_and_unknown_dynamics_with_the_name():
     plant = SeaSquirtPlant(instance_name="plant")
     plant.setup_experiment(0.0)
     plant._checked_set("mass", float("nan"))
     plant.exit_initialization_mode()
     assert "mass" in plant._failed and "nan" in plant._failed
     plant = SeaSquirtPlant(instance_name="plant")
-    plant._checked_set("model", "bogus")
+    plant._checked_set("dynamics", 3)  # the Enumeration has items 1 and 2
     plant.exit_initialization_mode()
-    assert "model" in plant._failed and "bogus" in plant._failed
+    assert "dynamics" in plant._failed and "3" in plant._failed
 
 
 def test_quantized_depth_moves_in_a_d_steps():
@@ -129,8 +129,8 @@ def test_fmu_state_restores_bit_identically():
 
 @pytest.mark.parametrize("model", ["sixdof", "reduced"])
 def test_a_communication_step_of_T_over_2_gives_the_same_samples(model):
-    coarse = make_plant(model=model, depth_noise_std=0.05, seed=1)
-    fine = make_plant(model=model, depth_noise_std=0.05, seed=1)
+    coarse = make_plant(dynamics=model, depth_noise_std=0.05, seed=1)
+    fine = make_plant(dynamics=model, depth_noise_std=0.05, seed=1)
     a = drive(coarse, 30, thrusts=lambda n: (2.0 * math.sin(n / 5), 1.0, 0.5))
     b = drive(fine, 60, step_size=T / 2,
               thrusts=lambda n: (2.0 * math.sin((n // 2) / 5), 1.0, 0.5))
@@ -153,6 +153,6 @@ def test_scenario_set_point_errors_reach_the_actual_thrusts():
 
 
 def test_reduced_model_outputs_it_cannot_compute_are_zero():
-    plant = make_plant(model="reduced")
+    plant = make_plant(dynamics="reduced")
     drive(plant, 10)
     assert (plant.pitch, plant.roll, plant.surge_speed, plant.north, plant.east) == (0, 0, 0, 0, 0)

@@ -218,11 +218,11 @@ def test_parameters_remember_the_file_that_set_them(tmp_path):
     scenario = load_scenario(path)
     builtins = builtin_scenarios()
     assert scenario.components["plant"].origins["net_buoyancy"] == path
-    assert scenario.components["plant"].origins["model"] == str(builtins["autonomous"])
+    assert scenario.components["plant"].origins["dynamics"] == str(builtins["autonomous"])
     assert scenario.components["controller_heading"].origins["q1"] == \
         str(builtins["autonomous-lqg"])
-    overridden = apply_overrides(scenario, ["plant.model=reduced"])
-    assert "model" not in overridden.components["plant"].origins
+    overridden = apply_overrides(scenario, ["plant.dynamics=reduced"])
+    assert "dynamics" not in overridden.components["plant"].origins
 
 
 def test_relative_paths_resolve_against_the_file_that_writes_them(tmp_path, monkeypatch):
