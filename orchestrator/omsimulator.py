@@ -35,7 +35,7 @@ from xml.etree.ElementTree import fromstring
 
 import numpy as np
 
-__all__ = ["run_omsimulator", "read_result_mat", "OMSimulatorInputError",
+__all__ = ["run_omsimulator", "read_result_mat", "rows_after_each_step", "OMSimulatorInputError",
            "OMSIMULATOR_INSTALL_HINT"]
 
 OMSIMULATOR_INSTALL_HINT = ("OMSimulator's Python package (import OMSimulator) is not installed: "
@@ -143,7 +143,7 @@ def run_omsimulator(ssp: Path, stop_time: float, variables: list, *,
     variables : list of "component.variable"
         What to record (Real, Integer or Boolean).
     step_size : float, optional
-        [s] the master's step; default: the SSP's (its FixedStepAlgorithm annotation).
+        [s] the master's step; default: the SSP's OpenModelica FixedStepMaster annotation.
 
     Returns
     -------
@@ -179,7 +179,13 @@ def run_omsimulator(ssp: Path, stop_time: float, variables: list, *,
         # point the default inside ours for the call.
         tempfile.tempdir = str(folder)
         model = OMSimulator.SSP(str(ssp), temp_dir=str(folder))
-        instance = model.instantiate()
+        try:
+            instance = model.instantiate()
+        except Exception:
+            # The half-built model keeps its name in OMSimulator's process-wide
+            # scope, where the next run would collide with it.
+            OMSimulator.Capi.delete(_OMS_MODEL)
+            raise
         tempfile.tempdir = default_tempdir
         result = folder / "result.mat"
         try:
@@ -195,10 +201,12 @@ def run_omsimulator(ssp: Path, stop_time: float, variables: list, *,
     finally:
         tempfile.tempdir = default_tempdir
         shutil.rmtree(folder, ignore_errors=True)
-    return _after_step_rows(signals, system, variables, base, steps)
+    return rows_after_each_step(signals, variables, prefix=system, step_size=base,
+                                steps=steps)
 
 
-def _after_step_rows(signals: dict, system: str, variables: list, base: float, steps: int):
+def rows_after_each_step(signals: dict, variables: list, *, prefix: str, step_size: float,
+                         steps: int):
     """Rows t_1 ... t_N of ``variables`` from OMSimulator's result signals.
 
     OMSimulator stamps the values after the step from t_{n-1} with t_n (its time a
@@ -206,17 +214,34 @@ def _after_step_rows(signals: dict, system: str, variables: list, base: float, s
     after the step, once after the connections carried the new outputs to the
     inputs (outputs equal in both), and the stop instant a few times more at
     terminate. The last row of an instant is kept.
+
+    Parameters
+    ----------
+    signals : dict
+        :func:`read_result_mat`'s answer.
+    variables : list of "component.variable"
+    prefix : str
+        What OMSimulator puts before "component.variable": the system's name from the
+        Python package, "<model>.<system>" from its command-line tool.
+    step_size : float
+        [s] h.
+    steps : int
+        N.
+
+    Returns
+    -------
+    time, values : as :func:`run_omsimulator`'s.
     """
-    missing = [key for key in variables if f"{system}.{key}" not in signals]
+    missing = [key for key in variables if f"{prefix}.{key}" not in signals]
     if missing:
-        raise KeyError(f"OMSimulator: no result signal {system}.{missing[0]} (variables are "
+        raise KeyError(f"OMSimulator: no result signal {prefix}.{missing[0]} (variables are "
                        f"'component.variable' of the SSP's components)")
-    index = np.rint(signals["time"] / base).astype(int)
+    index = np.rint(signals["time"] / step_size).astype(int)
     last = {n: row for row, n in enumerate(index)}
     absent = [n for n in range(1, steps + 1) if n not in last]
     if absent:
-        raise RuntimeError(f"OMSimulator's result has no row at t = {absent[0] * base!r} s "
+        raise RuntimeError(f"OMSimulator's result has no row at t = {absent[0] * step_size!r} s "
                            f"(step {absent[0]} of {steps})")
     rows = [last[n] for n in range(1, steps + 1)]
-    values = {key: signals[f"{system}.{key}"][rows] for key in variables}
-    return np.arange(1, steps + 1) * base, values
+    values = {key: signals[f"{prefix}.{key}"][rows] for key in variables}
+    return np.arange(1, steps + 1) * step_size, values
