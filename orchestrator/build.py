@@ -56,8 +56,8 @@ from pathlib import Path
 import seasquirt_fmus
 
 from .extraction import cache_root
-from .fmu_runtime import (RUNTIME_SOURCE, compile_library, library_identity, replace_binary,
-                          runtime)
+from .fmu_runtime import (LOADER_SOURCE, RUNTIME_SOURCE, compile_library, install_runtime,
+                          library_identity, runtime)
 
 SOURCE_DIR = Path(seasquirt_fmus.__file__).resolve().parent
 # The repository root when running from a source checkout (build_fmus.py beside fmus/).
@@ -230,7 +230,7 @@ def build_one(spec: FmuSpec, dest_dir: Path | None = None, force: bool = False) 
             canGetAndSetFMUstate=True, canSerializeFMUstate=True,
             canHandleVariableCommunicationStepSize=True)
         if binary.binary is not None:
-            replace_binary(partial, spec.model_name, binary.binary)
+            install_runtime(partial, spec.model_name, binary)
         # Atomic replace: a failed build never leaves a half-written FMU behind.
         partial.replace(fmu_path)
     stamp.write_text(built)
@@ -356,7 +356,7 @@ def check_all(dest_dir: Path | None = None) -> int:
 
 def sources_hash(source_dir: Path = SOURCE_DIR) -> str:
     """One hash of every registered FMU's sources and the runtime's: names a build."""
-    digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes())
+    digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes() + LOADER_SOURCE.read_bytes())
     for spec in discover(source_dir):
         digest.update(f"{spec.model_name}={spec.content_hash()};".encode())
     return digest.hexdigest()[:16]

@@ -1,12 +1,16 @@
-"""The linux64 binary inside every FMU: seasquirt's FMI runtime, compiled here, or pythonfmu's.
+"""The linux64 binaries inside every FMU: seasquirt's FMI runtime, compiled here, or pythonfmu's.
 
 fmus/runtime/fmi2_runtime.c returns the FMI statuses as the standard defines
 them; where it cannot be compiled (no compiler, no Python headers, not Linux)
 the FMUs keep pythonfmu's own binary, which reports errors as fmi2Fatal or
-fmi2Discard. :mod:`seasquirt.build` asks :func:`runtime` once per build folder
-and puts the binary into each FMU with :func:`replace_binary`. The same compiler
-builds the C libraries an FMU loads itself (:func:`compile_library`: the plant's
-compiled six-dof core).
+fmi2Discard. The runtime goes into an FMU as two libraries: the one the host
+loads, ``<modelIdentifier>.so``, is fmus/runtime/fmi2_loader.c, which links
+nothing of Python; it finds an interpreter (the host's, or the one recorded in
+``resources/seasquirt_python.txt`` by :func:`interpreter_record`) and then loads
+the runtime proper, ``seasquirt_runtime.so``, beside it. :mod:`seasquirt.build`
+asks :func:`runtime` once per build folder and puts the files into each FMU
+with :func:`install_runtime`. The same compiler builds the C libraries an FMU
+loads itself (:func:`compile_library`: the plant's compiled six-dof core).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import functools
 import hashlib
 import os
 import shutil
+import site
 import subprocess
 import sys
 import sysconfig
@@ -24,12 +29,20 @@ from pathlib import Path
 
 import seasquirt_fmus
 
-__all__ = ["RUNTIME_SOURCE", "RUNTIME_FLAGS", "LIBRARY_FLAGS", "Runtime", "CompiledLibrary",
-           "runtime", "compile_library", "library_identity", "replace_binary"]
+__all__ = ["RUNTIME_SOURCE", "LOADER_SOURCE", "RUNTIME_FLAGS", "LOADER_LIBRARIES",
+           "LIBRARY_FLAGS", "RUNTIME_FILE", "INTERPRETER_RECORD", "Runtime", "CompiledLibrary",
+           "runtime", "interpreter_record", "compile_library", "library_identity",
+           "install_runtime"]
 
 RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
-# Stable ABI, no libpython linked (the host's interpreter is used), never unloaded.
+LOADER_SOURCE = RUNTIME_SOURCE.with_name("fmi2_loader.c")
+# Stable ABI, no libpython linked (the process's interpreter is used), never unloaded;
+# the loader is compiled with the same flags and links only the C library's dl and pthread.
 RUNTIME_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
+LOADER_LIBRARIES = ("-ldl", "-pthread")
+# Names inside the FMU, read by the loader: beside it, and in resources/.
+RUNTIME_FILE = "seasquirt_runtime.so"
+INTERPRETER_RECORD = "seasquirt_python.txt"
 # A plain C library an FMU loads itself (ctypes), before the module's own flags.
 LIBRARY_FLAGS = ("-shared", "-fPIC", "-fvisibility=hidden")
 
@@ -45,9 +58,11 @@ class Runtime:
     """
 
     kind: str
-    binary: Path | None
+    binary: Path | None  # the loader: binaries/linux64/<modelIdentifier>.so
     identity: str  # part of every FMU's content hash
     reason: str = ""
+    library: Path | None = None  # the runtime proper: binaries/linux64/seasquirt_runtime.so
+    record: str = ""  # resources/seasquirt_python.txt (:func:`interpreter_record`)
 
 
 @functools.lru_cache(maxsize=None)
@@ -70,14 +85,52 @@ def runtime(cache_dir: Path) -> Runtime:
     include = Path(sysconfig.get_paths()["include"])
     if not (include / "Python.h").exists():
         return fallback(f"no Python.h in {include} (install the Python development headers)")
-    source = RUNTIME_SOURCE.read_bytes()
-    identity = hashlib.sha256(source + "|".join(RUNTIME_FLAGS).encode()).hexdigest()[:12]
-    binary = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-{identity}.so"
-    failure = _compile_once(binary, [compiler, *RUNTIME_FLAGS, f"-I{include}"],
-                            source_file=RUNTIME_SOURCE)
+    digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes() + LOADER_SOURCE.read_bytes()
+                            + "|".join(RUNTIME_FLAGS + LOADER_LIBRARIES).encode())
+    identity = digest.hexdigest()[:12]
+    library = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-{identity}.so"
+    loader = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-loader-{identity}.so"
+    failure = (_compile_once(library, [compiler, *RUNTIME_FLAGS, f"-I{include}"],
+                             source_file=RUNTIME_SOURCE)
+               or _compile_once(loader, [compiler, *RUNTIME_FLAGS], source_file=LOADER_SOURCE,
+                                libraries=LOADER_LIBRARIES))
     if failure:
         return fallback(failure)
-    return Runtime("seasquirt", binary, f"seasquirt-{identity}")
+    record = interpreter_record()
+    # The interpreter recorded is part of what an FMU holds: another one rebuilds it.
+    recorded = hashlib.sha256(record.encode()).hexdigest()[:8]
+    return Runtime("seasquirt", loader, f"seasquirt-{identity}-{recorded}", library=library,
+                   record=record)
+
+
+def interpreter_record() -> str:
+    """The text of ``resources/seasquirt_python.txt``: this interpreter, for hosts without one.
+
+    ``library=`` the shared libpython (empty for a Python built without one),
+    ``home=`` its prefix (``prefix:exec_prefix`` when they differ) and one
+    ``path=`` per site directory of this environment (a venv's site-packages,
+    the user site where it is enabled), so numpy and pythonfmu import as here.
+    The loader reads it only in a process without a running interpreter.
+    """
+    library = ""
+    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
+    if sysconfig.get_config_var("Py_ENABLE_SHARED") and name:
+        directories = [sysconfig.get_config_var("LIBDIR"), sys.base_prefix + "/lib"]
+        if sysconfig.get_config_var("MULTIARCH"):
+            directories.insert(1, f"{directories[0]}/{sysconfig.get_config_var('MULTIARCH')}")
+        found = [Path(d) / name for d in directories if d and (Path(d) / name).is_file()]
+        library = str(found[0]) if found else ""
+    home = sys.base_prefix
+    if sys.base_exec_prefix != sys.base_prefix:
+        home += f":{sys.base_exec_prefix}"
+    paths = list(site.getsitepackages())
+    if site.ENABLE_USER_SITE:
+        paths.append(site.getusersitepackages())
+    lines = ["# The Python this FMU was built with; seasquirt's runtime starts it in a host",
+             "# without one. SEASQUIRT_PYTHON_LIBRARY, _HOME and _PATH replace these lines.",
+             f"library={library}", f"home={home}"]
+    lines += [f"path={p}" for p in dict.fromkeys(paths) if Path(p).is_dir()]
+    return "\n".join(lines) + "\n"
 
 
 def _compiler():
@@ -150,13 +203,21 @@ def _compile_once(target: Path, command: list, *, source_file: Path | None = Non
     return ""
 
 
-def replace_binary(fmu: Path, model_identifier: str, binary: Path) -> None:
-    """Swap pythonfmu's linux64 binary in ``fmu`` for ``binary`` (other platforms stay)."""
+def install_runtime(fmu: Path, model_identifier: str, runtime: Runtime) -> None:
+    """Swap pythonfmu's linux64 binary in ``fmu`` for seasquirt's (other platforms stay).
+
+    Writes the loader as ``binaries/linux64/<model_identifier>.so``, the runtime
+    beside it and the interpreter record into ``resources/``.
+    """
     target = f"binaries/linux64/{model_identifier}.so"
+    added = {target: runtime.binary, f"binaries/linux64/{RUNTIME_FILE}": runtime.library}
+    record = f"resources/{INTERPRETER_RECORD}"
     rewritten = fmu.with_suffix(".rewrite")
     with zipfile.ZipFile(fmu) as old, zipfile.ZipFile(rewritten, "w", zipfile.ZIP_DEFLATED) as new:
         for item in old.infolist():
-            if item.filename != target:
+            if item.filename not in added and item.filename != record:
                 new.writestr(item, old.read(item))
-        new.write(binary, arcname=target)
+        for name, path in added.items():
+            new.write(path, arcname=name)
+        new.writestr(record, runtime.record)
     rewritten.replace(fmu)
