@@ -3,10 +3,11 @@
 :func:`live_test` starts ``python -m seasquirt.check_live`` on the FMU and
 ends it after ``timeout`` seconds, so a doStep that never returns gives a
 message, not a hung check. The child instantiates the FMU, sets ``channel``
-when the FMU has it, initializes, and steps it with contract-typical inputs
-(:class:`TypicalInputs`), reading every output after each step; it writes
-one JSON line per FMI call it starts, per logged message and per problem, so
-the parent knows where a child that was ended or crashed had got to.
+when the FMU has it (a choice by its item's value, as the master sets it),
+initializes, and steps it with contract-typical inputs (:class:`TypicalInputs`),
+reading every output after each step; it writes one JSON line per FMI call it
+starts, per logged message and per problem, so the parent knows where a child
+that was ended or crashed had got to.
 """
 
 from __future__ import annotations
@@ -216,6 +217,7 @@ def _run(spec: dict, emit) -> None:
     from fmpy.logging import addLoggerProxy
 
     from .fmu_log import message_text
+    from .start_values import declarations, start_value
 
     messages = []
 
@@ -271,9 +273,16 @@ def _run(spec: dict, emit) -> None:
                     modelIdentifier=description.coSimulation.modelIdentifier,
                     instanceName="check")
     call("fmi2Instantiate", fmu.instantiate, False, callbacks, True)
-    if "channel" in variables and variables["channel"].type == "String":
-        call("fmi2SetString(channel)", fmu.setString,
-             [variables["channel"].valueReference], [channel])
+    if "channel" in variables and variables["channel"].causality == "parameter":
+        # a choice (Enumeration) by its item's value, a String channel by its name
+        kind, value = start_value(variables["channel"], channel, where="--channel",
+                                  declared=declarations(description.modelName))
+        setter = {"Integer": fmu.setInteger, "String": fmu.setString}.get(kind)
+        if setter is None:
+            emit(problem=f"parameter channel is a {variables['channel'].type}: the live test "
+                         "sets it to the channel's name (a String) or item (an Enumeration)")
+            return
+        call(f"fmi2Set{kind}(channel)", setter, [variables["channel"].valueReference], [value])
     call("fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
     call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
     set_inputs(0)

@@ -9,9 +9,10 @@ explicit connection to an input wins over a wildcard), and every parameter
 carries the FMI type a host sets it with, checked as the master checks it
 (:mod:`seasquirt.start_values`): a choice as the Integer of its item (the one
 form libcosim and Ecos both apply), a table's text as its numeric variables,
-so the exports of the built-in scenarios carry no String. The parameters a host must set are those of the scenario
-plus what our master adds: each component's ``seed`` (derived from the scenario
-seed and the component name) and ``sample_time`` (the scenario's T).
+so the exports of the built-in scenarios carry no String. The parameters a host
+must set are those of the scenario plus what our master adds: each component's
+``seed`` (derived from the scenario seed and the component name) and
+``sample_time`` (the scenario's T).
 
 This module imports none of the writers, and the command (:mod:`seasquirt.export`)
 imports them all, so the writers and the command depend on the plan and never

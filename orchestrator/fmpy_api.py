@@ -19,6 +19,8 @@ from __future__ import annotations
 import contextlib
 import inspect
 
+from .start_values import choice_items
+
 __all__ = ["raw_functions", "ssp_runner_fixes", "problems", "SSP_SIGNATURES"]
 
 # fmpy.ssp.simulation function -> the leading parameters the wrappers pass on.
@@ -62,8 +64,10 @@ def problems(fmu=None) -> list:
 def ssp_runner_fixes(sources: dict | None, exact_time: bool):
     """Patch fmpy.ssp.simulation for one run; restore it after.
 
-    * ``set_value`` also sets String variables (fmpy raises on them) and reads an
-      SSV Boolean literal as such (fmpy compares it with 0.0, so "false" is True).
+    * ``set_value`` also sets String variables (fmpy raises on them), reads an
+      SSV Boolean literal as such (fmpy compares it with 0.0, so "false" is True)
+      and sets an Enumeration given by its item's name (an ``ssv:Enumeration``;
+      fmpy would ``int()`` the name) with fmi2SetInteger of the item's value.
     * With ``sources`` ({(component, input): (component, output)}), the first
       ``do_step`` of each component gets the inputs a Jacobi host should give it:
       every source's output after initialization (snapshot before any step), as
@@ -82,10 +86,17 @@ def ssp_runner_fixes(sources: dict | None, exact_time: bool):
 
     def set_value(component, name, value):
         variable = component.variables[name]
+        items = dict(choice_items(variable) or ())
         if variable.type == "String":
             component.fmu.setString([variable.valueReference], [str(value)])
         elif variable.type == "Boolean" and isinstance(value, str):
             component.fmu.setBoolean([variable.valueReference], [value.strip() in ("true", "1")])
+        elif items and isinstance(value, str) and not value.strip().lstrip("-").isdigit():
+            # an ssv:Enumeration carries the item's name; fmpy would int() it
+            if value.strip() not in items:
+                raise ValueError(f"{component.name}.{name} = {value!r} is not one of "
+                                 + ", ".join(f"{n!r} ({v})" for n, v in items.items()))
+            component.fmu.setInteger([variable.valueReference], [items[value.strip()]])
         else:
             original_set_value(component, name, value)
 

@@ -155,9 +155,8 @@ class Master:
         variable = variables.get(name)
         if variable is None or variable.causality not in ("parameter", "input"):
             raise ScenarioError(self._unknown_parameter(instance, name, model_name))
-        # A slave class's declarations are read only for an Integer given a name.
-        declared = (declarations(model_name)
-                    if variable.type == "Integer" and isinstance(value, str) else None)
+        # An Integer may be a choice its slave class declares (read once per model).
+        declared = declarations(model_name) if variable.type == "Integer" else None
         type_, value = start_value(variable, value, declared=declared,
                                    where=f"{self.scenario.source}: {instance.name}.{name}")
         setter = {"Real": instance.fmu.setReal, "Integer": instance.fmu.setInteger,

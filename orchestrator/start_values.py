@@ -72,9 +72,11 @@ def declarations(model_name: str) -> Declarations:
                 continue
             module = importlib.import_module(f"seasquirt_fmus.{spec.module}")
             slave = getattr(module, spec.class_name)
-            found = Declarations(
-                {p.name: p for p in getattr(slave, "parameters", ())},
-                {t.name: t for t in getattr(slave, "tables", ())})
+            tables = tuple(getattr(slave, "tables", ()))
+            # a table's cells are parameters too (an Enumeration column is a choice)
+            declared = tuple(getattr(slave, "parameters", ())) + tuple(
+                p for t in tables for p in t.parameters())
+            found = Declarations({p.name: p for p in declared}, {t.name: t for t in tables})
         _DECLARATIONS[model_name] = found
     return _DECLARATIONS[model_name]
 

@@ -4,8 +4,8 @@ A plan depends on the spec alone, never on the cluster: run k is the same run
 whichever worker runs it, in whatever order, and a resumed campaign plans the
 same runs (its fingerprint, :meth:`CampaignSpec.fingerprint`, says so).
 
-The nominal coefficients are Table A2.1 with the scenario's own
-``coefficient_overrides`` applied; the sampled factors become one
+The nominal coefficients are the scenario's ``coefficient_set`` (by item name
+or value) with its own ``coefficient_overrides`` applied; the sampled factors become one
 ``coefficient_overrides`` string. ``experiment.seed`` may be given as a
 parameter; otherwise each run's scenario seed is derived from the campaign seed
 and the run number (so a run's result does not depend on which worker ran it
@@ -46,9 +46,18 @@ def _nominal_coefficients(scenario: Scenario, component: str) -> dict:
                                              parse_overrides)
     parameters = scenario.components[component].parameters
     name = parameters.get("coefficient_set", DEFAULT_COEFFICIENT_SET)
+    items = list(COEFFICIENT_SETS)  # the plant's choice numbers its items 1..n in this order
+    if isinstance(name, int) and not isinstance(name, bool) and 1 <= name <= len(items):
+        name = items[name - 1]  # the item's value, which a scenario may write too
     if name not in COEFFICIENT_SETS:
         raise CampaignError(f"component {component!r}: coefficient_set = {name!r} is not one of "
-                            f"{sorted(COEFFICIENT_SETS)}")
+                            + ", ".join(f"{n!r} ({i})" for i, n in enumerate(items, start=1)))
+    if parameters.get("coefficient_overrides_rows"):
+        # the sampled factors are written as the text form, which replaces the numeric one
+        raise CampaignError(f"component {component!r} sets its coefficient overrides in the "
+                            "numeric form (coefficient_overrides_rows); a campaign that scales "
+                            "coefficients needs them as text: coefficient_overrides = "
+                            '"name=value; ..."')
     base = COEFFICIENT_SETS[name]
     nominal = {f.name: getattr(base, f.name) for f in fields(base)}
     text = parameters.get("coefficient_overrides", "")
