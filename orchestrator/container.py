@@ -19,19 +19,20 @@ What goes in:
   one file, the estimators, are two embedded FMUs);
 * one link per concrete connection (wildcards expanded by :func:`build_plan`);
 * every scenario parameter (plus ``seed`` and ``sample_time``) as a start value,
-  so the container needs no parameters;
+  so the container needs no parameters: a choice as its item's Integer, a table
+  in its numeric form, as the plan gives them (:mod:`seasquirt.export_plan`);
 * every output of every component as a container output named
   ``<component>.<output>`` (float64/int/bool as in the embedded FMU).
 
 The container's internal step is the scenario's communication step h; a host
 calls it with that step (the DefaultExperiment says so).
 
-Two toolbox limits, handled here: ``add_start_value`` splits string values at
-spaces (a schedule "0 5 0 1.68; ..." is refused as "dimension 4"), so string start
-values are registered directly in the container's table; and its container.txt
-is line-based, so a newline in a string parameter becomes ';' (for the seasquirt
-FMUs' list-valued strings, ``schedule`` and ``coefficient_overrides``, a newline
-already means ';').
+Two toolbox limits on the Strings left (a file path, a table's text with more
+rows than its numeric form holds), handled here: ``add_start_value`` splits
+string values at spaces (a schedule "0 5 0 1.68; ..." is refused as "dimension
+4"), so string start values are registered directly in the container's table;
+and its container.txt is line-based, so a newline in a string parameter becomes
+';' (for the seasquirt FMUs' table texts a newline already means ';').
 
 Post-processing: the container's modelDescription is rewritten so that fmpy's
 ``validate_fmu`` has nothing to report (see :func:`_clean_model_description`).

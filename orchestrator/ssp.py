@@ -16,6 +16,16 @@ that applies both sets the same values twice. Ecos ignores the system-level file
 and applies the component sets of the name it is given: every component set is
 named after the scenario (:func:`parameter_set_name`).
 
+Parameter values carry no String for the built-in scenarios (the plan,
+:mod:`seasquirt.export_plan`): a table's text is written as its numeric
+variables, and a choice as ``ssv:Integer`` of its item's value, the one form
+both hosts apply. Measured with libcosimpy 0.0.6 and ecospy 0.7.2: an
+``ssv:Integer`` sets an FMI Integer variable in both; an ``ssv:Enumeration``
+stops both (libcosim aborts the process in its SSP parser, Ecos raises "Unknown
+XML node in ssv:Parameter"); and neither sets an FMI 2.0 *Enumeration* variable
+at all, whatever the element (libcosim drops such variables from its model, "No
+such variable"; Ecos registers none, "No variable named ... of type int").
+
 Connectors: every output, and the inputs that are connected. An unconnected input
 gets no connector on purpose: fmpy's runner writes every input connector's value
 (0.0 until a connection feeds it) into the FMU at every step, which would
@@ -31,8 +41,9 @@ fmpy 0.3.32's runner (``fmpy.ssp.simulation.simulate_ssp``) has four gaps;
 restores them after:
 
 * It cannot set String parameters (``set_value`` raises "Unsupported type:
-  String"), and every seasquirt FMU has one (``channel``, ``model``,
-  ``schedule``): the patched ``set_value`` sets them with ``setString``.
+  String"). The export writes none for the built-in scenarios (a choice is the
+  Integer of its item, a table its numeric form), but a scenario may set a file
+  path: the patched ``set_value`` sets them with ``setString``.
 * It initialises every connector to 0.0, so at the first step every connected
   input is 0.0 (a 0 ft depth measurement, a 0 command) instead of the source's
   output after initialization. The FMUs accept the zeros (valid values) but the
