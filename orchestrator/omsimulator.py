@@ -13,10 +13,11 @@ Why this route:
   short by rounding, so it overshoots by one step in most calls.
 * The .mat result and not the CSV: the CSV carries 12 significant digits; the
   .mat file holds every recorded value as a double.
-* OMSimulator applies Real, Integer and Boolean start values at instantiation and
-  drops String ones without a word; the FMUs would then run on their String
-  defaults (the heading estimator as channel "depth"). A String in the SSP's
-  parameter sets is therefore refused up front (:class:`OMSimulatorInputError`).
+* OMSimulator applies Real, Integer and Boolean start values at instantiation; a
+  String one does not reach the FMU (its command-line tool logs an error and runs
+  on the FMU's default, its Python package's ``setString`` fails inside ctypes).
+  A String in the SSP's parameter sets is therefore refused up front
+  (:class:`OMSimulatorInputError`), naming the parameter.
 * Its path lookup drops a parameter-name segment that also occurs in the
   instance's own path (``model.root.<component>``), so such a name is refused too.
 
@@ -35,8 +36,8 @@ from xml.etree.ElementTree import fromstring
 
 import numpy as np
 
-__all__ = ["run_omsimulator", "read_result_mat", "rows_after_each_step", "OMSimulatorInputError",
-           "OMSIMULATOR_INSTALL_HINT"]
+__all__ = ["run_omsimulator", "check_ssp_for_omsimulator", "read_result_mat",
+           "rows_after_each_step", "OMSimulatorInputError", "OMSIMULATOR_INSTALL_HINT"]
 
 OMSIMULATOR_INSTALL_HINT = ("OMSimulator's Python package (import OMSimulator) is not installed: "
                             "build OMSimulator from source and put its lib/<arch> folder on "
