@@ -39,3 +39,31 @@ class LogCapture:
 
     def _log(self, _env, _instance, status, _category, message):
         self.messages.append((int(status), message_text(message)))
+
+
+def enumeration_value(description, name: str, item) -> int:
+    """The value fmi2SetInteger takes for the Enumeration item ``item`` of ``name``.
+
+    An int passes through (a test that means a raw value says so by giving one).
+    """
+    variable = next(v for v in description.modelVariables if v.name == name)
+    if variable.type != "Enumeration" or isinstance(item, int):
+        return item
+    for entry in variable.declaredType.items:
+        if entry.name == item:
+            return int(entry.value)
+    raise KeyError(f"{name} has no item {item!r}")
+
+
+def start_values(description, values: dict) -> dict:
+    """``values`` for fmpy's simulate_fmu, with Enumeration items given by name mapped."""
+    return {name: enumeration_value(description, name, value) for name, value in values.items()}
+
+
+def set_value(fmu, description, name: str, value):
+    """Set ``name`` by its FMI type (an Enumeration by item name or value); the call's status."""
+    variable = next(v for v in description.modelVariables if v.name == name)
+    setter = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Enumeration": fmu.setInteger,
+              "Boolean": fmu.setBoolean, "String": fmu.setString}[variable.type]
+    return fmi_status(setter, [variable.valueReference],
+                      [enumeration_value(description, name, value)])

@@ -108,6 +108,27 @@ def _do_step(master, t: float) -> int:
     return raw_functions(instance.fmu)["fmi2DoStep"](instance.fmu.component, t, 0.2, 1)
 
 
+def _raw_master_class():
+    """A Master that hands each start value to the FMU unchecked, as a foreign host would.
+
+    The project's master refuses a value outside the modelDescription's min/max or
+    items before the FMU sees it; the fuzz is of the FMU's own guards.
+    """
+    from seasquirt.master import Master
+
+    class RawMaster(Master):
+        def _set_start(self, instance, name, value, *, variables, model_name):
+            variable = variables[name]
+            setter = {"Real": instance.fmu.setReal, "Integer": instance.fmu.setInteger,
+                      "Enumeration": instance.fmu.setInteger, "Boolean": instance.fmu.setBoolean,
+                      "String": instance.fmu.setString}[variable.type]
+            type_ = "Integer" if variable.type == "Enumeration" else variable.type
+            self._guarded(instance, f"fmi2Set{type_}({name})", self.experiment.start_time,
+                          setter, [variable.valueReference], [value])
+
+    return RawMaster
+
+
 def _good_value(variable):
     """The input's start value (0 without one): what an input case restores.
 
@@ -167,7 +188,7 @@ class _Fuzz:
         self.description = read_model_description(fmu_path)
         variables = self.description.modelVariables
         self.parameters = [v for v in variables if v.causality == "parameter"
-                           and v.type in ("Real", "Integer", "String")]
+                           and v.type in ("Real", "Integer", "Enumeration", "String")]
         self.inputs = [v for v in variables if v.causality == "input"
                        and v.type in ("Real", "Integer")]
         self.outputs = [v for v in variables if v.causality == "output"
@@ -232,11 +253,11 @@ class _Fuzz:
     # -- parameters: a fresh instance per case -----------------------------------
     def parameter_case(self, variable, value) -> None:
         """Instantiate with ``variable`` = ``value``, initialize, step 5 times; record it."""
-        from seasquirt.master import Master, SimulationError
+        from seasquirt.master import SimulationError
 
         name = variable.name
         try:
-            master = Master(self.scenario({name: value}))
+            master = _raw_master_class()(self.scenario({name: value}))
         except SimulationError as error:  # the setter rejected it (and freed the instance)
             if self.rejected("parameter", name, value, error, "fmi2Set"):
                 self.record("parameter", name, value, "rejected")
@@ -334,7 +355,8 @@ class _Fuzz:
     def fixed_values(self) -> None:
         """Every parameter, then every input, with every fixed value of its type."""
         for variable in self.parameters:
-            values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS}.get(variable.type) \
+            values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS,
+                      "Enumeration": SPECIAL_INTEGERS}.get(variable.type) \
                 or self.string_values(variable)
             for value in values:
                 self.parameter_case(variable, value)
@@ -359,8 +381,8 @@ class _Fuzz:
         @given(st.data())
         def fuzz_parameters(data):
             variable = data.draw(st.sampled_from(fuzzable))
-            value = data.draw({"Real": real_values, "Integer": integer_values}
-                              .get(variable.type, text_values))
+            value = data.draw({"Real": real_values, "Integer": integer_values,
+                               "Enumeration": integer_values}.get(variable.type, text_values))
             parameter_case(variable, value)
         fuzz_parameters()
 

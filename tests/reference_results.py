@@ -38,6 +38,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 
 from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
+from tests.fmu_harness import start_values
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_SOURCES = ROOT / "fmus"
@@ -72,7 +73,7 @@ RUNS = {
     # The true outputs only: the sensors' A/D would turn a last-bit difference into a
     # whole quantization step.
     "SeaSquirtPlant": StandardRun(
-        "plant", 30.0, {"model": "sixdof", "coefficient_overrides": "M_uw=0.29; N_uv=-0.05",
+        "plant", 30.0, {"dynamics": "sixdof", "coefficient_overrides": "M_uw=0.29; N_uv=-0.05",
                         "internal_step": 0.02, "initial_depth": 5.0, "depth_noise_std": 0.0,
                         "heading_noise_std": 0.0},
         "SeaSquirtPlant_in.csv", PLANT_OUTPUTS),
@@ -163,8 +164,10 @@ def simulate(model: str, fmu_path: Path) -> np.ndarray:
     if outputs is None:
         outputs = [v.name for v in read_model_description(str(fmu_path)).modelVariables
                    if v.causality == "output"]
+    description = read_model_description(str(fmu_path))
     result = simulate_fmu(str(fmu_path), start_time=0.0, stop_time=run.stop_time,
-                          output_interval=T, start_values=dict(run.start_values),
+                          output_interval=T,
+                          start_values=start_values(description, run.start_values),
                           input=signals, output=list(outputs), fmi_type="CoSimulation")
     return _table({name: np.asarray(result[name], dtype=float)
                    for name in ("time",) + tuple(outputs)})

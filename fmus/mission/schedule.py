@@ -50,7 +50,7 @@ def schedule_rows(rows, shown=None) -> list:
 
     The text and the numeric form of the FMU obey the same rules: finite values,
     times >= 0 and increasing, at least one row. ``shown`` is how each row is
-    named in a message (its text); by default the numbers.
+    named in a message (its text, or its FMU variables); by default the numbers.
     """
     checked = []
     for number, row in enumerate(rows, start=1):
@@ -61,8 +61,9 @@ def schedule_rows(rows, shown=None) -> list:
         if time < 0.0:
             raise ValueError(f"schedule row {number} {chunk!r}: time {time} < 0")
         if checked and time <= checked[-1].time:
+            previous = shown[number - 2] if shown else f"at {checked[-1].time} s"
             raise ValueError(f"schedule row {number} {chunk!r}: times must increase "
-                             f"(previous row at {checked[-1].time} s)")
+                             f"(previous row {previous!r})")
         checked.append(MissionRow(time, depth, wrap_deg(heading), speed))
     if not checked:
         raise ValueError("schedule is empty: give at least one row 'time depth heading speed'")

@@ -41,7 +41,12 @@ class MissionScheduleSlave(SlaveBase):
         self._schedule = None
 
     def initialize(self):
-        self._schedule = MissionSchedule(schedule_rows(self.table_rows(SCHEDULE)))
+        rows = self.table_rows(SCHEDULE)
+        # a row of the numeric form is named by its variables, so a host sees which to fix
+        shown = None if self.schedule.strip() else [
+            ", ".join(f"{SCHEDULE.cell_name(i, j)} = {v!r}" for j, v in enumerate(row, 1))
+            for i, row in enumerate(rows, 1)]
+        self._schedule = MissionSchedule(schedule_rows(rows, shown=shown))
         self._publish(self._schedule.at(0.0))
 
     def _publish(self, row):

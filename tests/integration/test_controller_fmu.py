@@ -13,7 +13,7 @@ from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from seasquirt_fmus.common.ports import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS,
                                          ESTIMATOR_TO_CONTROLLER)
-from tests.fmu_harness import ERROR, LogCapture, fmi_status
+from tests.fmu_harness import ERROR, LogCapture, fmi_status, set_value
 
 pytestmark = pytest.mark.integration
 
@@ -62,7 +62,7 @@ def _instantiate(path, tmp_path, logged, channel="depth"):
     references = {v.name: v.valueReference for v in description.modelVariables}
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
-    fmu.setString([references["channel"]], [channel])
+    assert set_value(fmu, description, "channel", channel) == 0
     fmu.exitInitializationMode()
     return fmu, references
 
@@ -124,7 +124,7 @@ def _loop(controller_fmu):
             "controller": Component("controller", controller_fmu,
                                     {"channel": "depth", **truth}),
             "plant": Component("plant", "SeaSquirtPlant",
-                               {"model": "reduced", "initial_depth": 5.0}),
+                               {"dynamics": "reduced", "initial_depth": 5.0}),
         },
         connections=(
             Connection("mission.depth_command", "controller.reference"),
@@ -175,7 +175,7 @@ def _adaptive_loop(controller_fmu):
             "estimator": Component("estimator", "SeaSquirtEstimator", {"channel": "depth"}),
             "controller": Component("controller", controller_fmu, {"channel": "depth"}),
             "plant": Component("plant", "SeaSquirtPlant",
-                               {"model": "reduced", "initial_depth": 5.0,
+                               {"dynamics": "reduced", "initial_depth": 5.0,
                                 "depth_noise_std": 0.02}),
         },
         connections=connections, order=("mission", "estimator", "controller", "plant"),

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 from seasquirt_fmus.common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
-from tests.fmu_harness import LogCapture, fmi_status
+from tests.fmu_harness import LogCapture, fmi_status, set_value
 
 pytestmark = pytest.mark.integration
 
@@ -36,16 +36,12 @@ class _Estimator:
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=instance)
         self.refs = {v.name: v.valueReference for v in self.description.modelVariables}
-        self.types = {v.name: v.type for v in self.description.modelVariables}
         self.fmu.instantiate(callbacks=self.logged.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         statuses = []  # a rejected parameter is fmi2Error from its setter or initialization
         for name, value in (parameters or {}).items():
-            kind = self.types[name]
-            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                      "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[kind]
-            statuses.append(fmi_status(setter, [self.refs[name]], [value]))
+            statuses.append(set_value(self.fmu, self.description, name, value))
         statuses.append(fmi_status(self.fmu.exitInitializationMode))
         self.initialization_status = max(statuses)
         self._out_reals = [self.refs[n] for n in REALS]

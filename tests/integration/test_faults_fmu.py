@@ -99,10 +99,12 @@ def test_wrap_keeps_compass_values_in_range(built_fmus):
 @pytest.mark.parametrize("parameters, message", [
     ({"mode": "sticky"}, "mode = 'sticky' is not one of"),
     ({"mode": "bias", "start_time": 2.0, "end_time": 1.0}, "end_time = 1.0 must exceed"),
-    ({"noise_std": -1.0}, r"noise_std = -1.0 is outside \[0.0"),
+    ({"noise_std": -1.0}, r"noise_std = -1.0 is outside"),
     ({"bias": math.nan}, "bias = nan is not finite"),
 ])
 def test_bad_parameters_are_named(built_fmus, parameters, message):
+    """Named before the run (the master reads the FMU's items and min/max) or by the FMU."""
     from seasquirt.master import SimulationError
-    with pytest.raises(SimulationError, match=message):
+    from seasquirt.scenario import ScenarioError
+    with pytest.raises((ScenarioError, SimulationError), match=message):
         _run(built_fmus, parameters)

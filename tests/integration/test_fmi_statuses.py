@@ -52,9 +52,9 @@ class Instance:
     def vr(self, name):
         return [self.variables[name].valueReference]
 
-    def first(self, type_, causality):
+    def first(self, types, causality):
         return next(v.name for v in self.variables.values()
-                    if v.type == type_ and v.causality == causality)
+                    if v.type in types and v.causality == causality)
 
     def errors(self):
         return [text for level, text in self.log.messages if level >= ERROR]
@@ -100,7 +100,7 @@ def test_calls_of_the_wrong_type_are_errors_and_leave_the_instance_usable(
         built_fmus, unzipped, model):
     fmu = Instance(built_fmus[model], unzipped[model], "typed")
     try:
-        text_parameter = fmu.first("String", "parameter")
+        text_parameter = fmu.first(("String", "Enumeration"), "parameter")
         assert status(fmu.fmu.setReal, fmu.vr(text_parameter), [1.0]) == ERROR
         assert status(fmu.fmu.getReal, fmu.vr(text_parameter)) == ERROR
         assert status(fmu.fmu.setInteger, fmu.vr("sample_time"), [1]) == ERROR

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
-from tests.fmu_harness import ERROR, LogCapture, fmi_status
+from tests.fmu_harness import ERROR, LogCapture, fmi_status, set_value
 
 pytestmark = pytest.mark.integration
 
@@ -41,15 +41,12 @@ class _Plant:
                              modelIdentifier=description.coSimulation.modelIdentifier,
                              instanceName=instance)
         refs = {v.name: v.valueReference for v in description.modelVariables}
-        types = {v.name: v.type for v in description.modelVariables}
         self.fmu.instantiate(callbacks=self.logged.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         statuses = []  # a rejected parameter is fmi2Error from its setter or initialization
         for name, value in (parameters or {}).items():
-            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                      "String": self.fmu.setString}[types[name]]
-            statuses.append(fmi_status(setter, [refs[name]], [value]))
+            statuses.append(set_value(self.fmu, description, name, value))
         statuses.append(fmi_status(self.fmu.exitInitializationMode))
         self.initialization_status = max(statuses)
         self._inputs = [refs[n] for n in INPUTS]
@@ -97,9 +94,12 @@ def test_validates_clean_with_the_contract_ports(built_fmus):
         assert variables[port.name].causality == "output"
         assert variables[port.name].variability == "continuous"
         assert variables[port.name].unit == port.unit
-    assert variables["model"].start == "sixdof"
-    # issue 13 item 5: the default vehicle is the one the thesis flew, the table one value away
-    assert variables["coefficient_set"].start == "calibrated"
+    assert variables["dynamics"].type == "Enumeration" and "model" not in variables
+    assert [i.name for i in variables["dynamics"].declaredType.items] == ["sixdof", "reduced"]
+    assert variables["dynamics"].start == "1"  # sixdof
+    # the default vehicle is the one the thesis flew, the table one value away
+    assert [i.name for i in variables["coefficient_set"].declaredType.items][
+        int(variables["coefficient_set"].start) - 1] == "calibrated"
     assert "table_a2_1" in variables["coefficient_set"].description
     assert "calibrated" in description.description and "table_a2_1" in description.description
     assert float(variables["internal_step"].start) == 0.025
@@ -109,7 +109,7 @@ def test_validates_clean_with_the_contract_ports(built_fmus):
 
 @pytest.mark.parametrize("model", ["sixdof", "reduced"])
 def test_fmu_run_equals_the_in_process_run_bit_for_bit(built_fmus, tmp_path, model):
-    parameters = dict(NOISY, model=model)
+    parameters = dict(NOISY, dynamics=model)
     reference = in_process(parameters, 150)
     first = _Plant(built_fmus[NAME], tmp_path, parameters, "first")
     second = _Plant(built_fmus[NAME], tmp_path, parameters, "second")  # same process
@@ -127,6 +127,28 @@ def test_fmu_run_equals_the_in_process_run_bit_for_bit(built_fmus, tmp_path, mod
     assert np.array_equal(np.array(rows_second), reference)
     depth_measured = reference[:, OUTPUTS.index("depth_measured")]
     assert np.std(np.diff(depth_measured)) > 0.05  # the noise really was on
+
+
+def test_numeric_tables_fly_exactly_as_their_text(built_fmus, tmp_path):
+    """A host that sets no String gives the buoyancy events and overrides as numbers."""
+    text = dict(NOISY, buoyancy_events="10:-0.75; 20:0.25", coefficient_overrides="Z_ww=-3.2")
+    numbers = dict(NOISY, buoyancy_events="")
+    numbers.update({"buoyancy_events_rows": 2, "buoyancy_events[1,1]": 10.0,
+                    "buoyancy_events[1,2]": -0.75, "buoyancy_events[2,1]": 20.0,
+                    "buoyancy_events[2,2]": 0.25, "coefficient_overrides_rows": 1,
+                    "coefficient_overrides_name[1]": "Z_ww",
+                    "coefficient_overrides_value[1]": -3.2})
+    runs = []
+    for instance, parameters in (("text", text), ("numbers", numbers)):
+        plant = _Plant(built_fmus[NAME], tmp_path, parameters, instance)
+        try:
+            assert plant.initialization_status == 0
+            runs.append([plant.outputs() for n in range(150)
+                         if plant.step(n * T, T, commands(n)) == 0])
+        finally:
+            plant.close()
+    assert len(runs[0]) == 150 and runs[0] == runs[1]
+    assert runs[0] != [row for row in in_process(NOISY, 150).tolist()]  # the tables acted
 
 
 def test_state_restore_continues_bit_identically(built_fmus, tmp_path):
@@ -148,8 +170,8 @@ def test_state_restore_continues_bit_identically(built_fmus, tmp_path):
 
 
 @pytest.mark.parametrize("name, value", [("mass", -1.0), ("depth_quantization", 0.0),
-                                         ("buoyancy_events", "5:"), ("model", "fivedof"),
-                                         ("coefficient_set", "table")])
+                                         ("buoyancy_events", "5:"), ("dynamics", 3),
+                                         ("coefficient_set", 3)])
 def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path, name, value):
     plant = _Plant(built_fmus[NAME], tmp_path, {name: value})
     try:
@@ -162,7 +184,7 @@ def test_bad_parameter_fails_initialization_naming_it(built_fmus, tmp_path, name
 
 @pytest.mark.parametrize("model", ["sixdof", "reduced"])
 def test_a_communication_step_of_T_over_2_gives_the_same_samples(built_fmus, tmp_path, model):
-    parameters = dict(NOISY, model=model)
+    parameters = dict(NOISY, dynamics=model)
     coarse = _Plant(built_fmus[NAME], tmp_path, parameters, "coarse")
     fine = _Plant(built_fmus[NAME], tmp_path, parameters, "fine")
     try:
