@@ -15,7 +15,7 @@ A scenario is TOML::
 
     [components.plant]
     fmu = "SeaSquirtPlant"            # a built model's name, or a path to an .fmu file
-    parameters = { model = "reduced" }
+    parameters = { dynamics = "reduced" }
     unset = ["channel"]               # with extends: drop parameters the bases set
 
     [[connections]]

@@ -99,24 +99,55 @@ def test_ssp_connectors_carry_the_fmus_types_and_units(built_fmus, ssp):
     assert "speed" not in names and "measurement" in names and "control" in names
 
 
-def test_ssp_parameters_are_what_our_master_sets(autonomous, ssp):
+def _item_value(fmu, variable, item) -> str:
+    """The value of ``item`` of the choice ``variable`` as the FMU's modelDescription numbers it."""
+    (found,) = [v for v in read_model_description(str(fmu)).modelVariables if v.name == variable]
+    if found.declaredType is not None:
+        return next(i.value for i in found.declaredType.items if i.name == item)
+    from seasquirt.start_values import declarations
+    choices = declarations(read_model_description(str(fmu)).modelName).parameters[
+        variable].choices
+    return str(choices.items.index(item) + 1)
+
+
+def test_ssp_parameters_are_what_our_master_sets(autonomous, ssp, built_fmus):
     everything = _ssv(ssp, "resources/parameters.ssv")
     variables = build_plan(autonomous).variables
     seeded = [name for name in autonomous.order if "seed" in variables[name]]
     assert {"plant", "estimator_depth", "estimator_heading"} <= set(seeded)
+    tables = {"schedule", "coefficient_overrides"}
+    choices = {"channel", "dynamics"}
     for name, component in autonomous.components.items():
         values = _ssv(ssp, f"resources/{name}.ssv")
+        assert values == {k[len(name) + 1:]: v for k, v in everything.items()
+                          if k.startswith(f"{name}.")}
         for parameter, value in component.parameters.items():
-            assert values[parameter][1] == (repr(float(value)) if isinstance(value, float)
-                                            else str(value))
-            assert everything[f"{name}.{parameter}"] == values[parameter]
+            if parameter in tables:
+                assert parameter not in values  # the numeric form instead, below
+            elif parameter not in choices:
+                assert values[parameter][1] == (repr(float(value)) if isinstance(value, float)
+                                                else str(value))
         if name in seeded:
             assert values["seed"] == ("Integer",
                                       str(component_seed(autonomous.experiment.seed, name)))
         if "sample_time" in variables[name]:
             assert values["sample_time"] == ("Real", "0.2")
-    assert everything["plant.model"] == ("String", "sixdof")
-    assert everything["estimator_heading.channel"] == ("String", "heading")
+    # No String at all: a choice is the Integer of its item, a table its numbers.
+    assert {t for t, _ in everything.values()} == {"Real", "Integer"}
+    plant, estimator = built_fmus["SeaSquirtPlant"], built_fmus["SeaSquirtEstimator"]
+    assert everything["plant.dynamics"] == ("Integer", _item_value(plant, "dynamics", "sixdof"))
+    assert everything["estimator_heading.channel"] == (
+        "Integer", _item_value(estimator, "channel", "heading"))
+    assert everything["estimator_heading.channel"] != everything["estimator_depth.channel"]
+    # the schedule's 16 rows "time depth heading speed": the third is 50 s, 6 ft, 45 deg
+    assert everything["mission.schedule_rows"] == ("Integer", "16")
+    assert [everything[f"mission.schedule[3,{j}]"][1] for j in (1, 2, 3, 4)] == \
+        ["50.0", "6.0", "45.0", "1.68"]
+    # "M_uw=0.29; N_uv=-0.05"
+    assert everything["plant.coefficient_overrides_rows"] == ("Integer", "2")
+    assert everything["plant.coefficient_overrides_name[2]"] == (
+        "Integer", _item_value(plant, "coefficient_overrides_name[2]", "N_uv"))
+    assert everything["plant.coefficient_overrides_value[2]"] == ("Real", "-0.05")
 
 
 def test_ssp_default_experiment_has_the_osp_fixed_step_annotation(ssp, autonomous, tmp_path):
@@ -166,8 +197,10 @@ def test_osp_file_is_valid_for_libcosims_own_schema(autonomous, tmp_path):
         assert (tmp_path / "osp" / simulator.get("source")).exists()
     plant = root.find("o:Simulators/o:Simulator[@name='plant']", ns)
     values = {v.get("variable"): v[0] for v in plant.iterfind("o:InitialValues/o:InitialValue", ns)}
-    assert values["model"].tag == f"{{{OSP_NAMESPACE}}}String"
-    assert values["model"].get("value") == "sixdof"
+    assert values["dynamics"].tag == f"{{{OSP_NAMESPACE}}}Integer"
+    assert values["dynamics"].get("value") == _item_value(
+        build_plan(autonomous).fmu_paths["plant"], "dynamics", "sixdof")
+    assert not [v for v in root.iter(f"{{{OSP_NAMESPACE}}}String")]
     assert len(root.findall("o:Connections/o:VariableConnection", ns)) == \
         2 * len(ESTIMATOR_TO_CONTROLLER) + 14
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from seasquirt.master import Master, SimulationError
+from seasquirt.master import Master
 from seasquirt.results import Recorder, read_csv
 from seasquirt.run import run_scenario
 from seasquirt.scenario import (Component, Connection, Experiment, Scenario, ScenarioError,
@@ -53,15 +53,14 @@ def test_failure_mid_run_keeps_the_finished_rows(built_fmus, failing_probe, tmp_
     assert summary["steps_completed"] == 8 and summary["error"] == output.error
 
 
-def test_out_of_range_parameter_is_named_by_the_call_that_set_it(built_fmus, probe):
+def test_out_of_range_parameter_is_refused_before_the_set(built_fmus, probe):
+    # The probe's modelDescription gives offset min -100, max 100: the master says so
+    # before any FMU is set, naming the parameter, the value and the range.
     scenario = _scenario(built_fmus["MissionSchedule"], probe, probe_parameters={"offset": 1e6})
-    with pytest.raises(SimulationError, match=r"offset = 1000000\.0 is outside "
-                                              r"\[-100\.0, 100\.0\]") as raised:
+    with pytest.raises(ScenarioError) as raised:
         Master(scenario)
-    failure = raised.value
-    assert (failure.instance, failure.call, failure.time) == ("probe", "fmi2SetReal(offset)", 0.0)
-    assert failure.brief.startswith("probe (Probe.fmu): fmi2SetReal(offset) at t = 0 s returned "
-                                    "ERROR: parameter offset = 1000000.0 is outside")
+    assert str(raised.value) == ("test: probe.offset = 1000000.0 is outside its range "
+                                 "[-100, 100] ft (the FMU's min/max)")
 
 
 def test_out_of_range_input_is_an_error_with_its_name(built_fmus, probe):
