@@ -27,7 +27,7 @@ from pathlib import Path
 
 __all__ = ["ScenarioError", "suggest", "check_keys", "builtin_scenarios", "read_layers",
            "TOP_LEVEL_KEYS", "EXPERIMENT_KEYS", "COMPONENT_KEYS", "SCENARIO_SUFFIX",
-           "FMU_SUFFIX"]
+           "FMU_SUFFIX", "FORMER_NAMES"]
 
 TOP_LEVEL_KEYS = {"name", "description", "extends", "experiment", "components",
                   "connections", "order", "record"}
@@ -37,6 +37,9 @@ COMPONENT_KEYS = {"fmu", "parameters", "unset"}
 SCENARIO_SUFFIX = ".toml"  # a reference ending so is a file; any other is a built-in name
 FMU_SUFFIX = ".fmu"  # an `fmu` ending so is a file; any other is a built model's name
 _RELATIVE_RULE = "a relative path is resolved against the folder of the file that names it"
+# Former parameter name -> current one (the plant's `model` is `dynamics`), for messages
+# here and for an FMU whose slave class is not registered (seasquirt.start_values).
+FORMER_NAMES = {"model": "dynamics"}
 
 
 class ScenarioError(ValueError):
@@ -201,6 +204,9 @@ def _apply_unset(merged: dict, data: dict, origins: dict, source: str) -> None:
             if parameter not in inherited:
                 where = (f"its bases set {sorted(inherited)}" if inherited
                          else "its bases set no parameter of it")
+                if FORMER_NAMES.get(parameter) in inherited:
+                    where += (f"; {parameter!r} was renamed to {FORMER_NAMES[parameter]!r}: "
+                              f"unset {FORMER_NAMES[parameter]!r}")
                 raise ScenarioError(f"{source}: components.{name}.unset names {parameter!r}, "
                                     f"which no base scenario sets ({where})")
             del inherited[parameter]

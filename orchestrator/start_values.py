@@ -33,14 +33,10 @@ import importlib
 import math
 from dataclasses import dataclass, field
 
-from .scenario_layers import ScenarioError
+from .scenario_layers import FORMER_NAMES, ScenarioError
 
 __all__ = ["Declarations", "declarations", "choice_items", "start_value", "renamed_to",
            "rename_hint", "numeric_form", "FORMER_NAMES"]
-
-# Former parameter name -> current one, for an FMU whose slave class is not registered here
-# (a copy built elsewhere): applies only when the FMU has the new name and not the old.
-FORMER_NAMES = {"model": "dynamics"}
 
 _KINDS = {"Real": "a number", "Integer": "an integer", "Boolean": "true or false",
           "String": "a string"}

@@ -212,6 +212,13 @@ def test_unset_of_a_parameter_no_base_sets_is_named(tmp_path):
         load_scenario(_write(tmp_path, text.replace('["chanel"]', '"channel"')))
 
 
+def test_unset_of_the_plants_former_model_names_dynamics(tmp_path):
+    text = 'extends = "depth-step"\n[components.plant]\nunset = ["model"]\n'
+    with pytest.raises(ScenarioError, match="'model' was renamed to 'dynamics': unset "
+                                            "'dynamics'"):
+        load_scenario(_write(tmp_path, text))
+
+
 def test_parameters_remember_the_file_that_set_them(tmp_path):
     path = _write(tmp_path, 'extends = "autonomous-lqg"\n[components.plant.parameters]\n'
                             'net_buoyancy = 0.1\n')
