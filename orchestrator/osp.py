@@ -2,7 +2,9 @@
 
 The file follows the schema libcosim embeds (version 0.1): StartTime, EndTime,
 BaseStepSize = h, ``<Algorithm>fixedStep</Algorithm>``, one Simulator per
-component with ``stepSize`` = h and its parameters as InitialValues, one
+component with ``stepSize`` = h and its parameters as InitialValues (a choice
+as the Integer of its item, a table in its numeric form: libcosim sets no FMI 2.0
+Enumeration variable and the built-in scenarios need no String), one
 VariableConnection per concrete connection (wildcards expanded). libcosim's
 fixed-step algorithm steps every simulator with the previous step's outputs
 (Jacobi); run it with :func:`seasquirt.ssp.run_libcosim`.
