@@ -127,6 +127,7 @@ def test_coefficient_factors_scale_the_scenarios_own_nominal(tmp_path):
 @pytest.mark.parametrize("plant_parameters, m_uw", [
     ("", 0.29),  # the plant's default set: calibrated, the vehicle the thesis flew
     ('coefficient_set = "table_a2_1"', 1.57),  # Table A2.1 as printed, when asked for
+    ("coefficient_set = 2", 1.57),  # the same set by its item's value
     ('coefficient_set = "table_a2_1"\ncoefficient_overrides = "M_uw=0.5"', 0.5)])
 def test_factors_scale_the_coefficient_set_the_plant_flies(tmp_path, plant_parameters, m_uw):
     scenario = _spec(tmp_path, f"""\
@@ -144,6 +145,29 @@ def test_factors_scale_the_coefficient_set_the_plant_flies(tmp_path, plant_param
         """)))
     plant = scenario_for(spec, plan_runs(spec)[0]).components["plant"].parameters
     assert parse_overrides(plant["coefficient_overrides"])["M_uw"] == pytest.approx(2.0 * m_uw)
+
+
+def test_factors_on_overrides_in_the_numeric_form_ask_for_the_text(tmp_path):
+    # the factors become a coefficient_overrides text, which would replace these rows whole
+    scenario = _spec(tmp_path, """\
+        name = "numeric"
+        extends = "autonomous"
+        [components.plant]
+        unset = ["coefficient_overrides"]
+        [components.plant.parameters]
+        coefficient_overrides_rows = 1
+        "coefficient_overrides_name[1]" = "M_uw"
+        "coefficient_overrides_value[1]" = 0.29
+        """, name="numeric.toml")
+    spec = load_campaign(str(_spec(tmp_path, f"""\
+        scenario = "{scenario.name}"
+        runs = 1
+        [coefficients]
+        M_uw = {{ values = [2.0] }}
+        """)))
+    with pytest.raises(CampaignError, match=r"numeric form \(coefficient_overrides_rows\).*"
+                                            "needs them as text"):
+        plan_runs(spec)
 
 
 def test_run_metrics_flatten_a_summary():
