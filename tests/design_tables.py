@@ -104,7 +104,7 @@ def _valid_cell(spec) -> str:
     meta = spec.metadata
     parts = []
     if meta["choices"]:
-        parts.append(", ".join(meta["choices"].items))
+        parts.append(meta["choices"].legend())
     if meta["valid"]:
         parts.append(meta["valid"] + (f" or {meta['also'][0]:g}" if meta["also"] else ""))
     if meta["bounds"]:

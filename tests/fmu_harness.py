@@ -6,6 +6,7 @@ from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYP
 from fmpy.fmi1 import FMICallException
 
 from seasquirt.master import message_text
+from seasquirt.start_values import choice_items, declarations
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)  # fmi2Status
 
@@ -41,29 +42,30 @@ class LogCapture:
         self.messages.append((int(status), message_text(message)))
 
 
-def enumeration_value(description, name: str, item) -> int:
-    """The value fmi2SetInteger takes for the Enumeration item ``item`` of ``name``.
+def choice_value(description, name: str, item) -> int:
+    """The value fmi2SetInteger takes for the item ``item`` of the choice ``name``.
 
-    An int passes through (a test that means a raw value says so by giving one).
+    An int passes through (a test that means a raw value says so by giving one);
+    the items are the registered slave class's, as the master reads them.
     """
-    variable = next(v for v in description.modelVariables if v.name == name)
-    if variable.type != "Enumeration" or isinstance(item, int):
+    if not isinstance(item, str):
         return item
-    for entry in variable.declaredType.items:
-        if entry.name == item:
-            return int(entry.value)
-    raise KeyError(f"{name} has no item {item!r}")
+    variable = next(v for v in description.modelVariables if v.name == name)
+    items = choice_items(variable, declarations(description.modelName))
+    if items is None:
+        return item  # a String parameter
+    return dict(items)[item]
 
 
 def start_values(description, values: dict) -> dict:
-    """``values`` for fmpy's simulate_fmu, with Enumeration items given by name mapped."""
-    return {name: enumeration_value(description, name, value) for name, value in values.items()}
+    """``values`` for fmpy's simulate_fmu, with choices given by item name mapped."""
+    return {name: choice_value(description, name, value) for name, value in values.items()}
 
 
 def set_value(fmu, description, name: str, value):
-    """Set ``name`` by its FMI type (an Enumeration by item name or value); the call's status."""
+    """Set ``name`` by its FMI type (a choice by item name or value); the call's status."""
     variable = next(v for v in description.modelVariables if v.name == name)
-    setter = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Enumeration": fmu.setInteger,
-              "Boolean": fmu.setBoolean, "String": fmu.setString}[variable.type]
+    setter = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Boolean": fmu.setBoolean,
+              "String": fmu.setString}[variable.type]
     return fmi_status(setter, [variable.valueReference],
-                      [enumeration_value(description, name, value)])
+                      [choice_value(description, name, value)])

@@ -120,10 +120,9 @@ def _raw_master_class():
         def _set_start(self, instance, name, value, *, variables, model_name):
             variable = variables[name]
             setter = {"Real": instance.fmu.setReal, "Integer": instance.fmu.setInteger,
-                      "Enumeration": instance.fmu.setInteger, "Boolean": instance.fmu.setBoolean,
+                      "Boolean": instance.fmu.setBoolean,
                       "String": instance.fmu.setString}[variable.type]
-            type_ = "Integer" if variable.type == "Enumeration" else variable.type
-            self._guarded(instance, f"fmi2Set{type_}({name})", self.experiment.start_time,
+            self._guarded(instance, f"fmi2Set{variable.type}({name})", self.experiment.start_time,
                           setter, [variable.valueReference], [value])
 
     return RawMaster
@@ -188,7 +187,7 @@ class _Fuzz:
         self.description = read_model_description(fmu_path)
         variables = self.description.modelVariables
         self.parameters = [v for v in variables if v.causality == "parameter"
-                           and v.type in ("Real", "Integer", "Enumeration", "String")]
+                           and v.type in ("Real", "Integer", "String")]
         self.inputs = [v for v in variables if v.causality == "input"
                        and v.type in ("Real", "Integer")]
         self.outputs = [v for v in variables if v.causality == "output"
@@ -355,8 +354,7 @@ class _Fuzz:
     def fixed_values(self) -> None:
         """Every parameter, then every input, with every fixed value of its type."""
         for variable in self.parameters:
-            values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS,
-                      "Enumeration": SPECIAL_INTEGERS}.get(variable.type) \
+            values = {"Real": SPECIAL_REALS, "Integer": SPECIAL_INTEGERS}.get(variable.type) \
                 or self.string_values(variable)
             for value in values:
                 self.parameter_case(variable, value)
@@ -381,8 +379,8 @@ class _Fuzz:
         @given(st.data())
         def fuzz_parameters(data):
             variable = data.draw(st.sampled_from(fuzzable))
-            value = data.draw({"Real": real_values, "Integer": integer_values,
-                               "Enumeration": integer_values}.get(variable.type, text_values))
+            value = data.draw({"Real": real_values, "Integer": integer_values}
+                              .get(variable.type, text_values))
             parameter_case(variable, value)
         fuzz_parameters()
 

@@ -13,7 +13,9 @@ Two binaries can run a slave, and the statuses a host sees depend on which:
   call. A bad value (NaN, infinite, out of bounds, not one of the choices) is
   fmi2Error from the ``fmi2Set<Type>`` that received it, logged with the
   variable's name and value; the last good value is kept. A choice is an
-  Enumeration, set with ``fmi2SetInteger``; the attribute holds the item name. A parameter rejected
+  Integer 1..n whose description lists the items (libcosim drops FMI 2.0
+  Enumeration variables, so an Enumeration would be unsettable there); the
+  attribute holds the item name. A parameter rejected
   before initialization also fails ``fmi2ExitInitializationMode`` (fmi2Error),
   as does a failed ``initialize``; every later ``fmi2DoStep`` is fmi2Error. A
   call of the wrong type (``fmi2SetReal`` on a Boolean) raises TypeError, which
@@ -81,8 +83,7 @@ _CATEGORY_BY_STATUS = {status: f"logStatus{status.name.capitalize()}"
                        for status in Fmi2Status
                        if f"logStatus{status.name.capitalize()}" in Fmi2Slave.log_categories}
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String,
-          "Enumeration": Integer}
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
 # Keys of __dict__ that are pythonfmu's plumbing, not model state.
 _NOT_STATE = frozenset({"vars", "log_queue", "_meta", "_access_plans"})
@@ -123,10 +124,11 @@ class SlaveBase(Fmi2Slave):
         setter = getter = None
         if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
             setter = (lambda value, name=name: self._checked_set(name, value))
-        if type_ == "Enumeration":
+        text = f"{description} [{unit}]" if unit else description
+        if choices is not None:
             # the attribute holds the item's name; hosts see its value 1..n
             getter = (lambda name=name, choices=choices: choices.value(getattr(self, name)))
-        text = f"{description} [{unit}]" if unit else description
+            text = f"{text} ({choices.legend()})"
         self.register_variable(kind(name, causality=causality, variability=variability,
                                     description=text, setter=setter, getter=getter))
 
@@ -202,7 +204,7 @@ class SlaveBase(Fmi2Slave):
     def _checked_set(self, name, value):
         meta = self._meta[name]
         problem = None
-        if meta["type"] == "Enumeration":
+        if meta["choices"] is not None:
             try:
                 value = meta["choices"].name(value)
             except KeyError:
@@ -244,7 +246,7 @@ class SlaveBase(Fmi2Slave):
                 raise TypeError(f"Variable with valueReference={vr} is not of type {type_}!")
             names.append(var.name)
         declared = all(name in self._meta and "." not in name
-                       and self._meta[name]["type"] != "Enumeration" for name in names)
+                       and self._meta[name]["choices"] is None for name in names)
         if direction == "get":
             plan = _getter(names) if declared else None
         else:
@@ -433,25 +435,10 @@ class SlaveBase(Fmi2Slave):
                 SubElement(node, "BaseUnit", attrib)
             position = list(root).index(root.find("CoSimulation")) + 1
             root.insert(position, unit_defs)
-        choices = {}
         for variable in root.find("ModelVariables"):
             meta = self._meta.get(variable.get("name"))
             if meta is not None:
-                _complete_variable(variable, meta, choices)
-        if choices:
-            definitions = Element("TypeDefinitions")
-            for choice in sorted(choices.values(), key=attrgetter("type_name")):
-                simple = SubElement(definitions, "SimpleType", name=choice.type_name)
-                enumeration = SubElement(simple, "Enumeration")
-                for value, item in enumerate(choice.items, start=1):
-                    attrib = dict(name=item, value=str(value))
-                    if choice.descriptions:
-                        attrib["description"] = choice.descriptions[value - 1]
-                    SubElement(enumeration, "Item", attrib)
-            anchor = root.find("UnitDefinitions")
-            if anchor is None:
-                anchor = root.find("CoSimulation")
-            root.insert(list(root).index(anchor) + 1, definitions)
+                _complete_variable(variable, meta)
         old_experiment = root.find("DefaultExperiment")
         if old_experiment is not None:
             root.remove(old_experiment)
@@ -472,25 +459,18 @@ class SlaveBase(Fmi2Slave):
         return root
 
 
-def _complete_variable(variable, meta, choices):
-    """Unit, min/max and the Enumeration type of one ScalarVariable, from its metadata."""
-    if meta["type"] == "Enumeration":
-        element = variable.find("Integer")
-        element.tag = "Enumeration"
-        choice = meta["choices"]
-        known = choices.setdefault(choice.type_name, choice)
-        if known != choice:
-            raise ValueError(f"two Enumerations are named {choice.type_name!r}: "
-                             f"{known.items} and {choice.items}")
-        element.set("declaredType", choice.type_name)
-        return
+def _complete_variable(variable, meta):
+    """Unit and min/max of one ScalarVariable, from its metadata (a choice: 1..n)."""
     element = variable.find(meta["type"])
     if element is None:
         return
     if meta["type"] == "Real" and meta["unit"]:
         element.set("unit", meta["unit"])
-    if meta["type"] in ("Real", "Integer") and meta["bounds"] is not None:
-        low, high = meta["bounds"]
+    bounds = meta["bounds"]
+    if meta["choices"] is not None:
+        bounds = (1, len(meta["choices"].items))
+    if meta["type"] in ("Real", "Integer") and bounds is not None:
+        low, high = bounds
         text = repr if meta["type"] == "Real" else str
         if low is not None:
             element.set("min", text(float(low) if meta["type"] == "Real" else int(low)))

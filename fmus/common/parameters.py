@@ -7,14 +7,18 @@ at the set and at initialization, the readme tables (``tests/design_tables.py``)
 and the orchestrator's ``--set`` checking (which reads the modelDescription they
 write). Nothing about a parameter is written twice.
 
-Choices are FMI 2.0 Enumerations, not Strings: some hosts (OMSimulator) apply
-only Real, Integer and Boolean start values, so a String choice would be
-dropped silently. Items are numbered 1..n in declaration order; the slave keeps
-the item's *name* in its attribute, so the algorithms compare names.
+Choices are not Strings: some hosts (OMSimulator) apply only Real, Integer and
+Boolean start values, so a String choice would be dropped silently. Nor FMI 2.0
+Enumerations: libcosim drops Enumeration variables from the model, so there a
+choice could not be set at all. A choice is an Integer 1..n (its min and max)
+whose description lists the items in declaration order (``1 = depth, 2 =
+heading``); the slave keeps the item's *name* in its attribute, so the
+algorithms compare names. ``Choice.type_name`` is the Enumeration type an FMI
+3.0 build declares.
 
 Free-form Strings that hold numbers (the mission schedule, the buoyancy
 events, the coefficient overrides) have a numeric form, a :class:`Table` of
-Real (and Enumeration) parameters with its row count, the way Modelica tools
+Real (and choice) parameters with its row count, the way Modelica tools
 export arrays (``schedule[2,3]``). The String stays as a convenience: empty
 (its default) means the numeric form; text replaces the numeric form whole.
 """
@@ -32,7 +36,7 @@ _INTERVAL = re.compile(r"^([\[(])(\S+), (\S+)([\])])$")
 
 @dataclass(frozen=True)
 class Choice:
-    """An FMI 2.0 Enumeration type: ``items`` numbered 1..n in order.
+    """A choice among named items, numbered 1..n in order (an FMI 3.0 Enumeration).
 
     Parameters
     ----------
@@ -49,11 +53,11 @@ class Choice:
     descriptions: tuple = ()
 
     def value(self, name: str) -> int:
-        """The Enumeration value (1..n) of the item ``name``."""
+        """The value (1..n) of the item ``name``."""
         return self.items.index(name) + 1
 
     def name(self, value: int) -> str:
-        """The item whose Enumeration value is ``value``; KeyError when none is."""
+        """The item whose value is ``value``; KeyError when none is."""
         if not isinstance(value, int) or isinstance(value, bool) or not (
                 1 <= value <= len(self.items)):
             raise KeyError(value)
@@ -62,6 +66,10 @@ class Choice:
     def listing(self) -> str:
         """``1 (depth), 2 (heading)``: the items as a message shows them."""
         return ", ".join(f"{i} ({n})" for i, n in enumerate(self.items, start=1))
+
+    def legend(self) -> str:
+        """``1 = depth, 2 = heading``: the items as the modelDescription describes them."""
+        return ", ".join(f"{i} = {n}" for i, n in enumerate(self.items, start=1))
 
 
 @dataclass(frozen=True)
@@ -75,7 +83,7 @@ class Parameter:
     default : float, int, bool or str
         The start value. Its Python type gives the FMI type (Real, Integer,
         Boolean, String); with ``choices`` it is an item name and the type is
-        Enumeration.
+        Integer.
     description : str
         The modelDescription's text (the unit is appended there).
     unit : str
@@ -87,7 +95,7 @@ class Parameter:
         The range checked at initialization: ``"> 0"``, ``">= 0"`` or an
         interval such as ``"(0, 1]"``.
     choices : Choice, optional
-        Makes the parameter an Enumeration of these items.
+        Makes the parameter a choice of these items (an Integer 1..n in FMI 2.0).
     tunable : bool
         Variability tunable instead of fixed.
     renamed_from : tuple of str
@@ -106,9 +114,9 @@ class Parameter:
 
     @property
     def fmi_type(self) -> str:
-        """Real, Integer, Boolean, String or Enumeration."""
+        """Real, Integer, Boolean or String: a choice is an Integer (its item's value)."""
         if self.choices is not None:
-            return "Enumeration"
+            return "Integer"
         return declared_type(self.default)
 
     def problem(self, value):
@@ -155,7 +163,7 @@ def range_problem(value, valid: str, unit: str = ""):
 
 @dataclass(frozen=True)
 class Column:
-    """One column of a :class:`Table`: its name, unit and (for an Enumeration) choices."""
+    """One column of a :class:`Table`: its name, unit and (for a choice) its items."""
 
     name: str
     unit: str = ""
@@ -165,13 +173,13 @@ class Column:
 
 @dataclass(frozen=True)
 class Table:
-    """Numbers a host sets as Real (and Enumeration) parameters, beside their text form.
+    """Numbers a host sets as Real (and choice) parameters, beside their text form.
 
     Variables, for ``name = "schedule"`` with four Real columns and
     ``max_rows = 64``: ``schedule_rows`` (Integer, how many rows are used) and
     ``schedule[i,j]`` (Real, i = 1..64, j = 1..4), the Modelica tools' flattened
     array. A table whose columns are not all Real has one vector per column,
-    ``<name>_<column>[i]``. With ``max_rows = None`` it is one row, a vector
+    ``<name>_<column>[i]`` (a choice column holds the items' values 1..n). With ``max_rows = None`` it is one row, a vector
     ``<name>[j]`` with no count. The String parameter ``name`` (default "")
     stays as a convenience: non-empty, its text replaces the numeric form.
 
@@ -262,7 +270,7 @@ class Table:
                 for i in range(1, count + 1)]
 
     def text_to_values(self, text: str) -> dict:
-        """The numeric variables that say what ``text`` says (Enumerations as item names).
+        """The numeric variables that say what ``text`` says (choices as item names).
 
         Raises
         ------

@@ -131,7 +131,7 @@ def parameter(default, description, unit="", *, valid=None, bounds=None, choices
     bounds : tuple of (float or None), optional
         Inclusive (low, high) of the FMU variable, refused at the set.
     choices : Choice, optional
-        The items of an Enumeration (FMU and validation).
+        The items of a choice (an Integer 1..n in the FMU; FMU and validation).
     channel_default : str or tuple of (str, int), optional
         Key of CHANNEL_DEFAULTS (with an index into a tuple entry) the value
         takes when left at SENTINEL.
@@ -556,9 +556,9 @@ class EstimatorConfig:
 
 
 def fmi_type(spec) -> str:
-    """FMI type of a field: Enumeration with choices, else from its default's Python type."""
+    """FMI type of a field: Integer for a choice, else from its default's Python type."""
     if spec.metadata["choices"] is not None:
-        return "Enumeration"
+        return "Integer"
     return declared_type(spec.default)
 
 

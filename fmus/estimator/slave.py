@@ -67,7 +67,9 @@ class SeaSquirtEstimator(SlaveBase):
     def initialize(self):
         # pythonfmu hands Integers and Booleans back as set; the config wants Python's types
         convert = {"Integer": int, "Boolean": bool}
-        values = {spec.name: convert.get(fmi_type(spec), _same)(getattr(self, spec.name))
+        # (a choice holds its item's name already)
+        values = {spec.name: (_same if spec.metadata["choices"] else convert.get(
+                      fmi_type(spec), _same))(getattr(self, spec.name))
                   for spec in fields(EstimatorConfig) if not spec.metadata["table"]}
         for table in self.tables:
             values[table.name] = self.table_rows(table)[0]

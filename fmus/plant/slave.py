@@ -37,7 +37,10 @@ NOMINAL_VOLTAGE = 22.0  # [V] two 12-cell silver-zinc packs in parallel (Section
 DYNAMICS = Choice("Dynamics", MODELS, ("six degrees of freedom, Appendix 2",
                                        "eqs. 2.2.2 and 6.2.1, discrete at T"))
 COEFFICIENT_SET = Choice("CoefficientSet", tuple(COEFFICIENT_SETS))
-COEFFICIENT = Choice("SixDofCoefficient", tuple(f.name for f in fields(SixDofCoefficients)))
+# mass, weight and net_buoyancy are parameters of their own
+COEFFICIENT = Choice("SixDofCoefficient", tuple(
+    f.name for f in fields(SixDofCoefficients)
+    if f.name not in ("mass", "weight", "net_buoyancy")))
 
 # Bounds are physical ranges, inclusive: wide enough for any study of this 80 lb
 # vehicle, narrow enough that no accepted value overflows the six-dof state; a
@@ -331,11 +334,14 @@ class SeaSquirtPlant(SlaveBase):
         self._sample_sensors()
 
     def _build_sixdof(self, disturbances, thrusters):
+        rows = self.table_rows(COEFFICIENT_OVERRIDES)
+        if not self.coefficient_overrides:
+            self._check_distinct_overrides(rows)
         coefficients = replace(COEFFICIENT_SETS[self.coefficient_set], mass=self.mass,
-                               weight=self.weight, net_buoyancy=self.net_buoyancy,
-                               **dict(self.table_rows(COEFFICIENT_OVERRIDES)))
+                               weight=self.weight, net_buoyancy=self.net_buoyancy)
+        coefficients = replace(coefficients, **dict(rows))
         # as the host gave them: the text, or the numeric form's rows
-        overrides = self.coefficient_overrides or self.table_rows(COEFFICIENT_OVERRIDES)
+        overrides = self.coefficient_overrides or rows
         try:
             coefficients.validate()
         except ValueError as error:
@@ -349,6 +355,20 @@ class SeaSquirtPlant(SlaveBase):
                              initial_speed=self.initial_speed,
                              initial_pitch=self.initial_pitch,
                              initial_roll=self.initial_roll, core=self._core(), **thrusters)
+
+    @staticmethod
+    def _check_distinct_overrides(rows):
+        """The numeric form names each coefficient once (a host that could not set the
+        names would otherwise override the first item, silently, several times)."""
+        first = {}
+        for row, (name, _) in enumerate(rows, start=1):
+            if name in first:
+                cell = COEFFICIENT_OVERRIDES.cell_name
+                raise ValueError(f"parameter {cell(row, 1)} = {COEFFICIENT.value(name)} "
+                                 f"({name}) repeats {cell(first[name], 1)}: each of the "
+                                 f"coefficient_overrides_rows = {len(rows)} rows needs its own "
+                                 f"coefficient")
+            first[name] = row
 
     def _core(self):
         """The compiled core unless compiled_core is false or the FMU carries none; logged."""

@@ -100,7 +100,7 @@ def test_calls_of_the_wrong_type_are_errors_and_leave_the_instance_usable(
         built_fmus, unzipped, model):
     fmu = Instance(built_fmus[model], unzipped[model], "typed")
     try:
-        text_parameter = fmu.first(("String", "Enumeration"), "parameter")
+        text_parameter = fmu.first(("String", "Integer"), "parameter")
         assert status(fmu.fmu.setReal, fmu.vr(text_parameter), [1.0]) == ERROR
         assert status(fmu.fmu.getReal, fmu.vr(text_parameter)) == ERROR
         assert status(fmu.fmu.setInteger, fmu.vr("sample_time"), [1]) == ERROR

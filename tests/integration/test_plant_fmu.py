@@ -94,12 +94,14 @@ def test_validates_clean_with_the_contract_ports(built_fmus):
         assert variables[port.name].causality == "output"
         assert variables[port.name].variability == "continuous"
         assert variables[port.name].unit == port.unit
-    assert variables["dynamics"].type == "Enumeration" and "model" not in variables
-    assert [i.name for i in variables["dynamics"].declaredType.items] == ["sixdof", "reduced"]
-    assert variables["dynamics"].start == "1"  # sixdof
+    # a choice is an Integer 1..n that its description spells out (libcosim drops
+    # Enumerations); no variable is named model
+    dynamics = variables["dynamics"]
+    assert (dynamics.type, dynamics.start, dynamics.min, dynamics.max) == ("Integer", "1", "1", "2")
+    assert "1 = sixdof, 2 = reduced" in dynamics.description and "model" not in variables
     # the default vehicle is the one the thesis flew, the table one value away
-    assert [i.name for i in variables["coefficient_set"].declaredType.items][
-        int(variables["coefficient_set"].start) - 1] == "calibrated"
+    assert variables["coefficient_set"].start == "1"
+    assert "1 = calibrated, 2 = table_a2_1" in variables["coefficient_set"].description
     assert "table_a2_1" in variables["coefficient_set"].description
     assert "calibrated" in description.description and "table_a2_1" in description.description
     assert float(variables["internal_step"].start) == 0.025
