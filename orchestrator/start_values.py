@@ -89,7 +89,9 @@ def choice_items(variable, declared: Declarations | None = None):
     if variable.type == "Integer" and declared is not None:
         parameter = declared.parameters.get(variable.name)
         choices = getattr(parameter, "choices", None)
-        if choices is not None:
+        # An FMU built from other sources may number other items: its max must agree.
+        high = _bound(variable, "max")
+        if choices is not None and high in (None, len(choices.items)):
             return [(name, value) for value, name in enumerate(choices.items, start=1)]
     return None
 

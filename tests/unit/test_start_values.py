@@ -73,6 +73,10 @@ def test_an_integer_choice_takes_its_items_from_the_declarations(variables):
     assert choice_items(variables["mode"], declared) == [("a", 1), ("b", 2), ("c", 3)]
     assert start_value(variables["mode"], "c", where="w", declared=declared) == ("Integer", 3)
     assert choice_items(variables["mode"]) is None
+    # declarations of another build (four items where the FMU's max is 3) do not apply
+    other = Declarations({"mode": Parameter("mode", "a", "", choices=Choice(
+        "Mode", ("a", "b", "c", "d")))})
+    assert choice_items(variables["mode"], other) is None
     with pytest.raises(ScenarioError, match="expected an integer"):
         start_value(variables["mode"], "c", where="w")
 
