@@ -246,10 +246,11 @@ def numeric_form(parameters: dict, variables: dict, declared: Declarations, *,
             continue
         try:
             rows = table.parse(text, f"parameter {name}")
+            if table.max_rows is not None and len(rows) > table.max_rows:
+                continue  # only the text holds it
+            values = table.text_to_values(text)
         except ValueError as error:
             raise ScenarioError(f"{where}.{name}: {error}") from None
-        if table.max_rows is not None and len(rows) > table.max_rows:
-            continue  # only the text holds it
         del converted[name]
-        converted.update(table.text_to_values(text))
+        converted.update(values)
     return converted

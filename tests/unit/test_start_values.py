@@ -141,3 +141,14 @@ def test_a_tables_text_becomes_its_numeric_variables():
         "events": "1 1"}
     with pytest.raises(ScenarioError, match=r"s: plant.events: parameter events: row '1' needs"):
         numeric_form({"events": "1"}, fmu, declared, where="s: plant")
+
+
+def test_a_one_row_tables_text_must_hold_one_row():
+    table = Table("estimates", "initial estimates", (Column("b1"), Column("a1")), _rows)
+    declared = Declarations(tables={"estimates": table})
+    fmu = dict.fromkeys(["estimates", "estimates[1]", "estimates[2]"])
+    assert numeric_form({"estimates": "0.1 0.5"}, fmu, declared, where="w") == {
+        "estimates[1]": 0.1, "estimates[2]": 0.5}
+    with pytest.raises(ScenarioError, match="w.estimates: parameter estimates: expected one "
+                                            "row, got 2"):
+        numeric_form({"estimates": "1 2; 3 4"}, fmu, declared, where="w")
