@@ -228,6 +228,10 @@ def test_container_validates_clean_and_exposes_every_output(autonomous, tmp_path
     assert lines[lines.index("# Container flags <MT> <Profiling> <Sequential>") + 1] == "0 0 1"
     embedded = [line.split()[0] for line in lines if line.endswith(".fmu 2 0")]
     assert embedded == [f"{name}.fmu" for name in autonomous.order]  # Gauss-Seidel order
+    # No String start value: choices go in as Integers, the schedule and overrides as numbers.
+    strings = [lines[i + 1] for i, line in enumerate(lines)
+               if line.startswith("# Start values of ") and " - string:" in line]
+    assert strings == ["0 0"] * len(autonomous.order)
 
 
 def test_cli_writes_all_three(built_fmus, tmp_path, capsys):
