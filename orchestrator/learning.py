@@ -38,6 +38,7 @@ __all__ = ["ROWS", "TARGETS", "learning_spec", "run_learning", "run_rows", "row_
 
 # Report row label -> campaign spec, in the report's order.
 ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
+        ("fixed PD (depth)", "learning-fixed-pd"),
         ("PP without the hold trim", "learning-no-trim"),
         ("PP without pitch", "learning-no-pitch"),
         ("PP, R from the gauge noise", "learning-noise-r"),

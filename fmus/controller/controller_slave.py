@@ -135,6 +135,10 @@ class ControllerSlave(SlaveBase):
         """u(N) from the law and the current inputs, or None when degenerate."""
         return None
 
+    def robust_control(self, bias):
+        """u(N) of the robust law: fixed gains on the measurement and its first difference."""
+        return self.robust.control(self.measurement, self.desired, self.desired_rate, bias)
+
     # -- FMI -------------------------------------------------------------------
     def initialize(self):
         validate_limit("thrust_limit", self.thrust_limit)
@@ -196,8 +200,7 @@ class ControllerSlave(SlaveBase):
             use_robust = degenerate
         if use_robust:
             bias = self.c if self.robust_bias and abs(self.c) <= self.thrust_limit else 0.0
-            command = self.robust.control(self.measurement, self.desired, self.desired_rate,
-                                          bias)
+            command = self.robust_control(bias)
         self.robust_active = use_robust
         self.law_free = not use_robust and abs(command) < self.thrust_limit
         command = thrust_command(command, *self._thrust_map())

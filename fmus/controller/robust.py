@@ -150,10 +150,21 @@ class RobustLaw:
         ``bias``: an estimate of c to cancel (-c is added); a non-finite one
         is ignored.
         """
-        if not all_finite(measurement, desired, desired_rate):
+        return self.control_state(measurement, self.measured_rate, desired, desired_rate, bias)
+
+    def control_state(self, position, rate, desired, desired_rate, bias=0.0):
+        """The same fixed gains on a given position and rate (e.g. the estimator's).
+
+        .. math:: u(N) = \\operatorname{sat}_{\\pm L}\\left(k_p (y_d - \\hat x)
+                  + k_d (\\dot y_d - \\hat w) - \\hat c\\right)
+
+        With the estimator's state, rate and c this is a fixed PD on the
+        adaptive loop's own estimates: the baseline every adaptive law must beat.
+        """
+        if not all_finite(position, rate, desired, desired_rate):
             return 0.0
-        raw = (self.kp * position_error(desired, measurement, self.wrap)
-               + self.kd * (desired_rate - self.measured_rate))
+        raw = (self.kp * position_error(desired, position, self.wrap)
+               + self.kd * (desired_rate - rate))
         if math.isfinite(bias):
             raw -= bias
         if math.isnan(raw):  # inf - inf from inputs near the float limit: no thrust

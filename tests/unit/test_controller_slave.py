@@ -1,5 +1,6 @@
 """The four controller slaves in-process: ports, timing, fallback, degenerate estimates."""
 
+from dataclasses import replace
 import math
 import pickle
 
@@ -13,6 +14,7 @@ from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL
 from seasquirt_fmus.controller.lqg_slave import LQGController
 from seasquirt_fmus.controller.pole_placement_slave import PolePlacementController
+from seasquirt_fmus.controller.pole_placement import pole_placement_gains
 from seasquirt_fmus.controller.robust_slave import RobustController
 from seasquirt_fmus.controller.sliding_mode_slave import SlidingModeController
 
@@ -64,7 +66,8 @@ def test_law_parameters_and_defaults():
         LQGController: {"q1": 4.0, "q2": 1.0, "r": 0.15, "feedforward": True},
         SlidingModeController: {"lambda_slope": 1.0, "mu": 0.9, "eta": 0.1, "phi": 0.5,
                                 "include_b1": False},
-        RobustController: {},
+        RobustController: {"feedback": "measurement", "position_gain": -1.0,
+                           "rate_gain": -1.0},
     }
     common = {"channel": "depth", "sample_time": 0.2, "thrust_limit": 5.0,
               "thruster_limit": 5.0, "robust_pole_1": 0.85, "robust_pole_2": 0.9,
@@ -352,3 +355,40 @@ def test_every_controller_commands_the_inverse_of_the_thrust_map(cls, channel):
             # heading-priority mixing may clip Delta T after the inversion
             expected = max(-10.0, min(10.0, expected))
         assert controls[(1.8, 0.6)] == pytest.approx(expected, abs=1e-12), (cls.__name__, offset)
+
+
+def test_fixed_gains_on_the_estimates_place_the_closed_loop_poles_of_eq_2_2_2():
+    """feedback = estimate: u = kp (d_ref - d) + kd (w_ref - w) - c on the true state.
+
+    On eq. 2.2.2's linear part (a2 = 0, c cancelled) the loop is x(N+1) = (A - B K) x
+    with K = [kp, kd]; gains placed at .86 and .2 by the closed form must give those
+    eigenvalues, and the controller's thrusts must reproduce (A - B K)^N x0 exactly.
+    """
+    model = DEPTH_IDENTIFIED
+    poles = (0.86, 0.2)
+    kp, kd = pole_placement_gains(model.a1, model.b1, model.b2, poles, T)
+    a = np.array([[1.0, T], [0.0, model.a1]])
+    b = np.array([[model.b1], [model.b2]])
+    closed = a - b @ np.array([[kp, kd]])
+    assert np.sort(np.linalg.eigvals(closed).real) == pytest.approx(sorted(poles), abs=1e-12)
+    slave = make(RobustController, feedback="estimate", position_gain=kp, rate_gain=kd,
+                 thrust_limit=1e3, robust_bias=True)
+    slave.desired = slave.desired_rate = 0.0
+    x = np.array([1.0, 0.0])  # [ft, ft/s]: 1 ft below the reference, at rest
+    expected = x.copy()
+    for n in range(40):
+        set_estimates(slave, replace(model, a2=0.0, c=-0.5), state=x[0], rate=x[1])
+        slave.measurement = 99.0  # ignored: the gains act on the estimates
+        slave.act(n * T)
+        thrust = slave.control + slave.c  # the law subtracts c; the true bias is c too
+        x = a @ x + b[:, 0] * thrust
+        expected = closed @ expected
+        assert x == pytest.approx(expected, abs=1e-12)
+    assert slave.robust_active and abs(x[0]) < 0.86 ** 40 * 2
+
+
+def test_fixed_gains_need_both_or_neither():
+    with pytest.raises(ValueError, match="position_gain = 8.0 and rate_gain = -1.0"):
+        make(RobustController, feedback="estimate", position_gain=8.0)
+    with pytest.raises(ValueError, match="rate_gain = -2.0"):
+        make(RobustController, position_gain=8.0, rate_gain=-2.0)
