@@ -1,12 +1,14 @@
-"""The generated tables of docs/design.md and fmus/estimator/readme.md.
+"""The generated tables of docs/design.md and of every FMU readme.
 
 The port tables are rendered from ``fmus/common/ports.py`` (the tables the slave
 classes register their variables from), the connection table from the built-in
 ``autonomous`` scenario (the connections the master wires), the estimator's
-parameter table from the declarations of ``fmus/estimator/config.py``.
-tests/unit/test_design.py and tests/unit/test_estimator_config.py check that the
-documents hold exactly these blocks; after changing a port, the scenario or an
-estimator parameter, regenerate them with::
+parameter table from the declarations of ``fmus/estimator/config.py``, every
+other FMU readme's from its slave class's ``parameters`` and ``tables``
+(``tests/parameter_tables.py``). tests/unit/test_design.py,
+tests/unit/test_estimator_config.py and tests/unit/test_readme_tables.py check
+that the documents hold exactly these blocks; after changing a port, the
+scenario or a parameter, regenerate them with::
 
     .venv/bin/python -m tests.design_tables
 """
@@ -14,6 +16,7 @@ estimator parameter, regenerate them with::
 from __future__ import annotations
 
 from dataclasses import fields
+from functools import partial
 import re
 import sys
 from pathlib import Path
@@ -22,6 +25,8 @@ from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
 from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, ESTIMATOR_TABLES,
                                              EstimatorConfig, channel_default, fmi_type)
+
+from tests.parameter_tables import block_pattern, readme_parameters, readmes
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = ROOT / "docs" / "design.md"
@@ -142,12 +147,9 @@ BLOCKS = {"ports": port_tables, "connections": connection_table}
 ESTIMATOR_BLOCKS = {"parameters": parameter_table}
 # document -> its generated blocks
 DOCUMENTS = {DESIGN: BLOCKS, ESTIMATOR_README: ESTIMATOR_BLOCKS}
-
-
-def block_pattern(name: str):
-    """The text between ``<!-- generated:NAME ... -->`` and ``<!-- /generated:NAME -->``."""
-    return re.compile(rf"(<!-- generated:{name}\b[^>]*-->\n)(.*?)(<!-- /generated:{name} -->)",
-                      re.S)
+# every other FMU readme: its parameter table from its slave class (tests/parameter_tables.py)
+DOCUMENTS.update({readme: {"parameters": partial(readme_parameters, readme)}
+                  for readme in readmes()})
 
 
 def regenerate(path: Path = DESIGN, blocks=None) -> bool:
