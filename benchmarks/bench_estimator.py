@@ -8,8 +8,8 @@ Measured, never asserted:
 - one communication step of the built FMU through fmpy (set 3 inputs, doStep, get the 19
   outputs), EKF, if build/fmus/SeaSquirtEstimator.fmu exists.
 
-- the numpy EKF (ekf.py, the oracle) against the plain-float one (ekf_float.py, the
-  supervisor's default), CPU time per sample, best of interleaved rounds (the two
+- the numpy EKF (tests/oracles/ekf_numpy.py, the oracle) against the estimator's
+  plain-float one (ekf.py), CPU time per sample, best of interleaved rounds (the two
   variants alternate within each round, so a loaded machine slows both alike; compare
   the same-run ratios): predict, update (with its guards), the guards alone, the
   identification step, the whole supervisor sample; with e_f (8 states) and without (7).
@@ -37,10 +37,14 @@ sys.path.insert(0, str(ROOT))
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step  # noqa: E402
 from seasquirt_fmus.estimator.fbi import (FastBuoyancyIdentification,  # noqa: E402
                                           NumpyFastBuoyancyIdentification)
+from seasquirt_fmus.estimator.ekf import ExtendedKalmanFilter  # noqa: E402
 from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
                                                  RESIDUAL_SOURCES)  # noqa: E402
+from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter  # noqa: E402
 
 TABLE_3_1_FLOPS = {"rls": 623, "nlms": 42, "oem": 47, "ekf": 2389}
+# the EKF each label names: the oracle and the estimator's own
+FILTERS = {"numpy": NumpyExtendedKalmanFilter, "float": ExtendedKalmanFilter}
 T = 0.2
 
 
@@ -129,7 +133,7 @@ def _ekf_snapshots(ekf, rows, adapts):
 
 def _ekf_part_runs(kind, config, rows, adapts):
     """{part: function running it over the record} for one EKF implementation."""
-    sup = EstimatorSupervisor(config, ekf=kind)
+    sup = EstimatorSupervisor(config, filter_class=FILTERS[kind])
     ekf = sup.identifier
     before_predict, before_update, before_guard = _ekf_snapshots(ekf, rows, adapts)
     samples = list(zip(range(1, len(rows)), rows[1:], adapts[1:]))
@@ -167,14 +171,14 @@ def _ekf_part_runs(kind, config, rows, adapts):
             ekf._guard(n)
 
     def steps():
-        fresh = EstimatorSupervisor(config, ekf=kind).identifier
+        fresh = EstimatorSupervisor(config, filter_class=FILTERS[kind]).identifier
         fresh.initialize_state(rows[0][0])
         for n, (y, u, _), adapt in samples:
             fresh.predict(u)
             fresh.update(y, adapt, n)
 
     def whole():
-        supervisor = EstimatorSupervisor(config, ekf=kind)
+        supervisor = EstimatorSupervisor(config, filter_class=FILTERS[kind])
         for row in rows:
             supervisor.sample(*row)
 
@@ -184,7 +188,7 @@ def _ekf_part_runs(kind, config, rows, adapts):
 
 def bench_ekf_float_vs_numpy(rows, repeats, config):
     """CPU time [us] per sample of each part, numpy vs float EKF, best of interleaved rounds."""
-    oracle = EstimatorSupervisor(config, ekf="numpy")
+    oracle = EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter)
     adapts = []
     for row in rows:
         oracle.sample(*row)

@@ -16,7 +16,7 @@ import math
 from ..common.instruments import DEPTH_GAUGE_RANGE
 from ..common.parameters import Choice, Column, Parameter, Table, declared_type, range_problem
 from ..common.thrust_lag import LAG_TIME_CONSTANT_RANGE
-from .ekf import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
+from .ekf_model import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
            "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH", "METHODS", "parameter",

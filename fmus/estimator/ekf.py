@@ -1,69 +1,61 @@
-"""Extended Kalman filter on the augmented state z = [b1 a1 a2 b2 c d w].
+"""The estimator's extended Kalman filter (eqs. 4.1.3-4.1.14), in plain Python floats.
 
-A filterpy-style class with plain attributes the supervisor reads: ``x`` and
-``P`` (current estimate), ``x_prior``/``P_prior`` and ``x_post``/``P_post``,
-the innovation ``y``, its covariance ``S``, the gain ``K`` and ``nis``.
+:class:`ExtendedKalmanFilter` keeps the state ``x`` as a list of floats and the
+symmetric covariance as its packed upper triangle (28 floats for 7 states, 36
+for 8), so one sample costs no numpy call: at n = 7 or 8 the per-call overhead
+of numpy would be most of the cost. Its test oracle, the same equations as
+numpy matrix products, is tests/oracles/ekf_numpy.py; the constants and the
+argument checks both use are in :mod:`.ekf_model`.
 """
 
 import math
-
-import numpy as np
+from operator import itemgetter
 
 from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
-from ..common.thrust_lag import (LAG_TIME_CONSTANT_RANGE, lag_factor, mean_fraction,
-                                 time_constant)
 from ..common.thrust_map import delivered_thrust, forward_active
-from .guards import EventLog, InnovationMonitor, all_finite
+from ..common.thrust_lag import lag_factor
+from .ekf_model import (FORWARD_ERROR, PARAMETER_COUNT, POSITION, RATE, THESIS_Q_DEPTH,
+                        THESIS_R_DEPTH, ThrustLagModel, append_lag_entry, covariance_ceiling,
+                        filter_diagonals)
+from .ekf_guards import FilterGuards
+from .ekf_lagged import LaggedPrediction
+from .ekf_packed import PackedCovarianceViews, packed_index
+from .guards import EventLog, RingMean
 
-__all__ = ["ExtendedKalmanFilter", "ThrustLagModel", "THESIS_Q_DEPTH", "THESIS_R_DEPTH",
-           "POOR_START", "FORWARD_ERROR_BOUNDS", "THRUST_STATE_NOISE"]
+__all__ = ["ExtendedKalmanFilter", "InnovationMonitor"]
 
-# Eq. 4.1.3 order. Section 4.1: "the diagonal elements of Q were chosen to be
-# .01, 1, 0.5, 0.1, 1, 1, 1 corresponding to b1, a1, a2, b2, c, d and w";
-# "a value of R around 10 giving the best results".
-THESIS_Q_DEPTH = (0.01, 1.0, 0.5, 0.1, 1.0, 1.0, 1.0)
-THESIS_R_DEPTH = 10.0  # [ft^2] design weight, not the sensor variance
-# Section 4.2.3 / 6.1.2: "all parameter estimates were set to zero except for
-# a1 which was initialized to 0.5".
-POOR_START = (0.0, 0.5, 0.0, 0.0, 0.0)
-
-_D = 5  # index of the position d in z
-_W = 6  # index of the rate w in z
-_E = 7  # index of the forward set-point error e_f in z, when identified
-_N_THETA = 5
-_NAMES = {0: "b1", 1: "a1", 2: "a2", 3: "b2", 4: "c", _E: "e_f"}
-# Physical range of e_f [lbf]: a driver set point off by more than 5 lbf would
-# leave the 5 lbf thrust limit nothing; -2 allows a driver that overshoots.
-FORWARD_ERROR_BOUNDS = (-2.0, 5.0)
-# [lbf^2] process noise of the lagged-thrust state per sample: the thruster's
-# own scatter about its first-order lag, small against the forcing's
-THRUST_STATE_NOISE = 1e-4
+_D, _W, _E = POSITION, RATE, FORWARD_ERROR
+_N_THETA = PARAMETER_COUNT
 
 
-class ThrustLagModel:
-    """The lag model's accessors, shared by both EKFs (``_lag_index``, ``_alpha``, ``x``, ``T``)."""
+class InnovationMonitor(RingMean):
+    """The windowed mean of the normalised innovation squared (NIS), on a :class:`.guards.RingMean`.
 
-    @property
-    def thrust_time_constant(self) -> float:
-        """tau [s] of the lag model (0 without the lag)."""
-        return time_constant(self._alpha, self.T)
+    For a consistent filter NIS = y^2 / S is chi-square with one degree of
+    freedom, so the mean of ``window`` of them is chi2(window) / window. The
+    default threshold 3.0 for a 20-sample window is above the 99.99 %
+    quantile of chi2(20) / 20 (2.6), so a consistent filter raises a false
+    alarm less than once in 10^4 windows; with the thesis's design weight
+    R = 10 ft^2 (far above the real sensor variance) the NIS of a healthy
+    filter is far smaller still. The once-per-window re-summation uses
+    Python's ``sum`` where the numpy oracle uses ``ndarray.sum``, so the mean
+    may differ from the oracle's in its last bits.
+    """
 
-    def set_thrust_lag(self, tau: float) -> None:
-        """Give the lag model a new tau [s] (within LAG_TIME_CONSTANT_RANGE); F and P kept."""
-        if self._lag_index is None:
-            raise ValueError("set_thrust_lag: this filter has no lag model (thrust_lag = 0)")
-        _check_lag(tau)
-        self._alpha = lag_factor(tau, self.T)
+    def __init__(self, window: int = 20, threshold: float = 3.0):
+        super().__init__(window, resum=sum, what="divergence window")
+        self.threshold = float(threshold)
 
-    @property
-    def thrust_state(self) -> float:
-        """The lagged thrust F [lbf] at the last sample (nan without the lag)."""
-        return float(self.x[self._lag_index]) if self._lag_index is not None else math.nan
+    def push(self, nis: float) -> bool:
+        """Add one NIS value; return True when the full window's mean exceeds the threshold."""
+        mean = RingMean.push(self, nis)
+        return self.filled == self.window and mean > self.threshold
 
 
-class ExtendedKalmanFilter(ThrustLagModel):
-    """EKF of eqs. 4.1.3-4.1.14 for the reduced model 2.2.2 (or 6.2.1).
+class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards,
+                           ThrustLagModel):
+    """EKF of eqs. 4.1.3-4.1.14 for the reduced model 2.2.2 (or 6.2.1), in plain floats.
 
     Parameters
     ----------
@@ -102,79 +94,73 @@ class ExtendedKalmanFilter(ThrustLagModel):
         stay on): c acts as the disturbance state of an integral action.
     thrust_lag : float, optional
         Thruster time constant tau [s]; > 0 appends the lagged thrust F [lbf]
-        to the state (the "Thruster lag" section of the Notes), and
+        to the state (:mod:`.ekf_model`, "Thruster lag"), and
         :meth:`set_thrust_lag` changes tau. 0 (default): no lag, z as above.
+
+    Attributes
+    ----------
+    x : list of float
+        z = [b1 a1 a2 b2 c d w] (+ e_f), written in place.
+    P : numpy.ndarray
+        The covariance as a new full symmetric n x n array (read: a copy; assign
+        a matrix to set it). The filter works on ``P_packed``, the row-major
+        upper triangle (entry (i, j), i <= j, at ``packed_index[i][j]``);
+        ``P0``, ``P_prior`` and ``P_post`` are views of the same kind.
+    K : list of float
+        The last gain; ``y``, ``S``, ``nis``, ``predicted_measurement`` floats.
+    theta : list of float
+        A new list (b1, a1, a2, b2, c).
 
     Notes
     -----
-    Prediction (4.1.6) with the control u(N-1) held over the last interval
-    (the parameters' share of Q is added at the start of :meth:`update`, once
-    the supervisor knows whether sample N adapts; the result is the same P-)::
+    Prediction (4.1.6, 4.1.9), F(u) the thrust map, control held over the
+    interval::
 
         d- = d + T w + b1 (F(u) + c)
         w- = a1 w + a2 w |w| + b2 (F(u) + c)
-        theta- = theta
 
-    with F the thrust map (identity unless ``thrust_map`` says otherwise).
-    F (4.1.12-4.1.14) is the identity except its last two rows
-    G = [[F+c, 0, 0, 0, b1, 1, T], [0, w, w|w|, F+c, b2, 0, a1 + 2 a2 |w|]]
-    (plus the column -s [b1, b2] of e_f when it is identified, s = 1 where
-    the command is past the forward dead band, 0 elsewhere), so F P F^T only
-    changes the d and w rows and columns: with M = G P (2 x n),
-    P-[5:7, :] = M, P-[:, 5:7] = M^T, then P-[5:7, 5:7] = M G^T.
+    The Jacobian (4.1.12-4.1.14) is the identity except its rows g_d and g_w
+    G), which have 5 and 6 nonzero entries::
 
-    Thruster lag (``thrust_lag`` > 0; Section 7.2: "including the dynamics of
-    the thrusters in the plant model"): the thrust follows the map's F_s =
-    F(u) through tau dF/dt = F_s - F, so the interval moves the vehicle by
-    the mean thrust of :mod:`..common.thrust_lag` and F is a state::
+        g_d = [F+c, 0, 0, 0, b1, 1, T, -s b1],  g_w = [0, w, w|w|, F+c, b2, 0, a1 + 2 a2 |w|, -s b2]
 
-        m = F_s + beta(alpha) (F - F_s),   d- = d + T w + b1 (m + c),
-        w- = a1 w + a2 w |w| + b2 (m + c),  F- = F_s + alpha (F - F_s)
+    (the last entry only when e_f is identified; s = 1 past the forward dead
+    band). With m_d = P g_d and m_w = P g_w (sums over the nonzero entries
+    only) the new covariance differs from P only in the d and w rows and
+    columns::
 
-    G gains the row of F, [0 ... -(1 - alpha) s (e_f), alpha (F)], and the d
-    and w rows the column b1 beta, b2 beta of F; e_f's entries in them are
-    scaled by 1 - beta. M = G P is then 3 x n over the rows d, w, F. F is a
-    state: its Q is :data:`THRUST_STATE_NOISE` and its gain stays on while
-    the parameters are frozen. tau itself is given (or fitted outside the
-    filter, :mod:`.lag_identification`, which says why).
+        P-[i, d] = m_d[i], P-[i, w] = m_w[i]   (i not d, w)
+        P-[d, d] = g_d . m_d + Q_d,  P-[d, w] = g_d . m_w,  P-[w, w] = g_w . m_w + Q_w
 
-    Why e_f and not e_r too: under a controller that inverts the map, the
-    commands are either past the forward edge (forcing u - e_f + c) or
-    reverse (u + e_r + c); the dead band itself is almost never commanded.
-    Two regimes identify two combinations, so with c, e_f and e_r one is
-    always lost. The reverse set point is taken as known (default 0; the
-    thesis found only the forward error, Section 6.1.1), which leaves c the
-    buoyancy and e_f the deficit.
+    Update (4.1.7, 4.1.8, 4.1.10, 4.1.11), H = e_d, p = P-[:, d]::
 
-    Update (4.1.7-4.1.11) with H = e_d: S = P-_dd + R, K = P-[:, d] / S, and
-    the Joseph form P+ = (I - K H) P- (I - K H)^T + K R K^T, which for the
-    scalar measurement is P- - K p^T - p K^T + S K K^T with p = P-[:, d]. The
-    Joseph form is valid for any gain (needed for the frozen mode below) and
-    keeps P symmetric positive semidefinite to round-off; P is symmetrised
-    after each step, its diagonal is checked every update and a Cholesky test
-    runs every ``psd_check_interval`` updates; a failed test floors the
-    eigenvalues at ``eigenvalue_floor`` (logged event ``psd_repair``).
+        S = p_d + R,  K = p / S  (K_theta = 0 while frozen, K_c kept with bias_when_frozen)
+        P+_ij = P-_ij + ((S K_i K_j - K_i p_j) - K_j p_i),   i <= j
 
-    Frozen parameters (``adapt=False``, Table 5.1 "do not adapt"): the parameter
-    gain rows are zeroed (K[theta] = 0) and no process noise is added to them
-    (Q_theta skipped), so
-    theta and its covariance block P_theta,theta are held exactly while the
-    states still filter. This is the Schmidt "consider" filter: with the Joseph
-    form the cross-covariance P_theta,x stays consistent, so the state gain
-    keeps accounting for the parameters' uncertainty.
+    the Joseph form (I - K H) P- (I - K H)^T + K R K^T written as a
+    symmetric rank-1 correction, evaluated on the n (n + 1) / 2 upper-triangle
+    entries only: P stays symmetric by construction (the numpy oracle
+    symmetrises a full matrix), and with K_i = K_j = 0 the entry is unchanged
+    exactly, so the frozen parameter block is held bit for bit.
 
-    Guards (each recorded in ``events`` for the slave to log):
+    Guards (each recorded in ``events`` for the slave to log): non-finite x or P
+    (a sum that is not finite) restores the last finite x and P0; projection
+    onto ``bounds`` and the e_f range; the rate limit; an entry above the
+    covariance ceiling resets P to P0; a diagonal entry <= 0, or every
+    ``psd_check_interval`` updates a failed pure-Python Cholesky, floors the
+    eigenvalues (this rare repair uses ``numpy.linalg.eigh``, as the numpy
+    oracle does); the windowed NIS mean (:class:`InnovationMonitor`).
 
-    * ``projection``: a parameter left ``bounds`` and was clipped (recorded
-      when a parameter enters the clipped condition, not every sample);
-    * ``divergence``: the windowed NIS mean exceeded its threshold: P is reset
-      to its initial value, estimates are kept (covariance-only reset);
-    * ``nonfinite``: x or P stopped being finite: the last finite posterior is
-      restored and P reset.
+    Agreement with the numpy oracle (tests/oracles/ekf_numpy.py) is to round-off, not bit for bit: the
+    sums of m_d, m_w and the Joseph update run in a different order than
+    numpy's matrix products (tests/unit/test_estimator_ekf_float.py replays
+    recorded missions through both).
 
     References
     ----------
-    Clauberg (1991), eqs. 3.1.22-3.1.31 and 4.1.3-4.1.14.
+    Clauberg (1991), eqs. 4.1.6 (prediction), 4.1.7-4.1.8 (gain, innovation
+    covariance), 4.1.9 (covariance prediction), 4.1.10-4.1.11 (update),
+    4.1.12-4.1.14 (the Jacobian F).
     """
 
     def __init__(self, theta0, q_diagonal=THESIS_Q_DEPTH, r=THESIS_R_DEPTH,
@@ -183,70 +169,99 @@ class ExtendedKalmanFilter(ThrustLagModel):
                  psd_check_interval=25, eigenvalue_floor=1e-12, rate_limit=math.inf,
                  thrust_map=(0.0, 0.0), q_forward_error=0.0, p0_forward_error=None,
                  bias_when_frozen=False, thrust_lag=0.0):
-        q_list, p0_list, forward_error, reverse_error = filter_diagonals(
+        q_diagonal, p0, forward_error, reverse_error = filter_diagonals(
             q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
             p0_forward_error)
-        self._lag_index = append_lag_entry(q_list, p0_list, thrust_lag)
+        self._lag_index = append_lag_entry(q_diagonal, p0, thrust_lag)
+        self._alpha = lag_factor(thrust_lag, sample_time)
+        self._states = (_D, _W) + ((self._lag_index,) if self._lag_index is not None else ())
         self.T = float(sample_time)
         self.bias_when_frozen = bool(bias_when_frozen)
         self.reverse_error = reverse_error
         self.identifies_map = q_forward_error > 0.0
-        q_diagonal = np.asarray(q_list, dtype=float)
-        p0 = np.asarray(p0_list, dtype=float)
         n = len(q_diagonal)
         self.n = n
-        # the parameters: b1 a1 a2 b2 c (and e_f), i.e. every entry but the states
-        self._states = [_D, _W] + ([self._lag_index] if self._lag_index is not None else [])
-        self._parameter_index = np.array([i for i in range(n) if i not in self._states])
-        self._alpha = lag_factor(thrust_lag, self.T)
-        self._parameter_diagonal = (self._parameter_index, self._parameter_index)
+        self.packed_index = index = packed_index(n)
+        self._parameter_index = [i for i in range(n) if i not in self._states]
+        self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
+        self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
+        self._column_d = itemgetter(*index[_D])
+        # per packed entry m = (i, j): getters of K_i, K_j (and p_i, p_j)
+        pairs = [(i, j) for i in range(n) for j in range(i, n)]
+        self._row_of = itemgetter(*[i for i, _ in pairs])
+        self._col_of = itemgetter(*[j for _, j in pairs])
+        # packed positions of P[k, j] for the k of g_d / g_w's nonzero entries, per j
+        self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
+        self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
+        self._row_e = [index[_E][j] for j in range(n)] if self.identifies_map else None
+        self._others = [i for i in range(n) if i not in self._states]
         self.Q = q_diagonal
         self.R = float(r)
-        self.P0 = np.diag(p0)
-        # Guards against a burst of bad measurements (a 10 deg compass noise
-        # burst drove the heading rate estimate, then P through F's a2 |w|
-        # terms, to overflow): the rate estimate is kept within rate_limit and a
-        # covariance entry above covariance_ceiling resets P to P0.
+        self._P0 = [0.0] * (n * (n + 1) // 2)
+        for i, v in enumerate(p0):
+            self._P0[index[i][i]] = v
         self.rate_limit = float(rate_limit)
-        self.covariance_ceiling = covariance_ceiling(p0_list, q_list)
+        self.covariance_ceiling = covariance_ceiling(p0, q_diagonal)
         self.bounds = bounds
+        if bounds is not None:
+            self._low = tuple(float(v) for v in bounds.low)
+            self._high = tuple(float(v) for v in bounds.high)
         self.wrap_period = float(wrap_period)
         self.psd_check_interval = int(psd_check_interval)
         self.eigenvalue_floor = float(eigenvalue_floor)
         self.events = EventLog()
         self.monitor = InnovationMonitor(divergence_window, divergence_threshold)
 
-        self.x = np.zeros(n)
-        self.x[:_N_THETA] = theta0
+        self.x = [0.0] * n
+        self.x[:_N_THETA] = [float(v) for v in theta0]
         self._fixed_forward_error = forward_error
         if self.identifies_map:
             self.x[_E] = forward_error
+        self._clipped = set()
         self._project(sample=0, record=False)
-        self.P = self.P0.copy()
-        self.x_prior = self.x.copy()
-        self.P_prior = self.P.copy()
-        self.x_post = self.x.copy()
-        self.P_post = self.P.copy()
-        self._last_good_x = self.x.copy()
-        self.G = np.zeros((len(self._states), n))  # the Jacobian rows of the states
+        self.P_packed = self._P0[:]
+        self.x_prior = self.x[:]
+        self._P_prior = self.P_packed[:]
+        self.x_post = self.x[:]
+        self._P_post = self.P_packed[:]
+        self._last_good_x = self.x[:]
+        self._jacobian = (0.0,) * 9
+        self._lag_rows = None  # the lag model's sparse Jacobian rows of d, w, F
         self.y = 0.0
-        self.S = self.P[_D, _D] + self.R
-        self.K = np.zeros(n)
+        self.S = self.P_packed[index[_D][_D]] + self.R
+        self.K = [0.0] * n
         self.nis = 0.0
         self.predicted_measurement = float(self.x[_D])
         self.updates = 0
-        self._clipped = set()
 
-    # -- convenience views -------------------------------------------------
+    @property
+    def G(self):
+        """Rows d and w of the last prediction's Jacobian, as a 2 x n (3 x n with the lag) ``G``."""
+        import numpy as np
+        if self._lag_index is not None:
+            G = np.zeros((3, self.n))
+            for row, entries in enumerate(self._lag_rows or ()):
+                for k, value in entries:
+                    G[row, k] = value
+            return G
+        f, b1, T, e_d, w, ww, f66, b2, e_w = self._jacobian
+        G = np.zeros((2, self.n))
+        G[0, [0, 4, 5, 6]] = f, b1, 1.0, T
+        G[1, [1, 2, 3, 4, 6]] = w, ww, f, b2, f66
+        if self.identifies_map:
+            G[:, _E] = e_d, e_w
+        return G
+
+    # -- convenience views -------------------------------------------------------
     @property
     def theta(self):
-        """(b1, a1, a2, b2, c) as a new array."""
-        return self.x[:_N_THETA].copy()
+        """(b1, a1, a2, b2, c) as a new list."""
+        return self.x[:_N_THETA]
 
     @property
     def forward_error(self) -> float:
         """e_f [lbf]: identified (z[7]) or the fixed value of ``thrust_map``."""
-        return float(self.x[_E]) if self.identifies_map else self._fixed_forward_error
+        return self.x[_E] if self.identifies_map else self._fixed_forward_error
 
     def delivered_thrust(self, command: float) -> float:
         """The thrust [lbf] the identified map says ``command`` delivers."""
@@ -254,22 +269,22 @@ class ExtendedKalmanFilter(ThrustLagModel):
 
     @property
     def position(self) -> float:
-        return float(self.x[_D])
+        return self.x[_D]
 
     @property
     def rate(self) -> float:
-        return float(self.x[_W])
+        return self.x[_W]
 
     def initialize_state(self, position: float, rate: float = 0.0) -> None:
         """Start the states at the first measurement (rate 0), keep theta and P."""
-        self.x[_D] = position
-        self.x[_W] = rate
+        self.x[_D] = float(position)
+        self.x[_W] = float(rate)
         self.x_post[:] = self.x
         self._last_good_x[:] = self.x
 
     def set_parameters(self, theta, sample: int = 0) -> None:
         """Overwrite (b1, a1, a2, b2, c), projected onto the bounds; P unchanged."""
-        self.x[:_N_THETA] = theta
+        self.x[:_N_THETA] = [float(v) for v in theta]
         self._project(sample)
         self._last_good_x[:] = self.x
 
@@ -288,137 +303,115 @@ class ExtendedKalmanFilter(ThrustLagModel):
             s = P_cc - 2 P_ce + P_ee
             c += (P_cc - P_ce) / s * Delta,   e_f += (P_ce - P_ee) / s * Delta
         """
+        x = self.x
+        c = float(c)
         if forward and self.identifies_map:
-            delta = c - self.x[4]
-            P = self.P
-            spread = P[4, 4] - 2.0 * P[4, _E] + P[_E, _E]
+            delta = c - x[4]
+            P, index = self.P_packed, self.packed_index
+            p_cc, p_ce, p_ee = P[index[4][4]], P[index[4][_E]], P[index[_E][_E]]
+            spread = p_cc - 2.0 * p_ce + p_ee
             if spread > 0.0:
-                self.x[4] += (P[4, 4] - P[4, _E]) / spread * delta
-                self.x[_E] += (P[4, _E] - P[_E, _E]) / spread * delta
+                x[4] += (p_cc - p_ce) / spread * delta
+                x[_E] += (p_ce - p_ee) / spread * delta
             else:
-                self.x[4] = c
+                x[4] = c
         else:
-            self.x[4] = c
+            x[4] = c
         self._project(sample)
-        self._last_good_x[:] = self.x
+        self._last_good_x[:] = x
 
     def reset_covariance(self, sample: int = 0, reason: str = "requested") -> None:
         """Covariance-only reset: P = P0, estimates kept."""
-        self.P[:] = self.P0
+        self.P_packed = self._P0[:]
         self.monitor.reset()
         self.events.record("covariance_reset", sample, f"EKF covariance reset to P0 ({reason})")
 
-    # -- the filter ----------------------------------------------------------
+    # -- the filter ----------------------------------------------------------------
     def predict(self, control: float, position_input: float = 0.0) -> None:
-        """Eq. 4.1.6 and 4.1.9 (state part) with the control held over the last interval.
+        """Eq. 4.1.6 and 4.1.9 (state part and the d, w rows of P) with u held over the interval.
 
         ``position_input`` [unit of d] is a known move of d over the interval
-        from outside eq. 2.2.2 (the supervisor's pitch term), added to d-; it
-        carries no parameter, so F (4.1.12) is unchanged.
+        from outside eq. 2.2.2 (the pitch term), added to d-; it carries no
+        parameter, so F (4.1.12) is unchanged.
         """
         if self._lag_index is not None:
-            self._predict_lagged(control, position_input)
+            self._predict_lagged(float(control), position_input)
             return
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
+        T = self.T
         forward_error = self.forward_error
+        control = float(control)  # a numpy scalar would spread through x and P
         forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)
         x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
-                                                      sample_time=self.T)
-        G = self.G
-        G[0, 0] = forcing
-        G[0, 4] = b1
-        G[0, 5] = 1.0
-        G[0, 6] = self.T
-        G[1, 3] = forcing
-        G[1, 4] = b2
-        if self.identifies_map:
-            active = 1.0 if forward_active(control, forward_error) else 0.0
-            G[0, _E] = -b1 * active
-            G[1, _E] = -b2 * active
-        _set_drag_terms(G, drag_valid, w, abs_w, a1, a2)
-        P = self.P
-        M = G @ P
-        P[5:7, :] = M
-        P[:, 5:7] = M.T
-        P[5:7, 5:7] = M @ G.T
-        # The parameters' process noise is added in update(), once the
-        # supervisor has decided whether this sample adapts (Table 5.1).
-        P[_D, _D] += self.Q[_D]
-        P[_W, _W] += self.Q[_W]
+                                                      sample_time=T)
+        if drag_valid:
+            g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w
+        else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
+            g_w = g_ww = g_66 = 0.0
+        P = self.P_packed
+        m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]
+               for i0, i4, i5, i6 in self._rows_d]
+        m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
+               for i1, i2, i3, i4, i6 in self._rows_w]
+        active = self.identifies_map and forward_active(control, forward_error)
+        e_d = e_w = 0.0
+        if active:  # the e_f column of g_d, g_w: -b1, -b2 past the forward dead band
+            e_d, e_w = -b1, -b2
+            row_e = self._row_e
+            m_d = [v + e_d * P[k] for v, k in zip(m_d, row_e)]
+            m_w = [v + e_w * P[k] for v, k in zip(m_w, row_e)]
+        self._jacobian = (forcing, b1, T, e_d, g_w, g_ww, g_66, b2, e_w)
+        index = self.packed_index
+        column_d, column_w = index[_D], index[_W]
+        for i in self._others:
+            P[column_d[i]] = m_d[i]
+            P[column_w[i]] = m_w[i]
+        # g . m over the nonzero entries of g
+        dd = forcing * m_d[0] + b1 * m_d[4] + m_d[_D] + T * m_d[_W]
+        dw = forcing * m_w[0] + b1 * m_w[4] + m_w[_D] + T * m_w[_W]
+        ww = (g_w * m_w[1] + g_ww * m_w[2] + forcing * m_w[3] + b2 * m_w[4]
+              + g_66 * m_w[_W])
+        if active:
+            dd += e_d * m_d[_E]
+            dw += e_d * m_w[_E]
+            ww += e_w * m_w[_E]
+        P[column_d[_D]] = dd + self.Q[_D]
+        P[column_d[_W]] = dw
+        P[column_w[_W]] = ww + self.Q[_W]
         x[_D] += position_input
-        self.predicted_measurement = float(x[_D])
-
-    def _predict_lagged(self, control: float, position_input: float) -> None:
-        """:meth:`predict` with the thruster lag in the model (class Notes, "Thruster lag")."""
-        x = self.x
-        b1, a1, a2, b2, c, d, w = x[:7]
-        forward_error = self.forward_error
-        L = self._lag_index
-        alpha = self._alpha
-        beta = mean_fraction(alpha)
-        static = delivered_thrust(control, forward_error, self.reverse_error)
-        lagged = x[L]
-        gap = lagged - static  # F - F_s
-        forcing = static + beta * gap + c
-        abs_w = abs(w)
-        x[_D], x[_W], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
-                                                      sample_time=self.T)
-        x[L] = static + alpha * gap
-        G = self.G
-        G[0, 0] = forcing
-        G[0, 4] = b1
-        G[0, 5] = 1.0
-        G[0, 6] = self.T
-        G[0, L] = b1 * beta
-        G[1, 3] = forcing
-        G[1, 4] = b2
-        G[1, L] = b2 * beta
-        G[2, L] = alpha
-        if self.identifies_map:
-            active = 1.0 if forward_active(control, forward_error) else 0.0
-            G[0, _E] = -b1 * (1.0 - beta) * active
-            G[1, _E] = -b2 * (1.0 - beta) * active
-            G[2, _E] = -(1.0 - alpha) * active
-        _set_drag_terms(G, drag_valid, w, abs_w, a1, a2)
-        P = self.P
-        rows = self._states
-        M = G @ P
-        P[rows, :] = M
-        P[:, rows] = M.T
-        P[np.ix_(rows, rows)] = M @ G.T
-        P[_D, _D] += self.Q[_D]
-        P[_W, _W] += self.Q[_W]
-        P[L, L] += self.Q[L]
-        x[_D] += position_input
-        self.predicted_measurement = float(x[_D])
+        self.predicted_measurement = x[_D]
 
     def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:
-        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form); returns the innovation."""
+        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form, rank-1 on the upper triangle); returns the innovation."""
         x = self.x
-        P = self.P
+        P = self.P_packed
+        Q = self.Q
         if adapt:
-            P[self._parameter_diagonal] += self.Q[self._parameter_index]
+            for i, k in zip(self._parameter_index, self._parameter_diagonal):
+                P[k] += Q[i]
         elif self.bias_when_frozen:
-            P[4, 4] += self.Q[4]
+            P[self.packed_index[4][4]] += Q[4]
         self.x_prior[:] = x
-        self.P_prior[:] = P
-        innovation = measurement - x[_D]
+        self._P_prior = P[:]
+        innovation = float(measurement) - x[_D]
         if self.wrap_period:
             innovation = wrap_period(innovation, self.wrap_period)
-        p = P[:, _D].copy()
+        p = self._column_d(P)
         S = p[_D] + self.R
-        K = p / S
+        K = [v / S for v in p]
         if not adapt:
             bias_gain = K[4]
-            K[self._parameter_index] = 0.0
+            for i in self._parameter_index:
+                K[i] = 0.0
             if self.bias_when_frozen:
                 K[4] = bias_gain
-        KpT = np.outer(K, p)
-        P += S * np.outer(K, K) - KpT - KpT.T
-        P[:] = 0.5 * (P + P.T)
-        x += K * innovation
+        rows, cols = self._row_of, self._col_of
+        P = [v + ((S * (ki * kj) - ki * pj) - kj * pi)
+             for v, ki, kj, pi, pj in zip(P, rows(K), cols(K), rows(p), cols(p))]
+        self.P_packed = P
+        x[:] = [v + k * innovation for v, k in zip(x, K)]
         self.y = innovation
         self.S = S
         self.K = K
@@ -426,7 +419,7 @@ class ExtendedKalmanFilter(ThrustLagModel):
         self.updates += 1
         self._guard(sample)
         self.x_post[:] = x
-        self.P_post[:] = P
+        self._P_post = self.P_packed[:]
         return innovation
 
     def step(self, measurement: float, control: float, adapt: bool = True,
@@ -434,134 +427,3 @@ class ExtendedKalmanFilter(ThrustLagModel):
         """Predict with u(N-1), update with y(N); returns the innovation."""
         self.predict(control)
         return self.update(measurement, adapt, sample)
-
-    # -- guards ----------------------------------------------------------------
-    def _project(self, sample: int, record: bool = True) -> None:
-        if self.bounds is None:
-            return
-        clipped = set(self.bounds.project(self.x))
-        if self.identifies_map:
-            low, high = FORWARD_ERROR_BOUNDS
-            if not low <= self.x[_E] <= high:
-                self.x[_E] = min(max(self.x[_E], low), high)
-                clipped.add(_E)
-        if record:
-            for index in clipped - self._clipped:
-                self.events.record("projection", sample,
-                                   f"EKF parameter {_NAMES[index]} "
-                                   f"clipped to its bound {self.x[index]:.6g}", key=index)
-        self._clipped = clipped
-
-    def _guard(self, sample: int) -> None:
-        x, P = self.x, self.P
-        if not (all_finite(x) and all_finite(P)):
-            x[:] = self._last_good_x
-            P[:] = self.P0
-            self.monitor.reset()
-            self.events.record("nonfinite", sample,
-                               "EKF estimate or covariance not finite: last finite estimate "
-                               "restored, P reset to P0")
-            return
-        self._project(sample)
-        if abs(x[_W]) > self.rate_limit:
-            x[_W] = math.copysign(self.rate_limit, x[_W])
-            self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
-                               f"+-{self.rate_limit:g}", key="rate")
-        if float(np.max(np.abs(P))) > self.covariance_ceiling:
-            self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
-        if np.any(np.diag(P) <= 0.0) or (self.updates % self.psd_check_interval == 0
-                                          and not _is_positive_definite(P)):
-            values, vectors = np.linalg.eigh(P)
-            np.maximum(values, self.eigenvalue_floor, out=values)
-            P[:] = (vectors * values) @ vectors.T
-            self.events.record("psd_repair", sample,
-                               "EKF covariance lost positive definiteness: eigenvalues "
-                               f"floored at {self.eigenvalue_floor:g}")
-        if self.monitor.push(self.nis):
-            mean = self.monitor.mean
-            self.reset_covariance(sample, f"divergence: NIS window mean {mean:.3g} > "
-                                          f"{self.monitor.threshold:g}")
-            self.events.record("divergence", sample,
-                               f"EKF innovations inconsistent with S (NIS mean {mean:.3g})")
-        self._last_good_x[:] = x
-
-
-def filter_diagonals(q_diagonal, r, sample_time, p0_diagonal, thrust_map, q_forward_error,
-                     p0_forward_error):
-    """Validate a filter's arguments; return (Q diagonal, P0 diagonal, e_f, e_r) as floats.
-
-    The diagonals get e_f's entries appended when ``q_forward_error`` > 0.
-    Shared by :class:`ExtendedKalmanFilter` and the plain-float filter, so both
-    refuse the same arguments with the same messages.
-    """
-    q_list = [float(v) for v in q_diagonal]
-    if len(q_list) != 7 or any(v < 0 for v in q_list) or \
-            not all(math.isfinite(v) for v in q_list):
-        raise ValueError(f"Q diagonal = {q_list} must be 7 finite values >= 0")
-    if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"R = {r!r} must be finite and > 0")
-    if not (math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time = {sample_time!r} must be > 0")
-    forward_error, reverse_error = (float(v) for v in thrust_map)
-    if not (math.isfinite(forward_error) and math.isfinite(reverse_error)):
-        raise ValueError(f"thrust map (e_f, e_r) = {thrust_map!r} must be finite")
-    if not (math.isfinite(q_forward_error) and q_forward_error >= 0):
-        raise ValueError(f"Q of e_f = {q_forward_error!r} must be finite and >= 0")
-    p0_list = list(q_list) if p0_diagonal is None else [float(v) for v in p0_diagonal]
-    if len(p0_list) != 7 or any(not v > 0 for v in p0_list) or \
-            not all(math.isfinite(v) for v in p0_list):
-        raise ValueError(f"P0 diagonal = {p0_list} must be 7 finite values > 0")
-    if q_forward_error > 0.0:
-        p0_e = q_forward_error if p0_forward_error is None else float(p0_forward_error)
-        if not (math.isfinite(p0_e) and p0_e > 0):
-            raise ValueError(f"P0 of e_f = {p0_forward_error!r} must be finite and > 0")
-        q_list.append(float(q_forward_error))
-        p0_list.append(p0_e)
-    return q_list, p0_list, forward_error, reverse_error
-
-
-def _set_drag_terms(G, drag_valid: bool, w: float, abs_w: float, a1: float, a2: float) -> None:
-    """The w row's drag entries of G: dw-/d(a1, a2, w), or none beyond eq. 2.2.2's validity."""
-    if drag_valid:
-        G[1, 1] = w
-        G[1, 2] = w * abs_w
-        G[1, 6] = a1 + 2.0 * a2 * abs_w
-    else:  # reduced_model_step dropped the w terms
-        G[1, 1] = 0.0
-        G[1, 2] = 0.0
-        G[1, 6] = 0.0
-
-
-def _check_lag(tau: float) -> None:
-    low, high = LAG_TIME_CONSTANT_RANGE
-    if not (math.isfinite(tau) and low <= tau <= high):
-        raise ValueError(f"thrust_lag = {tau!r} s is outside the lag model's {low:g}-{high:g} s")
-
-
-def append_lag_entry(q_list, p0_list, thrust_lag):
-    """Validate ``thrust_lag``; > 0: append F's Q and P0 entries in place, return F's index."""
-    if thrust_lag == 0.0:
-        return None
-    _check_lag(thrust_lag)
-    q_list.append(THRUST_STATE_NOISE)
-    p0_list.append(THRUST_STATE_NOISE)
-    return len(q_list) - 1
-
-
-def covariance_ceiling(p0_diagonal, q_diagonal) -> float:
-    """The covariance entry above which P is reset to P0: 1e6 times its scale.
-
-    The scale is the larger of P0's and Q's largest entry: P grows by Q every
-    sample, so with a P0 far below Q (adaptation off: P0 ~ 1e-12) a ceiling
-    tied to P0 alone reset P at every update and left the states' gains at
-    their first-sample values (K_w = 0).
-    """
-    return 1e6 * float(max(max(p0_diagonal), max(q_diagonal)))
-
-
-def _is_positive_definite(matrix) -> bool:
-    try:
-        np.linalg.cholesky(matrix)
-    except np.linalg.LinAlgError:
-        return False
-    return True

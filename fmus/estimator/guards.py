@@ -9,11 +9,10 @@ from handing NaN or nonsense to a controller:
   dissipates; b1 >= 0; |c| bounded by what the thrusters can balance).
 * :class:`EventLog` counts guard events and queues messages that the FMU's
   slave drains and logs as warnings (the algorithms never log themselves).
-* :class:`RingMean` is the windowed mean on a list that the float filter's
-  monitor and Table 5.1's residual average both use.
-* :class:`InnovationMonitor` tracks the normalised innovation squared (NIS)
-  over a window; a window mean far above its chi-square bound means the
-  filter's covariance no longer describes its errors (divergence).
+* :class:`RingMean` is the windowed mean on a list that the EKF's divergence
+  monitor (the normalised innovation squared, NIS, over a window; a mean far
+  above its chi-square bound means the covariance no longer describes the
+  errors) and Table 5.1's residual average both use.
 """
 
 from dataclasses import dataclass
@@ -22,7 +21,7 @@ import math
 import numpy as np
 
 __all__ = ["ParameterBounds", "DEPTH_BOUNDS", "HEADING_BOUNDS", "bounds_for",
-           "EventLog", "InnovationMonitor", "all_finite"]
+           "EventLog", "RingMean", "all_finite"]
 
 
 @dataclass(frozen=True)
@@ -149,52 +148,6 @@ class RingMean:
         if self.filled < self.window:
             self.filled += 1
         return self.total / self.filled
-
-    @property
-    def mean(self) -> float:
-        return self.total / self.filled if self.filled else 0.0
-
-
-class InnovationMonitor:
-    """Mean of the normalised innovation squared over a sliding window.
-
-    For a consistent filter NIS = y^2 / S is chi-square with one degree of
-    freedom, so the mean of ``window`` of them is chi2(window) / window. The
-    default threshold 3.0 for a 20-sample window is above the 99.99 %
-    quantile of chi2(20) / 20 (2.6), so a consistent filter raises a false
-    alarm less than once in 10^4 windows; with the thesis's design weight
-    R = 10 ft^2 (far above the real sensor variance) the NIS of a healthy
-    filter is far smaller still.
-    """
-
-    def __init__(self, window: int = 20, threshold: float = 3.0):
-        if window < 1:
-            raise ValueError(f"divergence window = {window} must be >= 1")
-        self.window = int(window)
-        self.threshold = float(threshold)
-        self.buffer = np.zeros(self.window)
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
-
-    def reset(self) -> None:
-        self.buffer[:] = 0.0
-        self.index = 0
-        self.filled = 0
-        self.total = 0.0
-
-    def push(self, nis: float) -> bool:
-        """Add one NIS value; return True when the full window's mean exceeds the threshold."""
-        old = self.buffer[self.index]
-        self.buffer[self.index] = nis
-        self.index = (self.index + 1) % self.window
-        if self.index == 0:
-            # Recompute the sum once per window so round-off cannot accumulate.
-            self.total = float(self.buffer.sum())
-        else:
-            self.total += nis - old
-        self.filled = min(self.filled + 1, self.window)
-        return self.filled == self.window and self.mean > self.threshold
 
     @property
     def mean(self) -> float:

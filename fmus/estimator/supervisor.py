@@ -18,8 +18,8 @@ from .accelerometer_filter import AccelerometerDepthFilter
 # studies, tests and benchmarks have always imported them from.
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
-from .ekf import ExtendedKalmanFilter, FORWARD_ERROR_BOUNDS
-from .ekf_float import FloatExtendedKalmanFilter
+from .ekf import ExtendedKalmanFilter
+from .ekf_model import FORWARD_ERROR_BOUNDS
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
@@ -66,10 +66,18 @@ class EstimatorSupervisor:
     ``desired_next`` and ``reference`` are output wrapped to (-180, 180];
     innovation, residuals, the command-change test and the safety-net error
     are wrapped differences.
+
+    Parameters
+    ----------
+    config : EstimatorConfig
+        Resolved (channel defaults filled in) and validated here.
+    filter_class : type, optional
+        The EKF of method 'ekf' (default :class:`.ekf.ExtendedKalmanFilter`);
+        the tests hand in their numpy oracle to compare the two.
     """
 
-    def __init__(self, config: EstimatorConfig, ekf: str = "float"):
-        # ekf: "float" (ekf_float.py, the default) or "numpy" (ekf.py, its test oracle)
+    def __init__(self, config: EstimatorConfig, *, filter_class=ExtendedKalmanFilter):
+        # filter_class: the EKF of method 'ekf'; the tests pass their numpy oracle here
         self.config = config = config.resolved()
         self.channel = config.channel
         self.method = config.method
@@ -94,9 +102,6 @@ class EstimatorSupervisor:
              config.q_w)
         thrust_map = (forward_error, config.known_reverse_setpoint_error)
         if config.method == "ekf":
-            if ekf not in ("float", "numpy"):
-                raise ValueError(f"ekf = {ekf!r} is not 'float' or 'numpy'")
-            filter_class = FloatExtendedKalmanFilter if ekf == "float" else ExtendedKalmanFilter
             self.identifier = filter_class(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
                 p0_diagonal=[max(config.p0_scale * v, 1e-12) for v in q], bounds=bounds,

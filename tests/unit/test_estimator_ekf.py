@@ -1,4 +1,6 @@
-"""The EKF of eqs. 4.1.3-4.1.14: sparse algebra, Joseph form, frozen mode, guards, wrap."""
+"""The numpy EKF (the oracle, tests/oracles/ekf_numpy.py) against the dense algebra of eqs.
+4.1.3-4.1.14: sparse algebra, Joseph form, frozen mode, guards, wrap. The estimator's EKF is
+checked against this oracle in test_estimator_ekf_float.py."""
 
 import math
 
@@ -6,9 +8,10 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
-from seasquirt_fmus.estimator.ekf import (POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH,
-                                          ExtendedKalmanFilter)
+from seasquirt_fmus.estimator.ekf_model import POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
 from seasquirt_fmus.estimator.guards import DEPTH_BOUNDS
+
+from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter as ExtendedKalmanFilter
 
 T = 0.2
 

@@ -1,9 +1,9 @@
-"""The plain-float EKF (ekf_float.py) against its oracle, the numpy EKF (ekf.py).
+"""The estimator's EKF (plain floats, ekf.py) against its oracle, the numpy EKF (tests/oracles).
 
 Recorded missions: the supervisor's inputs (measurement, control, command per
 sample) are recorded from closed loops, then replayed through two supervisors,
-``ekf="numpy"`` and ``ekf="float"``, and every output, the state and P are
-compared at every sample. The replay is open loop (both see the same inputs),
+one with ``filter_class=NumpyExtendedKalmanFilter`` and one with the estimator's own, and
+every output, the state and P are compared at every sample. The replay is open loop (both see the same inputs),
 so the comparison measures the filters, not a feedback loop's sensitivity.
 
 Tolerance ``TOLERANCE`` = 1e-12: outputs and x entries |a - b| <= 1e-12 max(1, |a|)
@@ -28,11 +28,13 @@ import pytest
 from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.common.ports import ESTIMATOR_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, ReducedParameters
-from seasquirt_fmus.estimator.ekf import THESIS_Q_DEPTH, THESIS_R_DEPTH, ExtendedKalmanFilter
-from seasquirt_fmus.estimator.ekf_float import FloatExtendedKalmanFilter
+from seasquirt_fmus.estimator.ekf import ExtendedKalmanFilter
+from seasquirt_fmus.estimator.ekf_model import THESIS_Q_DEPTH, THESIS_R_DEPTH
 from seasquirt_fmus.estimator.guards import DEPTH_BOUNDS
 from seasquirt_fmus.estimator.supervisor import (CHANNEL_DEFAULTS, EstimatorConfig,
                                                   EstimatorSupervisor)
+
+from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter
 
 from .test_estimator_closed_loop import Loop, random_square
 
@@ -65,16 +67,16 @@ class _Recorder:
 def record_reduced(config, commands, plant=DEPTH_IDENTIFIED, measurement_filter=None,
                    **loop_kwargs):
     """The inputs of the numpy supervisor in the adaptive closed loop on the reduced model."""
-    recorder = _Recorder(EstimatorSupervisor(config, ekf="numpy"), measurement_filter)
+    recorder = _Recorder(EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter), measurement_filter)
     Loop(recorder, plant=plant, **loop_kwargs).run(commands)
     return recorder.rows
 
 
 def replay(config, rows, tolerance=TOLERANCE):
     """Both supervisors over ``rows``; asserts the match every sample, returns the worst differences."""
-    oracle = EstimatorSupervisor(config, ekf="numpy")
-    tested = EstimatorSupervisor(config, ekf="float")
-    assert isinstance(tested.identifier, FloatExtendedKalmanFilter)
+    oracle = EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter)
+    tested = EstimatorSupervisor(config)
+    assert isinstance(tested.identifier, ExtendedKalmanFilter)
     worst = {"outputs_abs": 0.0, "outputs_scaled": 0.0, "x_scaled": 0.0, "P_rel": 0.0}
     for n, row in enumerate(rows):
         oracle.sample(*row)
@@ -122,7 +124,7 @@ def test_depth_with_forward_error_identified_gating_and_fbi():
                           noise=0.02, position=5.0)
     worst, counts = replay(config, rows)
     _report("depth e_f", worst, counts)
-    sup = EstimatorSupervisor(config, ekf="float")
+    sup = EstimatorSupervisor(config)
     assert sup.identifier.n == 8
 
 
@@ -130,7 +132,7 @@ def test_depth_frozen_with_bias_when_frozen():
     config = EstimatorConfig(bias_when_frozen=True)
     rows = record_reduced(config, _depth_commands(12), plant=DEPTH_PLANT_WITH_BUOYANCY,
                           noise=0.02, position=5.0)
-    oracle = EstimatorSupervisor(config, ekf="numpy")
+    oracle = EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter)
     frozen = 0
     for row in rows:
         oracle.sample(*row)
@@ -171,8 +173,8 @@ def oracle_sensitivity(config, rows, seed=0):
     against which the float filter is judged in the burst records.
     """
     rng = np.random.default_rng(seed)
-    reference = EstimatorSupervisor(config, ekf="numpy")
-    perturbed = EstimatorSupervisor(config, ekf="numpy")
+    reference = EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter)
+    perturbed = EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter)
     n_states = reference.identifier.n
     worst = 0.0
     for row in rows:
@@ -230,7 +232,7 @@ def test_depth_gauge_burst_trips_the_divergence_guard():
 
 def _pair(**kwargs):
     args = ((0.0, 0.5, 0.0, 0.0, 0.0), THESIS_Q_DEPTH, THESIS_R_DEPTH, T)
-    return ExtendedKalmanFilter(*args, **kwargs), FloatExtendedKalmanFilter(*args, **kwargs)
+    return NumpyExtendedKalmanFilter(*args, **kwargs), ExtendedKalmanFilter(*args, **kwargs)
 
 
 def _assert_filters_match(a, b):
@@ -273,7 +275,7 @@ def test_depth_with_the_lag_model_and_its_fit():
                           noise=0.02, position=5.0)
     worst, counts = replay(config, rows)
     _report("depth lag", worst, counts)
-    tested = EstimatorSupervisor(config, ekf="float")
+    tested = EstimatorSupervisor(config)
     assert tested.identifier.n == 9
 
 
@@ -339,7 +341,7 @@ def test_pickled_state_restores_bit_identically():
     rows = record_reduced(config, _depth_commands(14, 1200), plant=DEPTH_PLANT_WITH_BUOYANCY,
                           noise=0.02, position=5.0)
     sup = EstimatorSupervisor(config)  # the default: the float filter
-    assert isinstance(sup.identifier, FloatExtendedKalmanFilter)
+    assert isinstance(sup.identifier, ExtendedKalmanFilter)
     for row in rows[:600]:
         sup.sample(*row)
     restored = pickle.loads(pickle.dumps(sup, protocol=pickle.HIGHEST_PROTOCOL))
@@ -366,11 +368,9 @@ def test_rejects_what_the_oracle_rejects():
                    dict(p0_diagonal=(0, 1, 1, 1, 1, 1, 1))):
         args = dict(theta0=(0.0, 0.5, 0.0, 0.0, 0.0), **kwargs)
         with pytest.raises(ValueError):
-            ExtendedKalmanFilter(**args)
+            NumpyExtendedKalmanFilter(**args)
         with pytest.raises(ValueError):
-            FloatExtendedKalmanFilter(**args)
-    with pytest.raises(ValueError, match="ekf"):
-        EstimatorSupervisor(EstimatorConfig(), ekf="fortran")
+            ExtendedKalmanFilter(**args)
 
 
 # -- the six-dof autonomous missions through the built FMUs --------------------------------------
@@ -403,7 +403,7 @@ def test_sixdof_mission_records_replay_identically(built_fmus, scenario):
         _report(f"six-dof {scenario} {channel} ({len(rows)} samples)", worst, counts)
 
 
-@pytest.mark.parametrize("filter_class", [ExtendedKalmanFilter, FloatExtendedKalmanFilter])
+@pytest.mark.parametrize("filter_class", [NumpyExtendedKalmanFilter, ExtendedKalmanFilter])
 def test_known_parameters_give_the_steady_state_kalman_gain(filter_class):
     """Adaptation off (P0 ~ 0, no parameter Q): the states' gain converges to the
     two-state Kalman filter's, from scipy's Riccati solution, and P is never reset.

@@ -18,8 +18,9 @@ from seasquirt_fmus.controller.pole_placement import (PolePlacementLaw,
                                                       lagged_pole_placement_gains,
                                                       pole_placement_gains)
 from seasquirt_fmus.estimator.ekf import ExtendedKalmanFilter
-from seasquirt_fmus.estimator.ekf_float import FloatExtendedKalmanFilter
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+
+from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter
 
 T = 0.2  # [s]
 B1, A1, A2, B2, C = 0.002, 0.9, -0.1, 0.02, -0.3  # eq. 2.2.2 depth parameters (Section 3.2)
@@ -80,7 +81,7 @@ def test_no_lag_is_alpha_and_beta_zero():
 # -- the EKF's lag model ------------------------------------------------------------
 
 def _known_ekf(tau, q_states=(1e-12, 1e-12)):
-    return ExtendedKalmanFilter((B1, A1, A2, B2, C), q_diagonal=(0, 0, 0, 0, 0) + q_states,
+    return NumpyExtendedKalmanFilter((B1, A1, A2, B2, C), q_diagonal=(0, 0, 0, 0, 0) + q_states,
                                 r=NOISE ** 2, sample_time=T,
                                 p0_diagonal=(1e-12,) * 5 + (1e-4, 1e-4), thrust_lag=tau)
 
@@ -122,7 +123,7 @@ def test_known_lag_tracks_the_thrust_and_learns_b2_unbiased():
     rows = _fly(TAU)
 
     def learn(tau):
-        ekf = ExtendedKalmanFilter((0.0, 0.5, 0.0, 0.0, 0.0), q_diagonal=(
+        ekf = NumpyExtendedKalmanFilter((0.0, 0.5, 0.0, 0.0, 0.0), q_diagonal=(
             1e-6, 1e-3, 1e-3, 1e-4, 1e-2, 1e-4, 1e-4), r=10.0 * NOISE ** 2, sample_time=T,
             thrust_lag=tau)
         ekf.initialize_state(rows[0][1])
@@ -141,7 +142,7 @@ def test_known_lag_tracks_the_thrust_and_learns_b2_unbiased():
     assert abs(theta[3] - B2) < abs(theta_ignored[3] - B2)
 
 
-@pytest.mark.parametrize("filter_class", [ExtendedKalmanFilter, FloatExtendedKalmanFilter])
+@pytest.mark.parametrize("filter_class", [NumpyExtendedKalmanFilter, ExtendedKalmanFilter])
 def test_a_lag_out_of_range_is_refused(filter_class):
     for tau in (9.0, -0.5, 0.01, math.nan):
         with pytest.raises(ValueError, match=f"thrust_lag = {tau!r} s is outside"):
@@ -193,7 +194,7 @@ def test_lag_off_leaves_the_estimator_as_it_was():
         explicit.sample(measurement, held, 10.0)
         assert (plain.state_estimate, plain.b2) == (explicit.state_estimate, explicit.b2)
     assert plain.thrust_time_constant == 0.0 and plain.thrust_lagged == 0.0
-    assert isinstance(plain.identifier, FloatExtendedKalmanFilter)
+    assert isinstance(plain.identifier, ExtendedKalmanFilter)
     assert plain.identifier.n == explicit.identifier.n == 7  # z as before: no F
 
 

@@ -1,0 +1,83 @@
+"""The EKF's guards: projection onto the bounds, rate limit, covariance ceiling and repair.
+
+A mixin of :class:`.ekf.ExtendedKalmanFilter`, in the order and with the
+messages the numpy oracle uses (tests/oracles/ekf_numpy.py): non-finite x or P
+(a sum that is not finite) restores the last finite x and P0; projection onto
+``bounds`` and the e_f range; the rate limit; an entry above the covariance
+ceiling resets P to P0; a diagonal entry <= 0, or every ``psd_check_interval``
+updates a failed Cholesky test, floors the eigenvalues; the windowed NIS mean
+past its threshold resets P (covariance only, estimates kept).
+"""
+
+import math
+
+from .ekf_model import FORWARD_ERROR, FORWARD_ERROR_BOUNDS, PARAMETER_COUNT, RATE, STATE_NAMES
+from .ekf_packed import cholesky_succeeds
+
+__all__ = ["FilterGuards"]
+
+
+class FilterGuards:
+    """Guards of the plain-float EKF: ``_project`` after every change of x, ``_guard`` after an update."""
+
+    def _project(self, sample: int, record: bool = True) -> None:
+        if self.bounds is None:
+            return
+        x = self.x
+        clipped = set()
+        for i, low, high in zip(range(PARAMETER_COUNT), self._low, self._high):
+            value = x[i]
+            if value < low or value > high:
+                x[i] = min(max(value, low), high)
+                clipped.add(i)
+        if self.identifies_map:
+            low, high = FORWARD_ERROR_BOUNDS
+            if not low <= x[FORWARD_ERROR] <= high:
+                x[FORWARD_ERROR] = min(max(x[FORWARD_ERROR], low), high)
+                clipped.add(FORWARD_ERROR)
+        if record:
+            for i in clipped - self._clipped:
+                self.events.record("projection", sample,
+                                   f"EKF parameter {STATE_NAMES[i]} "
+                                   f"clipped to its bound {x[i]:.6g}", key=i)
+        self._clipped = clipped
+
+    def _guard(self, sample: int) -> None:
+        x, P = self.x, self.P_packed
+        if not (math.isfinite(sum(x)) and math.isfinite(sum(P))):
+            x[:] = self._last_good_x
+            self.P_packed = self._P0[:]
+            self.monitor.reset()
+            self.events.record("nonfinite", sample,
+                               "EKF estimate or covariance not finite: last finite estimate "
+                               "restored, P reset to P0")
+            return
+        self._project(sample)
+        if abs(x[RATE]) > self.rate_limit:
+            x[RATE] = math.copysign(self.rate_limit, x[RATE])
+            self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
+                               f"+-{self.rate_limit:g}", key="rate")
+        if max(max(P), -min(P)) > self.covariance_ceiling:
+            self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
+            P = self.P_packed
+        if min(self._diagonal(P)) <= 0.0 or (
+                self.updates % self.psd_check_interval == 0
+                and not cholesky_succeeds(P, self.packed_index, self.n)):
+            self._repair(sample)
+        if self.monitor.push(self.nis):
+            mean = self.monitor.mean
+            self.reset_covariance(sample, f"divergence: NIS window mean {mean:.3g} > "
+                                          f"{self.monitor.threshold:g}")
+            self.events.record("divergence", sample,
+                               f"EKF innovations inconsistent with S (NIS mean {mean:.3g})")
+        self._last_good_x[:] = x
+
+    def _repair(self, sample: int) -> None:
+        """Floor the eigenvalues of P (rare: numpy's eigh)."""
+        import numpy as np
+        values, vectors = np.linalg.eigh(self.P)
+        np.maximum(values, self.eigenvalue_floor, out=values)
+        self.P_packed = self._packed((vectors * values) @ vectors.T)
+        self.events.record("psd_repair", sample,
+                           "EKF covariance lost positive definiteness: eigenvalues "
+                           f"floored at {self.eigenvalue_floor:g}")
