@@ -15,7 +15,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import beyond, build, campaign, check, export, grade, learning, studies, template
+from . import beyond, build, campaign, check, export, grade, law_design, learning, studies, template
 from .master import SimulationError, default_fmu_dir
 from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 
@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     learning.register(sub)
     beyond.register(sub)
     grade.register(sub)
+    law_design.register(sub)
     return parser
 
 

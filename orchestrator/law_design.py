@@ -1,0 +1,216 @@
+"""The laws' design found by measurement: choose on the first vehicles, report on the others.
+
+``seasquirt law-design [--select N] [--report] [--out DIR]`` flies each candidate
+design of :data:`DESIGNS` (a law's parameters over the learning study's PP row,
+``learning-pp``: the same vehicles, estimator and judge) on the first ``N``
+vehicles (default 200), chooses the one with the most late depth steps in spec
+among those meeting the study's other targets (heading steps >= 95 %, delivered
+thrust std in the holds < 0.3 lbf, no envelope exceedance over 0.5 ft), and with
+``--report`` flies the chosen design, one change at a time back toward the
+default, and the fixed PD on the other vehicles (201 to 1000), which the choice
+never saw. It writes ``DIR/law-design.md``. Every campaign resumes.
+
+A design is a set of ``[fixed]`` values over ``learning-pp`` (set after the
+draws, so the vehicles stay the same), named in :data:`DESIGNS`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .campaign.command import add_run_timeout_argument
+from .campaign.isolation import DEFAULT_RUN_TIMEOUT
+from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
+from .campaign.spec import campaign_from_data, load_campaign
+from .learning_report import TARGETS, row_summary
+
+__all__ = ["Design", "DESIGNS", "FIXED_PD", "design_spec", "summaries", "choose", "report",
+           "register", "SELECT_RUNS"]
+
+BASE = "learning-pp"  # the vehicles, the mission, the estimator and the judge
+SELECT_RUNS = 200  # [-] the vehicles the choice sees; the report flies the rest of 1000
+DEFAULT_OUT = Path("results") / "law-design"
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design: a label and the ``[fixed]`` values it sets over ``learning-pp``."""
+
+    label: str
+    name: str  # the campaign's name (its folder)
+    fixed: dict = field(default_factory=dict)
+    scenario: str | None = None  # another scenario than learning-pp's (the fixed PD)
+
+
+def _poles(first, second):
+    return {"controller_depth.pole_1": first, "controller_depth.pole_2": second}
+
+
+NO_FEEDFORWARD = {"controller_depth.feedforward": False}
+NO_TRIM = {"controller_depth.hold_integral_time": 0.0}
+# The pole pair of the depth law, then the additions on the pair the issue's
+# measurement pointed at (.86 / .2): a slow position pole with a fast rate pole.
+DESIGNS = (
+    Design("PP as it is: poles .7 / .8, feedforward, hold trim", "design-pp-default"),
+    Design("PP, poles .86 / .2", "design-pp-86-20", _poles(0.86, 0.2)),
+    Design("PP, poles .9 / .2", "design-pp-90-20", _poles(0.9, 0.2)),
+    Design("PP, poles .8 / .2", "design-pp-80-20", _poles(0.8, 0.2)),
+    Design("PP, poles .86 / .5", "design-pp-86-50", _poles(0.86, 0.5)),
+    Design("PP, poles .9 / .5", "design-pp-90-50", _poles(0.9, 0.5)),
+    Design("PP, poles .86 / .2, no feedforward", "design-pp-86-20-noff",
+           {**_poles(0.86, 0.2), **NO_FEEDFORWARD}),
+    Design("PP, poles .86 / .2, no hold trim", "design-pp-86-20-notrim",
+           {**_poles(0.86, 0.2), **NO_TRIM}),
+    Design("PP, poles .86 / .2, neither", "design-pp-86-20-bare",
+           {**_poles(0.86, 0.2), **NO_FEEDFORWARD, **NO_TRIM}),
+)
+FIXED_PD = Design("fixed PD, 8 lbf/ft and 12 lbf s/ft", "design-fixed-pd",
+                  scenario="autonomous-fixed-pd")
+
+
+def design_spec(design: Design):
+    """The campaign of ``design``: ``learning-pp`` with its fixed values (and scenario)."""
+    base = load_campaign(BASE)
+    raw = dict(base.raw, name=design.name, description=design.label,
+               fixed={**base.raw.get("fixed", {}), **design.fixed})
+    raw.pop("extends", None)
+    if design.scenario is not None:
+        raw["scenario"] = design.scenario
+    return campaign_from_data(raw, base.source, Path(base.source).resolve().parent)
+
+
+def _rows(out: Path, design: Design, first: int, last: int) -> list:
+    rows = [r for r in read_rows(out / design.name / ROWS_FILE)
+            if r.get("run", "").isdigit() and first <= int(r["run"]) < last]
+    return sorted(rows, key=lambda r: int(r["run"]))
+
+
+def fly(designs, count: int, out: Path, client, run_timeout: float, stream) -> None:
+    """Run (resume) each design's campaign on its first ``count`` vehicles."""
+    for design in designs:
+        spec = design_spec(design)
+        done = len(_rows(out, design, 0, count))
+        print(f"law design {design.label}: {done} of {count} run(s) done", file=stream,
+              flush=True)
+        if done < count:
+            run_campaign(spec, out / design.name, client=client, resume=True,
+                         limit=count - done, run_timeout=run_timeout, progress=False,
+                         plot=False)
+
+
+def summaries(designs, out: Path, first: int, last: int) -> list:
+    """One :func:`learning_report.row_summary` per design, over vehicles [first, last)."""
+    return [row_summary(d.label, d.name, _rows(out, d, first, last)) for d in designs]
+
+
+def _meets_the_other_targets(summary) -> bool:
+    return (summary["heading"]["step_share"] >= TARGETS["heading_step_share"]
+            and summary["thrust_actual_std_median"] < 0.3
+            and not summary["depth"]["envelope_max"] > TARGETS["envelope_limit"]
+            and summary["non_finite"] == 0)
+
+
+def choose(found: list) -> dict:
+    """The summary with the most late depth steps in spec among those meeting the rest.
+
+    Ties go to more vehicles on every step. With none meeting the other targets,
+    the best by depth steps alone (the report says so).
+    """
+    eligible = [s for s in found if _meets_the_other_targets(s)] or found
+    return max(eligible, key=lambda s: (s["depth"]["step_share"], s["depth"]["vehicle_share"]))
+
+
+def _percent(value) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{100.0 * value:.1f} %"
+
+
+def _table(found: list) -> list:
+    lines = ["| design | vehicles | late depth steps in spec | vehicles, every step | "
+             "heading steps | thrust std (delivered) [lbf] | envelope max [ft] |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for s in found:
+        depth = s["depth"]
+        lines.append(f"| {s['label']} | {s['runs']} | {_percent(depth['step_share'])} "
+                     f"({depth['steps_in_spec']}/{depth['steps']}) | "
+                     f"{_percent(depth['vehicle_share'])} | "
+                     f"{_percent(s['heading']['step_share'])} | "
+                     f"{s['thrust_actual_std_median']:.3f} | {depth['envelope_max']:.3g} |")
+    return lines
+
+
+def report(selection: list, chosen: dict, reported: list | None, select_runs: int) -> str:
+    """The Markdown of the selection table, the choice and (if flown) the report table."""
+    lines = ["# The depth law's design, chosen by measurement", "",
+             f"Chosen on the first {select_runs} vehicles of `{BASE}` (late depth steps in spec, "
+             "among the designs meeting the other targets):", ""]
+    lines += _table(selection)
+    lines += ["", f"Chosen: **{chosen['label']}**.", ""]
+    if reported:
+        lines += [f"On the other vehicles ({select_runs + 1} to 1000), which the choice never "
+                  "saw: the chosen design, then one change at a time back toward the default, "
+                  "and the fixed PD.", ""]
+        lines += _table(reported)
+    return "\n".join(lines) + "\n"
+
+
+def _ablation(chosen_label: str) -> list:
+    """The chosen design, then its changes undone one at a time, toward the default."""
+    chosen = next(d for d in DESIGNS if d.label == chosen_label)
+    default = DESIGNS[0]
+    steps = [chosen]
+    for key in sorted(chosen.fixed):
+        fixed = {k: v for k, v in steps[-1].fixed.items() if k != key}
+        match = next((d for d in DESIGNS if d.fixed == fixed), None)
+        if match is not None and match not in steps:
+            steps.append(match)
+    if default not in steps:
+        steps.append(default)
+    return steps + [FIXED_PD]
+
+
+def run_law_design(select_runs: int = SELECT_RUNS, with_report: bool = False,
+                   out: Path = DEFAULT_OUT, workers: int = 2,
+                   run_timeout: float = DEFAULT_RUN_TIMEOUT, stream=None) -> Path:
+    """Fly the selection (and the report), write ``out/law-design.md``; return its path."""
+    stream = stream or sys.stderr
+    out = Path(out)
+    client, cluster = start_client(None, workers)
+    try:
+        fly(DESIGNS + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
+        selection = summaries(DESIGNS + (FIXED_PD,), out, 0, select_runs)
+        chosen = choose(selection[:-1])
+        reported = None
+        if with_report:
+            steps = _ablation(chosen["label"])
+            fly(steps, 1000, out, client, run_timeout, stream)
+            reported = summaries(steps, out, select_runs, 1000)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    path = out / "law-design.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(report(selection, chosen, reported, select_runs))
+    print(f"wrote {path}", file=stream)
+    return path
+
+
+def register(subparsers) -> None:
+    """``seasquirt law-design``."""
+    parser = subparsers.add_parser(
+        "law-design", help="choose the depth law's design on the first vehicles of the "
+                           "learning study, report it on the others")
+    parser.add_argument("--select", type=int, default=SELECT_RUNS, metavar="N",
+                        help=f"vehicles the choice sees (default {SELECT_RUNS})")
+    parser.add_argument("--report", action="store_true",
+                        help="also fly the chosen design, its ablation and the fixed PD on "
+                             "the other vehicles up to 1000")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help=f"campaign folders and law-design.md (default {DEFAULT_OUT})")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    add_run_timeout_argument(parser)
+    parser.set_defaults(func=lambda args: 0 if run_law_design(
+        args.select, args.report, args.out, args.workers, args.run_timeout) else 1)
