@@ -37,7 +37,7 @@ from .spec import CampaignError, CampaignSpec, base_scenario
 from .task import component_hashes, hash_columns, run_task, segment_count, warm_task
 
 __all__ = ["run_campaign", "run_task", "start_client", "warm_workers", "read_rows",
-           "segment_count", "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE",
+           "segment_count", "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE", "same_plan",
            "LOCAL_CLUSTER_CONFIG"]
 
 ROWS_FILE = "runs.csv"
@@ -297,6 +297,26 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
     return report
 
 
+# Keys of a spec that describe it and decide nothing of its runs.
+DESCRIPTIVE_KEYS = ("description",)
+
+
+def same_plan(stored: dict | None, raw: dict) -> bool:
+    """Whether a stored spec and ``raw`` differ at most in their description.
+
+    A reworded description changes the fingerprint, not one run: the folder a
+    campaign wrote before still resumes.
+    """
+    if not isinstance(stored, dict):
+        return False
+
+    def plan(data):
+        return json.dumps({k: v for k, v in data.items() if k not in DESCRIPTIVE_KEYS},
+                          sort_keys=True, default=str)
+
+    return plan(stored) == plan(raw)
+
+
 def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: list,
                    resume: bool) -> None:
     """Make ``out_dir`` this campaign's: refuse another plan's, or a started one without resume.
@@ -311,8 +331,9 @@ def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: lis
             raise CampaignError(f"{out_dir} already holds a campaign ({len(done_rows)} runs "
                                 "done): pass --resume to continue it, or choose another --out")
         if spec_path.exists():
-            previous = json.loads(spec_path.read_text()).get("fingerprint")
-            if previous != fingerprint:
+            stored = json.loads(spec_path.read_text())
+            previous = stored.get("fingerprint")
+            if previous != fingerprint and not same_plan(stored.get("spec"), spec.raw):
                 raise CampaignError(f"{spec_path}: the campaign there has another plan "
                                     f"(fingerprint {previous}, this spec {fingerprint}); "
                                     "use another --out")

@@ -448,3 +448,26 @@ def test_run_timeout_option_has_the_documented_default_and_refuses_negatives(cap
         with pytest.raises(SystemExit):
             parser.parse_args(["campaign", "x", "--run-timeout", bad])
         assert "must be a number of seconds >= 0" in capsys.readouterr().err
+
+
+def test_a_reworded_description_resumes_the_folder_another_plan_does_not(tmp_path):
+    from seasquirt.campaign.runner import _claim_out_dir, same_plan
+    from seasquirt.campaign import campaign_from_data
+
+    spec = load_campaign(str(_spec(tmp_path, """\
+        scenario = "depth-step"
+        runs = 2
+        [parameters]
+        "plant.depth_c" = { uniform = [-0.5, 0.5] }
+        """)))
+    out = tmp_path / "out"
+    _claim_out_dir(spec, out, plan_runs(spec), [], resume=False)
+    reworded = campaign_from_data(dict(spec.raw, description="said otherwise"), spec.source,
+                                  tmp_path)
+    assert reworded.fingerprint() != spec.fingerprint()
+    assert same_plan(spec.raw, reworded.raw)
+    _claim_out_dir(reworded, out, plan_runs(reworded), [], resume=True)  # accepted
+    other = campaign_from_data(dict(reworded.raw, runs=3), spec.source, tmp_path)
+    assert not same_plan(reworded.raw, other.raw)
+    with pytest.raises(CampaignError, match="another plan"):
+        _claim_out_dir(other, out, plan_runs(other), [], resume=True)
