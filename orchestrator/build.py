@@ -36,6 +36,7 @@ Usage (``python build_fmus.py`` in a checkout is the same command)::
     seasquirt build --force      # rebuild all
     seasquirt build --check      # build what changed, then validate all with fmpy
     seasquirt build --only SeaSquirtPlant
+    seasquirt build --fmi 2      # FMI 2.0 only (default: also FMI 3.0, into build/fmus3)
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ import seasquirt_fmus
 from .extraction import cache_root
 from .fmu_runtime import (LOADER_SOURCE, RUNTIME_SOURCE, compile_library, install_runtime,
                           library_identity, runtime)
+from .fmi3_build import Fmi3BuildError, build_one_fmi3, fmi3_dir
 
 SOURCE_DIR = Path(seasquirt_fmus.__file__).resolve().parent
 # The repository root when running from a source checkout (build_fmus.py beside fmus/).
@@ -264,8 +266,13 @@ def _c_library(spec: FmuSpec, staging: Path, package_dir: Path, dest_dir: Path) 
 
 
 def build_all(dest_dir: Path | None = None, source_dir: Path = SOURCE_DIR,
-              only: list | None = None, force: bool = False, verbose: bool = False) -> dict:
-    """Build every registered FMU (or those in ``only``); return {model_name: path}."""
+              only: list | None = None, force: bool = False, verbose: bool = False,
+              fmi3: bool = False) -> dict:
+    """Build every registered FMU (or those in ``only``); return {model_name: path}.
+
+    With ``fmi3`` each also gets its FMI 3.0 twin in ``fmi3_dir(dest_dir)``
+    (:mod:`seasquirt.fmi3_build`); the returned paths are the FMI 2.0 ones.
+    """
     dest_dir = Path(dest_dir or default_fmu_dir())
     specs = discover(source_dir)
     known = {s.model_name for s in specs}
@@ -288,6 +295,13 @@ def build_all(dest_dir: Path | None = None, source_dir: Path = SOURCE_DIR,
                              f"failed: {type(error).__name__}: {error}") from error
         if verbose:
             print(f"{spec.model_name:28s} {built[spec.model_name]}")
+        if fmi3:
+            try:
+                twin = build_one_fmi3(spec, built[spec.model_name], fmi3_dir(dest_dir), force=force)
+            except Fmi3BuildError as error:
+                raise BuildError(str(error)) from error
+            if verbose:
+                print(f"{spec.model_name:28s} {twin}")
     return built
 
 
@@ -400,17 +414,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", action="append", metavar="MODEL", help="build only this FMU")
     parser.add_argument("--dest", type=Path, default=None,
                         help="output directory (default: the --fmu-dir / default FMU folder)")
+    parser.add_argument("--fmi", choices=("2", "both"), default="both", help="2: FMI 2.0 only; "
+                        "both: also the FMI 3.0 twins, in the folder's name + '3' (build/fmus3)")
 
 
 def run(args) -> int:
     dest = args.dest or getattr(args, "fmu_dir", None)
     try:
-        build_all(dest, only=args.only, force=args.force, verbose=not args.check)
+        build_all(dest, only=args.only, force=args.force, verbose=not args.check,
+                  fmi3=args.fmi == "both")
     except BuildError as error:
         print(f"seasquirt build: {error}", file=sys.stderr)
         return 1
     if args.check:
-        return 1 if check_all(dest) else 0
+        folders = [dest] + ([fmi3_dir(dest or default_fmu_dir())] if args.fmi == "both" else [])
+        return 1 if sum(check_all(folder) for folder in folders) else 0
     return 0
 
 

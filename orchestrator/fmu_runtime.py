@@ -9,8 +9,10 @@ nothing of Python; it finds an interpreter (the host's, or the one recorded in
 ``resources/seasquirt_python.txt`` by :func:`interpreter_record`) and then loads
 the runtime proper, ``seasquirt_runtime.so``, beside it. :mod:`seasquirt.build`
 asks :func:`runtime` once per build folder and puts the files into each FMU
-with :func:`install_runtime`. The same compiler builds the C libraries an FMU
-loads itself (:func:`compile_library`: the plant's compiled six-dof core).
+with :func:`install_runtime`. The FMI 3.0 twins get fmus/runtime/fmi3_runtime.c
+(:func:`fmi3_runtime`), which forwards every fmi3 call to that same loader and
+runtime (:mod:`seasquirt.fmi3_build`). The same compiler builds the C libraries
+an FMU loads itself (:func:`compile_library`: the plant's compiled six-dof core).
 """
 
 from __future__ import annotations
@@ -29,19 +31,24 @@ from pathlib import Path
 
 import seasquirt_fmus
 
-__all__ = ["RUNTIME_SOURCE", "LOADER_SOURCE", "RUNTIME_FLAGS", "LOADER_LIBRARIES",
-           "LIBRARY_FLAGS", "RUNTIME_FILE", "INTERPRETER_RECORD", "Runtime", "CompiledLibrary",
-           "runtime", "interpreter_record", "compile_library", "library_identity",
+__all__ = ["RUNTIME_SOURCE", "LOADER_SOURCE", "FMI3_SOURCES", "RUNTIME_FLAGS",
+           "LOADER_LIBRARIES", "LIBRARY_FLAGS", "RUNTIME_FILE", "FMI2_ENTRY_FILE",
+           "INTERPRETER_RECORD", "Runtime", "Fmi3Runtime", "CompiledLibrary", "runtime",
+           "fmi3_runtime", "interpreter_record", "compile_library", "library_identity",
            "install_runtime"]
 
 RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
 LOADER_SOURCE = RUNTIME_SOURCE.with_name("fmi2_loader.c")
+# The FMI 3.0 binary: fmi3_runtime.c and the two files it includes.
+FMI3_SOURCES = tuple(RUNTIME_SOURCE.with_name(name) for name in
+                     ("fmi3_runtime.c", "fmi3_variables.h", "fmi3_unsupported.h"))
 # Stable ABI, no libpython linked (the process's interpreter is used), never unloaded;
 # the loader is compiled with the same flags and links only the C library's dl and pthread.
 RUNTIME_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")
 LOADER_LIBRARIES = ("-ldl", "-pthread")
 # Names inside the FMU, read by the loader: beside it, and in resources/.
 RUNTIME_FILE = "seasquirt_runtime.so"
+FMI2_ENTRY_FILE = "seasquirt_fmi2.so"  # an FMI 3.0 FMU's copy of the FMI 2.0 loader
 INTERPRETER_RECORD = "seasquirt_python.txt"
 # A plain C library an FMU loads itself (ctypes), before the module's own flags.
 LIBRARY_FLAGS = ("-shared", "-fPIC", "-fvisibility=hidden")
@@ -101,6 +108,36 @@ def runtime(cache_dir: Path) -> Runtime:
     recorded = hashlib.sha256(record.encode()).hexdigest()[:8]
     return Runtime("seasquirt", loader, f"seasquirt-{identity}-{recorded}", library=library,
                    record=record)
+
+
+@dataclass(frozen=True)
+class Fmi3Runtime:
+    """The FMI 3.0 binary (fmi3_runtime.c compiled), or why there is none (``binary`` None).
+
+    It forwards to the FMI 2.0 runtime (:class:`Runtime`), so it exists only
+    where that one was compiled.
+    """
+
+    binary: Path | None
+    identity: str  # part of every FMI 3.0 FMU's build stamp
+    reason: str = ""
+
+
+@functools.lru_cache(maxsize=None)
+def fmi3_runtime(cache_dir: Path) -> Fmi3Runtime:
+    """Compile the FMI 3.0 binary once per source version, beside the FMI 2.0 runtime."""
+    fmi2 = runtime(cache_dir)
+    if fmi2.kind != "seasquirt":
+        return Fmi3Runtime(None, "none", f"no FMI 2.0 runtime to forward to ({fmi2.reason})")
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in FMI3_SOURCES)
+                            + "|".join(RUNTIME_FLAGS + LOADER_LIBRARIES).encode())
+    identity = digest.hexdigest()[:12]
+    binary = Path(cache_dir) / ".runtime" / f"seasquirt-fmi3-{identity}.so"
+    failure = _compile_once(binary, [_compiler()[0], *RUNTIME_FLAGS],
+                            source_file=FMI3_SOURCES[0], libraries=LOADER_LIBRARIES)
+    if failure:
+        return Fmi3Runtime(None, "none", failure)
+    return Fmi3Runtime(binary, f"fmi3-{identity}-{fmi2.identity}")
 
 
 def interpreter_record() -> str:
