@@ -1,29 +1,33 @@
 """The estimator's parameters: one declaration each, and the per-channel defaults.
 
-Each field of :class:`EstimatorConfig` is declared once, by :func:`parameter`,
-with its default, unit, description, valid range, FMU bounds and (for Reals
-left at -1) the entry of CHANNEL_DEFAULTS it takes. Everything else is derived
-from those declarations: the slave's FMU variables (``slave.py``), the range
+Each field of :class:`EstimatorConfig` is declared once, by
+:func:`.declarations.parameter`, with its default, unit, description, valid
+range, FMU bounds and (for Reals left at -1) the entry of CHANNEL_DEFAULTS it
+takes: the core's here (:class:`CoreParameters`), each option's in its part's
+module (``parts/*.py``), composed in the order of ``parts.PARTS``. Everything
+else is derived from those declarations: the slave's FMU variables (``slave.py``), the range
 checks of :meth:`EstimatorConfig.validate` and the parameter table of
 ``readme.md`` (rendered by tests/design_tables.py; regenerate it with
 ``python -m tests.design_tables``, tests/unit/test_estimator_config.py fails when
 it is stale).
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, make_dataclass, replace
 import math
 
 from ..common.instruments import DEPTH_GAUGE_RANGE
-from ..common.parameters import Choice, Column, Parameter, Table, declared_type, range_problem
-from ..common.thrust_lag import LAG_TIME_CONSTANT_RANGE
+from ..common.parameters import Choice, Column, Table, range_problem
+from .declarations import (SCALE_BOUNDS, SENTINEL, TIME_BOUNDS, declaration, declared_fields,
+                           fmi_type, fmu_description, parameter)
 from .ekf_model import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
+from .parts import PARTS
+from .parts.speed_schedule import SPEED_SCHEDULES
 
 __all__ = ["EstimatorConfig", "CHANNEL_DEFAULTS", "SENTINEL", "RESIDUAL_SOURCES",
            "THESIS_DEPTH_ESTIMATOR", "LEARNING_Q_DEPTH", "METHODS", "parameter",
            "fmu_description", "fmi_type", "channel_default", "declaration",
-           "ESTIMATOR_TABLES", "SPEED_SCHEDULES", "THESIS_CORRUPTION"]
+           "ESTIMATOR_TABLES", "SPEED_SCHEDULES", "THESIS_CORRUPTION", "CoreParameters"]
 
-SENTINEL = -1.0  # a Real parameter left at -1 takes its channel's default
 # Section 6.2.2's corrupted estimates (b1, a1, a2, b2, c) [ft/lbf, -, s/ft, ft/s/lbf, lbf]
 THESIS_CORRUPTION = (0.0, 0.5, 0.0, 0.01, -1.0)
 # Table 5.1's residual (readme "Residual"): y - desired, but y - parallel model
@@ -31,7 +35,6 @@ THESIS_CORRUPTION = (0.0, 0.5, 0.0, 0.01, -1.0)
 # EKF innovation.
 RESIDUAL_SOURCES = ("tracking_output_error", "tracking", "output_error", "innovation")
 METHODS = ("ekf", "rls", "nlms", "oem")
-SPEED_SCHEDULES = ("off", "pitch", "relearn", "recall")
 
 # Heading defaults are the depth ones carried over by a change of units: with
 # 1 ft of depth ~ 18 deg of heading (the ratio of the safety-net limits, 1 ft
@@ -103,73 +106,6 @@ THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d",
                               pitch_speed=0.0)
 
 _FORWARD_ERROR_RANGE = "[{:g}, {:g}]".format(*FORWARD_ERROR_BOUNDS)
-# Real FMU bounds refuse, at the set, the extreme values that would overflow a
-# sample count or a covariance (the fuzz found "cannot convert float infinity to
-# integer"); the valid ranges are checked later, after the channel defaults.
-_TIME_BOUNDS = (0.0, 3600.0)  # [s] an hour: far beyond any window or hold
-_SCALE_BOUNDS = (1e-12, 1e12)
-_CHANNEL_SUFFIX = f" ({SENTINEL:g} = channel default)"
-
-
-def parameter(default, description, unit="", *, valid=None, bounds=None, choices=None,
-              channel_default=None, channel_units=None, also=None, table=False):
-    """Declare one estimator parameter: a dataclass field with its metadata.
-
-    Parameters
-    ----------
-    default : float, int, bool or str
-        The start value; its Python type gives the FMI type (Real, Integer,
-        Boolean, String).
-    description : str
-        What the parameter does, as the FMU's modelDescription says it (the
-        channel-default note and the unit are appended there).
-    unit : str
-        FMI unit of a Real ("" when dimensionless or when it depends on the channel).
-    valid : str, optional
-        The range :meth:`EstimatorConfig.validate` enforces after the channel
-        defaults are filled in: ``"> 0"``, ``">= 0"`` or an interval such as ``"(0, 1]"``.
-    bounds : tuple of (float or None), optional
-        Inclusive (low, high) of the FMU variable, refused at the set.
-    choices : Choice, optional
-        The items of a choice (an Integer 1..n in the FMU; FMU and validation).
-    channel_default : str or tuple of (str, int), optional
-        Key of CHANNEL_DEFAULTS (with an index into a tuple entry) the value
-        takes when left at SENTINEL.
-    channel_units : tuple of str, optional
-        The (depth, heading) units of a channel-dependent quantity, for the readme.
-    also : tuple of (float, str), optional
-        One value accepted outside ``valid`` and what it means, e.g. (-1, "never").
-    table : bool
-        The value comes from a :class:`Table` of the FMU (``ESTIMATOR_TABLES``), not
-        from one parameter.
-
-    Returns
-    -------
-    dataclasses.Field
-    """
-    metadata = dict(description=description, unit=unit, valid=valid, bounds=bounds,
-                    choices=choices, channel_default=channel_default,
-                    channel_units=channel_units, also=also, table=table)
-    return field(default=default, metadata=metadata)
-
-
-def declaration(spec) -> Parameter:
-    """The FMU parameter a field of :class:`EstimatorConfig` declares (common/parameters.py).
-
-    Its ``valid`` range is left to :meth:`EstimatorConfig.validate`, which applies it
-    after the channel defaults are filled in.
-    """
-    meta = spec.metadata
-    type_ = fmi_type(spec)
-    return Parameter(spec.name, float(spec.default) if type_ == "Real" else spec.default,
-                     fmu_description(spec), unit=meta["unit"] if type_ == "Real" else "",
-                     bounds=meta["bounds"], choices=meta["choices"])
-
-
-def fmu_description(spec) -> str:
-    """The modelDescription text of a field (without the unit pythonfmu's base appends)."""
-    text = spec.metadata["description"]
-    return text + _CHANNEL_SUFFIX if spec.metadata["channel_default"] else text
 
 
 def channel_default(spec, channel: str):
@@ -182,11 +118,11 @@ def channel_default(spec, channel: str):
 
 
 @dataclass
-class EstimatorConfig:
-    """Every parameter of the estimator, named as the FMU parameters.
+class CoreParameters:
+    """The thesis's estimator and what every channel and method shares: the core's fields.
 
-    Reals left at -1 (SENTINEL) take the channel default of CHANNEL_DEFAULTS
-    named by their declaration. The field order is the FMU's variable order.
+    :class:`EstimatorConfig` is these fields followed by each part's
+    (``parts.PARTS``), in that order: the FMU's variable order.
     """
 
     channel: str = parameter("depth", "Channel: depth or heading",
@@ -215,7 +151,7 @@ class EstimatorConfig:
                          "deg^2)", valid="> 0", channel_default="r",
                          channel_units=("ft^2", "deg^2"))
     p0_scale: float = parameter(1.0, "EKF initial covariance P0 = p0_scale * diag(Q)",
-                                valid="> 0", bounds=_SCALE_BOUNDS)
+                                valid="> 0", bounds=SCALE_BOUNDS)
     divergence_threshold: float = parameter(3.0, "EKF divergence guard: 20-sample NIS mean "
                                             "above this resets P", valid="> 0")
     # initial estimates: the "poor" start of Section 4.2.3
@@ -233,14 +169,14 @@ class EstimatorConfig:
     rls_forgetting: float = parameter(1.0, "RLS forgetting factor lambda in (0, 1]",
                                       valid="(0, 1]")
     rls_p0: float = parameter(1000.0, "RLS initial covariance P(0) = rls_p0 * I", valid="> 0",
-                              bounds=_SCALE_BOUNDS)
+                              bounds=SCALE_BOUNDS)
     nlms_mu: float = parameter(0.1, "NLMS step size mu in (0, 2)", valid="(0, 2)")
     nlms_epsilon: float = parameter(1e-6, "NLMS denominator constant epsilon > 0", valid="> 0")
     oem_mu: float = parameter(0.01, "OEM step size mu > 0", valid="> 0")
     # fast buoyancy identification (Section 4.1)
     fbi_enable: bool = parameter(True, "Fast buoyancy identification on (Section 4.1)")
     fbi_window: float = parameter(16.0, "FBI thrust averaging window (16 s = 80 samples)", "s",
-                                  valid="> 0", bounds=_TIME_BOUNDS)
+                                  valid="> 0", bounds=TIME_BOUNDS)
     fbi_stillness_limit: float = parameter(
         SENTINEL, "FBI quiet-window bound on depth range + |w2 - w1| (depth .5 ft, heading "
         "5 deg)", valid="> 0", channel_default="fbi_stillness_limit",
@@ -260,9 +196,9 @@ class EstimatorConfig:
     gating_enable: bool = parameter(True, "Table 5.1 adaptation gating on (off: always adapt, "
                                     "never excite)")
     hold_time: float = parameter(20.0, "Table 5.1 t: adapt while the command changed within "
-                                 "this time", "s", valid="> 0", bounds=_TIME_BOUNDS)
+                                 "this time", "s", valid="> 0", bounds=TIME_BOUNDS)
     average_time: float = parameter(20.0, "Table 5.1 p: residual averaging time", "s",
-                                    valid="> 0", bounds=_TIME_BOUNDS)
+                                    valid="> 0", bounds=TIME_BOUNDS)
     residual_limit: float = parameter(SENTINEL, "Table 5.1 residual-average limit (depth .05 "
                                       "ft, heading .9 deg)", valid="> 0",
                                       channel_default="residual_limit",
@@ -274,9 +210,9 @@ class EstimatorConfig:
                                             channel_default="excitation_amplitude",
                                             channel_units=("ft", "deg"))
     excitation_period_min: float = parameter(1.0, "Shortest excitation period", "s",
-                                             valid="> 0", bounds=_TIME_BOUNDS)
+                                             valid="> 0", bounds=TIME_BOUNDS)
     excitation_period_max: float = parameter(10.0, "Longest excitation period", "s",
-                                             bounds=_TIME_BOUNDS)
+                                             bounds=TIME_BOUNDS)
     seed: int = parameter(0, "Seed of numpy.random.default_rng for the excitation periods",
                           valid=">= 0", bounds=(0, None))
     # reference model and safety net
@@ -290,7 +226,7 @@ class EstimatorConfig:
                                                    "fraction of the limit", valid="(0, 1]")
     safety_net_min_hold: float = parameter(1.0, "Safety net stays active at least this long "
                                            "once engaged", "s", valid=">= 0",
-                                           bounds=_TIME_BOUNDS)
+                                           bounds=TIME_BOUNDS)
     parameter_file: str = parameter("", "JSON file of learned parameters: read at "
                                     "initialization if it exists, written at terminate; "
                                     "empty = none")
@@ -344,105 +280,6 @@ class EstimatorConfig:
     # c keeps being filtered while the other parameters are frozen (ekf.py)
     bias_when_frozen: bool = parameter(False, "EKF: c keeps being filtered while the other "
                                        "parameters are frozen (Table 5.1 'do not adapt')")
-    # the pitch term of the depth model (supervisor._pitch_term, readme "Pitch in the depth model")
-    pitch_speed: float = parameter(0.0, "Depth EKF: forward speed u of the pitch term -u (sin "
-                                   "theta - trim) the depth moves by (0 = off, the thesis's "
-                                   "model; needs the pitch input)", "ft/s", valid=">= 0",
-                                   bounds=(0.0, 20.0))
-    pitch_rate_feedback: float = parameter(0.0, "Depth EKF with the pitch term: the share of "
-                                           "its rate -u (sin theta - trim) added to "
-                                           "rate_estimate, the rate the laws feed back (0: "
-                                           "the heave part w alone)", valid="[0, 1]",
-                                           bounds=(0.0, 1.0))
-    pitch_feedback_speed: float = parameter(0.0, "Depth EKF: pitch_rate_feedback acts only "
-                                            "while the pitch term's u (pitch_speed, or the "
-                                            "told speed) is at least this (0: at any speed)",
-                                            "ft/s", valid=">= 0", bounds=(0.0, 20.0))
-    pitch_trim_time: float = parameter(60.0, "Depth EKF: time constant of the low-pass of sin "
-                                       "theta the pitch term is measured from", "s",
-                                       valid="> 0", bounds=_TIME_BOUNDS)
-    # R following the gauge's noise (noise_estimate.py, readme "R from the gauge's noise")
-    r_noise_reference: float = parameter(0.0, "Depth EKF: the gauge noise std up to which R "
-                                         "is its set value; > 0 scales R up by the estimated "
-                                         "(noise variance + q^2/12) over (this^2 + q^2/12), q "
-                                         "the gauge's A/D step (0 = off: R fixed)", "ft",
-                                         valid=">= 0", bounds=(0.0, 100.0))
-    r_noise_time: float = parameter(60.0, "Depth: time constant of the gauge-noise estimate "
-                                    "the EKF's R (r_noise_reference > 0) and the "
-                                    "accelerometer-aided filter follow", "s", valid="> 0",
-                                    bounds=_TIME_BOUNDS)
-    # the gyro-aided heading filter (gyro_filter.py, readme "Gyro-aided heading")
-    gyro_noise: float = parameter(0.0, "Heading: std of one yaw-rate gyro reading; > 0 feeds "
-                                  "the laws the gyro-aided heading and rate, its bias "
-                                  "estimated on line (0 = off: the EKF's states; needs the "
-                                  "rate_measurement input)", "deg/s", valid=">= 0",
-                                  bounds=(0.0, 100.0))
-    # [deg/s/sqrt(s)]: no FMI unit (BaseUnit exponents are integers), so in the text
-    gyro_bias_drift: float = parameter(0.01, "Heading: random-walk intensity of the gyro bias "
-                                       "the gyro-aided filter expects [deg/s/sqrt(s)]", "",
-                                       valid=">= 0", bounds=(0.0, 100.0))
-    gyro_initial_bias_std: float = parameter(1.0, "Heading: std of the gyro's initial bias the "
-                                             "gyro-aided filter expects", "deg/s",
-                                             valid="> 0", bounds=(0.0, 100.0))
-    compass_noise: float = parameter(0.5, "Heading: compass std in calm conditions, the "
-                                     "gyro-aided filter's smallest measurement weight", "deg",
-                                     valid="> 0", bounds=(0.0, 180.0))
-    compass_fault_ratio: float = parameter(4.0, "Heading: the compass is suspect while the "
-                                           "gyro-aided filter's compass-std estimate exceeds "
-                                           "this multiple of compass_noise; the fused heading "
-                                           "then stands in for it and nothing is adapted (0 = "
-                                           "never)", valid=">= 0", bounds=(0.0, 1e6))
-    compass_noise_time: float = parameter(5.0, "Heading: time constant of the gyro-aided "
-                                          "filter's running compass-variance estimate", "s",
-                                          valid="> 0", bounds=_TIME_BOUNDS)
-
-    # the accelerometer-aided depth filter (accelerometer_filter.py, readme "Accelerometer-aided depth")
-    accelerometer_noise: float = parameter(0.0, "Depth: std of one vertical-accelerometer "
-                                           "reading; > 0 feeds the laws the accelerometer-aided "
-                                           "depth and rate, its bias estimated on line (0 = off: "
-                                           "the EKF's states; needs the acceleration input)",
-                                           "ft/s2", valid=">= 0", bounds=(0.0, 100.0))
-    # [ft/s^2/sqrt(s)]: no FMI unit (BaseUnit exponents are integers), so in the text
-    accelerometer_bias_drift: float = parameter(1e-4, "Depth: random-walk intensity of the "
-                                                "accelerometer bias the aided filter expects "
-                                                "[ft/s^2/sqrt(s)]", "", valid=">= 0",
-                                                bounds=(0.0, 100.0))
-    accelerometer_initial_bias_std: float = parameter(0.1, "Depth: std of the accelerometer's "
-                                                      "initial bias the aided filter expects",
-                                                      "ft/s2", valid="> 0",
-                                                      bounds=(0.0, 100.0))
-    accelerometer_position_noise: float = parameter(1e-3, "Depth: std of the aided filter's "
-                                                    "own depth process noise per sample",
-                                                    "ft", valid=">= 0", bounds=(0.0, 100.0))
-    # the thruster lag in the EKF's model (ekf.py "Thruster lag", readme "Thruster lag")
-    thrust_time_constant_initial: float = parameter(0.0, "EKF: the thrusters' first-order time "
-                                            "constant tau the model starts from; > 0 adds the "
-                                            "lagged thrust to the state and feeds the laws "
-                                            "tau and that thrust (0 = off: no lag, the "
-                                            "thesis's model)", "s", valid=">= 0",
-                                            bounds=(0.0, 100.0))
-    identify_thrust_lag: bool = parameter(False, "EKF: fit tau on line from "
-                                          "thrust_time_constant_initial, by the output error "
-                                          "after thrust changes (lag_identification.py); false "
-                                          "= tau known")
-
-    # speed told to the model (supervisor._speed_schedule, readme "Speed as a scheduled variable")
-    speed_schedule: str = parameter("off", "What the estimator does when the commanded speed "
-                                    "(speed_command input) moves by more than speed_change: "
-                                    "'off' nothing (the thesis's loop); 'pitch' only the "
-                                    "pitch term takes the told speed; 'relearn' reset the "
-                                    "parameters' covariance and adapt for hold_time; 'recall' "
-                                    "the same, starting from the estimates last learned at "
-                                    "that speed (both with the pitch term told)",
-                                    choices=Choice("SpeedSchedule", SPEED_SCHEDULES))
-    # [lbf/(ft/s)^2]: no FMI unit for it in UNIT_DEFINITIONS, so in the text
-    cruise_drag: float = parameter(0.42, "Forward thrust per thruster over u^2 at a steady "
-                                   "cruise [lbf/(ft/s)^2] (eq. 6.2.3: 1.68 lbf at 2 ft/s): the "
-                                   "told speed is sqrt(speed_command / cruise_drag)", "",
-                                   valid="> 0", bounds=(0.0, 100.0))
-    speed_change: float = parameter(0.25, "A told speed this far from the one the model was "
-                                    "learned at starts the speed schedule", "ft/s",
-                                    valid="> 0", bounds=(0.0, 100.0))
 
     def resolved(self):
         """A copy with every sentinel replaced by its channel default; validated.
@@ -501,38 +338,8 @@ class EstimatorConfig:
                     problem += f" or {also[0]:g} ({also[1]})"
                 raise ValueError(f"parameter {spec.name} = {value!r} {problem}")
         # the checks that relate two parameters
-        if self.pitch_speed > 0.0 and (self.channel != "depth" or self.method != "ekf"):
-            raise ValueError(f"parameter pitch_speed = {self.pitch_speed!r} needs channel "
-                             f"'depth' and method 'ekf' (got {self.channel!r}, {self.method!r})")
-        if self.pitch_rate_feedback > 0.0 and self.pitch_speed <= 0.0:
-            raise ValueError(f"parameter pitch_rate_feedback = {self.pitch_rate_feedback!r} "
-                             "needs the pitch term (pitch_speed > 0)")
-        if self.r_noise_reference > 0.0 and (self.channel != "depth" or self.method != "ekf"):
-            raise ValueError(f"parameter r_noise_reference = {self.r_noise_reference!r} needs "
-                             f"channel 'depth' and method 'ekf' (got {self.channel!r}, "
-                             f"{self.method!r})")
-        if self.gyro_noise > 0.0 and self.channel != "heading":
-            raise ValueError(f"parameter gyro_noise = {self.gyro_noise!r} needs channel "
-                             f"'heading' (got {self.channel!r})")
-        if self.accelerometer_noise > 0.0 and self.channel != "depth":
-            raise ValueError(f"parameter accelerometer_noise = {self.accelerometer_noise!r} "
-                             f"needs channel 'depth' (got {self.channel!r})")
-        if self.thrust_time_constant_initial > 0.0:
-            low, high = LAG_TIME_CONSTANT_RANGE
-            if self.method != "ekf":
-                raise ValueError(f"parameter thrust_time_constant_initial = "
-                                 f"{self.thrust_time_constant_initial!r} needs method 'ekf' (got "
-                                 f"{self.method!r})")
-            if not low <= self.thrust_time_constant_initial <= high:
-                raise ValueError(f"parameter thrust_time_constant_initial = "
-                                 f"{self.thrust_time_constant_initial!r} is not 0 or in "
-                                 f"[{low:g}, {high:g}] s")
-        elif self.identify_thrust_lag:
-            raise ValueError("parameter identify_thrust_lag = True needs "
-                             "thrust_time_constant_initial > 0 as the lag it starts from")
-        if self.speed_schedule != "off" and self.method != "ekf":
-            raise ValueError(f"parameter speed_schedule = {self.speed_schedule!r} needs method "
-                             f"'ekf' (got {self.method!r})")
+        for part in PARTS:  # each option's own checks (parts/*.py)
+            part.config_class.check(self)
         if self.excitation_period_max < self.excitation_period_min:
             raise ValueError(f"parameter excitation_period_max = {self.excitation_period_max!r} "
                              f"is below excitation_period_min = {self.excitation_period_min!r}")
@@ -555,11 +362,19 @@ class EstimatorConfig:
                 self.c_initial)
 
 
-def fmi_type(spec) -> str:
-    """FMI type of a field: Integer for a choice, else from its default's Python type."""
-    if spec.metadata["choices"] is not None:
-        return "Integer"
-    return declared_type(spec.default)
+# The core's fields, then each part's in PARTS order: the FMU's variable order.
+EstimatorConfig = make_dataclass(
+    "EstimatorConfig",
+    [(spec.name, spec.type, field(default=spec.default, metadata=spec.metadata))
+     for part in PARTS for spec in declared_fields(part.config_class)],
+    bases=(CoreParameters,),
+    namespace={"__module__": __name__})
+EstimatorConfig.__doc__ = """Every parameter of the estimator, named as the FMU parameters.
+
+The core's (:class:`CoreParameters`) and each part's (``parts.PARTS``). Reals
+left at -1 (SENTINEL) take the channel default of CHANNEL_DEFAULTS named by
+their declaration. The field order is the FMU's variable order.
+"""
 
 
 def _corruption_row(text, parameter_name):

@@ -151,7 +151,8 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
     eigenvalues (this rare repair uses ``numpy.linalg.eigh``, as the numpy
     oracle does); the windowed NIS mean (:class:`InnovationMonitor`).
 
-    Agreement with the numpy oracle (tests/oracles/ekf_numpy.py) is to round-off, not bit for bit: the
+    Agreement with the numpy oracle (tests/oracles/ekf_numpy.py) is to round-off,
+    not bit for bit: the
     sums of m_d, m_w and the Joseph update run in a different order than
     numpy's matrix products (tests/unit/test_estimator_ekf_float.py replays
     recorded missions through both).
@@ -384,7 +385,7 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         self.predicted_measurement = x[_D]
 
     def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:
-        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form, rank-1 on the upper triangle); returns the innovation."""
+        """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form, rank-1 on the upper triangle); the innovation."""
         x = self.x
         P = self.P_packed
         Q = self.Q

@@ -18,7 +18,7 @@ __all__ = ["FilterGuards"]
 
 
 class FilterGuards:
-    """Guards of the plain-float EKF: ``_project`` after every change of x, ``_guard`` after an update."""
+    """The EKF's guards: ``_project`` after every change of x, ``_guard`` after an update."""
 
     def _project(self, sample: int, record: bool = True) -> None:
         if self.bounds is None:

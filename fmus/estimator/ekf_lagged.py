@@ -35,8 +35,8 @@ class LaggedPrediction:
         gap = x[L] - static
         forcing = static + beta * gap + c
         abs_w = abs(w)
-        x[POSITION], x[RATE], drag_valid = reduced_model_step(d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2,
-                                                      sample_time=self.T)
+        x[POSITION], x[RATE], drag_valid = reduced_model_step(
+            d, w, forcing, b1=b1, a1=a1, a2=a2, b2=b2, sample_time=self.T)
         x[L] = static + alpha * gap
         if drag_valid:
             g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w

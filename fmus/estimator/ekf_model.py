@@ -70,7 +70,7 @@ THRUST_STATE_NOISE = 1e-4
 
 
 class ThrustLagModel:
-    """The lag model's accessors, shared by both filters (``_lag_index``, ``_alpha``, ``x``, ``T``)."""
+    """The lag model's accessors for both filters (``_lag_index``, ``_alpha``, ``x``, ``T``)."""
 
     @property
     def thrust_time_constant(self) -> float:

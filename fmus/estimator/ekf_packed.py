@@ -53,7 +53,7 @@ class PackedCovarianceViews:
 
     @property
     def P(self):
-        """The covariance as a new full n x n numpy array; assigning a matrix sets its upper triangle."""
+        """The covariance as a new full n x n array; assigning a matrix sets its upper triangle."""
         return self._full(self.P_packed)
 
     @P.setter

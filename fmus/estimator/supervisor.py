@@ -9,11 +9,8 @@ import math
 import numpy as np
 
 from ..common.angles import wrap_deg
-from ..common.instruments import ADC_CODES
-from ..common.running_mean import RunningMean
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
-from .accelerometer_filter import AccelerometerDepthFilter
 # The configuration lives in config.py; its names are re-exported here, where
 # studies, tests and benchmarks have always imported them from.
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
@@ -23,11 +20,10 @@ from .ekf_model import FORWARD_ERROR_BOUNDS
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
-from .lag_identification import ThrustLagIdentifier
 from .guards import bounds_for
+from .parts import PARTS, Part, SampleInputs
+from .b2_floor import protect_b2
 from .persistence import load_estimates, save_parameters
-from .gyro_filter import GyroHeadingFilter
-from .noise_estimate import SecondDifferenceNoise
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
 from .safety_net import SafetyNet
@@ -101,6 +97,12 @@ class EstimatorSupervisor:
         q = (config.q_b1, config.q_a1, config.q_a2, config.q_b2, config.q_c, config.q_d,
              config.q_w)
         thrust_map = (forward_error, config.known_reverse_setpoint_error)
+        # the options that are on (parts/*.py), in PARTS order
+        self.parts = tuple(part for part in (kind.create(config) for kind in PARTS)
+                           if part is not None)
+        model_options = {}
+        for part in self.parts:
+            model_options.update(part.filter_options())
         if config.method == "ekf":
             self.identifier = filter_class(
                 initial, q_diagonal=q, r=config.r, sample_time=self.T,
@@ -109,36 +111,13 @@ class EstimatorSupervisor:
                 rate_limit=RATE_LIMITS[config.channel], thrust_map=thrust_map,
                 q_forward_error=config.q_forward_error, bias_when_frozen=config.bias_when_frozen,
                 p0_forward_error=max(config.p0_scale * config.q_forward_error, 1e-12),
-                thrust_lag=config.thrust_time_constant_initial)
+                **model_options)
         else:
             mu = config.nlms_mu if config.method == "nlms" else config.oem_mu
             self.identifier = make_regression_identifier(
                 config.method, initial, config.channel, self.T, bounds,
                 forgetting=config.rls_forgetting, p0=config.rls_p0, mu=mu,
                 epsilon=config.nlms_epsilon, wrap_period=wrap, thrust_map=thrust_map)
-        # [ft^2] the gauge's A/D step q^2 / 12: the least noise either gauge-noise estimate reads
-        count = config.gauge_range / ADC_CODES if config.gauge_range > 0.0 else 0.0
-        quantization = count * count / 12.0
-        self.gauge_noise = None
-        if config.r_noise_reference > 0.0:
-            self.gauge_noise = SecondDifferenceNoise(self.T, config.r_noise_time,
-                                                     floor=max(quantization, 1e-12))
-            self._r_per_variance = 1.0 / (config.r_noise_reference ** 2 + quantization)
-        self.accelerometer_filter = None
-        if config.accelerometer_noise > 0.0:
-            self.accelerometer_filter = AccelerometerDepthFilter(
-                config.accelerometer_noise, config.accelerometer_bias_drift,
-                gauge_floor=quantization, gauge_noise_time=config.r_noise_time,
-                sample_time=self.T, initial_bias_std=config.accelerometer_initial_bias_std,
-                position_noise=config.accelerometer_position_noise)
-        self.gyro_filter = None
-        self.compass_suspect = False
-        if config.gyro_noise > 0.0:
-            self.gyro_filter = GyroHeadingFilter(
-                config.gyro_noise, config.gyro_bias_drift, config.compass_noise,
-                compass_noise_time=config.compass_noise_time, sample_time=self.T,
-                initial_bias_std=config.gyro_initial_bias_std,
-                fault_ratio=config.compass_fault_ratio)
         self.rng = np.random.default_rng(config.seed)
         excitation = SquareWaveExcitation(config.excitation_amplitude,
                                           config.excitation_period_min,
@@ -173,18 +152,21 @@ class EstimatorSupervisor:
         self._parallel_rate = 0.0
         self._since_resynchronisation = 0
         self.innovation = 0.0
-        self._pitch_rate = self._previous_pitch_rate = 0.0
-        self._pitch_speed = config.pitch_speed  # [ft/s] the pitch term's u (told: speed schedule)
-        self.told_speed = math.nan  # [ft/s] the speed the model was last learned at
-        self._learned_at = {}  # speed bin -> (b1, a1, a2, b2, c) ('recall')
-        self._pitch_trim = RunningMean(self.T, config.pitch_trim_time)
+        movers = [part for part in self.parts if part.moves_position]
+        if len(movers) > 1:
+            raise ValueError(f"options {[part.name for part in movers]} each move the position "
+                             "in the EKF's prediction; at most one may")
+        # the known move of the position (the pitch term), or None
+        self._motion = movers[0] if movers else None
+        self._vetoing = tuple(part for part in self.parts
+                              if type(part).vetoes_adaptation is not Part.vetoes_adaptation)
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
         self._previous_reference = 0.0
         # outputs (port names)
         self.state_estimate = 0.0
         self.rate_estimate = 0.0
-        self._publish_parameters()
+        self.publish_parameters()
         self.reference = 0.0
         self.desired = 0.0
         self.desired_rate = 0.0
@@ -199,13 +181,8 @@ class EstimatorSupervisor:
         self.buoyancy_identifications = 0
         self.forward_setpoint_error = self.identifier.forward_error
         self.reverse_setpoint_error = config.known_reverse_setpoint_error
-        self._models_lag = config.thrust_time_constant_initial > 0.0
-        self.lag_identifier = None
-        if config.identify_thrust_lag:
-            self.lag_identifier = ThrustLagIdentifier(config.thrust_time_constant_initial,
-                                                      self.T, wrap_period=wrap)
-        self.thrust_time_constant = config.thrust_time_constant_initial
-        self.thrust_lagged = 0.0
+        self.thrust_time_constant = 0.0  # [s] the lag model's outputs (parts/thrust_lag.py)
+        self.thrust_lagged = 0.0  # [lbf]
         self._b2_window_start = self.b2  # b2 when the current adaptation window opened
         self.b2_floor_hits = 0  # samples at which the floor held b2 (diagnostics)
         if self.loaded_from_file:
@@ -215,6 +192,12 @@ class EstimatorSupervisor:
             if given != used:
                 self.messages.append(("info", f"initial {name} = {given!r} is outside its "
                                                  f"bounds: projected to {used!r}"))
+        for part in self.parts:
+            part.attach(self)
+
+    def part(self, name: str):
+        """The option ``name`` (a :class:`.parts.Part`) if it is on, else None."""
+        return next((part for part in self.parts if part.name == name), None)
 
     # -- helpers ---------------------------------------------------------------
     @property
@@ -225,9 +208,10 @@ class EstimatorSupervisor:
     def set_parameters(self, params) -> None:
         """Overwrite the estimates (e.g. the corruption test of Section 6.2.2)."""
         self.identifier.set_parameters(np.asarray(params, dtype=float), self.samples)
-        self._publish_parameters()
+        self.publish_parameters()
 
-    def _publish_parameters(self) -> None:
+    def publish_parameters(self) -> None:
+        """The outputs b1 ... c from the identifier's estimates."""
         self.b1, self.a1, self.a2, self.b2, self.c = map(float, self.identifier.theta)
 
     # -- the sample ------------------------------------------------------------
@@ -256,19 +240,18 @@ class EstimatorSupervisor:
                pitch: float = 0.0, rate_measurement: float = 0.0,
                acceleration: float = 0.0, speed_command: float = 0.0) -> None:
         n = self.samples
-        if self.config.speed_schedule != "off":
-            self._speed_schedule(speed_command, n)
-        position_input = self._pitch_term(pitch, n)
+        parts = self.parts
+        inputs = SampleInputs(pitch, rate_measurement, acceleration, speed_command)
+        for part in parts:
+            part.begin(self, inputs, n)
+        motion = self._motion
+        position_input = motion.advance(inputs, n) if motion is not None else 0.0
         command = self._limit_command(command, n)
         identifier = self.identifier
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
-            if self.gauge_noise is not None:
-                self.gauge_noise.observe(measurement)
-            if self.gyro_filter is not None:
-                self.gyro_filter.initialize(measurement, rate_measurement)
-            if self.accelerometer_filter is not None:
-                self.accelerometer_filter.initialize(measurement)
+            for part in parts:
+                part.initialize(self, measurement, inputs)
             self._resynchronise()
             innovation = residual = 0.0
             self.measurement_rate = 0.0
@@ -279,37 +262,35 @@ class EstimatorSupervisor:
                 self._corrupt(n)
             start_position, start_rate = identifier.position, identifier.rate
             thrust = identifier.delivered_thrust(control)  # with the map of the interval
-            if self.accelerometer_filter is not None:
-                self.accelerometer_filter.predict(acceleration)
-                self.accelerometer_filter.update(measurement)
+            for part in parts:
+                part.before_predict(self, measurement, inputs)
             if self._uses_parallel_model:
                 self._advance_parallel_model(thrust)
             if self._uses_parallel_model:
                 self._parallel_position += position_input
-            if position_input:  # the pitch term: EKF only (EstimatorConfig.validate)
+            if position_input:  # the pitch term: EKF only (its check)
                 identifier.predict(control, position_input)
             else:
                 identifier.predict(control)
-            if self.gyro_filter is not None:
-                measurement = self._gyro_aided(measurement, rate_measurement)
+            for part in parts:
+                measurement = part.filter_measurement(self, measurement, inputs)
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
-            adapt = adapt and not self.compass_suspect  # a faulty compass teaches nothing
+            adapt = adapt and not any(part.vetoes_adaptation for part in self._vetoing)
             decision_average = self.gate.average.mean  # before an FBI restarts it
             if adapt and not self.adapting:
                 self._b2_window_start = self.b2
-            if self.gauge_noise is not None:
-                # never below the set R: a design weight, not the gauge's variance
-                # (scaled down too, the quiet vehicles lost: readme "R from the gauge's noise")
-                identifier.R = self.config.r * max(
-                    1.0, self._r_per_variance * self.gauge_noise.observe(measurement))
+            for part in parts:
+                part.before_update(self, measurement)
             identifier.update(measurement, adapt, n)
             if adapt:
                 self._protect_b2()
-            if self.lag_identifier is not None:
-                self._identify_lag(thrust, position_input, measurement)
-            self.fbi.push(thrust, start_position, start_rate + self._previous_pitch_rate,
+            for part in parts:
+                part.after_update(self, thrust=thrust, position_input=position_input,
+                                  measurement=measurement)
+            previous_motion_rate = motion.previous_rate if motion is not None else 0.0
+            self.fbi.push(thrust, start_position, start_rate + previous_motion_rate,
                           self._thrust_regime(control))
             if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
                 self._fast_buoyancy_identification(n, adapt)
@@ -337,29 +318,19 @@ class EstimatorSupervisor:
         else:
             self.reference_model.advance(reference)
         model = self.reference_model
-        # gyro-aided, the envelope is judged on the fused heading: a compass that
-        # sticks or bursts is not the vehicle leaving its trajectory
-        sensed = self.gyro_filter.heading if self.gyro_filter is not None else measurement
+        sensed = measurement
+        for part in parts:
+            sensed = part.envelope_measurement(sensed)
         self.safety_net_active = self.safety_net.update(self._wrap(sensed - model.position))
         self._since_resynchronisation += 1
         if self._uses_parallel_model and (
                 reference_changed or self._since_resynchronisation >= self._resync_samples
                 or not math.isfinite(self._parallel_position + self._parallel_rate)):
             self._resynchronise()
-        # outputs for sample N
-        if self.gyro_filter is not None:
-            self.state_estimate = self._wrap(self.gyro_filter.heading)
-            self.rate_estimate = self.gyro_filter.rate
-        elif self.accelerometer_filter is not None:
-            self.state_estimate = self.accelerometer_filter.depth
-            self.rate_estimate = self.accelerometer_filter.rate
-        else:
-            self.state_estimate = self._wrap(identifier.position)
-            self.rate_estimate = float(identifier.rate)
-            share = self.config.pitch_rate_feedback  # the pitch term's rate the laws see too
-            if share and self._pitch_speed >= self.config.pitch_feedback_speed:
-                self.rate_estimate += share * self._pitch_rate
-        self._publish_parameters()
+        # outputs for sample N (an aiding filter's estimates replace these in publish)
+        self.state_estimate = self._wrap(identifier.position)
+        self.rate_estimate = float(identifier.rate)
+        self.publish_parameters()
         self.reference = self._wrap(reference)
         self.desired = self._wrap(model.position)
         self.desired_rate = model.rate
@@ -372,124 +343,11 @@ class EstimatorSupervisor:
         self.residual_average = self.gate.average.mean
         self.buoyancy_identifications = self.fbi.count
         self.forward_setpoint_error = identifier.forward_error
-        if self._models_lag:
-            self.thrust_time_constant = identifier.thrust_time_constant
-            self.thrust_lagged = identifier.thrust_state
+        for part in parts:
+            part.publish(self)
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
-    def _speed_schedule(self, speed_command: float, n: int) -> None:
-        """Speed as a scheduled variable: re-learn (or recall) when the told speed moves.
-
-        The told speed is u = sqrt(F / k) of the mission's forward thrust offset
-        F per thruster (eq. 6.2.3, k = ``cruise_drag``); a pitch term that is on
-        takes it at every sample. The first sample only records it. When u
-        leaves the speed the model was learned at by more than
-        ``speed_change``, 'pitch' does nothing more; 'recall' files the
-        current (b1, a1, a2, b2, c) under the old speed and, if the new speed
-        has estimates filed, starts from them; 'relearn' and 'recall' then
-        reset the covariance to P0 and force adaptation for ``hold_time``, so
-        the filter re-learns the vehicle the new speed made instead of holding
-        the old model frozen (Table 5.1 adapts only after command changes).
-        """
-        speed = math.sqrt(max(speed_command, 0.0) / self.config.cruise_drag)
-        if self.config.pitch_speed > 0.0:
-            self._pitch_speed = speed
-        previous = self.told_speed
-        if math.isfinite(previous) and abs(speed - previous) <= self.config.speed_change:
-            return
-        self.told_speed = speed
-        if not math.isfinite(previous):
-            if speed == 0.0:
-                self.messages.append(("warning", f"speed_schedule = "
-                                      f"{self.config.speed_schedule!r} but speed_command = "
-                                      f"{speed_command!r} lbf: is mission.speed_command "
-                                      "connected?"))
-            return
-        if self.config.speed_schedule == "pitch":
-            return
-        if self.config.speed_schedule == "recall":
-            step = self.config.speed_change
-            self._learned_at[round(previous / step)] = self.parameters
-            stored = self._learned_at.get(round(speed / step))
-            if stored is not None:
-                self.identifier.set_parameters(stored, n)
-                self._publish_parameters()
-        self.identifier.reset_covariance(n, f"told speed {previous:.3g} -> {speed:.3g} ft/s")
-        self.gate.force_adaptation(n)
-        self.messages.append(("info", f"t = {n * self.T:.1f} s: told speed {previous:.3g} -> "
-                                      f"{speed:.3g} ft/s: re-learning "
-                                      f"({self.config.speed_schedule})"))
-
-    def _identify_lag(self, thrust: float, position_input: float, measurement: float) -> None:
-        """Feed the lag fit this sample; hand the EKF a new tau when the fit moves."""
-        identifier = self.identifier
-        if self.lag_identifier.push(thrust, position_input, measurement,
-                                    identifier.theta, (identifier.position, identifier.rate)):
-            identifier.set_thrust_lag(self.lag_identifier.time_constant)
-
-    def _pitch_term(self, pitch: float, n: int) -> float:
-        r"""The depth the pitch moves the vehicle by over the last interval [ft] (0 when off).
-
-        At speed u the depth rate is w cos(theta) - u sin(theta): a change of
-        pitch (a turn, the moment of a thrust step) moves the depth at once,
-        ahead of the heave dynamics eq. 2.2.2 models, and the thesis's model
-        lumps it into w. With ``pitch_speed`` = u the pitch sensor supplies it:
-
-        .. math::
-
-            \delta(N) = -u \left(\sin\theta(N) - s(N)\right), \qquad
-            s(N) = s(N-1) + \max\left(\frac{1}{N + 1}, \frac{T}{\tau}\right)
-                   \left(\sin\theta(N) - s(N-1)\right)
-
-        (the mean of the readings so far until tau has passed, then a low-pass
-        of time constant tau = ``pitch_trim_time``) and d gains :math:`T (\delta(N-1) + \delta(N)) / 2` in the prediction
-        (trapezoid over the interval; both pitch readings are known at sample
-        N). The trim s keeps the steady attitude in c and a1 as in the thesis's model, so FBI and
-        the parameters keep their meaning; only departures from it are
-        measured. The filter's w is then the heave part: the rate output stays
-        w, because feeding delta to the laws closes a thrust -> pitch -> thrust
-        loop that rings the lightly damped pitch mode (measured: readme).
-        """
-        speed = self._pitch_speed
-        if speed <= 0.0:
-            return 0.0
-        sine = math.sin(math.radians(pitch))
-        # the mean so far until tau has passed, then the low-pass: a vehicle starting
-        # level and settling to its trim is not read as a sustained pitch swing
-        trim = self._pitch_trim.update(sine)
-        self._previous_pitch_rate = self._pitch_rate
-        self._pitch_rate = -speed * (sine - trim)
-        return 0.5 * self.T * (self._previous_pitch_rate + self._pitch_rate)
-
-    def _gyro_aided(self, compass: float, gyro: float) -> float:
-        """Advance the gyro-aided filter; the heading the rest of the sample uses [deg].
-
-        The compass itself, unless the filter finds it suspect
-        (``GyroHeadingFilter.compass_suspect``: its noise estimate past
-        ``compass_fault_ratio`` x ``compass_noise``, or this reading too far from
-        the gyro's prediction: a burst, a reading held while the gyro turns):
-        then the fused heading stands in for it, so neither the EKF's states nor
-        the safety net follow the bad reading, and the sample adapts nothing
-        (measured: readme "Gyro-aided heading").
-        """
-        gyro_filter = self.gyro_filter
-        gyro_filter.predict(gyro)
-        gyro_filter.update(compass)
-        suspect = gyro_filter.compass_suspect
-        if suspect != self.compass_suspect:
-            state = "suspect" if suspect else "trusted again"
-            self.messages.append(("warning" if suspect else "info",
-                                  f"t = {self.samples * self.T:.1f} s: compass {state} (its "
-                                  f"estimated noise {gyro_filter.compass_std:.3g} deg)"))
-        if gyro_filter.reacquired:
-            self.messages.append(("warning", f"t = {self.samples * self.T:.1f} s: the compass "
-                                  f"disagreed by more than 5 sigma for "
-                                  f"{gyro_filter.reacquire_samples * self.T:g} s while quiet: "
-                                  f"heading reset to it"))
-        self.compass_suspect = suspect
-        return self._wrap(gyro_filter.heading) if suspect else compass
-
     def _residual(self, measurement: float, innovation: float) -> float:
         """Table 5.1's residual for sample N (the reference model is still at N-1's look-ahead)."""
         source = self.config.residual_source
@@ -502,36 +360,9 @@ class EstimatorSupervisor:
         return innovation
 
     def _protect_b2(self) -> None:
-        """Keep b2 >= ``b2_floor_fraction`` of its value when this adaptation window opened.
-
-        On the six-dof vehicle b2 dips during the first seconds after a step
-        and comes back by the window's end (0.059 -> 0.025 -> 0.059 on a
-        Monte Carlo vehicle even with the thruster map known): the heave
-        response to a thrust step starts slower than eq. 2.2.2's first-order
-        rate, through the pitch the thrust induces at speed, which the
-        reduced model lacks. The controller designs its gains from b2 at
-        every sample (K1 ~ 1 / b2), so the dip doubles the gains exactly when
-        the vehicle arrives at the target, and the quantized depth then
-        drives a limit cycle. A floor tied to the estimate the window started
-        from keeps each window's learning (b2 can still halve per window, so
-        a genuine loss of thrust is followed within a few command steps, and
-        rises are unbounded) without the transient collapse.
-
-        Measured, and therefore off by default: with the thrust map and the
-        feedforward, 3 nominal missions and 12 Monte Carlo vehicles met the
-        spec on 9/12 and 26/48 late depth steps without a floor, 8/12 and
-        27/48 with 0.5, 8/12 and 22/48 with 0.75. The dip partly fits the
-        transient the reduced model cannot follow; a smaller Q on b2 (the
-        default, CHANNEL_DEFAULTS) protects it better: 10/12 and 33/48.
-        """
-        fraction = self.config.b2_floor_fraction
-        if fraction <= 0.0:
-            return
-        floor = fraction * self._b2_window_start
-        theta = self.identifier.theta
-        if theta[3] < floor:
-            theta[3] = floor
-            self.identifier.set_parameters(theta, self.samples)
+        """Keep b2 >= ``b2_floor_fraction`` of its value when this adaptation window opened."""
+        if protect_b2(self.identifier, self.config.b2_floor_fraction, self._b2_window_start,
+                      self.samples):
             self.b2_floor_hits += 1
 
     def _thrust_regime(self, control: float) -> int:
@@ -580,7 +411,8 @@ class EstimatorSupervisor:
         identifier = self.identifier
         limit = (self.config.fbi_stillness_limit if adapting
                  else self.config.fbi_frozen_stillness_limit)
-        c_new = self.fbi.check(identifier.position, identifier.rate + self._pitch_rate,
+        motion_rate = self._motion.rate if self._motion is not None else 0.0
+        c_new = self.fbi.check(identifier.position, identifier.rate + motion_rate,
                                float(identifier.theta[4]), limit)
         if c_new is None:
             return

@@ -140,7 +140,7 @@ def test_on_the_laws_get_the_aided_depth_and_rate_and_the_identification_is_unch
                           supervisor.parameters))
         traces[noise] = trace
         if noise:
-            aided = supervisor.accelerometer_filter
+            aided = supervisor.part("accelerometer").filter
             assert trace[-1][:2] == (aided.depth, aided.rate)
     assert [row[2] for row in traces[0.0]] == [row[2] for row in traces[ACCELEROMETER_NOISE]]
     truth = np.array(rows)[300:, 1]

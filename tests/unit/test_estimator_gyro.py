@@ -1,4 +1,4 @@
-"""The gyro-aided heading filter (gyro_filter.py, issue 16 item 4).
+"""The gyro-aided heading filter (gyro_filter.py) and its estimator option (parts/gyro.py).
 
 The vehicle is written here: a heading swinging through +-180 deg at a known
 yaw rate, a compass with white noise (and a 5 deg burst) and a gyro with a
@@ -143,7 +143,7 @@ def test_on_the_laws_get_the_fused_heading_and_the_gyro_rate():
         rate_errors[gyro_noise] = float(np.sqrt(np.mean(np.square(rate_error)[late])))
         if gyro_noise:
             # the burst makes the compass suspect: nothing is adapted from it
-            assert supervisor.compass_suspect is False  # trusted again after the burst
+            assert supervisor.part("gyro").compass_suspect is False  # trusted again after the burst
             assert not any(adapting_in_burst)
     assert errors[GYRO_NOISE] < 0.25 * errors[0.0]
     assert rate_errors[GYRO_NOISE] < 0.3

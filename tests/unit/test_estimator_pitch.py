@@ -1,4 +1,4 @@
-"""The pitch term of the depth model (supervisor._pitch_term, issue 16 item 1).
+"""The pitch term of the depth model (parts/pitch.py).
 
 The plant is written here: eq. 2.2.2's heave with known parameters, and the
 depth moved by the kinematic term -u sin(theta) of a measured pitch motion,
@@ -114,7 +114,7 @@ def _rates(rows, samples=400, **options):
     trace = []
     for _, measurement, control, pitch in rows[:samples]:
         supervisor.sample(measurement, control, 10.0, pitch=pitch)
-        trace.append((supervisor.rate_estimate, supervisor._pitch_rate,
+        trace.append((supervisor.rate_estimate, supervisor.part("pitch").rate,
                       supervisor.state_estimate))
     return trace
 

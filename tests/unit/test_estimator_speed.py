@@ -61,9 +61,9 @@ def _b2_after_the_switch(schedule):
 def test_the_told_speed_is_the_cruise_thrust_inverted():
     supervisor = _supervisor("relearn")
     supervisor.sample(10.0, 0.0, 10.0, speed_command=1.68)
-    assert supervisor.told_speed == pytest.approx(2.0, rel=1e-12)
+    assert supervisor.part("speed_schedule").told_speed == pytest.approx(2.0, rel=1e-12)
     supervisor.sample(10.0, 0.0, 10.0, speed_command=_offset(2.2))  # within speed_change
-    assert supervisor.told_speed == pytest.approx(2.0, rel=1e-12)
+    assert supervisor.part("speed_schedule").told_speed == pytest.approx(2.0, rel=1e-12)
 
 
 def test_relearning_follows_the_vehicle_the_new_speed_made():
@@ -105,10 +105,10 @@ def test_recall_starts_from_what_was_learned_at_that_speed():
         supervisor.sample(measurement, held, 10.0, speed_command=offset)
     learned_at_one = supervisor.parameters
     supervisor.sample(rows[-1][0], 0.0, 10.0, speed_command=_offset(2.0))
-    filed = supervisor._learned_at[round(2.0 / supervisor.config.speed_change)]
+    filed = supervisor.part("speed_schedule").learned_at[round(2.0 / supervisor.config.speed_change)]
     assert supervisor.parameters[3] == pytest.approx(filed[3], rel=1e-12)
     assert filed[3] == pytest.approx(B2[2.0], rel=0.2)
-    assert supervisor._learned_at[round(1.0 / 0.25)] == learned_at_one
+    assert supervisor.part("speed_schedule").learned_at[round(1.0 / 0.25)] == learned_at_one
 
 
 def test_the_pitch_term_takes_the_told_speed():

@@ -174,7 +174,7 @@ def test_the_fit_finds_the_lag_of_a_plant_eq_222_describes(tau):
     for _, measurement, held, _ in _fly(tau):
         supervisor.sample(measurement, held, 10.0)
     assert supervisor.thrust_time_constant == pytest.approx(tau, rel=0.15)
-    assert supervisor.lag_identifier.windows > 50
+    assert supervisor.part("thrust_lag").identifier.windows > 50
 
 
 def test_a_steady_thrust_teaches_the_fit_nothing():
@@ -182,7 +182,7 @@ def test_a_steady_thrust_teaches_the_fit_nothing():
     rng = np.random.default_rng(1)
     for _ in range(600):
         supervisor.sample(10.0 + NOISE * rng.standard_normal(), -C, 10.0)
-    assert supervisor.lag_identifier.windows == 0
+    assert supervisor.part("thrust_lag").identifier.windows == 0
     assert supervisor.thrust_time_constant == 0.2
 
 
