@@ -282,6 +282,28 @@ def test_enumerations_go_through_int64_and_a_wrong_call_is_error_never_fatal(fmi
     fmu.fmu.freeInstance()
 
 
+def test_the_schedule_is_set_and_read_as_one_float64_array(fmi3_fmus):
+    fmu = Fmu3(fmi3_fmus["MissionSchedule"], "array")
+    vr = {name: v.valueReference for name, v in fmu.variables.items()}
+    rows = [0.0, 5.0, 0.0, 0.0, 10.0, 7.0, 30.0, 1.5] + [0.0] * (62 * 4)  # [s, ft, deg, lbf]
+    assert fmu.set("schedule_rows", 2) == OK
+    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows) == OK
+    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=256) == rows
+    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows[:4]) == ERROR
+    assert "fmi3SetFloat64: nValues = 4, but the 1 variables have 256 elements" in fmu.errors()
+    fmu.fmu.enterInitializationMode(startTime=0.0)
+    fmu.fmu.exitInitializationMode()
+    fmu.fmu.doStep(10.0, 0.2)
+    outputs = [vr["depth_command"], vr["heading_command"], vr["speed_command"]]
+    assert fmu.fmu.getFloat64(outputs) == [7.0, 30.0, 1.5]  # the second row
+    assert fmu.fmu.getFloat64([vr["time"], vr["depth_command"]]) == [10.2, 7.0]
+    bad = rows[:4] + [-1.0] + rows[5:]  # row 2 at t = -1 s: the cell is named
+    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], bad) == ERROR
+    assert any(e.startswith("parameter schedule[2,1] = -1.0 is outside") for e in fmu.errors())
+    fmu.fmu.terminate()
+    fmu.fmu.freeInstance()
+
+
 def test_a_checkpoint_through_fmi3_resumes_bit_identically(fmi3_fmus):
     stop, cut = 120.0, 250  # [s], the step after which the state is saved
     steps = round(stop / 0.2)
