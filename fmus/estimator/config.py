@@ -17,9 +17,10 @@ import math
 
 from ..common.instruments import DEPTH_GAUGE_RANGE
 from ..common.parameters import Choice, Column, Table, range_problem
+from ..common.profiles import THESIS_DEPTH_ESTIMATOR
 from .declarations import (SCALE_BOUNDS, SENTINEL, TIME_BOUNDS, declaration, declared_fields,
                            fmi_type, fmu_description, parameter)
-from .ekf_model import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_Q_DEPTH, THESIS_R_DEPTH
+from .ekf_model import FORWARD_ERROR_BOUNDS, POOR_START, THESIS_R_DEPTH
 from .parts import PARTS
 from .parts.speed_schedule import SPEED_SCHEDULES
 
@@ -97,14 +98,8 @@ CHANNEL_DEFAULTS = {
         q_forward_error=0.0,
     ),
 }
-# The depth estimator as the thesis had it (Section 4.1's Q, no thrust map,
-# FBI on every quiet window): parameters to pass over the defaults, for the
-# replication studies and the baseline row of the learning campaign.
-THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
-                                  THESIS_Q_DEPTH),
-                              q_forward_error=0.0, fbi_thrust_spread_limit=1000.0,
-                              pitch_speed=0.0)
-
+# THESIS_DEPTH_ESTIMATOR (the thesis's loop) is declared with the other profiles
+# in common/profiles.py and re-exported here, where studies and tests import it.
 _FORWARD_ERROR_RANGE = "[{:g}, {:g}]".format(*FORWARD_ERROR_BOUNDS)
 
 
