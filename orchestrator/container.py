@@ -35,13 +35,19 @@ and its container.txt is line-based, so a newline in a string parameter becomes
 ';' (for the seasquirt FMUs' table texts a newline already means ';').
 
 Post-processing: the container's modelDescription is rewritten so that fmpy's
-``validate_fmu`` has nothing to report (see :func:`_clean_model_description`).
+``validate_fmu`` has nothing to report (see :func:`_clean_model_description`),
+and its linux64 binary is seasquirt's logger filter in front of the toolbox's
+runtime (see :func:`_install_shim`): that runtime logs "Solver configure...." as
+fmi2Error (and its version and mode as fmi2Warning) in every instantiation,
+which the filter passes on as fmi2OK. Without a C compiler the toolbox's binary
+stays, and the export says so on stderr.
 """
 
 from __future__ import annotations
 
 import logging
 import shutil
+import sys
 import tempfile
 import zipfile
 from pathlib import Path
@@ -49,7 +55,10 @@ from xml.etree import ElementTree as ET
 
 from .export_plan import ExportPlan, format_value
 
-__all__ = ["write_container", "container_output_names"]
+__all__ = ["write_container", "container_output_names", "TOOLBOX_LIBRARY"]
+
+# The toolbox's runtime inside the FMU, loaded by the shim from beside itself.
+TOOLBOX_LIBRARY = "fmu_manipulation_toolbox_container.so"
 
 def container_output_names(plan: ExportPlan) -> list:
     """Every container output, ``component.variable``, in the container's order."""
@@ -97,10 +106,44 @@ def write_container(plan: ExportPlan, out: Path, debug: bool = False) -> Path:
             container.make_fmu(built.name, step_size=plan.communication_step, sequential=True,
                                debug=debug)
             _clean_model_description(built, plan)
+            _install_shim(built, identifier, work)
             shutil.copyfile(built, out)
     finally:
         toolbox_logger.setLevel(level)
     return out
+
+
+def _install_shim(fmu: Path, identifier: str, work: Path) -> None:
+    """Put fmus/runtime/fmi2_container_shim.c, compiled, in front of the toolbox's linux64 runtime.
+
+    ``binaries/linux64/<identifier>.so`` becomes :data:`TOOLBOX_LIBRARY` and the
+    shim takes its name. Why a shim and not another toolbox version: 1.9.3.1 and
+    1.9.4.2 (whose runtime lacks the line) need glibc 2.38 and the older
+    one-FMU-per-file API, and any fix upstream leaves the shim a pass-through.
+    Without a compiler the FMU keeps the toolbox's binary; stderr says what that costs.
+    """
+    from .fmu_runtime import compile_container_shim
+
+    binary = f"binaries/linux64/{identifier}.so"
+    with zipfile.ZipFile(fmu) as archive:
+        entries = {info.filename: archive.read(info.filename) for info in archive.infolist()}
+    if binary not in entries:
+        return  # the embedded FMUs have no linux64 binary: nothing to filter
+    shim = compile_container_shim(work, toolbox_library=TOOLBOX_LIBRARY)
+    if shim.path is None:
+        print(f"seasquirt export container: warning: {shim.reason}; the container keeps the "
+              "toolbox's runtime, which logs one false fmi2Error ('Solver configure....') in "
+              "every instantiation", file=sys.stderr)
+        return
+    entries[f"binaries/linux64/{TOOLBOX_LIBRARY}"] = entries[binary]
+    entries[binary] = shim.path.read_bytes()
+    _write_entries(fmu, entries)
+
+
+def _write_entries(fmu: Path, entries: dict) -> None:
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in entries.items():
+            archive.writestr(name, data)
 
 
 def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
@@ -127,9 +170,7 @@ def _clean_model_description(fmu: Path, plan: ExportPlan) -> None:
     _set_default_experiment(root, plan)
     ET.indent(root)
     entries["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name, data in entries.items():
-            archive.writestr(name, data)
+    _write_entries(fmu, entries)
     read_model_description(str(fmu))  # fails loudly if the rewrite broke it
 
 

@@ -35,7 +35,7 @@ __all__ = ["RUNTIME_SOURCE", "LOADER_SOURCE", "FMI3_SOURCES", "RUNTIME_FLAGS",
            "LOADER_LIBRARIES", "LIBRARY_FLAGS", "RUNTIME_FILE", "FMI2_ENTRY_FILE",
            "INTERPRETER_RECORD", "Runtime", "Fmi3Runtime", "CompiledLibrary", "runtime",
            "fmi3_runtime", "interpreter_record", "compile_library", "library_identity",
-           "install_runtime"]
+           "install_runtime", "CONTAINER_SHIM_SOURCE", "compile_container_shim"]
 
 RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
 LOADER_SOURCE = RUNTIME_SOURCE.with_name("fmi2_loader.c")
@@ -210,6 +210,32 @@ def compile_library(source: str, name: str, cache_dir: Path, flags=()) -> Compil
     if failure:
         return CompiledLibrary(None, "none", failure)
     return CompiledLibrary(library, compiler)
+
+
+# The container FMU's binary: the toolbox's runtime behind a logger filter (seasquirt.container).
+CONTAINER_SHIM_SOURCE = RUNTIME_SOURCE.with_name("fmi2_container_shim.c")
+
+
+def compile_container_shim(folder: Path, *, toolbox_library: str) -> CompiledLibrary:
+    """Compile fmi2_container_shim.c into ``folder`` for a toolbox runtime named ``toolbox_library``.
+
+    The shim loads ``toolbox_library`` from its own directory in the FMU. It is
+    compiled like the loader (:data:`RUNTIME_FLAGS`, :data:`LOADER_LIBRARIES`);
+    without a compiler, or when the compile fails, ``path`` is None and
+    ``reason`` says why.
+    """
+    compiler, missing = _compiler()
+    if compiler is None:
+        return CompiledLibrary(None, "none", missing)
+    if not sys.platform.startswith("linux"):
+        return CompiledLibrary(None, "none", f"compiled on Linux only, not {sys.platform}")
+    target = Path(folder) / "container_shim.so"
+    failure = _compile_once(target, [compiler, *RUNTIME_FLAGS,
+                                     f'-DTOOLBOX_LIBRARY="{toolbox_library}"'],
+                            source_file=CONTAINER_SHIM_SOURCE, libraries=LOADER_LIBRARIES)
+    if failure:
+        return CompiledLibrary(None, "none", failure)
+    return CompiledLibrary(target, compiler)
 
 
 def _compile_once(target: Path, command: list, *, source_file: Path | None = None,
