@@ -13,6 +13,7 @@ fmi2Error; without a compiler the export keeps the toolbox's binary and says so.
 
 from __future__ import annotations
 
+import importlib.metadata
 import os
 import shutil
 import zipfile
@@ -31,9 +32,13 @@ STOP = 60.0  # [s] both the depth step (20 s) and the heading step (50 s)
 RECORD = ["plant.depth", "plant.heading", "controller_depth.control",
           "controller_heading.control", "mission.depth_command", "mission.heading_command"]
 FMI2_OK, FMI2_WARNING, FMI2_ERROR = 0, 1, 3
-# The toolbox runtime's lines at instantiation and the status 2.0 gives each.
-INFORMATIONAL = {"FMUContainer 'V2.0'": FMI2_WARNING, "Solver configure....": FMI2_ERROR,
-                 "Container use SEQUENTIAL mode.": FMI2_WARNING}
+# How the toolbox runtime's lines at instantiation begin. 2.0 logs "FMUContainer 'V2.0'" and
+# "Container use SEQUENTIAL mode." as fmi2Warning, "Solver configure...." as fmi2Error.
+INFORMATIONAL = ("FMUContainer '", "Container use ", "Solver configure")
+
+
+def _informational(message) -> bool:
+    return message.startswith(INFORMATIONAL)
 
 
 def _need_toolbox():
@@ -106,8 +111,8 @@ def test_a_clean_run_logs_no_error_and_is_our_gauss_seidel_run(container, loggin
     result, records = _simulate(container, logging_on)
     errors = [r for r in records if r[0] >= FMI2_ERROR]
     assert errors == []
-    informational = [r for r in records if r[2] in INFORMATIONAL]
-    assert informational == [(FMI2_OK, "Info", m) for m in INFORMATIONAL]
+    informational = [r for r in records if _informational(r[2])]
+    assert [r[0] for r in informational] == [FMI2_OK] * 3
     if logging_on:  # the embedded FMUs' own warnings still come through as warnings
         assert any(r[0] == FMI2_WARNING and "design degenerate" in r[2] for r in records)
     gauss_seidel = run_scenario(_scenario(), plot=False).result
@@ -133,13 +138,16 @@ def test_the_filter_changes_the_informational_statuses_and_nothing_else(containe
     filtered = run(container, tmp_path / "filtered")
     unfiltered = run(_with_the_toolbox_binary(container, tmp_path / "raw.fmu"),
                      tmp_path / "unfiltered")
-    # the toolbox's own statuses, as measured (its version would be another string)
-    assert [r for r in unfiltered if r[2] in INFORMATIONAL] == \
-        [(status, "Error", m) for m, status in INFORMATIONAL.items()]
     assert len(filtered) == len(unfiltered) > 3
-    restored = [(INFORMATIONAL[m], "Error", m) if m in INFORMATIONAL else (s, c, m)
-                for s, c, m in filtered]
-    assert restored == unfiltered
+    for mine, toolbox in zip(filtered, unfiltered):
+        status, _, message = toolbox
+        if _informational(message) and status in (FMI2_WARNING, FMI2_ERROR):
+            assert mine == (FMI2_OK, "Info", message)
+        else:
+            assert mine == toolbox
+    if importlib.metadata.version("fmu-manipulation-toolbox") == "2.0":
+        assert [r[0] for r in unfiltered if _informational(r[2])] == \
+            [FMI2_WARNING, FMI2_ERROR, FMI2_WARNING]
 
 
 def test_a_configuration_error_still_arrives_as_an_error(container, tmp_path):
@@ -155,8 +163,7 @@ def test_a_configuration_error_still_arrives_as_an_error(container, tmp_path):
     with pytest.raises(Exception, match="instantiate"):  # fmpy's "Failed to instantiate model"
         _simulate(broken, False, records)
     assert (FMI2_ERROR, "Error", "Cannot read container configuration.") in records
-    assert [r for r in records if r[2] in INFORMATIONAL] == \
-        [(FMI2_OK, "Info", m) for m in INFORMATIONAL]
+    assert [r[0] for r in records if _informational(r[2])] == [FMI2_OK] * 3
 
 
 def test_without_a_compiler_the_export_keeps_the_toolbox_binary_and_says_so(built_fmus, tmp_path,
