@@ -25,6 +25,8 @@ from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common import ports
 from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, ESTIMATOR_TABLES,
                                              EstimatorConfig, channel_default, fmi_type)
+from seasquirt_fmus.estimator.declarations import declared_fields
+from seasquirt_fmus.estimator.parts import PARTS
 
 from tests.parameter_tables import block_pattern, readme_parameters, readmes
 
@@ -133,6 +135,20 @@ def parameter_table() -> str:
     return "\n".join(lines)
 
 
+def parts_table() -> str:
+    """fmus/estimator/readme.md's table of the options, from each part's declarations."""
+    lines = ["| option | module | switch | parameters |", "|---|---|---|---|"]
+    for part in PARTS:
+        config_class = part.config_class
+        module = config_class.__module__.split("seasquirt_fmus.estimator.", 1)[1]
+        # the sub-config's first docstring line: "<what>; on while <rule>"
+        summary = config_class.__doc__.strip().splitlines()[0].rstrip(".").replace("``", "`")
+        switch = summary.split("; ", 1)[-1]
+        names = " ".join(f"`{spec.name}`" for spec in declared_fields(config_class))
+        lines.append(f"| {part.name} | `{module.replace('.', '/')}.py` | {switch} | {names} |")
+    return "\n".join(lines)
+
+
 def _table_row(spec) -> str:
     """A field filled by a table: its String and numeric variables in one row."""
     table = next(t for t in ESTIMATOR_TABLES if t.name == spec.name)
@@ -144,7 +160,7 @@ def _table_row(spec) -> str:
 
 
 BLOCKS = {"ports": port_tables, "connections": connection_table}
-ESTIMATOR_BLOCKS = {"parameters": parameter_table}
+ESTIMATOR_BLOCKS = {"parameters": parameter_table, "parts": parts_table}
 # document -> its generated blocks
 DOCUMENTS = {DESIGN: BLOCKS, ESTIMATOR_README: ESTIMATOR_BLOCKS}
 # every other FMU readme: its parameter table from its slave class (tests/parameter_tables.py)

@@ -9,12 +9,19 @@ from seasquirt_fmus.estimator import config, supervisor
 from seasquirt_fmus.estimator.config import (CHANNEL_DEFAULTS, SENTINEL, EstimatorConfig,
                                              channel_default)
 
-from tests.design_tables import ESTIMATOR_README, block_pattern, parameter_table
+from tests.design_tables import ESTIMATOR_README, block_pattern, parameter_table, parts_table
 
 
-def readme_block():
-    match = block_pattern("parameters").search(ESTIMATOR_README.read_text())
+def readme_block(name="parameters"):
+    match = block_pattern(name).search(ESTIMATOR_README.read_text())
     return None if match is None else match.group(2).rstrip("\n")
+
+
+def test_readme_options_table_is_current():
+    block = readme_block("parts")
+    assert block is not None, "fmus/estimator/readme.md lacks its generated:parts block"
+    assert block == parts_table(), (
+        "fmus/estimator/readme.md's options table is stale: run `python -m tests.design_tables`")
 
 
 def test_readme_parameter_table_is_current():
