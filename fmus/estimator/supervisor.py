@@ -11,6 +11,7 @@ import numpy as np
 from ..common.angles import wrap_deg
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
+from .b2_floor import protect_b2
 # The configuration lives in config.py; its names are re-exported here, where
 # studies, tests and benchmarks have always imported them from.
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
@@ -22,7 +23,6 @@ from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
 from .guards import bounds_for
 from .parts import PARTS, Part, SampleInputs
-from .b2_floor import protect_b2
 from .persistence import load_estimates, save_parameters
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
