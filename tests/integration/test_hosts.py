@@ -22,6 +22,10 @@ What is compared, on the plant's true depth and heading at common instants t_n:
   per connection (RMS and max difference, IAE per command step), at T and at
   T/4, where the discrete FMUs still act every T but the delay shrinks to T/4.
 
+libcosim and Ecos run in a child process each (tests/host_process.py): their C++
+ends the process when an FMU fails inside it, which must fail one test, not the
+session.
+
 Measurements are printed (run with -s) for the issue note.
 """
 
@@ -41,7 +45,8 @@ from seasquirt.metrics import step_metrics, wrap_deg_array
 from seasquirt.osp import write_osp
 from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
-from seasquirt.ssp import run_libcosim, write_ssp
+from seasquirt.ssp import write_ssp
+from tests.host_process import HOSTS_EXTRA, run_host
 
 pytestmark = pytest.mark.integration
 
@@ -125,9 +130,6 @@ FMPY_SCRIPT = textwrap.dedent("""
 """) % {"stop": STOP, "keys": RECORD}
 
 
-HOSTS_EXTRA = "pip install 'seasquirt-fmi[hosts]'"
-
-
 def need_hosts_extra() -> None:
     """Skip, saying why and what to install, when a host of the ``[hosts]`` extra is missing."""
     for module, host in (("libcosimpy", "libcosim"),
@@ -160,11 +162,11 @@ def runs(built_fmus, tmp_path_factory):
         "jacobi/4": _from_master(run_scenario(_scenario(QUARTER, "jacobi"), plot=False).result,
                                  "jacobi/4", QUARTER),
     }
-    # libcosim in this very process: its C++ loads the pythonfmu libraries, which
-    # run on the interpreter already initialised here (see test_libcosim_in_process).
+    # libcosim in a child process each: an FMU failing in it ends that process.
     for label, config, h in (("libcosim ssp", ssp_t, T), ("libcosim osp", osp_t.parent, T),
                              ("libcosim ssp/4", ssp_q, QUARTER)):
-        _, values = run_libcosim(config, STOP, RECORD)
+        _, values = run_host("libcosim", config, STOP, RECORD,
+                             out=folder / f"{label.replace(' ', '_').replace('/', '_')}.npz")
         found[label] = _from_after_step(label, h, values)
     for label, (_, h, _) in jobs.items():
         found[label] = _from_after_step(label, h, {k: fmpy_data[f"{label}|{k}"] for k in RECORD})
@@ -192,15 +194,10 @@ def test_libcosim_matches_our_jacobi_master(runs):
             assert np.max(np.abs(d)) <= EXACT, (label, key)
 
 
-def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs):
+def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs, tmp_path):
     """Ecos (ecospy) applies the component sets named after the scenario (init(parameter_set=))."""
-    import importlib.util
-
-    if importlib.util.find_spec("ecospy") is None:  # imported by run_ecos, after TBB
-        pytest.skip(f"Ecos (ecospy) is in the hosts extra: {HOSTS_EXTRA}")
-    from seasquirt.ssp import run_ecos
-
-    _, values = run_ecos(runs["_files"]["ssp"], STOP, RECORD)
+    # In a child process (it skips without ecospy, which run_ecos imports after TBB).
+    _, values = run_host("ecos", runs["_files"]["ssp"], STOP, RECORD, out=tmp_path / "ecos.npz")
     ecos = _from_after_step("ecos", T, values)
     for key in ("plant.depth", "plant.heading", "controller_depth.control",
                 "controller_heading.control"):
@@ -347,7 +344,8 @@ def test_depth_step_scenario_in_libcosim_and_the_container(built_fmus, tmp_path)
     scenario = load_scenario("depth-step").with_experiment(stop_time=30.0)
     plan = build_plan(scenario)
     keys = ["plant.depth", "controller.control"]
-    _, values = run_libcosim(write_ssp(plan, tmp_path / "d.ssp"), 30.0, keys)
+    _, values = run_host("libcosim", write_ssp(plan, tmp_path / "d.ssp"), 30.0, keys,
+                         out=tmp_path / "libcosim.npz")
     jacobi = run_scenario(scenario.with_experiment(mode="jacobi"), plot=False).result
     np.testing.assert_allclose(values["plant.depth"][:-1], jacobi["plant.depth"][1:],
                                rtol=0, atol=EXACT)
