@@ -1,4 +1,4 @@
-"""Speed as a scheduled variable through the FMUs (issue 16 item 5).
+"""Speed as a scheduled variable through the FMUs.
 
 `autonomous-speeds`, seed 1, its first two segments: autonomous's schedule at
 2 ft/s, then at 1 ft/s. With the estimators not told the speed

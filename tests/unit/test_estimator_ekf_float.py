@@ -3,8 +3,9 @@
 Recorded missions: the supervisor's inputs (measurement, control, command per
 sample) are recorded from closed loops, then replayed through two supervisors,
 one with ``filter_class=NumpyExtendedKalmanFilter`` and one with the estimator's own, and
-every output, the state and P are compared at every sample. The replay is open loop (both see the same inputs),
-so the comparison measures the filters, not a feedback loop's sensitivity.
+every output, the state and P are compared at every sample. The replay is open loop (both
+see the same inputs), so the comparison measures the filters, not a feedback loop's
+sensitivity.
 
 Tolerance ``TOLERANCE`` = 1e-12: outputs and x entries |a - b| <= 1e-12 max(1, |a|)
 (absolute below 1, relative above); P |a - b| <= 1e-12 max|P| (relative to the
@@ -67,7 +68,8 @@ class _Recorder:
 def record_reduced(config, commands, plant=DEPTH_IDENTIFIED, measurement_filter=None,
                    **loop_kwargs):
     """The inputs of the numpy supervisor in the adaptive closed loop on the reduced model."""
-    recorder = _Recorder(EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter), measurement_filter)
+    recorder = _Recorder(EstimatorSupervisor(config, filter_class=NumpyExtendedKalmanFilter),
+                         measurement_filter)
     Loop(recorder, plant=plant, **loop_kwargs).run(commands)
     return recorder.rows
 

@@ -1,4 +1,4 @@
-"""Speed as a scheduled variable (supervisor._speed_schedule, issue 16 item 5).
+"""Speed as a scheduled variable (parts/speed_schedule.py).
 
 The plant is written here: eq. 2.2.2's heave whose parameters move with the
 forward speed (the thrust effectiveness b2 doubles from 2 to 1 ft/s in this
@@ -105,7 +105,8 @@ def test_recall_starts_from_what_was_learned_at_that_speed():
         supervisor.sample(measurement, held, 10.0, speed_command=offset)
     learned_at_one = supervisor.parameters
     supervisor.sample(rows[-1][0], 0.0, 10.0, speed_command=_offset(2.0))
-    filed = supervisor.part("speed_schedule").learned_at[round(2.0 / supervisor.config.speed_change)]
+    learned_at = supervisor.part("speed_schedule").learned_at
+    filed = learned_at[round(2.0 / supervisor.config.speed_change)]
     assert supervisor.parameters[3] == pytest.approx(filed[3], rel=1e-12)
     assert filed[3] == pytest.approx(B2[2.0], rel=0.2)
     assert supervisor.part("speed_schedule").learned_at[round(1.0 / 0.25)] == learned_at_one

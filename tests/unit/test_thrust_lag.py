@@ -1,4 +1,4 @@
-"""The thruster lag in the model (issue 16 item 3): the sampled lag, the EKF, the fit, the law.
+"""The thruster lag in the model (parts/thrust_lag.py): the sampled lag, the EKF, the fit, the law.
 
 The plant is written here: eq. 2.2.2's heave with known parameters driven by a
 thruster whose thrust follows its command through tau dF/dt = F_s - F,
