@@ -67,7 +67,8 @@ class ThrustLagIdentifier:
     current (b1, a1, a2, b2, c), the delivered thrusts F_s and the known
     position inputs (the pitch term)::
 
-        m = F_s + beta_i (F_i - F_s),  (d, w) <- eq. 2.2.2 (m + c),  F_i <- F_s + alpha_i (F_i - F_s)
+        m = F_s + beta_i (F_i - F_s),  (d, w) <- eq. 2.2.2 (m + c),
+        F_i <- F_s + alpha_i (F_i - F_s)
         J_i = sum_k (y_k - d_k)^2
 
     and, for an informative window, the costs are discounted by

@@ -63,7 +63,8 @@ def load_estimates(path, channel):
     values = []
     for name in NAMES + ((MAP_NAME,) if MAP_NAME in parameters else ()):
         value = parameters[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value):
             raise ValueError(f"parameter_file {path!r}: {name} = {value!r} is not a finite number")
         values.append(float(value))
     return tuple(values[:5]), (values[5] if len(values) > 5 else None)

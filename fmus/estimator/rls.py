@@ -84,5 +84,6 @@ class RecursiveLeastSquares(RecursiveIdentifier):
         if trace > self.trace_limit:
             self.P *= self.trace_limit / trace
             self.events.record("windup", sample,
-                               f"RLS covariance trace {trace:.3g} > {self.trace_limit:g}: scaled back")
+                               f"RLS covariance trace {trace:.3g} > {self.trace_limit:g}: "
+                               "scaled back")
         self._last_good[:] = self.theta
