@@ -27,7 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2_forwarding.h"
+#include "fmi2_forwarding.c"
 
 #ifndef TOOLBOX_LIBRARY /* the toolbox's runtime, beside this library; set by the export */
 #error "compile with -DTOOLBOX_LIBRARY='\"<file name>.so\"'"

@@ -3,7 +3,8 @@
  * (fmi2_container_shim.c; the same list is in fmi2_loader.c).
  *
  * FMI2_FORWARDED(X) expands X(name, (parameters), (arguments)) once per function; the first
- * parameter is always the instance, `fmi2Component c`.
+ * parameter is always the instance, `fmi2Component c`. A header, included and never compiled
+ * alone; named .c so that the package data (runtime/*.c) ships it.
  */
 #ifndef SEASQUIRT_FMI2_FORWARDING_H
 #define SEASQUIRT_FMI2_FORWARDING_H
