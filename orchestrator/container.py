@@ -60,6 +60,7 @@ __all__ = ["write_container", "container_output_names", "TOOLBOX_LIBRARY"]
 # The toolbox's runtime inside the FMU, loaded by the shim from beside itself.
 TOOLBOX_LIBRARY = "fmu_manipulation_toolbox_container.so"
 
+
 def container_output_names(plan: ExportPlan) -> list:
     """Every container output, ``component.variable``, in the container's order."""
     return [f"{name}.{v.name}" for name in plan.components for v in plan.outputs(name)]
@@ -141,6 +142,7 @@ def _install_shim(fmu: Path, identifier: str, work: Path) -> None:
 
 
 def _write_entries(fmu: Path, entries: dict) -> None:
+    """Write ``fmu`` afresh from ``{archive name: bytes}``."""
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data in entries.items():
             archive.writestr(name, data)
