@@ -8,7 +8,8 @@ logger: a clean run logs nothing of status fmi2Error or worse and still equals
 our Gauss-Seidel master bit for bit; the filter changes those three statuses and
 nothing else (the same FMU with the toolbox's own binary put back logs the same
 messages in the same order); a real configuration error still arrives as
-fmi2Error; without a compiler the export keeps the toolbox's binary and says so.
+fmi2Error; OMSimulator's command-line tool counts no error in a clean run; without
+a compiler the export keeps the toolbox's binary and says so.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import importlib.metadata
 import os
 import shutil
+import subprocess
 import zipfile
 
 import numpy as np
@@ -180,3 +182,21 @@ def test_without_a_compiler_the_export_keeps_the_toolbox_binary_and_says_so(buil
         binary = archive.read(f"binaries/linux64/{_identifier(fmu)}.so")
     assert f"binaries/linux64/{TOOLBOX_LIBRARY}" not in names
     assert b"Solver configure...." in binary and b"FMUContainer" in binary  # the toolbox's own
+
+
+def test_omsimulator_counts_no_error_in_a_clean_run(container, tmp_path):
+    """The summary line OMSimulator's tool prints: "1 errors" with the toolbox's own binary."""
+    from .test_omsimulator import _omsimulator_binary
+
+    binary = _omsimulator_binary()
+    if binary is None:
+        pytest.skip("OMSimulator's command-line tool is not installed (docs/hosts.md, OMSimulator)")
+    environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+    done = subprocess.run([str(binary), "--stopTime=4", "--stepSize=0.2", "--mode=cs",
+                           f"--tempDir={tmp_path}", f"--resultFile={tmp_path / 'r.mat'}",
+                           str(container)], capture_output=True, text=True, timeout=300,
+                          env=environment, cwd=tmp_path)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0, log[-3000:]
+    assert "info:    0 errors" in log, log[-3000:]
+    assert "Solver configure" not in log  # an fmi2OK line: OMSimulator does not print it
