@@ -217,7 +217,7 @@ CONTAINER_SHIM_SOURCE = RUNTIME_SOURCE.with_name("fmi2_container_shim.c")
 
 
 def compile_container_shim(folder: Path, *, toolbox_library: str) -> CompiledLibrary:
-    """Compile fmi2_container_shim.c into ``folder`` for a toolbox runtime named ``toolbox_library``.
+    """Compile fmi2_container_shim.c into ``folder``, for a toolbox runtime ``toolbox_library``.
 
     The shim loads ``toolbox_library`` from its own directory in the FMU. It is
     compiled like the loader (:data:`RUNTIME_FLAGS`, :data:`LOADER_LIBRARIES`);
