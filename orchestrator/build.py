@@ -57,9 +57,9 @@ from pathlib import Path
 import seasquirt_fmus
 
 from .extraction import cache_root
-from .fmu_runtime import (LOADER_SOURCE, RUNTIME_SOURCE, compile_library, install_runtime,
-                          library_identity, runtime)
-from .fmi3_build import Fmi3BuildError, build_one_fmi3, fmi3_dir
+from .fmu_runtime import (LOADER_SOURCE, RUNTIME_SOURCE, compile_library, fmi3_runtime,
+                          install_runtime, library_identity, runtime)
+from .fmi3_build import build_one_fmi3, fmi3_dir
 
 SOURCE_DIR = Path(seasquirt_fmus.__file__).resolve().parent
 # The repository root when running from a source checkout (build_fmus.py beside fmus/).
@@ -290,18 +290,14 @@ def build_all(dest_dir: Path | None = None, source_dir: Path = SOURCE_DIR,
             continue
         try:
             built[spec.model_name] = build_one(spec, dest_dir, force)
+            twin = fmi3 and build_one_fmi3(spec, built[spec.model_name], fmi3_dir(dest_dir),
+                                           force=force)
         except Exception as error:
             raise BuildError(f"building {spec.model_name} ({spec.module}:{spec.class_name}) "
                              f"failed: {type(error).__name__}: {error}") from error
-        if verbose:
-            print(f"{spec.model_name:28s} {built[spec.model_name]}")
-        if fmi3:
-            try:
-                twin = build_one_fmi3(spec, built[spec.model_name], fmi3_dir(dest_dir), force=force)
-            except Fmi3BuildError as error:
-                raise BuildError(str(error)) from error
-            if verbose:
-                print(f"{spec.model_name:28s} {twin}")
+        for path in (built[spec.model_name], twin) if verbose else ():
+            if path:
+                print(f"{spec.model_name:28s} {path}")
     return built
 
 
@@ -397,9 +393,10 @@ def ensure_built(fmu_dir: Path | None = None) -> Path:
     missing = [s.model_name for s in discover() if not (fmu_dir / f"{s.model_name}.fmu").exists()]
     if missing:
         print(f"seasquirt: building the FMUs into {fmu_dir} (first use)", file=sys.stderr)
-        completed = subprocess.run([sys.executable, "-m", "seasquirt.build", "--dest",
-                                    str(fmu_dir)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   text=True)
+        # FMI 2.0 only: the master runs those (``seasquirt build`` makes the twins too)
+        completed = subprocess.run([sys.executable, "-m", "seasquirt.build", "--fmi", "2",
+                                    "--dest", str(fmu_dir)], stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.PIPE, text=True)
         if completed.returncode != 0:
             raise BuildError(f"building the FMUs into {fmu_dir} failed:\n"
                              f"{completed.stderr.strip()[-2000:]}")
@@ -427,7 +424,8 @@ def run(args) -> int:
         print(f"seasquirt build: {error}", file=sys.stderr)
         return 1
     if args.check:
-        folders = [dest] + ([fmi3_dir(dest or default_fmu_dir())] if args.fmi == "both" else [])
+        twins = fmi3_dir(dest or default_fmu_dir())
+        folders = [dest] + ([twins] if args.fmi == "both" and fmi3_runtime(twins).binary else [])
         return 1 if sum(check_all(folder) for folder in folders) else 0
     return 0
 

@@ -15,6 +15,7 @@ Where: :func:`fmi3_dir` of the FMI 2.0 folder, ``build/fmus`` -> ``build/fmus3``
 
 from __future__ import annotations
 
+import functools
 import importlib
 import sys
 import tempfile
@@ -40,8 +41,12 @@ def fmi3_dir(fmu_dir: Path) -> Path:
     return fmu_dir.with_name(fmu_dir.name + "3")
 
 
-def build_one_fmi3(spec, fmi2_fmu: Path, dest_dir: Path, *, force: bool = False) -> Path:
+def build_one_fmi3(spec, fmi2_fmu: Path, dest_dir: Path, *, force: bool = False) -> Path | None:
     """Build ``dest_dir/<model_name>.fmu`` (FMI 3.0) from the FMI 2.0 FMU ``fmi2_fmu``.
+
+    Returns None, having said why on stderr (once per folder), where the FMI 3.0
+    binary cannot be compiled: it forwards to seasquirt's FMI 2.0 runtime, so
+    none exists where the FMI 2.0 FMUs fall back to pythonfmu's binary.
 
     Parameters
     ----------
@@ -55,14 +60,14 @@ def build_one_fmi3(spec, fmi2_fmu: Path, dest_dir: Path, *, force: bool = False)
     Raises
     ------
     Fmi3BuildError
-        Where the FMI 3.0 binary cannot be compiled (it forwards to seasquirt's
-        FMI 2.0 runtime, so none exists with pythonfmu's fallback binary).
+        When ``fmi2_fmu`` carries pythonfmu's binary although the runtime compiles.
     """
     dest_dir = Path(dest_dir)
-    dest_dir.mkdir(parents=True, exist_ok=True)
     binary = fmi3_runtime(dest_dir)
     if binary.binary is None:
-        raise Fmi3BuildError(f"no FMI 3.0 binary for {spec.model_name}: {binary.reason}")
+        _say_once(f"seasquirt build: no FMI 3.0 FMUs in {dest_dir} ({binary.reason})")
+        return None
+    dest_dir.mkdir(parents=True, exist_ok=True)
     fmu_path = dest_dir / f"{spec.model_name}.fmu"
     stamp = dest_dir / f"{spec.model_name}.hash"
     fmi2_stamp = Path(fmi2_fmu).with_suffix(".hash")
@@ -95,6 +100,11 @@ def build_one_fmi3(spec, fmi2_fmu: Path, dest_dir: Path, *, force: bool = False)
     partial.replace(fmu_path)
     stamp.write_text(built)
     return fmu_path
+
+
+@functools.lru_cache(maxsize=None)
+def _say_once(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 def _describe(spec, resources: Path) -> tuple:

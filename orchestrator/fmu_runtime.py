@@ -41,7 +41,7 @@ RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "f
 LOADER_SOURCE = RUNTIME_SOURCE.with_name("fmi2_loader.c")
 # The FMI 3.0 binary: fmi3_runtime.c and the two files it includes.
 FMI3_SOURCES = tuple(RUNTIME_SOURCE.with_name(name) for name in
-                     ("fmi3_runtime.c", "fmi3_variables.h", "fmi3_unsupported.h"))
+                     ("fmi3_runtime.c", "fmi3_variables.c", "fmi3_unsupported.c"))
 # Stable ABI, no libpython linked (the process's interpreter is used), never unloaded;
 # the loader is compiled with the same flags and links only the C library's dl and pthread.
 RUNTIME_FLAGS = ("-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-z,nodelete")

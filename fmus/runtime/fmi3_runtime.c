@@ -395,7 +395,7 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h
 }
 
 /* ---- variables ------------------------------------------------------------ */
-#include "fmi3_variables.h"
+#include "fmi3_variables.c"
 
 /* ---- FMU state: the FMI 2.0 runtime's (the slave's pickled state) --------- */
 EXPORT fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
@@ -428,4 +428,4 @@ EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte 
             fmi2DeSerializeFMUstate(c->fmi2, (const char *)serialized, size, state));
 }
 
-#include "fmi3_unsupported.h"
+#include "fmi3_unsupported.c"

@@ -1,6 +1,7 @@
 /* fmi3Get/Set<Type> of fmi3_runtime.c: FMI 3.0 value references and types over FMI 2.0.
  *
- * Included once, by fmi3_runtime.c (split out to keep each file short). A
+ * Included once, by fmi3_runtime.c, never compiled alone (split out to keep each file short;
+ * a .c file so the package data that ships the runtime's sources ships it too). A
  * call's references are checked against resources/seasquirt_fmi3.txt and
  * expanded (an array's reference into its size consecutive FMI 2.0 ones) into
  * c->references; any problem is fmi3Error from that call, naming the variable.

@@ -1,6 +1,7 @@
 /* The fmi3 functions of fmi3_runtime.c that a co-simulation FMU without clocks, event
  * mode, structural parameters or derivatives refuses: fmi3Error, logged, naming why.
- * Included once, by fmi3_runtime.c, after the instance and say() are defined. */
+ * Included once, by fmi3_runtime.c, after the instance and say() are defined; never
+ * compiled alone. */
 
 static fmi3Status refuse(fmi3Instance instance, const char *function, const char *why) {
     say(instance, fmi3Error, "%s: %s", function, why);
