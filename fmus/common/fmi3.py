@@ -15,19 +15,21 @@ Types: Real -> Float64, Integer -> Int32, Boolean, String; a choice
 (``Parameter.choices``) -> an Enumeration of its ``Choice.type_name``, set and
 read with fmi3SetInt64 / fmi3GetInt64 as the standard asks. A table's numeric
 form is one array instead of its flattened cells: a table of Real columns is a
-Float64 array ``<name>`` of ``max_rows`` x columns (row-major, as FMI 3.0
-serializes arrays, which is the order of the FMI 2.0 cells), a one-row table a
-vector ``<name>``, a table with a choice column one array per column
-(``<name>_<column>``). The row count stays an Int32 parameter (``<name>_rows``)
-saying how many rows are used. Because the array takes the table's name, the
-text form is called ``<name>_text`` in FMI 3.0.
+Float64 array ``<name>`` of rows x columns (row-major, as FMI 3.0 serializes
+arrays, which is the order of the FMI 2.0 cells), a one-row table a vector
+``<name>``, a table with a choice column one array per column
+(``<name>_<column>``, of rows). The row count (``<name>_rows``, at most
+``max_rows``) is a UInt64 structural parameter, the arrays' first dimension
+(``<Dimension valueReference=...>``): a host sets it, then the rows. Because
+the array takes the table's name, the text form is ``<name>_text`` in FMI 3.0.
 
 Value references: a scalar keeps its FMI 2.0 value reference; an array takes
 the one of its first cell, and its cells' references are consecutive in FMI 2.0
 (they are registered in that order), so the runtime expands an array's
-reference into ``size`` FMI 2.0 references. The independent variable ``time``
-takes the first free reference. :func:`variable_table` writes what the runtime
-needs for that (``resources/seasquirt_fmi3.txt``).
+reference into as many FMI 2.0 references as it has elements (rows x per row,
+the row count read from the slave). The independent variable ``time`` takes the
+first free reference. :func:`variable_table` writes what the runtime needs for
+that (``resources/seasquirt_fmi3.txt``).
 """
 
 from dataclasses import dataclass
@@ -45,7 +47,7 @@ TIME = "time"  # the independent variable FMI 3.0 requires
 # FMI 2.0 type -> FMI 3.0 element; a choice is an Enumeration whatever its FMI 2.0 type.
 _ELEMENTS = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 # The codes fmi3_runtime.c reads from the variable table (its enum Type).
-_CODES = {"Float64": 0, "Int32": 1, "Boolean": 2, "String": 3, "Enumeration": 4}
+_CODES = {"Float64": 0, "Int32": 1, "Boolean": 2, "String": 3, "Enumeration": 4, "UInt64": 6}
 _TIME_CODE = 5
 
 
@@ -64,21 +66,28 @@ class Fmi3Variable:
     variability: str
     description: str
     fmi2_names: tuple
-    dimensions: tuple = ()
+    dimensions: tuple = ()  # the largest extents; the first is rows_name's value when set
     unit: str = ""
     bounds: tuple = None
     declared_type: str = None
+    rows_name: str = None  # the structural parameter holding the first dimension
 
     @property
     def size(self) -> int:
+        """Elements at the largest extents (the FMI 2.0 variables it stands for)."""
         count = 1
         for extent in self.dimensions:
             count *= extent
         return count
 
+    @property
+    def per_row(self) -> int:
+        """Elements per unit of the first dimension."""
+        return self.size // self.dimensions[0] if self.dimensions else 1
+
 
 def _arrays_of(tables):
-    """{cell name: (array name, description, dimensions, shared column)} of every table."""
+    """{cell name: (array name, dimensions, columns, description, rows name)} of every table."""
     cells = {}
     for table in tables:
         names = [(table.cell_name(i, j), i, j) for i, j, _ in table.cells()]
@@ -87,17 +96,18 @@ def _arrays_of(tables):
             owner = {name: table.name for name, _, _ in names}
         elif table.matrix:
             arrays = {table.name: ((table.max_rows, len(table.columns)), table.columns,
-                                   f"{table.description}: up to {table.max_rows} rows, "
-                                   f"{table.rows_name} of them used (row-major)")}
+                                   f"{table.description}: {table.rows_name} rows (at most "
+                                   f"{table.max_rows}) of {len(table.columns)}, row-major")}
             owner = {name: table.name for name, _, _ in names}
         else:
             arrays = {f"{table.name}_{c.name}": ((table.max_rows,), (c,),
                                                  f"{table.description}: column {c.name}, "
-                                                 f"{table.rows_name} of the rows used")
+                                                 f"{table.rows_name} rows (at most "
+                                                 f"{table.max_rows})")
                       for c in table.columns}
             owner = {name: f"{table.name}_{table.columns[j - 1].name}" for name, _, j in names}
         for name, array in owner.items():
-            cells[name] = (array,) + arrays[array]
+            cells[name] = (array,) + arrays[array] + (table.rows_name,)
     return cells
 
 
@@ -118,6 +128,7 @@ def fmi3_variables(slave) -> list:
     """
     tables = tuple(type(slave).tables)
     texts = {t.name for t in tables}
+    counts = {t.rows_name for t in tables if t.rows_name is not None}
     cells = _arrays_of(tables)
     variables = [Fmi3Variable(TIME, len(slave.vars), "Float64", "independent", "continuous",
                               "Simulation time", ())]
@@ -126,11 +137,12 @@ def fmi3_variables(slave) -> list:
         meta = slave._meta[var.name]
         causality, variability = meta["causality"].name, var.variability.name
         if var.name in cells:
-            array, dimensions, columns, description = cells[var.name]
+            array, dimensions, columns, description, rows_name = cells[var.name]
             if array not in arrays:
                 arrays[array] = dict(vr=vr, names=[], dimensions=dimensions, meta=meta,
                                      columns=columns, description=description,
-                                     causality=causality, variability=variability)
+                                     causality=causality, variability=variability,
+                                     rows_name=rows_name)
                 variables.append(array)
             entry = arrays[array]
             if vr != entry["vr"] + len(entry["names"]):
@@ -139,9 +151,11 @@ def fmi3_variables(slave) -> list:
             entry["names"].append(var.name)
             continue
         choices = meta["choices"]
+        element = "Enumeration" if choices is not None else _ELEMENTS[meta["type"]]
+        if var.name in counts:  # a table's row count: the first dimension of its arrays
+            element, causality = "UInt64", "structuralParameter"
         variables.append(Fmi3Variable(
-            f"{var.name}_text" if var.name in texts else var.name, vr,
-            "Enumeration" if choices is not None else _ELEMENTS[meta["type"]],
+            f"{var.name}_text" if var.name in texts else var.name, vr, element,
             causality, variability, var.description, (var.name,), unit=meta["unit"],
             bounds=meta["bounds"], declared_type=choices.type_name if choices else None))
     for position, item in enumerate(variables):
@@ -154,7 +168,8 @@ def fmi3_variables(slave) -> list:
                 tuple(entry["names"]), dimensions=entry["dimensions"],
                 unit=_shared(entry["columns"], "unit"),
                 bounds=_shared(entry["columns"], "bounds"),
-                declared_type=choices.type_name if choices else None)
+                declared_type=choices.type_name if choices else None,
+                rows_name=entry["rows_name"])
     return variables
 
 
@@ -163,13 +178,24 @@ def _text(element, value) -> str:
         return repr(float(value))
     if element == "Boolean":
         return "true" if value else "false"
-    return str(int(value)) if element in ("Int32", "Enumeration") else str(value)
+    return str(int(value)) if element in ("Int32", "UInt64", "Enumeration") else str(value)
+
+
+def _used(slave, variable) -> tuple:
+    """The FMI 2.0 variables of the elements in use: the first rows_name rows of an array."""
+    if variable.rows_name is None:
+        return variable.fmi2_names
+    return variable.fmi2_names[:getattr(slave, variable.rows_name) * variable.per_row]
+
+
+def _reference(slave, name: str) -> int:
+    return next(vr for vr, var in slave.vars.items() if var.name == name)
 
 
 def _start(slave, variable) -> str:
     """The start attribute: the slave's current values, a choice as its item's value."""
     values = []
-    for name in variable.fmi2_names:
+    for name in _used(slave, variable):
         value = getattr(slave, name)
         choices = slave._meta[name]["choices"]
         values.append(choices.value(value) if choices is not None else value)
@@ -185,19 +211,23 @@ def _variable_element(parent, slave, variable):
     if variable.element == "Float64" and variable.unit:
         attributes["unit"] = variable.unit
     bounds = variable.bounds
-    if variable.element in ("Float64", "Int32") and bounds is not None:
+    if variable.element in ("Float64", "Int32", "UInt64") and bounds is not None:
         for key, bound in zip(("min", "max"), bounds):
             if bound is not None:
                 attributes[key] = _text(variable.element, bound)
-    starts = variable.causality in ("parameter", "input")
+    starts = variable.causality in ("parameter", "structuralParameter", "input")
     if starts and variable.element != "String":
         attributes["start"] = _start(slave, variable)
     node = SubElement(parent, variable.element, attributes)
     if starts and variable.element == "String":  # FMI 3.0 writes a String's start as elements
         for name in variable.fmi2_names:
             SubElement(node, "Start", value=getattr(slave, name))
-    for extent in variable.dimensions:
-        SubElement(node, "Dimension", start=str(extent))
+    for position, extent in enumerate(variable.dimensions):
+        if position == 0 and variable.rows_name is not None:
+            SubElement(node, "Dimension",
+                       valueReference=str(_reference(slave, variable.rows_name)))
+        else:
+            SubElement(node, "Dimension", start=str(extent))
     return node
 
 
@@ -277,12 +307,19 @@ def variable_table(slave) -> str:
     """The text of ``resources/seasquirt_fmi3.txt``: what the runtime needs of each variable.
 
     One line per FMI 3.0 variable, ``<value reference> <type code> <size>
-    <name>``; the codes are ``fmi3_runtime.c``'s (0 Float64, 1 Int32, 2 Boolean,
-    3 String, 4 Enumeration, 5 the independent variable).
+    <name> <rows reference> <per row>``: the codes are ``fmi3_runtime.c``'s (0
+    Float64, 1 Int32, 2 Boolean, 3 String, 4 Enumeration, 5 the independent
+    variable, 6 UInt64); an array whose first dimension is a structural
+    parameter has that parameter's value reference and the elements per row
+    (it has rows x per row elements, at most size), any other variable -1 and 0.
     """
     lines = ["# FMI 3.0 variables: value reference, type (0 Float64, 1 Int32, 2 Boolean,",
-             "# 3 String, 4 Enumeration, 5 time), size (FMI 2.0 references from it), name"]
+             "# 3 String, 4 Enumeration, 5 time, 6 UInt64), largest size (FMI 2.0 references",
+             "# from it), name, value reference of the row count (-1: none), elements per row"]
     for variable in fmi3_variables(slave):
         code = _TIME_CODE if variable.causality == "independent" else _CODES[variable.element]
-        lines.append(f"{variable.value_reference} {code} {variable.size} {variable.name}")
+        rows = (-1, 0) if variable.rows_name is None else (
+            _reference(slave, variable.rows_name), variable.per_row)
+        lines.append(f"{variable.value_reference} {code} {variable.size} {variable.name} "
+                     f"{rows[0]} {rows[1]}")
     return "\n".join(lines) + "\n"

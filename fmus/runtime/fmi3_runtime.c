@@ -20,8 +20,11 @@
  *
  * What is FMI 3.0 here: value references, types and arrays, read from
  * resources/seasquirt_fmi3.txt (fmus/common/fmi3.py, variable_table): one line
- * "<vr> <type> <size> <name>" per variable. An array's reference expands to
- * <size> consecutive FMI 2.0 references; an Enumeration moves through
+ * "<vr> <type> <size> <name> <rows vr> <per row>" per variable. An array's
+ * reference expands to as many consecutive FMI 2.0 references as it has
+ * elements: <size>, or, where its first dimension is a structural parameter (a
+ * table's row count, a UInt64 here, an FMI 2.0 Integer in the slave), that
+ * count's current value times <per row>. An Enumeration moves through
  * fmi3SetInt64 / fmi3GetInt64 as an FMI 2.0 Integer; a call of the wrong type
  * (fmi3SetInt32 on an Enumeration) is fmi3Error naming the variable. Messages
  * the FMI 2.0 layer logs as "fmi2<Function>: ..." name the fmi3 function.
@@ -115,14 +118,16 @@ FMI2_FUNCTIONS(POINTER)
 #define FMI2_LIBRARY "seasquirt_fmi2.so"
 #define TABLE "seasquirt_fmi3.txt"
 
-enum Type { FLOAT64, INT32, BOOLEAN, STRING, ENUMERATION, TIME };
+enum Type { FLOAT64, INT32, BOOLEAN, STRING, ENUMERATION, TIME, UINT64 };
 static const char *const TYPE_NAMES[] = {"Float64", "Int32", "Boolean", "String",
-                                         "Enumeration", "the independent variable"};
+                                         "Enumeration", "the independent variable", "UInt64"};
 
 typedef struct {
     int type;
-    uint32_t size;
+    uint32_t size;     /* elements at the largest extents */
     char *name;
+    int64_t rows;      /* an array's row count: a structural parameter's reference, or -1 */
+    uint32_t per_row;  /* its elements per row */
 } Variable;
 
 typedef struct {
@@ -213,10 +218,12 @@ static int read_table(Instance *c, const char *resources) {
         return 0;
     }
     char line[1200], name[1024];
-    unsigned long vr, size;
+    unsigned long vr, size, per_row;
+    long long rows;
     int type;
     while (fgets(line, sizeof line, f)) {
-        if (line[0] == '#' || sscanf(line, "%lu %d %lu %1023s", &vr, &type, &size, name) != 4)
+        if (line[0] == '#' || sscanf(line, "%lu %d %lu %1023s %lld %lu", &vr, &type, &size, name,
+                                     &rows, &per_row) != 6)
             continue;
         if (vr >= c->count) {
             Variable *grown = realloc(c->variables, (vr + 1) * sizeof *grown);
@@ -225,7 +232,8 @@ static int read_table(Instance *c, const char *resources) {
             c->variables = grown;
             c->count = (uint32_t)vr + 1;
         }
-        c->variables[vr] = (Variable){type, (uint32_t)size, strdup(name)};
+        c->variables[vr] = (Variable){type, (uint32_t)size, strdup(name), rows,
+                                      (uint32_t)per_row};
     }
     fclose(f);
     return c->count > 0;

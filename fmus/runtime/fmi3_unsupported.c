@@ -1,5 +1,5 @@
 /* The fmi3 functions of fmi3_runtime.c that a co-simulation FMU without clocks, event
- * mode, structural parameters or derivatives refuses: fmi3Error, logged, naming why.
+ * mode or derivatives refuses: fmi3Error, logged, naming why.
  * Included once, by fmi3_runtime.c, after the instance and say() are defined; never
  * compiled alone. */
 
@@ -28,7 +28,6 @@ NO_VARIABLES(UInt8, fmi3UInt8)
 NO_VARIABLES(Int16, fmi3Int16)
 NO_VARIABLES(UInt16, fmi3UInt16)
 NO_VARIABLES(UInt32, fmi3UInt32)
-NO_VARIABLES(UInt64, fmi3UInt64)
 #undef NO_VARIABLES
 
 EXPORT fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
@@ -97,13 +96,10 @@ DERIVATIVE(fmi3GetAdjointDerivative)
         unused;                                                                               \
         return refuse(instance, #name, why);                                                  \
     }
-#define NO_CONFIGURATION "this FMU has no structural parameters"
 #define NO_CLOCKS "this FMU has no clocks"
 #define NO_EVENTS "this FMU has no event mode (hasEventMode=false)"
 #define CO_SIMULATION "this FMU supports co-simulation only"
 #define REFERENCES , const fmi3ValueReference vr[], size_t nvr
-REFUSED(fmi3EnterConfigurationMode, NO_CONFIGURATION, (void)0)
-REFUSED(fmi3ExitConfigurationMode, NO_CONFIGURATION, (void)0)
 REFUSED(fmi3GetIntervalDecimal, NO_CLOCKS, ((void)vr, (void)nvr, (void)i, (void)q), REFERENCES,
         fmi3Float64 i[], fmi3IntervalQualifier q[])
 REFUSED(fmi3GetIntervalFraction, NO_CLOCKS, ((void)vr, (void)nvr, (void)c, (void)r, (void)q),

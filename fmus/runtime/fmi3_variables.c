@@ -23,10 +23,24 @@ static Variable *variable(Instance *c, fmi3ValueReference vr) {
     return (vr < c->count && c->variables[vr].size > 0) ? &c->variables[vr] : NULL;
 }
 
+/* The elements of v now: an array with a structural row count has rows x per_row. */
+static fmi3Status elements(Instance *c, const Variable *v, size_t *count) {
+    *count = v->size;
+    if (v->rows < 0) return fmi3OK;
+    fmi2ValueReference rows_vr = (fmi2ValueReference)v->rows;
+    int rows = 0;
+    const char *function = c->function;
+    fmi3Status status = status_of(fmi2GetInteger(c->fmi2, &rows_vr, 1, &rows));
+    c->function = function;
+    if (status >= fmi3Error) return status;
+    if (rows >= 0 && (uint32_t)rows * v->per_row <= v->size) *count = (size_t)rows * v->per_row;
+    return fmi3OK;
+}
+
 /* Check vr[] against type (the time only when reading a Float64) and expand it. */
 static fmi3Status expand(Instance *c, int type, int reading, const fmi3ValueReference vr[],
                          size_t nvr, size_t n_values, size_t *total) {
-    size_t count = 0;
+    size_t count = 0, size = 0;
     for (size_t i = 0; i < nvr; i++) {
         Variable *v = variable(c, vr[i]);
         if (!v) {
@@ -45,7 +59,8 @@ static fmi3Status expand(Instance *c, int type, int reading, const fmi3ValueRefe
                 ? " (an Enumeration is set and read with fmi3SetInt64 / fmi3GetInt64)" : "");
             return fmi3Error;
         }
-        count += v->size;
+        if (elements(c, v, &size) != fmi3OK) return fmi3Error;
+        count += size;
     }
     if (count != n_values) {
         say(c, fmi3Error, "%s: nValues = %zu, but the %zu variables have %zu elements",
@@ -57,8 +72,10 @@ static fmi3Status expand(Instance *c, int type, int reading, const fmi3ValueRefe
         return fmi3Error;
     }
     size_t j = 0;
-    for (size_t i = 0; i < nvr; i++)
-        for (uint32_t k = 0; k < c->variables[vr[i]].size; k++) c->references[j++] = vr[i] + k;
+    for (size_t i = 0; i < nvr; i++) {
+        elements(c, &c->variables[vr[i]], &size);
+        for (size_t k = 0; k < size; k++) c->references[j++] = vr[i] + (fmi2ValueReference)k;
+    }
     *total = count;
     return fmi3OK;
 }
@@ -84,6 +101,13 @@ static fmi3Status set_values(fmi3Instance instance, const char *function, int ty
     case BOOLEAN:
         for (size_t k = 0; k < n; k++) converted[k] = ((const fmi3Boolean *)values)[k];
         return status_of(fmi2SetBoolean(c->fmi2, c->references, n, converted));
+    case UINT64: /* a row count, an FMI 2.0 Integer 0..max_rows */
+        for (size_t k = 0; k < n; k++) {
+            uint64_t value = ((const fmi3UInt64 *)values)[k];
+            /* Beyond the int range: pass -1, which the slave refuses by name as out of bounds. */
+            converted[k] = value > INT32_MAX ? -1 : (int)value;
+        }
+        return status_of(fmi2SetInteger(c->fmi2, c->references, n, converted));
     default: /* ENUMERATION: an item's value, an FMI 2.0 Integer */
         for (size_t k = 0; k < n; k++) {
             int64_t value = ((const fmi3Int64 *)values)[k];
@@ -105,7 +129,8 @@ static fmi3Status get_values(fmi3Instance instance, const char *function, int ty
         fmi3Status worst = fmi3OK;
         for (size_t i = 0, offset = 0; i < nvr; i++) {
             Variable *v = variable(c, vr[i]);
-            size_t size = v ? v->size : 1;
+            size_t size = 1;
+            if (v && v->type != TIME && elements(c, v, &size) != fmi3OK) return fmi3Error;
             if (offset + size > n_values) return get_values(c, function, type, vr, nvr, values,
                                                             n_values); /* logs the count */
             fmi3Status status = fmi3OK;
@@ -130,6 +155,11 @@ static fmi3Status get_values(fmi3Instance instance, const char *function, int ty
         for (size_t k = 0; k < n && status <= fmi3Warning; k++)
             ((fmi3Boolean *)values)[k] = converted[k] != 0;
         return status;
+    case UINT64:
+        status = status_of(fmi2GetInteger(c->fmi2, c->references, n, converted));
+        for (size_t k = 0; k < n && status <= fmi3Warning; k++)
+            ((fmi3UInt64 *)values)[k] = (fmi3UInt64)(converted[k] < 0 ? 0 : converted[k]);
+        return status;
     default: /* ENUMERATION */
         status = status_of(fmi2GetInteger(c->fmi2, c->references, n, converted));
         for (size_t k = 0; k < n && status <= fmi3Warning; k++)
@@ -152,4 +182,15 @@ ACCESSORS(Int32, fmi3Int32, INT32)
 ACCESSORS(Int64, fmi3Int64, ENUMERATION)
 ACCESSORS(Boolean, fmi3Boolean, BOOLEAN)
 ACCESSORS(String, fmi3String, STRING)
+ACCESSORS(UInt64, fmi3UInt64, UINT64)
 #undef ACCESSORS
+
+/* The row counts are structural parameters, which the standard sets in configuration mode;
+ * the slave takes them in any mode before initialization, so the mode changes nothing. */
+EXPORT fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+    return begin(instance, "fmi3EnterConfigurationMode") ? fmi3OK : fmi3Error;
+}
+
+EXPORT fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+    return begin(instance, "fmi3ExitConfigurationMode") ? fmi3OK : fmi3Error;
+}

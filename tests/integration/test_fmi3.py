@@ -18,7 +18,9 @@ import os
 import shutil
 import subprocess
 import tomllib
+import zipfile
 from pathlib import Path
+from xml.etree.ElementTree import fromstring
 
 import numpy as np
 import pytest
@@ -39,7 +41,7 @@ MODELS = sorted(spec.model_name for spec in build.discover())
 SCENARIO = Path(seasquirt.__file__).resolve().parent / "scenarios" / "autonomous.toml"
 OK, ERROR, FATAL = 0, 3, 4  # fmi3Status
 _SETTERS = {"Float64": "setFloat64", "Int32": "setInt32", "Boolean": "setBoolean",
-            "String": "setString", "Enumeration": "setInt64"}
+            "String": "setString", "Enumeration": "setInt64", "UInt64": "setUInt64"}
 _GETTERS = {"Float64": "getFloat64", "Int32": "getInt32", "Boolean": "getBoolean"}
 
 
@@ -181,10 +183,9 @@ def test_each_fmi2_variable_has_its_fmi3_counterpart(built_fmus, fmi3_fmus):
         assert fmi3["time"].causality == "independent"
         arrays = {n: v for n, v in fmi3.items() if v.dimensions}
         cells = {}
-        for array in arrays.values():
-            count = math.prod(int(d.start) for d in array.dimensions)
+        for array in arrays.values():  # a row count's start gives the first dimension
             starts = array.start.split() if isinstance(array.start, str) else list(array.start)
-            assert len(starts) == count, array.name
+            assert len(starts) == math.prod(array.shape), array.name
         for variable in fmi2:
             if "[" in variable.name:
                 stem = variable.name.split("[")[0]
@@ -192,10 +193,14 @@ def test_each_fmi2_variable_has_its_fmi3_counterpart(built_fmus, fmi3_fmus):
                 continue
             twin = fmi3.get(f"{variable.name}_text") or fmi3[variable.name]  # a table's text
             assert twin.description == variable.description, variable.name
-            assert (twin.causality, twin.variability) == (variable.causality,
-                                                         variable.variability)
-            expected = {"Real": "Float64", "Integer": ("Int32", "Enumeration"),
-                        "Boolean": "Boolean", "String": "String"}[variable.type]
+            counts = {d.valueReference for a in arrays.values() for d in a.dimensions}
+            structural = twin.valueReference in counts  # a table's row count
+            assert (twin.causality, twin.variability) == (
+                "structuralParameter" if structural else variable.causality,
+                variable.variability)
+            expected = ("UInt64",) if structural else {
+                "Real": "Float64", "Integer": ("Int32", "Enumeration"), "Boolean": "Boolean",
+                "String": "String"}[variable.type]
             assert twin.type in expected, variable.name
             assert (twin.unit or "") == (variable.unit or ""), variable.name
             if twin.type == "Enumeration":  # the FMI 2.0 Integer 1..n names the items
@@ -208,14 +213,21 @@ def test_each_fmi2_variable_has_its_fmi3_counterpart(built_fmus, fmi3_fmus):
                 # double's shortest round-trip text (yaw_rate_quantization); FMI 3.0's is that
                 assert float(twin.start) == pytest.approx(float(variable.start), rel=1e-15,
                                                           abs=0), variable.name
-        for stem, members in cells.items():  # FMI 2.0 cells in order == the array's elements
+        for stem, members in cells.items():  # the FMI 2.0 cells in use, in order
             array = arrays[stem]
             starts = array.start.split() if isinstance(array.start, str) else list(array.start)
-            assert [float(s) for s in starts] == [float(m.start) for m in members], stem
+            assert [float(s) for s in starts] == [float(m.start)
+                                                  for m in members[:len(starts)]], stem
     schedule = {v.name: v for v in
                 read_model_description(str(fmi3_fmus["MissionSchedule"])).modelVariables}
-    assert [int(d.start) for d in schedule["schedule"].dimensions] == [64, 4]
-    assert schedule["schedule_rows"].type == "Int32"
+    rows, columns = schedule["schedule"].dimensions
+    assert rows.valueReference == schedule["schedule_rows"].valueReference
+    assert int(columns.start) == 4 and schedule["schedule"].shape == (4, 4)  # 4 default rows
+    assert schedule["schedule_rows"].type == "UInt64"
+    with zipfile.ZipFile(fmi3_fmus["MissionSchedule"]) as archive:  # fmpy reads no UInt64 max
+        count = fromstring(archive.read("modelDescription.xml")).find(
+            "ModelVariables/UInt64[@name='schedule_rows']")
+    assert (count.get("min"), count.get("max")) == ("0", "64")
 
 
 def test_closed_loop_under_fmu3slave_matches_the_fmi2_run_bit_for_bit(built_fmus, fmi3_fmus):
@@ -282,15 +294,18 @@ def test_enumerations_go_through_int64_and_a_wrong_call_is_error_never_fatal(fmi
     fmu.fmu.freeInstance()
 
 
-def test_the_schedule_is_set_and_read_as_one_float64_array(fmi3_fmus):
+def test_the_schedule_is_a_float64_array_of_its_structural_row_count(fmi3_fmus):
     fmu = Fmu3(fmi3_fmus["MissionSchedule"], "array")
     vr = {name: v.valueReference for name, v in fmu.variables.items()}
-    rows = [0.0, 5.0, 0.0, 0.0, 10.0, 7.0, 30.0, 1.5] + [0.0] * (62 * 4)  # [s, ft, deg, lbf]
+    rows = [0.0, 5.0, 0.0, 0.0, 10.0, 7.0, 30.0, 1.5]  # [s, ft, deg, lbf] two rows
+    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=16)[4:8] == [20.0, 6.0, 0.0, 0.0]
+    fmu.fmu.enterConfigurationMode()
     assert fmu.set("schedule_rows", 2) == OK
+    fmu.fmu.exitConfigurationMode()
     assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows) == OK
-    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=256) == rows
-    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows[:4]) == ERROR
-    assert "fmi3SetFloat64: nValues = 4, but the 1 variables have 256 elements" in fmu.errors()
+    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=8) == rows
+    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows + [0.0] * 8) == ERROR
+    assert "fmi3SetFloat64: nValues = 16, but the 1 variables have 8 elements" in fmu.errors()
     fmu.fmu.enterInitializationMode(startTime=0.0)
     fmu.fmu.exitInitializationMode()
     fmu.fmu.doStep(10.0, 0.2)
@@ -300,6 +315,8 @@ def test_the_schedule_is_set_and_read_as_one_float64_array(fmi3_fmus):
     bad = rows[:4] + [-1.0] + rows[5:]  # row 2 at t = -1 s: the cell is named
     assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], bad) == ERROR
     assert any(e.startswith("parameter schedule[2,1] = -1.0 is outside") for e in fmu.errors())
+    assert fmu.set("schedule_rows", 65) == ERROR  # the FMI 2.0 form holds 64 rows
+    assert any(e.startswith("parameter schedule_rows = 65 is outside") for e in fmu.errors())
     fmu.fmu.terminate()
     fmu.fmu.freeInstance()
 
