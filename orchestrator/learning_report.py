@@ -163,6 +163,9 @@ def _number(value, digits=3) -> str:
     return "-" if not math.isfinite(value) else f"{value:.{digits}g}"
 
 
+format_percent, format_number = _percent, _number  # the public names other reports use
+
+
 def plot_learned_by(summaries: list, path: Path) -> Path:
     """ECDF of the learned-by time per row (depth and heading), the share learned by t."""
     import matplotlib

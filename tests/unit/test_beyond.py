@@ -1,12 +1,12 @@
-"""docs/beyond.md: item 4's nominal and Monte Carlo rows fly the same gyro; item 2's
-conditions fly the mission they say."""
+"""docs/beyond.md's sections: the gyro's nominal and Monte Carlo rows fly the same gyro; the
+turn conditions fly the mission they say; each section's claims read its rows."""
 
 import math
 
 import pytest
 
-from seasquirt.beyond import (GYRO_MISSIONS, GYRO_ON, GYRO_PLANT, GYRO_ROWS, _conditions_note,
-                              at_speed)
+from seasquirt.studies.beyond.settings import GYRO_MISSIONS, GYRO_ROWS, gyro_on, gyro_plant
+from seasquirt.studies.beyond.turns import at_speed, conditions_note
 from seasquirt.campaign import load_campaign
 from seasquirt.scenario import apply_overrides, builtin_scenarios, load_scenario
 
@@ -17,8 +17,9 @@ def _pairs(overrides):
 
 def test_the_gyro_campaigns_fix_the_nominal_rows_gyro():
     off, on = (load_campaign(name) for _, name in GYRO_ROWS)
-    assert {k: float(v) for k, v in off.fixed.items()} == _pairs(GYRO_PLANT)
-    assert {k: float(v) for k, v in on.fixed.items()} == {**_pairs(GYRO_PLANT), **_pairs(GYRO_ON)}
+    assert {k: float(v) for k, v in off.fixed.items()} == _pairs(gyro_plant())
+    assert {k: float(v) for k, v in on.fixed.items()} == {**_pairs(gyro_plant()),
+                                                          **_pairs(gyro_on())}
 
 
 def test_the_gyro_missions_are_built_in():
@@ -49,21 +50,22 @@ def test_the_conditions_note_names_the_condition_where_turns_add_most():
                  calm_steps=1, calm_in_spec=1)
     fast = dict(label="3 ft/s", excursions=[(0.2, 0.02), (0.15, 0.03)], steps=4, in_spec=0,
                 calm_steps=1, calm_in_spec=0)
-    note = _conditions_note([quiet, fast])
+    note = conditions_note([quiet, fast])
     assert note.startswith("A turn adds most to the hold's own wander at 3 ft/s: 0.15 ft")
     assert "2 of its 2 turns leave a 2 ft step's band, and 0 of its 4" in note
     assert "(0 of the 1 whose hold has no turn)" in note
     assert note.endswith("so the depth loop itself flies that condition worse (below: both, "
                          "and what removes them).")
     fast.update(calm_in_spec=1)
-    assert _conditions_note([quiet, fast]).endswith("as the hold does without one.")
+    assert conditions_note([quiet, fast]).endswith("as the hold does without one.")
 
 
 def test_the_lag_campaigns_fix_the_nominal_rows_lag():
-    from seasquirt.beyond import LAG_CAMPAIGN_TIME_CONSTANT, LAG_ROWS, lag_overrides
+    from seasquirt.studies.beyond.lag import lag_overrides
+    from seasquirt.studies.beyond.settings import LAG_ROWS, lag_campaign_time_constant
     for (_, name), mode in zip(LAG_ROWS[1:], ("ignored", "known", "identified")):
         fixed = {k: str(v).lower() for k, v in load_campaign(name).fixed.items()}
-        wanted = dict(o.split("=") for o in lag_overrides(LAG_CAMPAIGN_TIME_CONSTANT, mode))
+        wanted = dict(o.split("=") for o in lag_overrides(lag_campaign_time_constant(), mode))
         assert {k: float(v) if v != "true" else v for k, v in fixed.items()} == \
             {k: float(v) if v != "true" else v for k, v in wanted.items()}
     assert LAG_ROWS[0][1] == "learning-pp"  # the same vehicles without a lag
@@ -72,25 +74,26 @@ def test_the_lag_campaigns_fix_the_nominal_rows_lag():
 
 
 def test_the_lag_claims_say_what_the_rows_measured():
-    from seasquirt.beyond import _lag_claims, _lag_note
+    from seasquirt.studies.beyond.lag import lag_claims, lag_note
+    from seasquirt.studies.beyond.settings import LAG_SCENARIOS
 
     def row(tau, mode, met, fitted=(float("nan"), float("nan"))):
-        return dict(loop="issue 13's loop + item 1", time_constant=tau, mode=mode,
+        return dict(loop=LAG_SCENARIOS[1][0], time_constant=tau, mode=mode,
                     depth_met=met, depth_steps=20, fitted_depth=fitted[0],
                     fitted_heading=fitted[1])
     lags = [row(0.0, "ignored", 19), row(0.5, "ignored", 10), row(0.5, "known", 18),
             row(0.5, "identified", 4, (1.6, 0.23)), row(0.0, "identified", 4, (0.54, 0.73))]
-    claims = _lag_claims(lags, [])
+    claims = lag_claims(lags, [])
     assert [verdict for _, _, verdict in claims] == ["yes", "yes", "no: worse", "no"]
     assert claims[1][1] == "10/20 -> 18/20"
     assert "depth 1.6 s, heading 0.23 s; truth 0.5 s" == claims[3][1]
-    assert _lag_note(lags).startswith("Late depth steps in spec (of 20), the lag ignored -> "
+    assert lag_note(lags).startswith("Late depth steps in spec (of 20), the lag ignored -> "
                                       "fitted: 0.5 s: 10 -> 4. On the nominal vehicle with no "
                                       "lag at all the fit holds 0.54 s (depth) and 0.73 s")
 
 
 def test_the_speed_claims_and_note_read_the_segments():
-    from seasquirt.beyond import _speed_claims, _speed_note
+    from seasquirt.studies.beyond.speeds import speed_claims, speed_note
 
     def summary(mode, met):
         return dict(mode=mode, segments=[dict(speed=u, depth_met=m, depth_steps=20,
@@ -98,20 +101,21 @@ def test_the_speed_claims_and_note_read_the_segments():
                                          for u, m in zip((2.0, 1.0, 3.0, 2.0), met)])
     speeds = [summary("off", (19, 11, 1, 18)), summary("pitch", (19, 17, 0, 18)),
               summary("relearn", (19, 17, 0, 19)), summary("recall", (19, 17, 0, 20))]
-    claims = _speed_claims(speeds)
+    claims = speed_claims(speeds)
     assert [verdict for _, _, verdict in claims] == ["yes", "no: worse", "yes", "yes"]
     assert claims[0][1] == "11/20 -> 17/20 (pitch term told only: 17/20, `relearn`: 17/20)"
     assert claims[-1][1] == "54 -> 55 (`recall` 56)"
     constant = dict(label="1 ft/s", in_spec=19, steps=20)
-    assert _speed_note(speeds, [constant]).startswith(
-        "Flown at 1 ft/s from the start the loop meets 19 of 20 late depth steps (item 2's "
-        "table); arriving there from 2 ft/s with the 2 ft/s model it meets 11 of 20, and with "
-        "only the pitch term told the speed 17")
-    assert _speed_claims(speeds[:2]) == []
+    assert speed_note(speeds, [constant]).startswith(
+        "Flown at 1 ft/s from the start the loop meets 19 of 20 late depth steps (the "
+        "turn-induced transients' table); arriving there from 2 ft/s with the 2 ft/s model it "
+        "meets 11 of 20, and with only the pitch term told the speed 17")
+    assert speed_claims(speeds[:2]) == []
 
 
 def test_the_speed_campaigns_fly_learning_pps_vehicles_on_the_speed_mission():
-    from seasquirt.beyond import SPEED_ROWS, SPEED_SCENARIO, SPEED_SEGMENT, segment_speeds
+    from seasquirt.studies.beyond.settings import SPEED_ROWS, SPEED_SCENARIO, SPEED_SEGMENT
+    from seasquirt.studies.beyond.speeds import segment_speeds
     from seasquirt.campaign import plan_runs, scenario_for
     base = plan_runs(load_campaign("learning-pp"))
     for (_, name), mode in zip(SPEED_ROWS, ("off", "recall")):
@@ -126,7 +130,8 @@ def test_the_speed_campaigns_fly_learning_pps_vehicles_on_the_speed_mission():
 
 
 def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
-    from seasquirt.beyond import SPEED_ROWS, _speed_campaign_claims, _speed_campaign_table
+    from seasquirt.studies.beyond.settings import SPEED_ROWS
+    from seasquirt.studies.beyond.speeds import speed_campaign_claims, speed_campaign_table
 
     def row(name, shares, vehicles):
         return dict(label=name, spec=name, runs=200, failed=0, segments=[
@@ -137,15 +142,15 @@ def test_the_speed_campaign_claims_compare_recall_with_off_per_segment():
     (_, off), (_, recall) = SPEED_ROWS
     rows = [row(off, (0.80, 0.44, 0.09, 0.79), (0.45, 0.1, 0.0, 0.4)),
             row(recall, (0.80, 0.70, 0.04, 0.80), (0.45, 0.4, 0.0, 0.48))]
-    claims = _speed_campaign_claims(rows)
+    claims = speed_campaign_claims(rows)
     assert [verdict for _, _, verdict in claims] == ["yes", "no: worse", "no change"]
     assert "segment 2 (1 ft/s)" in claims[0][0]
     assert claims[0][1].startswith("44.0 % -> 70.0 % (+-1.6); vehicles meeting every one "
                                    "10.0 % -> 40.0 %")
-    table = _speed_campaign_table(rows)
+    table = speed_campaign_table(rows)
     assert "| Monte Carlo, 200 vehicles | segment 1: 2 ft/s" in table
     assert "| 352/800 (44.0 %) / 10.0 % |" in table and table.endswith("| 3200/3200 | 0 |")
-    assert _speed_campaign_claims(rows[:1]) == [] and _speed_campaign_table([]) == "Not measured."
+    assert speed_campaign_claims(rows[:1]) == [] and speed_campaign_table([]) == "Not measured."
 
 
 def test_autonomous_fast_is_autonomous_at_3_ft_s():
@@ -162,8 +167,8 @@ def test_autonomous_fast_is_autonomous_at_3_ft_s():
 
 
 def test_the_fast_campaigns_fly_learning_pps_vehicles_with_one_option_more_each():
-    from seasquirt.beyond import FAST_ROWS
     from seasquirt.campaign import plan_runs
+    from seasquirt.studies.beyond.settings import FAST_ROWS
     base = plan_runs(load_campaign("learning-pp"))
     fixed = [load_campaign(name).fixed for _, name in FAST_ROWS]
     for _, name in FAST_ROWS:
@@ -175,7 +180,8 @@ def test_the_fast_campaigns_fly_learning_pps_vehicles_with_one_option_more_each(
 
 
 def test_trim_at_rest_is_the_closed_form_of_buoyancy_and_heave_drag():
-    from seasquirt.beyond import TRIM_STEP, trim_at_speed
+    from seasquirt.studies.beyond.settings import TRIM_STEP
+    from seasquirt.studies.beyond.turns import trim_at_speed
     from seasquirt_fmus.plant.sixdof import CALIBRATED
     buoyancy = load_scenario("autonomous").components["plant"].parameters["net_buoyancy"]
     trim = trim_at_speed(0.0)
@@ -188,7 +194,8 @@ def test_trim_at_rest_is_the_closed_form_of_buoyancy_and_heave_drag():
 
 
 def test_the_fast_claims_read_the_cases_and_rows():
-    from seasquirt.beyond import FAST_ROWS, _fast_claims, _fast_table
+    from seasquirt.studies.beyond.fast import fast_claims, fast_table
+    from seasquirt.studies.beyond.settings import FAST_ROWS
 
     def case(speed, mixing, rate, met, turns, slowest=2.9):
         return dict(speed=speed, mixing=mixing, rate=rate, depth_met=met, depth_steps=20,
@@ -206,18 +213,18 @@ def test_the_fast_claims_read_the_cases_and_rows():
                     heading=dict(steps=800, steps_in_spec=800, step_share=1.0,
                                  vehicle_share=1.0))
     rows = [row(name, share) for (_, name), share in zip(FAST_ROWS, (0.05, 0.4, 0.7))]
-    claims = _fast_claims(fast, rows)
+    claims = fast_claims(fast, rows)
     assert [verdict for _, _, verdict in claims] == ["yes", "yes", "yes", "yes", "no: worse"]
     assert claims[0][1] == "0.225 -> 0.015 ft; lowest surge speed 2.2 -> 2.9 ft/s"
     assert claims[2][1] == "0/20 -> 10/20 -> 19/20"
     assert claims[3][1] == "5.0 % -> 40.0 % -> 70.0 % (+-1.6)"
     assert claims[4][0].endswith("at 2 ft/s too (nominal)") and claims[4][1] == "19/20 -> 16/20"
-    table = _fast_table(fast, rows)
+    table = fast_table(fast, rows)
     assert "| 3 | speed | w + pitch rate | 19/20 | 20/20 | 0.02 / 0.02 | 2.9 |" in table
     assert "| Monte Carlo at 3 ft/s, 200 vehicles |" in table
 
 
 def test_the_nominal_flights_come_back_in_order_from_the_worker_processes():
-    from seasquirt.beyond import _summaries
+    from seasquirt.studies.beyond.pool import run_jobs
     jobs = [(pow, (2, k), {}) for k in range(6)] + [(round, (2.567,), {"ndigits": 1})]
-    assert _summaries(jobs, 2) == _summaries(jobs, 1) == [1, 2, 4, 8, 16, 32, 2.6]
+    assert run_jobs(jobs, 2) == run_jobs(jobs, 1) == [1, 2, 4, 8, 16, 32, 2.6]
