@@ -70,7 +70,9 @@ def _bars(axis, labels: list, series: dict, ylabel: str) -> None:
     axis.set_xticklabels(labels, fontsize=8)
     axis.set_ylabel(ylabel)
     axis.grid(True, axis="y", alpha=0.3)
-    axis.legend(fontsize=8)
+    low, high = axis.get_ylim()
+    axis.set_ylim(low, high + 0.25 * (high - low))  # room for the legend above the bars
+    axis.legend(fontsize=8, loc="upper center", ncol=min(len(series), 3))
 
 
 def plot_gyro(gyro: list, path: Path) -> Path | None:
@@ -156,7 +158,7 @@ def plot_speeds(speeds: list, path: Path) -> Path | None:
                                 for s in summary["segments"]] for summary in speeds}
     plt = _pyplot()
     figure, axis = plt.subplots(figsize=(9, 4))
+    axis.set_ylim(0.0, 1.0)
     _bars(axis, labels, series, "late depth steps in spec (share)")
-    axis.set_ylim(0.0, 1.05)
-    axis.set_xlabel("segment of `autonomous-speeds`")
+    axis.set_xlabel("segment of autonomous-speeds")
     return _save(figure, path)
