@@ -9,8 +9,11 @@ first place, so a later layer cannot restore a key an earlier one replaced.
 
 Applying one layer: ``name`` and ``description`` are the file's own (never
 inherited); a component's ``unset`` list drops parameters the layers before set
-(each must have been set, or it is an error naming it); then the file's table is
-merged in (tables deep, ``order`` and ``record`` replaced, a connection to an
+(each must have been set, or it is an error naming it); a ``profile`` (a named
+loop of ``seasquirt_fmus.common.profiles``: ``thesis``, ``default``,
+``accelerometer``) sets its parameters on every component whose FMU it names,
+over what the layers before set and under what the file itself sets; then the
+file's table is merged in (tables deep, ``order`` and ``record`` replaced, a connection to an
 input already fed replaces the old one). A relative FMU path is made absolute
 against the folder of the file that wrote it, and every parameter remembers the
 file that set it (:attr:`seasquirt.scenario.Component.origins`), so a rejected
@@ -29,7 +32,7 @@ __all__ = ["ScenarioError", "suggest", "check_keys", "builtin_scenarios", "read_
            "TOP_LEVEL_KEYS", "EXPERIMENT_KEYS", "COMPONENT_KEYS", "SCENARIO_SUFFIX",
            "FMU_SUFFIX", "FORMER_NAMES"]
 
-TOP_LEVEL_KEYS = {"name", "description", "extends", "experiment", "components",
+TOP_LEVEL_KEYS = {"name", "description", "extends", "profile", "experiment", "components",
                   "connections", "order", "record"}
 EXPERIMENT_KEYS = {"stop_time", "step_size", "communication_step", "mode", "seed",
                    "start_time"}
@@ -179,6 +182,8 @@ def read_layers(reference: str) -> tuple[dict, str, dict]:
         merged.pop("name", None)
         merged.pop("description", None)
         _apply_unset(merged, data, parameters, str(layer_path))
+        if "profile" in data:
+            _apply_profile(merged, data, parameters, str(layer_path))
         _absolute_fmu_paths(data, layer_path)
         for name, table in data.get("components", {}).items():
             for parameter in table.get("parameters", {}):
@@ -211,6 +216,36 @@ def _apply_unset(merged: dict, data: dict, origins: dict, source: str) -> None:
                                     f"which no base scenario sets ({where})")
             del inherited[parameter]
             origins.get(name, {}).pop(parameter, None)
+
+
+def _apply_profile(merged: dict, data: dict, origins: dict, source: str) -> None:
+    """Set the parameters of the file's ``profile`` on the components it names (by FMU).
+
+    The estimator's entry is its depth channel's (the heading estimator keeps its
+    defaults in every profile).
+    """
+    from seasquirt_fmus.common.profiles import PROFILES, profile
+
+    name = data.pop("profile")
+    if not isinstance(name, str) or name not in PROFILES:
+        close = difflib.get_close_matches(str(name), list(PROFILES), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ScenarioError(f"{source}: profile = {name!r} is not one of "
+                            f"{', '.join(map(repr, PROFILES))}{hint}")
+    chosen = profile(name)
+    components = merged.setdefault("components", {})
+    for component in sorted(set(components) | set(data.get("components", {}))):
+        own = data.get("components", {}).get(component, {})
+        table = components.setdefault(component, {})
+        fmu = Path(str(own.get("fmu", table.get("fmu", "")))).stem
+        values = chosen.get(fmu, {})
+        channel = {**table.get("parameters", {}), **own.get("parameters", {})}.get(
+            "channel", "depth")
+        if fmu == "SeaSquirtEstimator" and channel != "depth":
+            values = {}
+        for parameter, value in values.items():
+            table.setdefault("parameters", {})[parameter] = value
+            origins.setdefault(component, {})[parameter] = f"{source} (profile {name!r})"
 
 
 def _absolute_fmu_paths(data: dict, path: Path) -> None:

@@ -231,37 +231,28 @@ def variant(base: str | Scenario, name: str | None = None, *, stop_time=None, se
     return result.with_experiment(**changes) if changes else result
 
 
-# The loop as the thesis had it, for the replication: each FMU's parameters that
-# the learning work (thrust map, smaller depth Q, model following, the robust
-# law's bias term, the hold trim) changed from the thesis's design.
-THESIS_CONTROLLER = {
-    "PolePlacementController": {"feedforward": False, "robust_bias": False,
-                                "hold_integral_time": 0.0},
-    "LQGController": {"feedforward": False, "robust_bias": False, "hold_integral_time": 0.0},
-    "SlidingModeController": {"robust_bias": False, "hold_integral_time": 0.0},
-    "RobustController": {"robust_bias": False}}
-
-
 def thesis_loop(scenario: Scenario) -> Scenario:
     """``scenario`` with the thesis's estimator and laws wherever it does not say otherwise.
 
-    The depth estimator gets THESIS_DEPTH_ESTIMATOR (Section 4.1's Q, no
-    thrust map), the controllers eq. 3.2.5 without feedforward or the hold
-    trim and the robust law without a bias term; parameters a study sets
-    explicitly are kept. The depth model is eq. 2.2.2 alone whatever the
-    scenario says: the thesis's estimator did not read the pitch
-    (``pitch_speed`` 0; issue 16's option).
+    The profile ``thesis`` (seasquirt_fmus.common.profiles): the depth
+    estimator with Section 4.1's Q and no thrust map, the controllers eq.
+    3.2.5 without feedforward or the hold trim and the robust law without a
+    bias term; parameters a study sets explicitly are kept. The depth model is
+    eq. 2.2.2 alone whatever the scenario says: the thesis's estimator did not
+    read the pitch (``pitch_speed`` 0, the pitch term is an option beyond it).
     """
-    from seasquirt_fmus.estimator.supervisor import THESIS_DEPTH_ESTIMATOR
+    from seasquirt_fmus.common.profiles import profile
 
+    loop = profile("thesis")
     components = {}
     for key, component in scenario.components.items():
-        thesis = dict(THESIS_CONTROLLER.get(component.fmu, {}))
+        thesis = dict(loop.get(component.fmu, {}))
         model = {}
-        if component.fmu == "SeaSquirtEstimator" and \
-                component.parameters.get("channel", "depth") == "depth":
-            thesis.update(THESIS_DEPTH_ESTIMATOR)
-            model = {"pitch_speed": 0.0}
+        if component.fmu == "SeaSquirtEstimator":
+            if component.parameters.get("channel", "depth") == "depth":
+                model = {"pitch_speed": 0.0}
+            else:
+                thesis = {}  # the profile's estimator entry is the depth channel's
         components[key] = Component(key, component.fmu,
                                     {**thesis, **component.parameters, **model})
     return Scenario(scenario.name, scenario.description, scenario.experiment, components,

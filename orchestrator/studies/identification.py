@@ -13,14 +13,14 @@ import warnings
 
 import numpy as np
 
+from seasquirt_fmus.common.profiles import THESIS_DEPTH_ESTIMATOR
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.controller.pole_placement import PolePlacementLaw
 from seasquirt_fmus.estimator.linear_form import identify_linear
 from seasquirt_fmus.estimator.nlms import NormalizedLeastMeanSquares
 from seasquirt_fmus.estimator.oem import OutputErrorMinimization
 from seasquirt_fmus.estimator.rls import RecursiveLeastSquares
-from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
-                                                  THESIS_DEPTH_ESTIMATOR)
+from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 
 from .common import Claim, StudyReport, plt, write_columns
 
@@ -194,7 +194,7 @@ def seasquirt_identification_run(method, noise_std, seed, iterations=4000,
     config = EstimatorConfig(method=method.replace("_r100", ""), gating_enable=False, fbi_enable=False,
                              excitation_enable=False, safety_net_limit=1e6, seed=seed,
                              **{**THESIS_DEPTH_ESTIMATOR, **extra})
-    estimator = EstimatorSupervisor(config, ekf="numpy")  # Chapter 4: the numpy oracle
+    estimator = EstimatorSupervisor(config)
     law = PolePlacementLaw()
     # square wave of amplitude 1 about 5 ft, 20 s period, random duty ratio
     period = 100  # [samples]

@@ -303,3 +303,30 @@ def test_the_built_in_compositions_fly_their_law_with_the_accelerometer(name, la
     assert scenario.connections == accelerometer.connections
     spec = load_campaign(f"learning-{name.split('-', 1)[1]}")
     assert spec.scenario == name and spec.runs == 1000
+
+
+def test_a_profile_goes_over_what_the_bases_set_and_under_the_files_own(tmp_path):
+    from seasquirt_fmus.common.profiles import THESIS_CONTROLLER, THESIS_DEPTH_ESTIMATOR
+
+    path = _write(tmp_path, 'extends = "autonomous"\nprofile = "thesis"\n'
+                            '[components.controller_heading.parameters]\nfeedforward = true\n')
+    scenario = load_scenario(str(path))
+    depth = scenario.components["estimator_depth"].parameters
+    # autonomous sets pitch_speed = 2.0; the profile's 0.0 goes over it
+    assert {k: depth[k] for k in THESIS_DEPTH_ESTIMATOR} == THESIS_DEPTH_ESTIMATOR
+    assert scenario.components["estimator_heading"].parameters == {"channel": "heading"}
+    thesis = THESIS_CONTROLLER["PolePlacementController"]
+    assert {k: scenario.components["controller_depth"].parameters[k]
+            for k in thesis} == thesis
+    assert scenario.components["controller_heading"].parameters["feedforward"] is True
+    # the built-in baseline is this profile over autonomous, nothing else
+    baseline = load_scenario("autonomous-baseline")
+    assert baseline.components["controller_depth"].parameters == \
+        scenario.components["controller_depth"].parameters
+
+
+def test_an_unknown_profile_is_named_with_the_known_ones(tmp_path):
+    path = _write(tmp_path, 'extends = "autonomous"\nprofile = "thesys"\n')
+    with pytest.raises(ScenarioError, match="profile = 'thesys' is not one of 'thesis', "
+                                            "'default', 'accelerometer'; did you mean 'thesis'"):
+        load_scenario(str(path))
