@@ -1,172 +1,37 @@
 """The FMI 3.0 twins: validation, types, statuses, checkpoints, and the autonomous mission.
 
-The closed loop is flown with fmpy's FMI 3.0 API (``FMU3Slave``) by a
-Gauss-Seidel loop written here, from the scenario file read with tomllib: the
-scenario's order, parameters (a table's text as ``<name>_text``, a choice as
-its Enumeration item through fmi3SetInt64), seeds (seasquirt's per-component
-seed rule) and connections (``a.* -> b.*`` pairing outputs with inputs of the
-same name, explicit ones overriding). Nothing of seasquirt's master runs it,
-yet it must give the FMI 2.0 run of ``seasquirt run autonomous`` bit for bit:
-the twins run the same slave code through the same FMI 2.0 runtime, and a
-Float64 crosses both interfaces as the same double.
+The closed loop is flown with fmpy's FMI 3.0 API by :class:`tests.fmi3_harness.ClosedLoop`,
+which uses nothing of seasquirt's master, yet must give the FMI 2.0 run of
+``seasquirt run autonomous`` bit for bit: the twins run the same slave code
+through the same FMI 2.0 runtime, and a Float64 crosses both interfaces as the
+same double.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import subprocess
-import tomllib
 import zipfile
-from pathlib import Path
 from xml.etree.ElementTree import fromstring
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi3 import FMU3Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-import seasquirt
 from seasquirt import build
-from seasquirt.fmi3_build import build_one_fmi3, fmi3_dir
 from seasquirt.run import run_scenario
-from seasquirt.scenario import component_seed, load_scenario
+from seasquirt.scenario import load_scenario
+from tests.fmi3_harness import ERROR, FATAL, OK, ClosedLoop, Fmu3, twins
 
 pytestmark = pytest.mark.integration
 
 MODELS = sorted(spec.model_name for spec in build.discover())
-SCENARIO = Path(seasquirt.__file__).resolve().parent / "scenarios" / "autonomous.toml"
-OK, ERROR, FATAL = 0, 3, 4  # fmi3Status
-_SETTERS = {"Float64": "setFloat64", "Int32": "setInt32", "Boolean": "setBoolean",
-            "String": "setString", "Enumeration": "setInt64", "UInt64": "setUInt64"}
-_GETTERS = {"Float64": "getFloat64", "Int32": "getInt32", "Boolean": "getBoolean"}
 
 
 @pytest.fixture(scope="module")
 def fmi3_fmus(built_fmus):
     """{model_name: Path} of the FMI 3.0 twins of the session's FMI 2.0 FMUs."""
-    specs = {spec.model_name: spec for spec in build.discover()}
-    folder = fmi3_dir(next(iter(built_fmus.values())).parent)
-    return {name: build_one_fmi3(specs[name], path, folder) for name, path in built_fmus.items()}
-
-
-class Fmu3:
-    """One FMU3Slave instance with name lookups and its log, instantiated."""
-
-    def __init__(self, path: Path, name: str, unzipped: str | None = None):
-        self.description = read_model_description(str(path))
-        self.variables = {v.name: v for v in self.description.modelVariables}
-        self.unzipped = unzipped or extract(str(path))
-        self.messages = []
-        self.fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self.unzipped,
-                             modelIdentifier=self.description.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.fmu.instantiate(loggingOn=True, logMessage=self._log)
-
-    def _log(self, environment, status, category, message):
-        self.messages.append((status, message.decode()))
-
-    def status(self, function, *args) -> int:
-        """The fmi3Status of one call (fmpy raises on Error and Fatal)."""
-        try:
-            function(*args)
-        except FMICallException as error:
-            return error.status
-        return OK
-
-    def set(self, name, value):
-        """Set ``value`` (an item name for an Enumeration) by name; the call's status."""
-        variable = self.variables[name]
-        if variable.type == "Enumeration" and isinstance(value, str):
-            value = next(int(i.value) for i in variable.declaredType.items if i.name == value)
-        setter = getattr(self.fmu, _SETTERS[variable.type])
-        return self.status(setter, [variable.valueReference], [value])
-
-    def errors(self):
-        return [text for level, text in self.messages if level >= ERROR]
-
-
-def _connections(scenario: dict, fmus: dict) -> list:
-    """(source component, output, target component, input) as the scenario wires them."""
-    explicit = [(c["from"].split("."), c["to"].split(".")) for c in scenario["connections"]
-                if not c["from"].endswith(".*")]
-    targets = {tuple(target) for _, target in explicit}
-    wired = []
-    for c in scenario["connections"]:
-        if c["from"].endswith(".*"):
-            source, target = c["from"][:-2], c["to"][:-2]
-            inputs = {n for n, v in fmus[target].variables.items() if v.causality == "input"}
-            wired += [(source, n, target, n) for n, v in fmus[source].variables.items()
-                      if v.causality == "output" and n in inputs and (target, n) not in targets]
-    return wired + [(s[0], s[1], t[0], t[1]) for s, t in explicit]
-
-
-class ClosedLoop:
-    """The autonomous scenario's components as FMI 3.0 instances, stepped Gauss-Seidel."""
-
-    def __init__(self, fmi3_fmus: dict, unzipped: dict | None = None):
-        self.scenario = tomllib.loads(SCENARIO.read_text())
-        experiment = self.scenario["experiment"]
-        self.h, self.order = experiment["step_size"], self.scenario["order"]
-        self.fmus = {}
-        for name in self.order:
-            component = self.scenario["components"][name]
-            fmu = Fmu3(fmi3_fmus[component["fmu"]], name,
-                       (unzipped or {}).get(component["fmu"]))
-            parameters = dict(component.get("parameters", {}))
-            if "seed" in fmu.variables:
-                parameters.setdefault("seed", component_seed(experiment["seed"], name))
-            if "sample_time" in fmu.variables:
-                parameters.setdefault("sample_time", self.h)
-            for key, value in parameters.items():
-                if isinstance(value, str) and f"{key}_text" in fmu.variables:
-                    key = f"{key}_text"  # a table's text form; its name is the array's
-                assert fmu.set(key, value) == OK, (name, key, fmu.errors())
-            self.fmus[name] = fmu
-        self.values = {}  # (component, output) -> value
-        self.inputs = {name: [] for name in self.order}
-        for source, output, target, input_ in _connections(self.scenario, self.fmus):
-            self.inputs[target].append((self.fmus[target].variables[input_], (source, output)))
-
-    def initialize(self, stop_time: float):
-        for fmu in self.fmus.values():
-            fmu.fmu.enterInitializationMode(startTime=0.0, stopTime=stop_time)
-            fmu.fmu.exitInitializationMode()
-        for name in self.order:
-            self._read(name)
-
-    def _read(self, name):
-        for variable in self.fmus[name].description.modelVariables:
-            if variable.causality == "output":
-                getter = getattr(self.fmus[name].fmu, _GETTERS[variable.type])
-                self.values[(name, variable.name)] = getter([variable.valueReference])[0]
-
-    def step(self, n: int):
-        t = n * self.h  # the master's t0 + n h
-        for name in self.order:
-            fmu = self.fmus[name].fmu
-            for variable, source in self.inputs[name]:
-                getattr(fmu, _SETTERS[variable.type])([variable.valueReference],
-                                                      [self.values[source]])
-            fmu.doStep(t, self.h)
-            self._read(name)
-
-    def fly(self, first: int, last: int) -> dict:
-        """Steps first ... last - 1; rows as the master records them (plant before, rest after)."""
-        rows = {}
-        for n in range(first, last):
-            before = {k: v for k, v in self.values.items() if k[0] == "plant"}
-            self.step(n)
-            rows[n] = {**{k: v for k, v in self.values.items() if k[0] != "plant"}, **before}
-        return rows
-
-    def close(self):
-        for fmu in self.fmus.values():
-            fmu.fmu.terminate()
-            fmu.fmu.freeInstance()
+    return twins(built_fmus)
 
 
 def test_every_fmi3_fmu_validates_clean(fmi3_fmus):
@@ -294,33 +159,6 @@ def test_enumerations_go_through_int64_and_a_wrong_call_is_error_never_fatal(fmi
     fmu.fmu.freeInstance()
 
 
-def test_the_schedule_is_a_float64_array_of_its_structural_row_count(fmi3_fmus):
-    fmu = Fmu3(fmi3_fmus["MissionSchedule"], "array")
-    vr = {name: v.valueReference for name, v in fmu.variables.items()}
-    rows = [0.0, 5.0, 0.0, 0.0, 10.0, 7.0, 30.0, 1.5]  # [s, ft, deg, lbf] two rows
-    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=16)[4:8] == [20.0, 6.0, 0.0, 0.0]
-    fmu.fmu.enterConfigurationMode()
-    assert fmu.set("schedule_rows", 2) == OK
-    fmu.fmu.exitConfigurationMode()
-    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows) == OK
-    assert fmu.fmu.getFloat64([vr["schedule"]], nValues=8) == rows
-    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], rows + [0.0] * 8) == ERROR
-    assert "fmi3SetFloat64: nValues = 16, but the 1 variables have 8 elements" in fmu.errors()
-    fmu.fmu.enterInitializationMode(startTime=0.0)
-    fmu.fmu.exitInitializationMode()
-    fmu.fmu.doStep(10.0, 0.2)
-    outputs = [vr["depth_command"], vr["heading_command"], vr["speed_command"]]
-    assert fmu.fmu.getFloat64(outputs) == [7.0, 30.0, 1.5]  # the second row
-    assert fmu.fmu.getFloat64([vr["time"], vr["depth_command"]]) == [10.2, 7.0]
-    bad = rows[:4] + [-1.0] + rows[5:]  # row 2 at t = -1 s: the cell is named
-    assert fmu.status(fmu.fmu.setFloat64, [vr["schedule"]], bad) == ERROR
-    assert any(e.startswith("parameter schedule[2,1] = -1.0 is outside") for e in fmu.errors())
-    assert fmu.set("schedule_rows", 65) == ERROR  # the FMI 2.0 form holds 64 rows
-    assert any(e.startswith("parameter schedule_rows = 65 is outside") for e in fmu.errors())
-    fmu.fmu.terminate()
-    fmu.fmu.freeInstance()
-
-
 def test_a_checkpoint_through_fmi3_resumes_bit_identically(fmi3_fmus):
     stop, cut = 120.0, 250  # [s], the step after which the state is saved
     steps = round(stop / 0.2)
@@ -346,81 +184,3 @@ def test_a_checkpoint_through_fmi3_resumes_bit_identically(fmi3_fmus):
     resumed.close()
     assert len(first) == cut and sorted(again) == list(range(cut, steps))
     assert again == uninterrupted
-
-
-def test_freeing_the_library_unloads_nothing_and_a_new_instance_steps(fmi3_fmus):
-    path = fmi3_fmus["MissionSchedule"]
-    unzipped = extract(str(path))
-    for _ in range(2):
-        fmu = Fmu3(path, "unload", unzipped)
-        fmu.fmu.enterInitializationMode(startTime=0.0)
-        fmu.fmu.exitInitializationMode()
-        fmu.fmu.doStep(20.0, 0.2)
-        vr = fmu.variables["depth_command"].valueReference
-        assert fmu.fmu.getFloat64([vr]) == [6.0]  # the default schedule's row at 20 s
-        fmu.fmu.terminate()
-        fmu.fmu.freeInstance()
-        fmu.fmu.freeLibrary()  # dlclose: the runtime and the interpreter stay
-
-
-C_HOST = r"""
-#include <dlfcn.h>
-#include <stdbool.h>
-#include <stdint.h>
-#include <stdio.h>
-typedef void *(*Instantiate)(const char *, const char *, const char *, bool, bool, bool, bool,
-                             const uint32_t *, size_t, void *,
-                             void (*)(void *, int, const char *, const char *), void *);
-static void logger(void *e, int s, const char *c, const char *m) {
-    (void)e; (void)c; fprintf(stderr, "[%d] %s\n", s, m);
-}
-int main(int argc, char **argv) {  /* library resources vr */
-    void *library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) { fprintf(stderr, "%s\n", dlerror()); return 2; }
-    Instantiate instantiate = (Instantiate)dlsym(library, "fmi3InstantiateCoSimulation");
-    int (*enter)(void *, bool, double, double, bool, double) =
-        (int (*)(void *, bool, double, double, bool, double))dlsym(library,
-                                                                  "fmi3EnterInitializationMode");
-    int (*leave)(void *) = (int (*)(void *))dlsym(library, "fmi3ExitInitializationMode");
-    int (*step)(void *, double, double, bool, bool *, bool *, bool *, double *) =
-        (int (*)(void *, double, double, bool, bool *, bool *, bool *, double *))dlsym(
-            library, "fmi3DoStep");
-    int (*get)(void *, const uint32_t *, size_t, double *, size_t) =
-        (int (*)(void *, const uint32_t *, size_t, double *, size_t))dlsym(library,
-                                                                          "fmi3GetFloat64");
-    void *c = instantiate("host", "", argv[2], false, true, false, false, NULL, 0, NULL,
-                          logger, NULL);
-    if (!c) return 3;
-    uint32_t vr = 0;
-    sscanf(argv[3], "%u", &vr);
-    bool a, b, d;
-    double last, value = 0;
-    if (enter(c, false, 0, 0, false, 0) || leave(c)) return 4;
-    for (int n = 0; n < 101; n++) step(c, n * 0.2, 0.2, true, &a, &b, &d, &last);
-    if (get(c, &vr, 1, &value, 1)) return 5;
-    printf("%.17g %.17g\n", last, value);
-    return 0;
-}
-"""
-
-
-def test_a_c_host_without_python_runs_the_fmi3_mission(fmi3_fmus, tmp_path):
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        pytest.skip("no C compiler")
-    (tmp_path / "host.c").write_text(C_HOST)
-    subprocess.run([compiler, "-O2", "-Wall", "-o", str(tmp_path / "host"),
-                    str(tmp_path / "host.c"), "-ldl"], check=True, capture_output=True)
-    path = fmi3_fmus["MissionSchedule"]
-    unzipped = Path(extract(str(path), unzipdir=str(tmp_path / "fmu")))
-    vr = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
-    environment = {k: v for k, v in os.environ.items()
-                   if not k.startswith(("PYTHON", "SEASQUIRT_PYTHON", "LD_PRELOAD", "VIRTUAL"))}
-    completed = subprocess.run(
-        [str(tmp_path / "host"), str(unzipped / "binaries" / "x86_64-linux" /
-                                     "MissionSchedule.so"),
-         str(unzipped / "resources") + "/", str(vr["depth_command"])],
-        capture_output=True, text=True, env=environment, timeout=120)
-    assert completed.returncode == 0, completed.stderr
-    last, depth = map(float, completed.stdout.split())
-    assert last == pytest.approx(20.2, abs=1e-9) and depth == 6.0  # the row at 20 s

@@ -17,14 +17,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-import seasquirt
-from seasquirt import build
-from seasquirt.fmi3_build import build_one_fmi3, fmi3_dir
+from seasquirt.fmi3_build import fmi3_dir
 from seasquirt.scenario import component_seed
+from tests.fmi3_harness import SCENARIO, twins
 
 pytestmark = pytest.mark.integration
 
-SCENARIO = Path(seasquirt.__file__).resolve().parent / "scenarios" / "autonomous.toml"
 STOP, T = 120.0, 0.2  # [s]
 KEYS = ("plant.depth", "plant.heading", "controller_depth.control",
         "controller_heading.control", "estimator_depth.b2", "estimator_heading.b2")
@@ -45,10 +43,8 @@ def ecospy():
 @pytest.fixture(scope="module")
 def folders(built_fmus):
     """(FMI 2.0 folder, FMI 3.0 folder) of the session's FMUs and their twins."""
-    specs = {spec.model_name: spec for spec in build.discover()}
+    twins(built_fmus)
     fmi2 = next(iter(built_fmus.values())).parent
-    for name, path in built_fmus.items():
-        build_one_fmi3(specs[name], path, fmi3_dir(fmi2))
     return fmi2, fmi3_dir(fmi2)
 
 
