@@ -51,7 +51,7 @@ def _poles(first, second):
 
 NO_FEEDFORWARD = {"controller_depth.feedforward": False}
 NO_TRIM = {"controller_depth.hold_integral_time": 0.0}
-# The pole pair of the depth law, then the additions on the pair the issue's
+# The pole pair of the depth law, then the additions on the pair a first
 # measurement pointed at (.86 / .2): a slow position pole with a fast rate pole.
 DESIGNS = (
     Design("PP as it is: poles .7 / .8, feedforward, hold trim", "design-pp-default"),

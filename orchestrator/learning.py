@@ -1,4 +1,4 @@
-"""The learning study (issue 13): its campaigns (one per row of ROWS) on the same vehicles and their report.
+"""The learning study: its campaigns (one per row of ROWS) on the same vehicles and their report.
 
     seasquirt learning [--runs N] [--workers 2] [--out results/learning] [--docs DIR]
                        [--scheduler ADDRESS] [--stop-time S]

@@ -27,7 +27,7 @@ __all__ = ["StepMetrics", "command_steps", "step_metrics", "channel_metrics",
            "LATE_START", "SPEC_UNITS", "SAFETY_NET_LIMITS", "segment_compliance",
            "segment_columns", "segment_metrics", "SEGMENT_METRICS"]
 
-# The learning study (issue 13): the specification of a step, per channel.
+# The learning study: the specification of a step, per channel.
 LATE_START = 200.0  # [s] steps whose previous sample is at or after this count as "late"
 SPEC_OVERSHOOT_PERCENT = 5.0  # [%] Section 3.2
 SPEC_SETTLING_PER_UNIT = 5.0  # [s] per unit of step size: 5 s per ft (Section 3.2)

@@ -24,7 +24,7 @@ At 3 ft/s (3.78 lbf per thruster, eq. 6.2.3) heading priority takes a full
 turn's Delta T = 5 lbf out of the forward thrust (3.78 -> 2.5 lbf each). The
 nose-down moment of the thrust line (0.091 ft above the c.d.) drops with it and
 the vehicle slows by a quarter: its pitch swings by 4-5 deg and its depth by
-0.2-0.3 ft (docs/beyond.md, item 2). Speed priority turns slower and keeps the
+0.2-0.3 ft (docs/beyond.md, turns at speed). Speed priority turns slower and keeps the
 forward thrust. Whenever |Delta T| / 2 + |speed| <= L_t and |speed| <= L_t - R
 both rules give the same split.
 """

@@ -1,4 +1,4 @@
-"""Thesis replication studies (issue 7): `seasquirt study NAME|all [--out DIR] [--workers N]`.
+"""Thesis replication studies: `seasquirt study NAME|all [--out DIR] [--workers N]`.
 
 Each study regenerates one experiment of Chapters 3 to 6 of Clauberg (1991): CSV data
 (``OUT/<study>/``), PNG figures (``DOCS/figures/``) and a table of claims, measured

@@ -1,4 +1,4 @@
-"""The autonomous mission of Section 6.2.2: the loop learns the vehicle (issue 6's done criteria).
+"""The autonomous mission of Section 6.2.2: the loop learns the vehicle (its acceptance criteria).
 
 Six-dof plant, poor initial estimates, 1.8 lbf vertical forward set-point error
 (Section 6.1.1) and a 0.5 lbf starboard deficit (6.2.2), adaptive PP on both

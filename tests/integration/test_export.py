@@ -72,7 +72,7 @@ def test_ssp_connections_are_our_masters_expanded_wildcards(autonomous, ssp):
     assert shared == 18
     assert sum(1 for s, t in found if s.startswith("estimator_depth.")
                and t.startswith("controller_depth.")) == shared
-    # + the 14 explicit ones (with the pitch and the yaw-rate gyro, issue 16 items 1 and 4)
+    # + the 14 explicit ones (with the pitch and the yaw-rate gyro)
     assert len(found) == 2 * shared + 14
 
 

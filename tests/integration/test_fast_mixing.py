@@ -1,4 +1,4 @@
-"""Item 2 through the FMUs: `autonomous-fast` (3 ft/s), seed 1, 480 s.
+"""Turns at speed through the FMUs: `autonomous-fast` (3 ft/s), seed 1, 480 s.
 
 With the thesis's heading priority a full turn takes a third of the forward
 thrust; the vehicle slows from 2.89 to 2.2 ft/s and no late depth step meets

@@ -211,7 +211,7 @@ def test_compass_noise_burst_of_10_deg_is_survived(runs):
 
 
 def test_compass_dropout_through_a_turn_is_flown_on_the_gyro(runs):
-    # issue 16 item 4: the compass holds 45 deg from 108 to 123 s while the
+    # the yaw-rate gyro's case: the compass holds 45 deg from 108 to 123 s while the
     # mission turns to -45 deg at 110 s; the gyro-aided heading carries the turn
     result = runs("fault-compass-dropout")
     window = _window(result, 108.0, 123.0)
@@ -227,7 +227,7 @@ def test_compass_dropout_through_a_turn_is_flown_on_the_gyro(runs):
 
 
 def test_compass_dropout_without_the_gyro_loses_the_heading(runs):
-    # the thesis's estimator reads the held compass as "no turn": what item 4 is for
+    # the thesis's estimator reads the held compass as "no turn": what the gyro is for
     result = runs("fault-compass-dropout", **{"estimator_heading.gyro_noise": 0.0})
     estimate_error = _heading_error(result, "estimator_heading.state_estimate")
     assert estimate_error[_window(result, 108.0, 123.0)].max() > 90.0

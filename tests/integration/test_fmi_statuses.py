@@ -31,7 +31,7 @@ pytestmark = pytest.mark.integration
 ROOT = Path(__file__).resolve().parents[2]
 MODELS = sorted(spec.model_name for spec in build.discover())
 # A Real parameter outside its bounds: every FMU has a positive sample_time; the
-# plant's net_buoyancy = 1e308 is the example.
+# plant's net_buoyancy = 1e308 is the fuzz's example.
 OUT_OF_RANGE = {"SeaSquirtPlant": ("net_buoyancy", 1e308, "1e+308")}
 
 

@@ -1,4 +1,4 @@
-"""The thruster lag in the model through the FMUs (issue 16 item 3).
+"""The thruster lag in the model through the FMUs (an option beyond the thesis).
 
 The nominal vehicle of `autonomous` (seed 1) with a 0.5 s lag on every
 thruster: ignored by the loop, it meets 2 of the 4 late depth steps and 3 of

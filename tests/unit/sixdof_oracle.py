@@ -1,4 +1,4 @@
-"""The six-dof vehicle's integrator as it was before issue 14: the test oracle.
+"""The six-dof vehicle's integrator as it was before its restructuring: the test oracle.
 
 A frozen copy of ``SixDofVehicle.advance`` and ``_make_rhs`` at commit 428d2bb
 (RK4 stages built as lists with zips, every coefficient of Table A2.1 in the
@@ -18,7 +18,7 @@ from seasquirt_fmus.plant.thrusters import static_thrust
 
 
 class OracleSixDofVehicle(SixDofVehicle):
-    """SixDofVehicle with its integrator as before issue 14 (constructor and state shared)."""
+    """SixDofVehicle with its integrator as before its restructuring (constructor and state shared)."""
 
     def _build(self):
         self._rhs = _make_rhs(self.coefficients, self.current)

@@ -55,7 +55,7 @@ def test_design_never_points_outside_the_repository():
 
 
 def test_eq_2_2_2_and_the_angle_wrap_are_written_once():
-    """One implementation each (issue 15): the reduced model's drag term and the fmod wrap
+    """One implementation each: the reduced model's drag term and the fmod wrap
     live in fmus/common, and every user calls them."""
     import re
     from pathlib import Path

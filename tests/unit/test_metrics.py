@@ -62,7 +62,7 @@ def test_never_settling_is_reported_as_none():
     assert m.steady_state_error == pytest.approx(-1.0)
 
 
-# -- the learning study's specification (issue 13) ------------------------------
+# -- the learning study's specification ------------------------------------
 from seasquirt.metrics import (LEARNING_COLUMNS, allowed_settling_time, envelope_exceedance,  # noqa: E402
                                late_std, learning_metrics, segment_columns,
                                segment_compliance, segment_metrics, spec_compliance)

@@ -182,7 +182,7 @@ def test_halving_the_internal_step_changes_the_outputs_by_less_than_1e_6_ft(name
 @pytest.mark.parametrize("manoeuvre", sorted(STEP_MANOEUVRES))
 def test_the_default_internal_step_meets_the_readme_criterion_with_margin(coefficient_set,
                                                                          manoeuvre):
-    """Worst 0.2 s depth and heading errors on issue 14's aggressive manoeuvres, 120 s,
+    """Worst 0.2 s depth and heading errors on aggressive manoeuvres, 120 s,
     against RK4 at 0.005 s: under 1/1000 of an A/D count with a factor 1.5 to spare."""
     coefficients, command = COEFFICIENT_SETS[coefficient_set], STEP_MANOEUVRES[manoeuvre]
     reference = trajectory_at(REFERENCE_STEP, command, coefficients)

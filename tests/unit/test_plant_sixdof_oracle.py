@@ -1,4 +1,4 @@
-"""The restructured six-dof integrator gives the same floats as the one before issue 14.
+"""The restructured six-dof integrator gives the same floats as the one before its restructuring.
 
 The oracle (tests/unit/sixdof_oracle.py) is the previous code kept verbatim: RK4
 stages as lists and zips, every Table A2.1 term including its zeros. Equality is
@@ -25,7 +25,7 @@ EVERY_TERM = replace(TABLE_A2_1, y_g=0.01, y_b=-0.005, z_b=0.02, M_ww=-0.3, Y_rd
 
 
 def aggressive(t):
-    """[lbf] issue 14's manoeuvre: +-6.5 lbf vertical reversals every 5 s, full turns."""
+    """[lbf] the restructuring's manoeuvre: +-6.5 lbf vertical reversals every 5 s, full turns."""
     vertical = 6.5 if int(t / 5.0) % 2 == 0 else -6.5
     turn = 6.5 if int(t / 7.0) % 2 == 0 else -6.5
     return vertical, 0.5 * (6.5 + turn) if turn > 0 else 0.0, 0.5 * (6.5 - turn) if turn < 0 else 0.0

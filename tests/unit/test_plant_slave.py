@@ -41,7 +41,7 @@ def test_default_model_is_sixdof_and_every_port_exists():
 
 
 def test_the_default_vehicle_is_the_calibrated_one_and_the_table_one_value_away():
-    """Issue 13 item 5: the default six-dof vehicle is the one the thesis flew; Table A2.1
+    """The default six-dof vehicle is the one the thesis flew; Table A2.1
     as printed is coefficient_set = 'table_a2_1'; the overrides still apply on top."""
     default = make_plant().vehicle.coefficients
     assert (default.M_uw, default.N_uv) == (0.29, -0.05) and default == CALIBRATED

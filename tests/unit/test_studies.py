@@ -1,4 +1,4 @@
-"""Study computations (issue 7): closed forms, tables, CSV backing; fast, no FMUs."""
+"""Study computations: closed forms, tables, CSV backing; fast, no FMUs."""
 
 import argparse
 import math
