@@ -354,6 +354,7 @@ def check_all(dest_dir: Path | None = None) -> int:
     paths = built_paths(dest_dir)
     if not paths:
         return 1
+    print(f"{dest_dir}:")
     for path in paths:
         problems = validate_fmu(str(path))
         status = "ok" if not problems else f"{len(problems)} problem(s)"
