@@ -96,3 +96,24 @@ def test_a_c_host_without_python_runs_the_fmi3_mission(fmi3_fmus, tmp_path):
     assert completed.returncode == 0, completed.stderr
     last, depth = map(float, completed.stdout.split())
     assert last == pytest.approx(20.2, abs=1e-9) and depth == 6.0  # the row at 20 s
+
+
+def test_reset_gives_a_fresh_slave(fmi3_fmus):
+    fmu = Fmu3(fmi3_fmus["SeaSquirtPlant"], "reset")
+    vr = {name: v.valueReference for name, v in fmu.variables.items()}
+    inputs, depth = [vr["thrust_vertical"]], [vr["depth"]]
+
+    def fly():
+        fmu.fmu.enterInitializationMode(startTime=0.0)
+        fmu.fmu.exitInitializationMode()
+        for n in range(50):
+            fmu.fmu.setFloat64(inputs, [2.0])  # [lbf] down
+            fmu.fmu.doStep(n * 0.2, 0.2)
+        return fmu.fmu.getFloat64(depth)
+
+    first = fly()
+    fmu.fmu.reset()
+    again = fly()
+    assert again == first and first[0] > 5.0  # [ft] dived from the 5 ft start, both times
+    fmu.fmu.terminate()
+    fmu.fmu.freeInstance()
