@@ -73,10 +73,38 @@ def _with_the_toolbox_binary(fmu, out):
     return out
 
 
+def _fmpy_printing_logger():
+    from fmpy.fmi2 import fmi2CallbackLoggerTYPE, printLogMessage
+    return fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+_FMPY_PRINTING_LOGGER = _fmpy_printing_logger()  # alive as long as the process
+
+
+def _restore_fmpys_logger_proxy():
+    """Point fmpy's logger proxy at its printing logger again (see :func:`_simulate`)."""
+    from ctypes import byref
+
+    from fmpy.fmi2 import fmi2CallbackFunctions
+    from fmpy.logging import addLoggerProxy
+
+    # A fresh structure each time: the proxy ignores one whose logger is already its own.
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _FMPY_PRINTING_LOGGER
+    addLoggerProxy(byref(callbacks))
+
+
 def _simulate(fmu, logging_on, records=None):
     """fmpy's simulate_fmu of ``fmu`` with a logger: (result, [(status, category, message)]).
 
     ``records``, if given, is the list the messages go to (kept when the run fails).
+
+    fmpy's logger proxy (``addLoggerProxy``, which formats the messages) keeps the last
+    logger it was given in one global, which the default callbacks of every later
+    ``simulate_fmu`` without a logger call too: left pointing at this run's freed
+    logger, the next container run in the process (it logs at instantiation) dies of
+    SIGFPE or SIGSEGV inside fmpy's ``logMessage``. So the proxy gets fmpy's printing logger
+    back.
     """
     from fmpy import simulate_fmu
 
@@ -85,8 +113,11 @@ def _simulate(fmu, logging_on, records=None):
     def logger(environment, instance, status, category, message):
         records.append((int(status), category.decode(), message.decode()))
 
-    result = simulate_fmu(str(fmu), stop_time=STOP, step_size=0.2, output_interval=0.2,
-                          output=RECORD, logger=logger, debug_logging=logging_on)
+    try:
+        result = simulate_fmu(str(fmu), stop_time=STOP, step_size=0.2, output_interval=0.2,
+                              output=RECORD, logger=logger, debug_logging=logging_on)
+    finally:
+        _restore_fmpys_logger_proxy()
     return result, records
 
 
