@@ -129,3 +129,10 @@ def test_a_campaign_without_the_setting_names_it(monkeypatch):
     with pytest.raises(ValueError, match="campaign 'learning-lag-ignored' fixes no "
                                          "'plant.thrust_time_constant'"):
         settings.lag_campaign_time_constant()
+
+
+def test_a_mission_without_a_fault_window_draws_on_a_linear_axis(tmp_path):
+    calm = [s for s in synthetic_results()["gyro"] if s["scenario"] == "autonomous"]
+    assert all(math.isnan(s["window_max"]) for s in calm)
+    path = figures.plot_gyro(calm, tmp_path / "calm.png")
+    assert path.read_bytes()[:8] == PNG_SIGNATURE

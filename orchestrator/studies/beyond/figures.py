@@ -7,6 +7,7 @@ so a section that measured nothing gets no figure rather than an empty one.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .settings import LAG_MODES, LAG_SCENARIOS
@@ -60,8 +61,9 @@ def plot_pitch(nominal: list, path: Path) -> Path | None:
     return _save(figure, path)
 
 
-def _bars(axis, labels: list, series: dict, ylabel: str) -> None:
-    """Grouped bars: one group per label, one bar per series (name -> values)."""
+def _bars(axis, labels: list, series: dict, ylabel: str, log: bool = False) -> None:
+    """Grouped bars: one group per label, one bar per series (name -> values); on a
+    logarithmic axis when ``log`` (values a decade or more apart)."""
     width = 0.8 / max(len(series), 1)
     for k, (name, values) in enumerate(series.items()):
         axis.bar([i + (k - (len(series) - 1) / 2) * width for i in range(len(labels))], values,
@@ -70,8 +72,14 @@ def _bars(axis, labels: list, series: dict, ylabel: str) -> None:
     axis.set_xticklabels(labels, fontsize=8)
     axis.set_ylabel(ylabel)
     axis.grid(True, axis="y", alpha=0.3)
-    low, high = axis.get_ylim()
-    axis.set_ylim(low, high + 0.25 * (high - low))  # room for the legend above the bars
+    positive = [v for values in series.values() for v in values if math.isfinite(v) and v > 0]
+    if log and positive:
+        axis.set_yscale("log")
+        low, high = axis.get_ylim()
+        axis.set_ylim(low, high * (high / low) ** 0.3)  # room for the legend above the bars
+    else:
+        low, high = axis.get_ylim()
+        axis.set_ylim(low, high + 0.25 * (high - low))
     axis.legend(fontsize=8, loc="upper center", ncol=min(len(series), 3))
 
 
@@ -89,9 +97,9 @@ def plot_gyro(gyro: list, path: Path) -> Path | None:
     plt = _pyplot()
     figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     _bars(left, missions, {names[a]: values("rms", a) for a in (False, True)},
-          "estimate error rms after 5 s [deg]")
+          "estimate error rms after 5 s [deg]", log=True)
     _bars(right, missions, {names[a]: values("window_max", a) for a in (False, True)},
-          "fault window: estimate error max [deg]")
+          "fault window: estimate error max [deg]", log=True)
     left.set_title("drifting gyro, median of the seeds", fontsize=9)
     return _save(figure, path)
 
