@@ -90,8 +90,7 @@ def _figures(results: dict, docs: Path) -> dict:
              "lag": figures.plot_lag(results["lags"], folder / figures.FIGURES["lag"][0]),
              "speeds": figures.plot_speeds(results["speeds"],
                                            folder / figures.FIGURES["speeds"][0])}
-    return {f"{'speed' if name == 'speeds' else name}_figure": _figure_line(name, path, docs)
-            for name, path in drawn.items()}
+    return {f"{name}_figure": _figure_line(name, path, docs) for name, path in drawn.items()}
 
 
 def _stop_note(stop_time) -> str:
