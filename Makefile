@@ -30,6 +30,7 @@ bench: fmus
 
 studies: fmus
 	$(BIN)/seasquirt study all
+	$(BIN)/seasquirt beyond
 
 clean:
 	rm -rf build results .pytest_cache

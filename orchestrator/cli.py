@@ -15,7 +15,8 @@ import os
 import sys
 from pathlib import Path
 
-from . import beyond, build, campaign, check, export, grade, law_design, learning, studies, template
+from . import build, campaign, check, export, grade, law_design, learning, studies, template
+from .studies import beyond
 from .master import SimulationError, default_fmu_dir
 from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 
@@ -24,7 +25,7 @@ __all__ = ["main", "build_parser", "COMMANDS", "DEFAULT_SCENARIO"]
 DEFAULT_SCENARIO = "autonomous"
 # Every sub-command, in the order of `seasquirt --help`.
 COMMANDS = ("run", "scenarios", "fmus", "plot", "check", "new", "build", "study", "export",
-            "campaign", "learning", "beyond", "grade")
+            "campaign", "learning", "beyond", "grade", "law-design")
 
 
 def cmd_run(args) -> int:

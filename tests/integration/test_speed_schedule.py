@@ -29,6 +29,7 @@ def _slow_segment_in_spec(overrides=()):
     return compliance.steps_met, result
 
 
+@pytest.mark.slow  # four 480 s missions: about 50 s
 def test_told_the_speed_the_loop_meets_the_slow_segments_steps(built_fmus):
     frozen, _ = _slow_segment_in_spec([f"estimator_{c}.speed_schedule=off"
                                        for c in ("depth", "heading")])

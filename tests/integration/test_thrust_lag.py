@@ -11,7 +11,7 @@ docs/beyond.md has seeds 1-5 and the Monte Carlo rows.
 import numpy as np
 import pytest
 
-from seasquirt.beyond import lag_overrides
+from seasquirt.studies.beyond.lag import lag_overrides
 from seasquirt.metrics import SPEC_UNITS, spec_compliance
 from seasquirt.run import run_scenario
 from seasquirt.scenario import apply_overrides, load_scenario
