@@ -2,7 +2,7 @@
 
 :func:`row_summary` aggregates one row's campaign table (the per-run columns
 of :data:`seasquirt.metrics.LEARNING_COLUMNS`); :func:`write_report` writes
-``learning.md`` and its figure from those summaries against issue 13's
+``learning.md`` and its figure from those summaries against the study's
 :data:`TARGETS`. :mod:`seasquirt.learning` runs the campaigns and calls both.
 """
 
@@ -21,7 +21,7 @@ __all__ = ["TARGETS", "BINS", "REPORT_FILE", "FIGURE_FILE", "row_summary", "segm
            "plot_learned_by", "write_report", "results_table", "step_size_table",
            "targets_paragraph"]
 
-# Issue 13's targets for the 1000 Monte Carlo vehicles (stated for pole placement).
+# The study's targets for the 1000 Monte Carlo vehicles (stated for pole placement).
 TARGETS = {"depth_step_share": 0.90, "heading_step_share": 0.95, "depth_vehicle_share": 0.70,
            "moonshot_vehicle_share": 0.95, "envelope_limit": 0.5}
 # What limits the share of vehicles meeting every depth step: that share by the
@@ -351,10 +351,13 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
   feedforward, the depth EKF's smaller parameter Q, the robust fallback cancelling c, the depth
   model told the pitch sensor and integral action in the holds (`autonomous` as it is);
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
+- **fixed PD (depth)**: the same estimator, a fixed PD on its depth state, rate and c through
+  the thrust map's inverse (8 lbf/ft, 12 lbf s/ft; `RobustController` with `feedback =
+  estimate`, scenario `autonomous-fixed-pd`): the reference every adaptive depth law must beat;
 - **PP without the hold trim**: PP with `hold_integral_time` 0 on both controllers: the laws
   hold whatever offset the frozen parameters leave (controller readme);
 - **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0), as
-  before the pitch term (issue 16; docs/beyond.md);
+  before the pitch term (docs/beyond.md);
 - **PP, R from the gauge noise**: PP with the depth EKF's R scaled by the gauge's noise,
   estimated on line from the readings' second differences (`r_noise_reference` 0.02 ft: R is
   10 ft^2 at the nominal gauge, larger on a noisier one; SeaSquirtEstimator readme);
@@ -367,12 +370,12 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 - **LQG + accelerometer**, **SM + accelerometer**: the LQG and SM rows on the accelerometer
   vehicle (scenarios `autonomous-lqg-accelerometer` and `autonomous-sm-accelerometer`, each
   only `extends = ["autonomous-lqg", "autonomous-accelerometer"]` or its SM twin);
-- **baseline**: the thesis's loop before issue 13: Section 4.1's Q, no thrust-map
+- **baseline**: the thesis's loop (profile `thesis`): Section 4.1's Q, no thrust-map
   identification, eq. 3.2.5 without feedforward, the robust law without a bias term, FBI
   accepting every window;
 - **ceiling**: the vertical thruster calibrated and the depth estimator fixed at the reduced
   model fitted to an identification run of the same vehicle (c from its quiet holds). It is the
-  issue's definition of the ceiling, but not an upper bound here: a fixed reduced model flies
+  study's definition of the ceiling, but not an upper bound here: a fixed reduced model flies
   the six-dof vehicle's transients worse than the adaptive loop, which re-adapts in each step's
   window. The identification runs themselves (thruster calibrated, the adaptive loop with the
   map known to be the identity) are the oracle-actuator reference: see below the table;
@@ -408,7 +411,7 @@ And by the step's size: the band is 5 % of the step, so a 1 ft step must hold wi
 
 {step_sizes}
 
-## Against issue 13's targets
+## Against the study's targets
 
 The targets (stated for pole placement on 1000 vehicles): >= 90 % of the depth steps and >= 95 %
 of the heading steps after 200 s meet the spec, >= 70 % of the vehicles meet it on every depth
