@@ -9,8 +9,8 @@ from seasquirt.ceiling import (CALIBRATED_PLANT, FIXED_ESTIMATOR, calibrated, fi
                                fixed_at)
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common.reduced_model import ReducedParameters, reduced_step
+from tests.support import T
 
-T = 0.2  # [s]
 TRUE = ReducedParameters(b1=0.003, a1=0.92, a2=-0.15, b2=0.045, c=-0.27)
 
 

@@ -16,8 +16,8 @@ from seasquirt_fmus.controller.lqg import LQGLaw
 from seasquirt_fmus.controller.pole_placement import PolePlacementLaw
 from seasquirt_fmus.controller.robust import RobustLaw
 from seasquirt_fmus.controller.sliding_mode import SlidingModeLaw
+from tests.support import T
 
-T = 0.2  # [s]
 P = DEPTH_IDENTIFIED
 LIMIT = 5.0  # [lbf]
 SETTLING_BAND = 0.05  # [-] 5 % of the step (Section 3.2, specification 1)

@@ -19,8 +19,8 @@ from seasquirt_fmus.controller.lqg_slave import LQGController
 from seasquirt_fmus.controller.pole_placement import PolePlacementLaw, pole_placement_gains
 from seasquirt_fmus.controller.pole_placement_slave import PolePlacementController
 from seasquirt_fmus.controller.sliding_mode_slave import SlidingModeController
+from tests.support import T
 
-T = 0.2  # [s]
 P = DEPTH_IDENTIFIED
 DELTA_C = 0.15  # [lbf] the c error the trim must absorb (0.1-0.2 lbf in the six-dof holds)
 ADAPTIVE = (PolePlacementController, LQGController, SlidingModeController)

@@ -14,8 +14,8 @@ from seasquirt_fmus.controller.pole_placement import PolePlacementLaw, pole_plac
 from seasquirt_fmus.controller.robust import (RobustLaw, robust_closed_loop_matrix,
                                               robust_gains)
 from seasquirt_fmus.controller.sliding_mode import SlidingModeLaw, boundary_layer_pole
+from tests.support import T, oracle_reduced_step
 
-T = 0.2  # [s] sampling period
 P = DEPTH_IDENTIFIED
 
 
@@ -150,8 +150,8 @@ def sliding_mode_jacobian(law, params):
         u = law.control(d, w, params.b1, params.a1, params.a2, params.b2, params.c,
                         0.0, 0.0, 0.0, 0.0)
         forcing = u + params.c
-        return np.array([d + T * w + params.b1 * forcing,
-                         params.a1 * w + params.a2 * w * abs(w) + params.b2 * forcing])
+        return np.array(oracle_reduced_step(d, w, forcing, b1=params.b1, a1=params.a1,
+                                            a2=params.a2, b2=params.b2))
 
     step = 1e-6
     return np.column_stack([(closed_loop(np.eye(2)[i] * step) - closed_loop(-np.eye(2)[i] * step))
@@ -191,8 +191,7 @@ def test_sliding_variable_contracts_by_07_inside_and_by_eta_outside_the_layer():
         d, w = 0.0, s0  # s = lambda d + w with lambda = 1
         u = law.control(d, w, P.b1, P.a1, P.a2, P.b2, P.c, 0.0, 0.0, 0.0, 0.0)
         forcing = u + P.c
-        d1 = d + T * w + P.b1 * forcing
-        w1 = P.a1 * w + P.a2 * w * abs(w) + P.b2 * forcing
+        d1, w1 = oracle_reduced_step(d, w, forcing, b1=P.b1, a1=P.a1, a2=P.a2, b2=P.b2)
         assert d1 + w1 == pytest.approx(expected, abs=1e-12)
 
 
@@ -230,7 +229,7 @@ def test_robust_closed_loop_matrix_matches_the_law_object():
     for _ in range(30):
         u = law.control(d, 0.0, 0.0)
         assert abs(u) < 5.0  # the linear range, so the matrix applies
-        d, w = d + T * w + P.b1 * u, P.a1 * w + P.b2 * u
+        d, w = oracle_reduced_step(d, w, u, b1=P.b1, a1=P.a1, a2=0.0, b2=P.b2)  # linear: 3.2.4
         law.observe(d)
         state = matrix @ state
         assert state[0] == pytest.approx(d, abs=1e-12)

@@ -17,10 +17,10 @@ from seasquirt_fmus.controller.pole_placement_slave import PolePlacementControll
 from seasquirt_fmus.controller.pole_placement import pole_placement_gains
 from seasquirt_fmus.controller.robust_slave import RobustController
 from seasquirt_fmus.controller.sliding_mode_slave import SlidingModeController
+from tests.support import T
 
 SLAVES = (PolePlacementController, LQGController, SlidingModeController, RobustController)
 ADAPTIVE = SLAVES[:3]
-T = 0.2  # [s]
 COMMON_PARAMETERS = {"channel", "sample_time", "thrust_limit", "thruster_limit",
                      "robust_pole_1", "robust_pole_2", "min_b2_fraction", "robust_bias",
                      "hold_integral_time", "hold_integral_band", "hold_integral_limit",

@@ -14,8 +14,8 @@ import scipy.linalg
 from seasquirt_fmus.estimator.accelerometer_filter import AccelerometerDepthFilter
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 from seasquirt_fmus.plant.sensors import quantize
+from tests.support import T
 
-T = 0.2  # [s]
 STEP = 60.0 / 1023.0  # [ft] the gauge's A/D step
 GAUGE_NOISE = 0.04  # [ft] the noisiest learning vehicles' gauge
 ACCELEROMETER_NOISE = 0.003  # [ft/s^2] one interval's mean

@@ -24,8 +24,8 @@ from seasquirt_fmus.common.reduced_model import (DEPTH_IDENTIFIED, ReducedParame
 from seasquirt_fmus.common.thrust_map import thrust_command
 from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
                                                   THESIS_DEPTH_ESTIMATOR)
+from tests.support import T
 
-T = 0.2  # [s]
 QUANTUM = 0.05  # [ft] depth quantization of Section 4.1
 TRUE = np.array(DEPTH_IDENTIFIED.as_tuple())
 NAMES = ("b1", "a1", "a2", "b2", "c")

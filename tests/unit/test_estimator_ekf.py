@@ -12,8 +12,7 @@ from seasquirt_fmus.estimator.ekf_model import POOR_START, THESIS_Q_DEPTH, THESI
 from seasquirt_fmus.estimator.guards import DEPTH_BOUNDS
 
 from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter as ExtendedKalmanFilter
-
-T = 0.2
+from tests.support import T
 
 
 def dense_jacobian(x, u):

@@ -38,8 +38,8 @@ from seasquirt_fmus.estimator.supervisor import (CHANNEL_DEFAULTS, EstimatorConf
 from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter
 
 from .test_estimator_closed_loop import Loop, random_square
+from tests.support import T
 
-T = 0.2
 TOLERANCE = 1e-12
 HEADING_PLANT = ReducedParameters(b1=0.24, a1=0.95, a2=-0.0073, b2=2.4, c=0.5)
 FILTER_OUTPUTS = ("state_estimate", "rate_estimate", "b1", "a1", "a2", "b2", "c",

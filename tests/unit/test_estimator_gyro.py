@@ -14,8 +14,8 @@ import scipy.linalg
 from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.estimator.gyro_filter import GyroHeadingFilter
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from tests.support import T
 
-T = 0.2  # [s]
 BIAS = 0.8  # [deg/s] the gyro's bias
 GYRO_NOISE = 0.1  # [deg/s]
 COMPASS_NOISE = 0.3  # [deg]

@@ -1,6 +1,6 @@
 """The pitch term of the depth model (parts/pitch.py).
 
-The plant is written here: eq. 2.2.2's heave with known parameters, and the
+The plant is the tests' own (tests/support.py): eq. 2.2.2's heave with known parameters, and the
 depth moved by the kinematic term -u sin(theta) of a measured pitch motion,
 integrated finely over each interval (the estimator only sees the pitch at the
 sample instants).
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from tests.support import T, oracle_reduced_step
 
-T = 0.2  # [s]
 B1, A1, A2, B2, C = 0.002, 0.9, -0.1, 0.02, -0.3  # eq. 2.2.2 depth parameters (Section 3.2)
 SPEED = 2.0  # [ft/s] forward speed u
 PITCH_AMPLITUDE = 3.0  # [deg] a turn-sized pitch swing
@@ -39,7 +39,8 @@ def _fly(speed, seed=3):
         forcing = thrust + C
         kinematic = sum(-speed * math.sin(math.radians(_pitch_deg(t + (k + 0.5) * T / substeps)))
                         for k in range(substeps)) * T / substeps
-        d, w = d + T * w + B1 * forcing + kinematic, A1 * w + A2 * w * abs(w) + B2 * forcing
+        d, w = oracle_reduced_step(d, w, forcing, b1=B1, a1=A1, a2=A2, b2=B2)
+        d += kinematic
         held = thrust
     return rows
 

@@ -1,6 +1,6 @@
 """Speed as a scheduled variable (parts/speed_schedule.py).
 
-The plant is written here: eq. 2.2.2's heave whose parameters move with the
+The plant is the tests' own (tests/support.py): eq. 2.2.2's heave whose parameters move with the
 forward speed (the thrust effectiveness b2 doubles from 2 to 1 ft/s in this
 made-up vehicle), flown under a +-1 lbf square wave of thrust with a known
 speed schedule; the estimator is told the mission's forward thrust offset per
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from tests.support import T, oracle_reduced_step
 
-T = 0.2  # [s]
 CRUISE_DRAG = 0.42  # [lbf/(ft/s)^2] eq. 6.2.3: 1.68 lbf per thruster at 2 ft/s
 B1, A1, A2, C = 0.002, 0.9, -0.1, -0.3  # eq. 2.2.2 depth parameters (Section 3.2)
 B2 = {2.0: 0.02, 1.0: 0.04}  # [ft/s/lbf] at each speed
@@ -37,7 +37,7 @@ def _fly(seed=5):
         rows.append((d + NOISE * rng.standard_normal(), held, _offset(speed)))
         thrust = 1.0 if (n // 40) % 2 == 0 else -1.0  # [lbf] square wave, 16 s period
         forcing = thrust + C
-        d, w = d + T * w + B1 * forcing, A1 * w + A2 * w * abs(w) + B2[speed] * forcing
+        d, w = oracle_reduced_step(d, w, forcing, b1=B1, a1=A1, a2=A2, b2=B2[speed])
         held = thrust
     return rows
 

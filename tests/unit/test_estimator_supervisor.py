@@ -15,8 +15,7 @@ from seasquirt_fmus.estimator.reference_model import ReferenceModel
 from seasquirt_fmus.estimator.safety_net import SafetyNet
 from seasquirt_fmus.estimator.supervisor import (EstimatorConfig, EstimatorSupervisor,
                                                   THESIS_DEPTH_ESTIMATOR)
-
-T = 0.2
+from tests.support import T
 
 
 # -- reference model ------------------------------------------------------------------------

@@ -5,8 +5,8 @@ import pytest
 
 from seasquirt_fmus.estimator.noise_estimate import SecondDifferenceNoise
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
+from tests.support import T
 
-T = 0.2  # [s]
 COUNT = 60.0 / 1023.0  # [ft] the gauge's A/D step
 
 

@@ -7,8 +7,7 @@ import pytest
 
 from seasquirt_fmus.common.ports import PLANT_OUTPUTS
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
-
-T = 0.2  # [s]
+from tests.support import T
 
 
 def _plant(**parameters):

@@ -30,8 +30,8 @@ from seasquirt_fmus.plant.sixdof import (CALIBRATED, TABLE_A2_1, SixDofVehicle, 
 from seasquirt_fmus.plant.thrusters import ThrusterParameters
 
 from .test_plant_sixdof_oracle import CASES, EVERY_TERM
+from tests.support import T
 
-T = 0.2  # [s]
 # Section 4.2.2's 1 lbf wave and a 0.3 ft/s current across the track
 WAVES_AND_CURRENT = DisturbanceParameters(thrust_amplitude=1.0, thrust_period=15.0,
                                           current_speed=0.3, current_direction=30.0)

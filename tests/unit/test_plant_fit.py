@@ -13,8 +13,8 @@ import pytest
 
 from seasquirt_fmus.plant.reduced_fit import fit_reduced_model, one_step_errors
 from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1, SixDofVehicle
+from tests.support import T
 
-T = 0.2  # [s]
 DEPTH_STEP = 60.0 / 1023.0  # [ft] A/D step
 HEADING_STEP = 360.0 / 1024.0  # [deg] compass step
 

@@ -8,8 +8,7 @@ from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.common.reduced_model import (DEPTH_IDENTIFIED, HEADING_NOMINAL,
                                                  reduced_step)
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
-
-T = 0.2  # [s]
+from tests.support import T
 
 
 def make_plant(**parameters):

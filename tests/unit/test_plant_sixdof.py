@@ -12,8 +12,8 @@ from benchmarks.bench_plant_step import (DEPTH_COUNT, FRACTION, HEADING_COUNT, M
 from benchmarks.bench_plant_step import trajectory as trajectory_at
 from seasquirt_fmus.plant.sixdof import (COEFFICIENT_SETS, DEFAULT_INTERNAL_STEP, TABLE_A2_1,
                                          SixDofVehicle)
+from tests.support import T
 
-T = 0.2  # [s]
 NEUTRAL = replace(TABLE_A2_1, net_buoyancy=0.0)
 
 

@@ -16,8 +16,8 @@ from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1, SixDofVehicle, m
 from seasquirt_fmus.plant.thrusters import ThrusterParameters
 
 from .sixdof_oracle import OracleSixDofVehicle
+from tests.support import T
 
-T = 0.2  # [s]
 
 # every term Table A2.1 has at zero, made non-zero (Y_rdot couples the M^-1 blocks)
 EVERY_TERM = replace(TABLE_A2_1, y_g=0.01, y_b=-0.005, z_b=0.02, M_ww=-0.3, Y_rdot=0.01,

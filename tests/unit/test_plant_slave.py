@@ -8,8 +8,8 @@ import pytest
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1
 from seasquirt_fmus.plant.slave import PARAMETERS, SeaSquirtPlant
+from tests.support import T
 
-T = 0.2  # [s]
 STEP = 60.0 / 1023.0  # [ft] 10-bit depth A/D
 
 

@@ -1,6 +1,6 @@
 """The thruster lag in the model (parts/thrust_lag.py): the sampled lag, the EKF, the fit, the law.
 
-The plant is written here: eq. 2.2.2's heave with known parameters driven by a
+The plant is the tests' own (tests/support.py): eq. 2.2.2's heave with known parameters driven by a
 thruster whose thrust follows its command through tau dF/dt = F_s - F,
 integrated in fine substeps (the mean thrust of each interval is summed, not
 taken from common/thrust_lag.py).
@@ -21,8 +21,8 @@ from seasquirt_fmus.estimator.ekf import ExtendedKalmanFilter
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 
 from tests.oracles.ekf_numpy import NumpyExtendedKalmanFilter
+from tests.support import T, oracle_reduced_step
 
-T = 0.2  # [s]
 B1, A1, A2, B2, C = 0.002, 0.9, -0.1, 0.02, -0.3  # eq. 2.2.2 depth parameters (Section 3.2)
 TAU = 0.5  # [s] the thrusters' lag
 NOISE = 0.02  # [ft] depth gauge noise standard deviation
@@ -40,7 +40,7 @@ def _lagged_step(d, w, thrust, static, tau, substeps=200):
         total += middle * h
         thrust = static + (thrust - static) * math.exp(-h / tau)
     forcing = total / T + C
-    return d + T * w + B1 * forcing, A1 * w + A2 * w * abs(w) + B2 * forcing, thrust
+    return (*oracle_reduced_step(d, w, forcing, b1=B1, a1=A1, a2=A2, b2=B2), thrust)
 
 
 def _square_wave(seed, samples=SAMPLES):

@@ -13,8 +13,7 @@ from seasquirt_fmus.controller.pole_placement import PolePlacementLaw
 from seasquirt_fmus.estimator.fbi import FastBuoyancyIdentification
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 from seasquirt_fmus.plant.thrusters import ThrusterParameters, static_thrust
-
-T = 0.2  # [s]
+from tests.support import T
 
 
 @pytest.mark.parametrize("forward_error,reverse_error", [(0.0, 0.0), (1.8, 0.0), (0.9, 0.4),
