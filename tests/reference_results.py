@@ -39,13 +39,12 @@ from fmpy.util import read_csv
 
 from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
 from tests.fmu_harness import start_values
+from tests.support import T
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_SOURCES = ROOT / "fmus"
-T = 0.2  # [s] the communication step and sample period
 CONTROLLERS = ("PolePlacementController", "LQGController", "SlidingModeController",
                "RobustController")
-
 
 
 @dataclass(frozen=True)

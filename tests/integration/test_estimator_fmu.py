@@ -15,12 +15,12 @@ from seasquirt_fmus.common.ports import ESTIMATOR_INPUTS, ESTIMATOR_OUTPUTS
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.estimator.supervisor import EstimatorConfig, EstimatorSupervisor
 from tests.fmu_harness import LogCapture, fmi_status, set_value
+from tests.support import T
 
 pytestmark = pytest.mark.integration
 
 NAME = "SeaSquirtEstimator"
 FMI2_ERROR = 3  # fmi2Status
-T = 0.2
 REALS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Real"]
 BOOLEANS = [p.name for p in ESTIMATOR_OUTPUTS if p.type == "Boolean"]
 

@@ -13,11 +13,11 @@ from fmpy.validation import validate_fmu
 from seasquirt_fmus.common.ports import PLANT_INPUTS, PLANT_OUTPUTS
 from seasquirt_fmus.plant.slave import SeaSquirtPlant
 from tests.fmu_harness import ERROR, LogCapture, fmi_status, set_value
+from tests.support import T
 
 pytestmark = pytest.mark.integration
 
 NAME = "SeaSquirtPlant"
-T = 0.2  # [s]
 OUTPUTS = [p.name for p in PLANT_OUTPUTS]
 INPUTS = [p.name for p in PLANT_INPUTS]
 NOISY = {"seed": 11, "depth_noise_std": 0.1, "heading_noise_std": 0.5, "yaw_rate_drift": 0.01,
