@@ -9,11 +9,11 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from seasquirt_fmus.common.ports import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS,
                                          ESTIMATOR_TO_CONTROLLER)
 from tests.fmu_harness import ERROR, LogCapture, fmi_status, set_value
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -141,9 +141,7 @@ def _loop(controller_fmu):
 def test_one_loop_differs_only_in_the_controller_fmu(built_fmus):
     depths = {}
     for name in CONTROLLERS[:3]:
-        output = run_scenario(_loop(name), plot=False)
-        assert output.error is None, output.error
-        result = output.result
+        result = fly(_loop(name))
         depths[name] = result["plant.depth"]
         assert not np.any(result["controller.robust_active"])
         assert np.all(np.abs(result["controller.control"]) <= 5.0)
@@ -184,9 +182,7 @@ def _adaptive_loop(controller_fmu):
 
 @pytest.mark.parametrize("model_name", CONTROLLERS[:3])
 def test_adaptive_loop_with_the_estimator_swaps_only_the_controller(built_fmus, model_name):
-    output = run_scenario(_adaptive_loop(model_name), plot=False)
-    assert output.error is None, output.error
-    result = output.result
+    result = fly(_adaptive_loop(model_name))
     time, depth = result.time, result["plant.depth"]
     control = result["controller.control"]
     # The law's 5 lbf plus the estimated forward set-point error the command

@@ -24,12 +24,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seasquirt.run import run_scenario
-from seasquirt.scenario import load_scenario
+from tests.support import T, fly
 
 pytestmark = pytest.mark.integration
 
-T = 0.2  # [s]
 SEED = 2  # the scenario seed these numbers were measured with
 
 # Good initial estimates (Section 6.2.2: "initialized to good initial values
@@ -63,10 +61,7 @@ c_initial = 0.51
 
 
 def _run(built_fmus, reference):
-    fmu_dir = Path(built_fmus["SeaSquirtEstimator"]).parent
-    output = run_scenario(load_scenario(str(reference)), fmu_dir=fmu_dir, plot=False)
-    assert output.error is None, output.error
-    return output.result
+    return fly(reference, fmu_dir=Path(built_fmus["SeaSquirtEstimator"]).parent)
 
 
 def _short(built_fmus, tmp_path, corruption):

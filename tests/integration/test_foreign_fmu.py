@@ -19,10 +19,10 @@ from seasquirt.run import run_scenario
 from seasquirt.scenario import ScenarioError, builtin_scenarios, load_scenario
 from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
 from tests.own_fmus import NAN_AFTER
+from tests.support import T
 
 pytestmark = pytest.mark.integration
 
-T = 0.2  # [s] the scenarios' step
 SWAP = """\
 name = "{name}"
 extends = "autonomous"

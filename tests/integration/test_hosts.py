@@ -47,11 +47,11 @@ from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
 from seasquirt.ssp import write_ssp
 from tests.host_process import HOSTS_EXTRA, run_host
+from tests.support import T
 
 pytestmark = pytest.mark.integration
 
 STOP = 60.0  # [s]
-T = 0.2  # [s]
 QUARTER = T / 4  # [s]
 RECORD = ["plant.depth", "plant.heading", "controller_depth.control",
           "controller_heading.control", "mission.depth_command", "mission.heading_command"]

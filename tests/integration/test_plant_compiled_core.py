@@ -23,11 +23,11 @@ from fmpy.fmi2 import FMU2Slave
 from seasquirt.run import run_scenario
 from seasquirt.scenario import apply_overrides, load_scenario
 from tests.fmu_harness import ERROR, OK, WARNING, LogCapture, fmi_status
+from tests.support import T
 
 pytestmark = pytest.mark.integration
 
 ROOT = Path(__file__).resolve().parents[2]
-T = 0.2  # [s]
 LIBRARY = "plant/libsixdof_core.so"
 # Section 4.2.2's 1 lbf wave and a 0.3 ft/s current across the track
 WAVES_AND_CURRENT = ["plant.thrust_disturbance_amplitude=1.0",

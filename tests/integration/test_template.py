@@ -12,10 +12,9 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from seasquirt.cli import main
-from seasquirt.run import run_scenario
-from seasquirt.scenario import load_scenario
 from seasquirt.template import write_controller
 from tests.fmu_harness import DISCARD, ERROR, OK, LogCapture, fmi_status
+from tests.support import fly_output
 
 pytestmark = pytest.mark.integration
 
@@ -40,10 +39,7 @@ def generated(tmp_path_factory):
 
 
 def _flown(scenario_file):
-    scenario = load_scenario(str(scenario_file)).with_experiment(stop_time=STOP_TIME)
-    output = run_scenario(scenario, plot=False)
-    assert output.error is None, output.error
-    return output
+    return fly_output(scenario_file, stop_time=STOP_TIME)
 
 
 def _window(time, values, start, end):
