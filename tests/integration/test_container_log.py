@@ -25,8 +25,8 @@ import pytest
 
 from seasquirt.container import TOOLBOX_LIBRARY, write_container
 from seasquirt.export import build_plan
-from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -148,7 +148,7 @@ def test_a_clean_run_logs_no_error_and_is_our_gauss_seidel_run(container, loggin
     assert [r[0] for r in informational] == [FMI2_OK] * 3
     if logging_on:  # the embedded FMUs' own warnings still come through as warnings
         assert any(r[0] == FMI2_WARNING and "design degenerate" in r[2] for r in records)
-    gauss_seidel = run_scenario(_scenario(), plot=False).result
+    gauss_seidel = fly(_scenario())
     # simulate_fmu's row j is t_j: the plant's state at t_j and a discrete output of sample j-1.
     for key in RECORD:
         if key.startswith("plant."):

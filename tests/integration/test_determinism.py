@@ -11,8 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
+from tests.support import copy_built_fmus, fly
 
 pytestmark = pytest.mark.integration
 
@@ -23,11 +23,7 @@ STOP = "100"  # [s]
 @pytest.fixture(scope="module")
 def fmu_dir(built_fmus, tmp_path_factory):
     """A private copy of the built FMUs (other sessions may rebuild build/fmus mid-test)."""
-    import shutil
-    folder = tmp_path_factory.mktemp("fmus")
-    for path in built_fmus.values():
-        shutil.copy2(path, folder / path.name)
-    return folder
+    return copy_built_fmus(built_fmus, tmp_path_factory.mktemp("fmus"))
 
 
 def _scenario(seed=None):
@@ -36,15 +32,15 @@ def _scenario(seed=None):
 
 
 def test_same_seed_same_bits_in_one_process(fmu_dir):
-    first = run_scenario(_scenario(), plot=False, fmu_dir=fmu_dir).result
-    second = run_scenario(_scenario(), plot=False, fmu_dir=fmu_dir).result
+    first = fly(_scenario(), fmu_dir=fmu_dir)
+    second = fly(_scenario(), fmu_dir=fmu_dir)
     assert np.isfinite(first.data).all()
     assert first.data.tobytes() == second.data.tobytes()
 
 
 def test_other_seed_other_noise(fmu_dir):
-    first = run_scenario(_scenario(), plot=False, fmu_dir=fmu_dir).result
-    other = run_scenario(_scenario(seed=2), plot=False, fmu_dir=fmu_dir).result
+    first = fly(_scenario(), fmu_dir=fmu_dir)
+    other = fly(_scenario(seed=2), fmu_dir=fmu_dir)
     # The noise differs from the first sample on: the sensed heading is not the same.
     assert not np.array_equal(first["plant.heading_measured"], other["plant.heading_measured"])
     assert not np.array_equal(first["faults_heading.signal_out"],
@@ -63,6 +59,6 @@ def test_same_seed_same_csv_across_processes(fmu_dir, tmp_path):
     assert a == b
     # ... and equal to this process's run (the CSV round-trips repr floats).
     from seasquirt.results import read_csv
-    here = run_scenario(_scenario(), plot=False, fmu_dir=fmu_dir).result
+    here = fly(_scenario(), fmu_dir=fmu_dir)
     assert read_csv(tmp_path / "a" / "fault-compass-noise.csv").data.tobytes() == \
         here.data.tobytes()

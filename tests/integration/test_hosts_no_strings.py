@@ -35,9 +35,9 @@ from seasquirt.cli import main
 from seasquirt.export import build_plan
 from seasquirt.master import Master
 from seasquirt.metrics import wrap_deg_array
-from seasquirt.run import run_scenario
 from seasquirt.scenario import ScenarioError, apply_overrides, load_scenario
 from seasquirt.ssp import SSD, SSV, write_ssp
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -88,8 +88,7 @@ def string_starts(ssp: Path) -> list:
 @pytest.fixture(scope="module")
 def jacobi_runs(built_fmus):
     """Our master's Jacobi run of each scenario: {name: Result}."""
-    return {name: run_scenario(_scenario(name).with_experiment(mode="jacobi"), plot=False).result
-            for name in SCENARIOS}
+    return {name: fly(_scenario(name), mode="jacobi") for name in SCENARIOS}
 
 
 @pytest.fixture(scope="module")
@@ -232,10 +231,8 @@ def test_set_is_checked_against_the_model_description_before_the_run(built_fmus,
 
 
 def test_a_choice_by_item_value_flies_as_by_name(built_fmus):
-    by_name = run_scenario(_scenario("depth-step").with_experiment(stop_time=20.0),
-                           plot=False).result
-    by_value = run_scenario(apply_overrides(
-        _scenario("depth-step").with_experiment(stop_time=20.0),
-        ["controller.channel=1", "plant.dynamics=2"]), plot=False).result
+    by_name = fly(_scenario("depth-step"), stop_time=20.0)
+    by_value = fly(_scenario("depth-step"), stop_time=20.0,
+                   overrides=["controller.channel=1", "plant.dynamics=2"])
     np.testing.assert_array_equal(by_name["plant.depth"], by_value["plant.depth"])
     assert abs(by_name["plant.depth"][-1] - 6.0) < 0.3  # the 10 s step to 6 ft is flown

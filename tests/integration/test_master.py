@@ -11,6 +11,7 @@ from seasquirt.run import run_scenario
 from seasquirt.scenario import (Component, Connection, Experiment, Scenario, ScenarioError,
                                 load_scenario)
 from tests.probe import build_probe
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -99,10 +100,9 @@ def test_same_scenario_and_seed_are_bit_identical(built_fmus):
         **scenario.components,
         "plant": Component("plant", "SeaSquirtPlant",
                            {**scenario.components["plant"].parameters, "depth_noise_std": 0.1})}})
-    first = run_scenario(scenario, plot=False).result
-    second = run_scenario(scenario, plot=False).result
+    first, second = fly(scenario), fly(scenario)
     assert np.array_equal(first.data, second.data)
-    other_seed = run_scenario(scenario.with_experiment(seed=2), plot=False).result
+    other_seed = fly(scenario, seed=2)
     assert not np.array_equal(first["plant.depth_measured"], other_seed["plant.depth_measured"])
 
 

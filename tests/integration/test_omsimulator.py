@@ -30,9 +30,9 @@ from seasquirt.export import build_plan
 from seasquirt.omsimulator import (OMSIMULATOR_INSTALL_HINT, OMSimulatorInputError,
                                    check_ssp_for_omsimulator, read_result_mat,
                                    rows_after_each_step)
-from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
 from seasquirt.ssp import OMS_SSP, SSC, SSD, SSV, run_omsimulator, write_ssp
+from tests.support import fly
 
 from .test_hosts import RECORD, T, _difference, _from_after_step, _from_master
 
@@ -66,7 +66,7 @@ def mission(built_fmus, tmp_path_factory):
     """The whole autonomous mission: its SSP and our Jacobi run of it."""
     scenario = load_scenario("autonomous")
     ssp = write_ssp(build_plan(scenario), tmp_path_factory.mktemp("oms") / "autonomous.ssp")
-    result = run_scenario(scenario.with_experiment(mode="jacobi"), plot=False).result
+    result = fly(scenario, mode="jacobi")
     return {"ssp": ssp, "stop": scenario.experiment.stop_time,
             "jacobi": _from_master(result, "jacobi", T)}
 

@@ -20,10 +20,8 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from seasquirt.run import run_scenario
-from seasquirt.scenario import apply_overrides, load_scenario
 from tests.fmu_harness import ERROR, OK, WARNING, LogCapture, fmi_status
-from tests.support import T
+from tests.support import T, fly_output
 
 pytestmark = pytest.mark.integration
 
@@ -47,14 +45,10 @@ def _core_lines(log):
 
 @pytest.mark.parametrize("coefficient_set", sorted(COEFFICIENT_SETS))
 def test_the_autonomous_mission_is_the_same_with_either_core(built_fmus, coefficient_set):
-    scenario = apply_overrides(load_scenario("autonomous"),
-                               COEFFICIENT_SETS[coefficient_set] + WAVES_AND_CURRENT)
     fmu_dir = Path(built_fmus["SeaSquirtPlant"]).parent
-    runs = {}
-    for compiled in (True, False):
-        flown = apply_overrides(scenario, [f"plant.compiled_core={str(compiled).lower()}"])
-        runs[compiled] = run_scenario(flown, fmu_dir=fmu_dir, plot=False)
-        assert runs[compiled].error is None
+    runs = {compiled: fly_output("autonomous", fmu_dir=fmu_dir, overrides=(
+        COEFFICIENT_SETS[coefficient_set] + WAVES_AND_CURRENT
+        + [f"plant.compiled_core={str(compiled).lower()}"])) for compiled in (True, False)}
     assert _core_lines(runs[True].log) == ["plant: six-dof core: compiled C (libsixdof_core.so)"]
     assert _core_lines(runs[False].log) == ["plant: six-dof core: Python (compiled_core = false)"]
     compiled, python = runs[True].result, runs[False].result
