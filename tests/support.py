@@ -12,11 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
+from seasquirt.master import Master
+from seasquirt.results import Recorder
 from seasquirt.run import RunOutput, run_scenario
 from seasquirt.scenario import Scenario, apply_overrides, load_scenario
 from seasquirt_fmus.common.fmi import DEFAULT_STEP_SIZE
 
-__all__ = ["T", "oracle_reduced_step", "scenario_of", "fly_output", "fly", "copy_built_fmus"]
+__all__ = ["T", "oracle_reduced_step", "scenario_of", "fly_output", "fly", "fly_master",
+           "copy_built_fmus"]
 
 # The product's value, not a copy: test_design pins it to the thesis's 0.2 s.
 T = DEFAULT_STEP_SIZE  # [s] the sample period and communication step
@@ -95,6 +98,19 @@ def fly_output(scenario: str | Path | Scenario, *, stop_time: float | None = Non
 def fly(scenario: str | Path | Scenario, **options):
     """The recorded result of :func:`fly_output` (same keyword arguments)."""
     return fly_output(scenario, **options).result
+
+
+def fly_master(scenario: Scenario) -> tuple:
+    """Fly a scenario object through :class:`seasquirt.master.Master` alone: (Result, log).
+
+    For the tests of the master and of FMUs under it, without run_scenario's
+    summary, checkpoints and error capture: an FMU error raises.
+    """
+    with Master(scenario) as master:
+        master.initialize()
+        recorder = Recorder(master)
+        master.run(recorder)
+        return recorder.result(), list(master.log)
 
 
 def copy_built_fmus(built_fmus: dict, folder: Path) -> Path:

@@ -14,10 +14,9 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import build_fmus
-from seasquirt.master import Master
-from seasquirt.results import Recorder
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
 from tests.probe import build_probe
+from tests.support import fly_master
 
 pytestmark = pytest.mark.integration
 
@@ -59,11 +58,7 @@ def _run_probes(probe_variants, built_fmus, schedule, second_input, stop_time, m
         connections=(Connection("mission.depth_command", "one.u"),
                      Connection(second_input, "two.u")),
         order=("mission", "one", "two"), record=None)
-    with Master(scenario) as master:
-        master.initialize()
-        recorder = Recorder(master)
-        master.run(recorder)
-    return recorder.result()
+    return fly_master(scenario)[0]
 
 
 def test_both_variants_run_their_own_code_in_one_process(probe_variants, built_fmus):

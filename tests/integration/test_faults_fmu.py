@@ -7,9 +7,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from seasquirt.master import Master
-from seasquirt.results import Recorder
 from seasquirt.scenario import Component, Connection, Experiment, Scenario
+from tests.support import T, fly_master
 
 pytestmark = pytest.mark.integration
 
@@ -17,7 +16,7 @@ pytestmark = pytest.mark.integration
 SCHEDULE = "0 1 0 0; 1 2 0 0; 2 3 0 0"
 
 
-def _run(built_fmus, parameters, stop=3.0, h=0.2):
+def _run(built_fmus, parameters, stop=3.0, h=T):
     scenario = Scenario(
         "faults", "", Experiment(stop_time=stop, communication_step=h),
         {"mission": Component("mission", str(built_fmus["MissionSchedule"]),
@@ -25,13 +24,7 @@ def _run(built_fmus, parameters, stop=3.0, h=0.2):
          "faults": Component("faults", str(built_fmus["SignalFaultInjector"]), parameters)},
         (Connection("mission.depth_command", "faults.signal_in"),), ("mission", "faults"),
         None, "test")
-    with Master(scenario) as master:
-        master.initialize()
-        recorder = Recorder(master)
-        master.run(recorder)
-        result = recorder.result()
-        log = list(master.log)
-    return result, log
+    return fly_master(scenario)
 
 
 def test_model_description_is_clean(built_fmus):
