@@ -13,7 +13,7 @@ import pytest
 
 from seasquirt.campaign import load_campaign, plan_runs, scenario_for
 from seasquirt.metrics import spec_compliance
-from seasquirt.run import run_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -22,9 +22,7 @@ VEHICLE = 51
 
 def _fly(spec_name):
     spec = load_campaign(spec_name)
-    output = run_scenario(scenario_for(spec, plan_runs(spec)[VEHICLE]), plot=False)
-    assert output.error is None, output.error
-    return output.result
+    return fly(scenario_for(spec, plan_runs(spec)[VEHICLE]))
 
 
 @pytest.fixture(scope="module")

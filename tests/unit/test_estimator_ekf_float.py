@@ -389,13 +389,9 @@ SIXDOF_CHANNELS = {
 def test_sixdof_mission_records_replay_identically(built_fmus, scenario):
     from pathlib import Path
 
-    from seasquirt.run import run_scenario
-    from seasquirt.scenario import load_scenario
+    from tests.support import fly
 
-    fmu_dir = Path(built_fmus["SeaSquirtEstimator"]).parent
-    output = run_scenario(load_scenario(scenario), fmu_dir=fmu_dir, plot=False)
-    assert output.error is None, output.error
-    result = output.result
+    result = fly(scenario, fmu_dir=Path(built_fmus["SeaSquirtEstimator"]).parent)
     for channel, (measured, control, command) in SIXDOF_CHANNELS.items():
         if scenario == "fault-compass-noise" and channel == "heading":
             measured = "faults_heading.signal_out"
