@@ -26,17 +26,14 @@ import numpy as np
 import pytest
 
 from seasquirt.metrics import channel_metrics, summarize
-from seasquirt.run import run_scenario
-from seasquirt.scenario import load_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
 
 @pytest.fixture(scope="module")
 def autonomous(built_fmus):
-    output = run_scenario(load_scenario("autonomous"), plot=False)
-    assert output.error is None, output.error
-    return output.result
+    return fly("autonomous")
 
 
 def _normalised_tracking(result, channel):
@@ -125,10 +122,9 @@ def test_heading_turns_the_short_way_across_180(tmp_path, built_fmus):
         initial_heading = 170.0
         starboard_forward_setpoint_error = 0.0
         '''))
-    output = run_scenario(load_scenario(str(scenario_file)), plot=False)
-    assert output.error is None, output.error
-    heading = output.result["plant.heading"]
-    turn = output.result.time >= 30.0
+    result = fly(scenario_file)
+    heading = result["plant.heading"]
+    turn = result.time >= 30.0
     # 170 -> -170 is 20 deg clockwise through 180: |heading| never drops towards 0.
     assert np.min(np.abs(heading[turn])) > 150.0
-    assert np.mean(heading[output.result.time > 60.0]) == pytest.approx(-170.0, abs=3.0)
+    assert np.mean(heading[result.time > 60.0]) == pytest.approx(-170.0, abs=3.0)

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from seasquirt.metrics import CHANNELS, SPEC_UNITS, spec_compliance
-from seasquirt.run import run_scenario
-from seasquirt.scenario import apply_overrides, load_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -22,10 +21,7 @@ OPTIONS = ("controller_heading.mixing_priority=speed", "estimator_depth.pitch_ra
 
 
 def _fly(overrides=()):
-    output = run_scenario(apply_overrides(load_scenario("autonomous-fast"), list(overrides)),
-                          plot=False)
-    assert output.error is None, output.error
-    result = output.result
+    result = fly("autonomous-fast", overrides=overrides)
     met = {}
     for channel in ("depth", "heading"):
         measured, command, _, _ = CHANNELS[channel]

@@ -43,11 +43,10 @@ from seasquirt.container import write_container
 from seasquirt.export import build_plan
 from seasquirt.metrics import step_metrics, wrap_deg_array
 from seasquirt.osp import write_osp
-from seasquirt.run import run_scenario
 from seasquirt.scenario import load_scenario
 from seasquirt.ssp import write_ssp
 from tests.host_process import HOSTS_EXTRA, run_host
-from tests.support import T
+from tests.support import T, fly
 
 pytestmark = pytest.mark.integration
 
@@ -156,11 +155,9 @@ def runs(built_fmus, tmp_path_factory):
     fmpy_data = np.load(npz)
 
     found = {
-        "gs": _from_master(run_scenario(_scenario(T), plot=False).result, "gs", T),
-        "jacobi": _from_master(run_scenario(_scenario(T, "jacobi"), plot=False).result,
-                               "jacobi", T),
-        "jacobi/4": _from_master(run_scenario(_scenario(QUARTER, "jacobi"), plot=False).result,
-                                 "jacobi/4", QUARTER),
+        "gs": _from_master(fly(_scenario(T)), "gs", T),
+        "jacobi": _from_master(fly(_scenario(T, "jacobi")), "jacobi", T),
+        "jacobi/4": _from_master(fly(_scenario(QUARTER, "jacobi")), "jacobi/4", QUARTER),
     }
     # libcosim in a child process each: an FMU failing in it ends that process.
     for label, config, h in (("libcosim ssp", ssp_t, T), ("libcosim osp", osp_t.parent, T),
@@ -346,12 +343,12 @@ def test_depth_step_scenario_in_libcosim_and_the_container(built_fmus, tmp_path)
     keys = ["plant.depth", "controller.control"]
     _, values = run_host("libcosim", write_ssp(plan, tmp_path / "d.ssp"), 30.0, keys,
                          out=tmp_path / "libcosim.npz")
-    jacobi = run_scenario(scenario.with_experiment(mode="jacobi"), plot=False).result
+    jacobi = fly(scenario, mode="jacobi")
     np.testing.assert_allclose(values["plant.depth"][:-1], jacobi["plant.depth"][1:],
                                rtol=0, atol=EXACT)
     np.testing.assert_allclose(values["controller.control"], jacobi["controller.control"],
                                rtol=0, atol=EXACT)
-    gauss_seidel = run_scenario(scenario, plot=False).result
+    gauss_seidel = fly(scenario)
     result = simulate_fmu(str(write_container(plan, tmp_path / "d.fmu")), stop_time=30.0,
                           step_size=T, output_interval=T, output=keys)
     np.testing.assert_allclose(result["plant.depth"][:-1], gauss_seidel["plant.depth"],

@@ -13,8 +13,7 @@ import pytest
 
 from seasquirt.studies.beyond.lag import lag_overrides
 from seasquirt.metrics import SPEC_UNITS, spec_compliance
-from seasquirt.run import run_scenario
-from seasquirt.scenario import apply_overrides, load_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -23,13 +22,8 @@ LAG = 0.5  # [s]
 
 @pytest.fixture(scope="module")
 def flights(built_fmus):
-    results = {}
-    for mode in ("ignored", "known"):
-        scenario = apply_overrides(load_scenario("autonomous"), list(lag_overrides(LAG, mode)))
-        output = run_scenario(scenario, plot=False)
-        assert output.error is None, output.error
-        results[mode] = output.result
-    return results
+    return {mode: fly("autonomous", overrides=list(lag_overrides(LAG, mode)))
+            for mode in ("ignored", "known")}
 
 
 def _in_spec(result, channel):
