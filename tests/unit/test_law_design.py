@@ -4,7 +4,7 @@ import math
 
 from seasquirt.campaign.plan import plan_runs
 from seasquirt.campaign.spec import load_campaign
-from seasquirt.law_design import DESIGNS, FIXED_PD, _ablation, choose, design_spec
+from seasquirt.law_design import DESIGNS, FIXED_PD, _ablation, choose, design_spec, report
 
 
 def _summary(label, depth_share, vehicles, heading=1.0, thrust=0.2, envelope=0.0):
@@ -41,3 +41,14 @@ def test_the_ablation_undoes_one_change_at_a_time_toward_the_default():
     assert steps[0] is bare and steps[-1] is FIXED_PD and DESIGNS[0] in steps
     for before, after in zip(steps, steps[1:-1]):
         assert len(set(before.fixed.items()) - set(after.fixed.items())) >= 1
+
+
+def test_the_report_says_when_no_design_met_the_other_targets():
+    rough = [_summary("a", 0.80, 0.45, thrust=0.5), _summary("b", 0.82, 0.50, thrust=0.6),
+             _summary("fixed PD", 0.77, 0.40, thrust=0.5)]
+    text = report(rough, choose(rough[:-1]), None, 200)
+    assert "Chosen: **b** (no design meets the other targets" in text
+    smooth = [_summary("a", 0.80, 0.45), _summary("b", 0.82, 0.50, thrust=0.6),
+              _summary("fixed PD", 0.77, 0.40)]
+    assert "Chosen: **a** (1 of 2 designs meet the other targets)" in report(
+        smooth, choose(smooth[:-1]), None, 200)
