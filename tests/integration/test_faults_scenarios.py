@@ -21,8 +21,8 @@ import math
 import numpy as np
 import pytest
 
-from seasquirt.run import run_scenario
-from seasquirt.scenario import builtin_scenarios, load_scenario
+from seasquirt.scenario import builtin_scenarios
+from tests.support import copy_built_fmus, fly
 
 pytestmark = pytest.mark.integration
 
@@ -34,25 +34,13 @@ HEADING_MARGIN = 6.0  # [deg] nominal heading steps already reach 16.7 deg (desi
 
 
 def _run(fmu_dir, name, stop=STOP, **overrides):
-    scenario = load_scenario(name).with_experiment(stop_time=stop)
-    if overrides:
-        from seasquirt.scenario import apply_overrides
-        scenario = apply_overrides(scenario, [f"{k}={v}" for k, v in overrides.items()])
-    output = run_scenario(scenario, plot=False, fmu_dir=fmu_dir)
-    assert output.error is None, output.error
-    assert np.isfinite(output.result.data).all(), f"{name}: a recorded output is not finite"
-    return output.result
+    return fly(name, stop_time=stop, overrides=overrides, fmu_dir=fmu_dir, finite=True)
 
 
 @pytest.fixture(scope="module")
 def fmu_dir(built_fmus, tmp_path_factory):
-    """A private copy of the built FMUs: every run of this module uses the same build
-    even if another session rebuilds build/fmus meanwhile."""
-    import shutil
-    folder = tmp_path_factory.mktemp("fmus")
-    for path in built_fmus.values():
-        shutil.copy2(path, folder / path.name)
-    return folder
+    """Every run of this module uses the same build even if build/fmus is rebuilt meanwhile."""
+    return copy_built_fmus(built_fmus, tmp_path_factory.mktemp("fmus"))
 
 
 @pytest.fixture(scope="module")

@@ -25,6 +25,7 @@ from seasquirt.master import Master
 from seasquirt.results import read_csv
 from seasquirt.run import run_scenario
 from seasquirt.scenario import Component, load_scenario
+from tests.support import copy_built_fmus
 
 pytestmark = pytest.mark.integration
 
@@ -57,11 +58,7 @@ Path(out).write_bytes(pickle.dumps((output.result.time, output.result.data,
 def fmu_dir(built_fmus, tmp_path_factory):
     """A private copy of the built FMUs: other sessions may rebuild build/fmus mid-test,
     and a checkpoint rightly refuses to resume into a different build."""
-    import shutil
-    folder = tmp_path_factory.mktemp("fmus")
-    for path in built_fmus.values():
-        shutil.copy2(path, folder / path.name)
-    return folder
+    return copy_built_fmus(built_fmus, tmp_path_factory.mktemp("fmus"))
 
 
 def _scenario(name, stop, controller=None, mode="gauss-seidel", h=0.2):

@@ -10,8 +10,7 @@ bit-reproducible, so the counts are exact; docs/beyond.md has seeds 1-5.
 import pytest
 
 from seasquirt.metrics import spec_compliance
-from seasquirt.run import run_scenario
-from seasquirt.scenario import apply_overrides, load_scenario
+from tests.support import fly
 
 pytestmark = pytest.mark.integration
 
@@ -19,10 +18,7 @@ SEGMENT = 480.0  # [s]
 
 
 def _slow_segment_in_spec(overrides=()):
-    scenario = apply_overrides(load_scenario("autonomous-speeds"), list(overrides))
-    output = run_scenario(scenario.with_experiment(stop_time=2 * SEGMENT), plot=False)
-    assert output.error is None, output.error
-    result = output.result
+    result = fly("autonomous-speeds", stop_time=2 * SEGMENT, overrides=overrides)
     compliance = spec_compliance(result.time, result["plant.depth"],
                                  result["mission.depth_command"], after=SEGMENT + 200.0)
     assert compliance.steps == 4
