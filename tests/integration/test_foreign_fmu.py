@@ -19,7 +19,7 @@ from seasquirt.run import run_scenario
 from seasquirt.scenario import ScenarioError, builtin_scenarios, load_scenario
 from seasquirt_fmus.common.ports import ESTIMATOR_TO_CONTROLLER
 from tests.own_fmus import NAN_AFTER
-from tests.support import T
+from tests.support import T, fly_output
 
 pytestmark = pytest.mark.integration
 
@@ -104,8 +104,7 @@ def test_the_pd_flies_autonomous_and_the_inputs_it_lacks_are_a_warning(tmp_path,
 
 def test_a_controller_without_state_estimate_is_warned_about(tmp_path, own_fmus, built_fmus):
     fmu = own_fmus.python_pd("no_state_estimate")
-    scenario = load_scenario(str(_beside(tmp_path, fmu))).with_experiment(stop_time=2.0)
-    output = run_scenario(scenario, plot=False)
+    output = fly_output(_beside(tmp_path, fmu), stop_time=2.0)  # warned, and flown
     warning = output.summary["warnings"][0]
     assert "state_estimate" in _unfed(fmu, built_fmus)
     assert warning.startswith(f"controller_depth ({fmu.name}) has no input for ")
