@@ -38,6 +38,7 @@ This module re-exports their public names, so ``from seasquirt.master import
 from __future__ import annotations
 
 import difflib
+import re
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,12 @@ __all__ = ["Master", "SimulationError", "LogRecord", "chain_hooks", "progress_ho
            "default_fmu_dir", "resolve_fmu", "message_text", "STATUS_NAMES"]
 
 LOG_CAPACITY = 100_000  # FMU log messages kept in memory (all are counted)
+_ARRAY_INDEX = re.compile(r"\[(\d+(?:,\d+)*)\]$")
+
+
+def _index_letters(match) -> str:
+    """``[3,2]`` -> ``[i,j]``: the shape of an array element's index."""
+    return "[" + ",".join("ijk"[:match.group(1).count(",") + 1]) + "]"
 
 
 class Master:
@@ -174,6 +181,8 @@ class Master:
         settable = sorted(p.name for p in instance.ports.values()
                           if p.causality in ("parameter", "input"))
         close = difflib.get_close_matches(name, settable, n=1)
+        # a table's cells are shown once, as the array they flatten (schedule[i,j])
+        settable = sorted({_ARRAY_INDEX.sub(_index_letters, n) for n in settable})
         new = renamed_to(name, instance.ports, declarations(model_name))
         shown = ", ".join(settable[:12]) + (f", ... ({len(settable)} in all)"
                                            if len(settable) > 12 else "")

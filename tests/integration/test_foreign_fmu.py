@@ -59,7 +59,8 @@ def test_an_inherited_parameter_the_fmu_lacks_names_its_base_and_the_unset(tmp_p
         Master(load_scenario(str(path)))
     assert str(error.value) == (
         f"{path}: component 'controller_depth' (MissionSchedule.fmu) has no parameter "
-        "'channel'; its parameters and inputs: sample_time, schedule; 'channel' is inherited "
+        "'channel'; its parameters and inputs: sample_time, schedule, schedule[i,j], "
+        "schedule_rows; 'channel' is inherited "
         f"from {builtin_scenarios()['autonomous']}: drop it with unset = [\"channel\"] in "
         "[components.controller_depth]")
     assert main(["run", str(path), "--out", str(tmp_path), "--quiet"]) == 2
