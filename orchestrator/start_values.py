@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 
 from .scenario_layers import FORMER_NAMES, ScenarioError
 
-__all__ = ["Declarations", "declarations", "choice_items", "start_value", "renamed_to",
-           "rename_hint", "numeric_form", "FORMER_NAMES"]
+__all__ = ["Declarations", "declarations", "choice_items", "start_value", "fmu_start_values",
+           "renamed_to", "rename_hint", "numeric_form", "FORMER_NAMES"]
 
 _KINDS = {"Real": "a number", "Integer": "an integer", "Boolean": "true or false",
           "String": "a string"}
@@ -253,4 +253,51 @@ def numeric_form(parameters: dict, variables: dict, declared: Declarations, *,
             raise ScenarioError(f"{where}.{name}: {error}") from None
         del converted[name]
         converted.update(values)
+    return converted
+
+
+def fmu_start_values(fmu, values: dict) -> dict:
+    """``values`` as fmpy's ``simulate_fmu(start_values=...)`` takes them for our FMU ``fmu``.
+
+    A choice given by its item name becomes the item's value (fmpy sets an
+    Integer and would refuse the name), a table given as text becomes its
+    numeric variables, and every value is checked against the modelDescription
+    as the master checks it::
+
+        from fmpy import simulate_fmu
+        from seasquirt.start_values import fmu_start_values
+        fmu = "build/fmus/PolePlacementController.fmu"
+        simulate_fmu(fmu, start_values=fmu_start_values(fmu, {"channel": "heading"}))
+
+    Parameters
+    ----------
+    fmu : str or Path
+        The .fmu file.
+    values : dict
+        ``{parameter: value}`` as a scenario writes them.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ScenarioError
+        Naming the parameter, the value and what the FMU accepts.
+    """
+    from fmpy import read_model_description
+
+    description = read_model_description(str(fmu))
+    variables = {v.name: v for v in description.modelVariables}
+    declared = declarations(description.modelName)
+    where = f"{fmu}"
+    converted = {}
+    for name, value in numeric_form(dict(values), variables, declared, where=where).items():
+        variable = variables.get(name)
+        if variable is None:
+            new = renamed_to(name, variables, declared)
+            hint = f"; it was renamed to {new!r}" if new else ""
+            raise ScenarioError(f"{where}: no parameter {name!r}{hint}")
+        converted[name] = start_value(variable, value, where=f"{where}: {name}",
+                                      declared=declared)[1]
     return converted

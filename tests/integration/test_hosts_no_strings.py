@@ -236,3 +236,25 @@ def test_a_choice_by_item_value_flies_as_by_name(built_fmus):
                    overrides=["controller.channel=1", "plant.dynamics=2"])
     np.testing.assert_array_equal(by_name["plant.depth"], by_value["plant.depth"])
     assert abs(by_name["plant.depth"][-1] - 6.0) < 0.3  # the 10 s step to 6 ft is flown
+
+
+def test_fmpy_users_give_names_and_text_and_the_fmu_gets_numbers(built_fmus):
+    """fmu_start_values: what fmpy's simulate_fmu needs for a choice by name and a table by text."""
+    from fmpy import simulate_fmu
+
+    from seasquirt.start_values import fmu_start_values
+
+    mission = built_fmus["MissionSchedule"]
+    values = fmu_start_values(mission, {"schedule": "0 5 0 0; 10 7 45 1.68"})
+    assert "schedule" not in values and values["schedule_rows"] == 2
+    rows = simulate_fmu(str(mission), stop_time=20.0, output_interval=0.2, start_values=values)
+    # fmpy stamps t_n with the output of the step from t_{n-1}: the command valid then
+    late = rows["time"] > 10.0 + 1e-9
+    assert np.all(rows["depth_command"][late] == 7.0)
+    assert np.all(rows["depth_command"][~late] == 5.0)
+    assert np.all(rows["heading_command"][late] == 45.0)
+    controller = built_fmus["PolePlacementController"]
+    assert fmu_start_values(controller, {"channel": "heading", "mixing_priority": "speed"}) == {
+        "channel": 2, "mixing_priority": 2}
+    with pytest.raises(ScenarioError, match="no parameter 'model'; it was renamed to 'dynamics'"):
+        fmu_start_values(built_fmus["SeaSquirtPlant"], {"model": "reduced"})
