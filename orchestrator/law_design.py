@@ -153,10 +153,10 @@ def report(selection: list, chosen: dict, reported: list | None, select_runs: in
     meeting = [s["label"] for s in selection[:-1] if _meets_the_other_targets(s)]
     why = (f"{len(meeting)} of {len(selection) - 1} designs meet the other targets"
            if meeting else
-           "no design meets the other targets (the thrust std here is the delivered "
-           "thrust's after 200 s, step transients included, stricter than the holds "
-           "alone), so the choice is by depth steps alone")
-    lines += ["", f"Chosen: **{chosen['label']}** ({why}).", ""]
+           "no design meets the other targets, so the choice is by depth steps alone; the "
+           "thrust std here is the delivered thrust's after 200 s, step transients "
+           "included, stricter than in the holds alone")
+    lines += ["", f"Chosen: **{chosen['label']}**: {why}.", ""]
     if reported:
         lines += [f"On the other vehicles ({select_runs + 1} to 1000), which the choice never "
                   "saw: the chosen design, then one change at a time back toward the default, "

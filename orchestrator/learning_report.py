@@ -353,7 +353,9 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
 - **LQG**, **SM**: the same loop with adaptive LQG or sliding mode on both channels;
 - **fixed PD (depth)**: the same estimator, a fixed PD on its depth state, rate and c through
   the thrust map's inverse (8 lbf/ft, 12 lbf s/ft; `RobustController` with `feedback =
-  estimate`, scenario `autonomous-fixed-pd`): the reference every adaptive depth law must beat;
+  estimate`, scenario `autonomous-fixed-pd`): the reference every adaptive depth law must beat
+  (the depth law's design, chosen on the first 200 vehicles and reported on the other 800:
+  [law-design.md](law-design.md));
 - **PP without the hold trim**: PP with `hold_integral_time` 0 on both controllers: the laws
   hold whatever offset the frozen parameters leave (controller readme);
 - **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0), as

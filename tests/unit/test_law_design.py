@@ -47,8 +47,8 @@ def test_the_report_says_when_no_design_met_the_other_targets():
     rough = [_summary("a", 0.80, 0.45, thrust=0.5), _summary("b", 0.82, 0.50, thrust=0.6),
              _summary("fixed PD", 0.77, 0.40, thrust=0.5)]
     text = report(rough, choose(rough[:-1]), None, 200)
-    assert "Chosen: **b** (no design meets the other targets" in text
+    assert "Chosen: **b**: no design meets the other targets" in text
     smooth = [_summary("a", 0.80, 0.45), _summary("b", 0.82, 0.50, thrust=0.6),
               _summary("fixed PD", 0.77, 0.40)]
-    assert "Chosen: **a** (1 of 2 designs meet the other targets)" in report(
+    assert "Chosen: **a**: 1 of 2 designs meet the other targets." in report(
         smooth, choose(smooth[:-1]), None, 200)
