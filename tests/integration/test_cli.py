@@ -60,9 +60,9 @@ def test_rejected_parameter_names_the_fmu_parameter_and_value_on_stderr(tmp_path
                  "--set", "plant.net_buoyancy=1e308"])
     assert code == 2
     error = capsys.readouterr().err.strip().splitlines()[-1]
-    assert error.startswith("seasquirt: error: plant (SeaSquirtPlant.fmu): "
-                            "fmi2SetReal(net_buoyancy) at t = 0 s returned ERROR: ")
-    assert "net_buoyancy = 1e+308 is outside" in error
+    # refused before any FMU is set: the modelDescription's min/max name the range
+    assert error.startswith("seasquirt: error: ") and error.endswith(
+        "plant.net_buoyancy = 1e+308 is outside its range [-50, 50] lbf (the FMU's min/max)")
 
 
 def test_run_stopped_by_an_fmu_says_which_when_and_why_on_stderr(tmp_path, capsys, built_fmus):
