@@ -383,19 +383,22 @@ def default_fmu_dir() -> Path:
     return cache_root() / "build" / sources_hash()
 
 
-def ensure_built(fmu_dir: Path | None = None) -> Path:
+def ensure_built(fmu_dir: Path | None = None, *, fmi3: bool = False) -> Path:
     """Build the FMUs into ``fmu_dir`` (default folder) if any is missing; return the folder.
 
-    The build runs in a child process: pythonfmu's builder imports each slave
-    class, and those modules must not be left in the interpreter that then
-    loads the FMUs.
+    With ``fmi3`` the FMI 3.0 twins are wanted too, in ``fmi3_dir(fmu_dir)``,
+    and the returned folder is theirs. The build runs in a child process:
+    pythonfmu's builder imports each slave class, and those modules must not be
+    left in the interpreter that then loads the FMUs.
     """
     fmu_dir = Path(fmu_dir or default_fmu_dir())
-    missing = [s.model_name for s in discover() if not (fmu_dir / f"{s.model_name}.fmu").exists()]
+    wanted = [fmu_dir] + ([fmi3_dir(fmu_dir)] if fmi3 else [])
+    missing = [s.model_name for s in discover() for folder in wanted
+               if not (folder / f"{s.model_name}.fmu").exists()]
     if missing:
-        print(f"seasquirt: building the FMUs into {fmu_dir} (first use)", file=sys.stderr)
-        # FMI 2.0 only: the master runs those (``seasquirt build`` makes the twins too)
-        completed = subprocess.run([sys.executable, "-m", "seasquirt.build", "--fmi", "2",
+        print(f"seasquirt: building the FMUs into {wanted[-1]} (first use)", file=sys.stderr)
+        completed = subprocess.run([sys.executable, "-m", "seasquirt.build",
+                                    "--fmi", "both" if fmi3 else "2",
                                     "--dest", str(fmu_dir)], stdout=subprocess.DEVNULL,
                                    stderr=subprocess.PIPE, text=True)
         if completed.returncode != 0:
@@ -403,7 +406,7 @@ def ensure_built(fmu_dir: Path | None = None) -> Path:
                              f"{completed.stderr.strip()[-2000:]}")
         if completed.stderr.strip():
             print(completed.stderr.strip(), file=sys.stderr)
-    return fmu_dir
+    return wanted[-1]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

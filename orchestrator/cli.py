@@ -44,11 +44,14 @@ def cmd_run(args) -> int:
     if changes:
         scenario = scenario.with_experiment(**changes)
     out_dir = Path(args.out) if args.out else Path("results") / scenario.name
+    fmu_dir = args.fmu_dir
+    if args.fmi == "3":  # the twins beside the FMI 2.0 folder, built when missing
+        fmu_dir = build.ensure_built(fmu_dir, fmi3=True)
     print(f"running {scenario.name} ({scenario.source})", file=sys.stderr)
     from .checkpoint import CheckpointError
 
     try:
-        output = run_scenario(scenario, out_dir=out_dir, fmu_dir=args.fmu_dir,
+        output = run_scenario(scenario, out_dir=out_dir, fmu_dir=fmu_dir,
                               progress=None if args.quiet else progress_printer(),
                               echo_log=args.verbose, plot=not args.no_plot,
                               checkpoint_every=args.checkpoint_every,
@@ -108,6 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="override the scenario seed")
     run.add_argument("--stop-time", type=float, help="override the stop time [s]")
     run.add_argument("--mode", choices=("gauss-seidel", "jacobi"), help="master algorithm")
+    run.add_argument("--fmi", choices=("2", "3"), default="2",
+                     help="FMI generation of the FMUs named by model name: 3 takes the FMI 3.0 "
+                          "twins from the folder beside the FMI 2.0 one (build/fmus3); an FMU "
+                          "given by path runs as the generation it is")
     run.add_argument("--set", action="append", metavar="COMPONENT.PARAMETER=VALUE",
                      help="override a component parameter (repeatable)")
     run.add_argument("--no-plot", action="store_true", help="skip the PNG")

@@ -49,6 +49,7 @@ from .build import default_fmu_dir
 from .fmpy_api import raw_functions
 from .fmu_log import STATUS_NAMES, LogRecord, SimulationError, drop_sink, make_callbacks, \
     message_text
+from .fmi3_master import Fmi3AsFmi2, fmi_version, load_fmi3
 from .fmu_lookup import load_fmu, resolve_fmu
 from .master_checks import contract_warnings, non_finite_inputs, unrecorded_non_finite
 from .scenario import Scenario, ScenarioError, component_seed
@@ -128,13 +129,16 @@ class Master:
 
     def _instantiate(self, component, fmu_dir) -> Instance:
         path = resolve_fmu(component.fmu, fmu_dir)
-        description, unzip_dir = load_fmu(path)
+        # An FMI 3.0 FMU runs as one, behind the FMU2Slave calls this master makes.
+        generation3 = fmi_version(path) == "3.0"
+        description, unzip_dir = load_fmi3(path) if generation3 else load_fmu(path)
         variables = {v.name: v for v in description.modelVariables}
         ports = {v.name: Port(v.name, v.type, v.valueReference, v.unit or "", v.causality,
                               v.variability, v.start) for v in variables.values()}
-        fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
-                        modelIdentifier=description.coSimulation.modelIdentifier,
-                        instanceName=component.name)
+        slave_class = Fmi3AsFmi2 if generation3 else FMU2Slave
+        fmu = slave_class(guid=description.guid, unzipDirectory=unzip_dir,
+                          modelIdentifier=description.coSimulation.modelIdentifier,
+                          instanceName=component.name)
         fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         continuous = any(p.causality == "output" and p.variability == "continuous"
                          for p in ports.values())
