@@ -1,6 +1,7 @@
 """Exports of a scenario for third-party hosts: SSP, OSP-IS and a closed-loop container FMU.
 
     seasquirt export ssp SCENARIO [--out PATH]         an .ssp (libcosim, fmpy's SSP runner)
+    seasquirt export ssp SCENARIO --fmi 3              the same of the FMI 3.0 twins
     seasquirt export osp SCENARIO [--out DIR]          OspSystemStructure.xml + the FMUs (libcosim)
     seasquirt export container SCENARIO [--out PATH]   one FMU holding the closed loop
 
@@ -43,7 +44,15 @@ def _scenario_from_args(args) -> Scenario:
 
 def cmd_export(args) -> int:
     scenario = _scenario_from_args(args)
-    plan = build_plan(scenario, args.fmu_dir)
+    fmu_dir = args.fmu_dir
+    if args.fmi == "3":
+        if args.format != "ssp":
+            print(f"seasquirt: error: --fmi 3 exports an SSP only: {args.format}'s host "
+                  "(libcosim, fmpy's FMUContainer) loads FMI 2.0 FMUs", file=sys.stderr)
+            return 2
+        from .build import ensure_built
+        fmu_dir = ensure_built(fmu_dir, fmi3=True)
+    plan = build_plan(scenario, fmu_dir)
     for connection in plan.left_out:
         print(f"seasquirt: warning: {connection.source} -> {connection.target} of "
               f"{connection.origin} is left out: {connection.target_component}'s FMU has no "
@@ -76,6 +85,9 @@ def register(subparsers) -> None:
     parser.add_argument("--stop-time", type=float, help="override the stop time [s]")
     parser.add_argument("--communication-step", type=float,
                         help="host communication step h = T/k [s] (default: the scenario's)")
+    parser.add_argument("--fmi", choices=("2", "3"), default="2",
+                        help="FMI generation of the FMUs named by model name (3: the FMI 3.0 "
+                             "twins, build/fmus3; SSP only)")
     parser.set_defaults(func=cmd_export)
 
 

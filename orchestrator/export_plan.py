@@ -26,6 +26,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from .fmi3_master import fmi_version, load_fmi3
 from .master import resolve_fmu
 from .scenario import Scenario, ScenarioError, component_seed, expand_connections
 from .start_values import declarations, numeric_form, rename_hint, renamed_to, start_value
@@ -139,9 +140,14 @@ def _typed(scenario: Scenario, component: str, description, values: dict) -> dic
 def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
     """Resolve ``scenario`` against the built FMUs (no FMU is instantiated)."""
     fmu_paths, variables, model_names, descriptions = {}, {}, {}, {}
+    generation3 = set()
     for name in scenario.order:
         path = resolve_fmu(scenario.components[name].fmu, fmu_dir)
-        description = read_model_description(str(path))
+        if fmi_version(path) == "3.0":  # read as the master reads it (FMI 2.0 types)
+            generation3.add(name)
+            description = load_fmi3(path)[0]
+        else:
+            description = read_model_description(str(path))
         fmu_paths[name] = path
         variables[name] = _variables(description)
         model_names[name] = description.modelName
@@ -156,9 +162,23 @@ def build_plan(scenario: Scenario, fmu_dir: Path | None = None) -> ExportPlan:
         if "sample_time" in variables[name] and "sample_time" not in values:
             values["sample_time"] = scenario.experiment.step_size
         parameters[name] = _typed(scenario, name, descriptions[name], values)
+        if name in generation3:
+            parameters[name] = _fmi3_names(parameters[name], descriptions[name])
     connections, left_out = _expand(scenario, variables)
     return ExportPlan(scenario, fmu_paths, variables, connections, parameters, model_names,
                       left_out)
+
+
+def _fmi3_names(typed: dict, view) -> dict:
+    """``typed`` with a table's text under its FMI 3.0 name, ``<table>_text``.
+
+    An SSP 1.0 parameter set holds no array, so an FMI 3.0 table (a Float64
+    array whose row count is a structural parameter) is set by its text; the
+    master's view of the FMU shows that String under the table's own name.
+    """
+    texts = set(declarations(view.modelName).tables)
+    return {f"{name}_text" if name in texts and type_ == "String" else name: (type_, value)
+            for name, (type_, value) in typed.items()}
 
 
 def _expand(scenario: Scenario, variables: dict) -> tuple:
