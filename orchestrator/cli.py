@@ -15,8 +15,8 @@ import os
 import sys
 from pathlib import Path
 
-from . import build, campaign, check, export, grade, law_design, learning, studies, template
-from .studies import beyond
+from . import build, campaign, check, export, grade, studies, template
+from .studies import beyond, law_design, learning
 from .master import SimulationError, default_fmu_dir
 from .scenario import ScenarioError, apply_overrides, format_builtin_scenarios, load_scenario
 

@@ -45,9 +45,9 @@ from .grade_fmu import (CHANNELS, DEFAULT_PROFILE, GradeError, UserFmu, controll
                         read_user_fmu, unset_parameters, write_grade_scenario)
 from .grade_report import (FIGURE_FILE, JSON_FILE, REPORT_FILE, TRACE_COLUMNS, GradeRow,
                            counts, plot_nominal, write_grade_json, write_grade_md)
-from .learning import DEFAULT_OUT as LEARNING_OUT
-from .learning import ROWS, learning_spec
-from .learning_report import row_summary
+from .studies.learning import DEFAULT_OUT as LEARNING_OUT
+from .studies.learning import ROWS, learning_spec
+from .studies.learning_report import row_summary
 from .scenario import load_scenario
 
 __all__ = ["run_grade", "fly_trace", "vehicle_spec", "nominal_spec", "builtin_rows",

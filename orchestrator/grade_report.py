@@ -1,8 +1,8 @@
 """What a grade writes: ``grade.json``, ``grade.md`` and the nominal mission's figure.
 
-Every number comes from :func:`seasquirt.learning_report.row_summary` of a row's
+Every number comes from :func:`seasquirt.studies.learning_report.row_summary` of a row's
 campaign table, the aggregation docs/learning.md is written from, and the
-learning table is that report's own (:func:`~seasquirt.learning_report.results_table`),
+learning table is that report's own (:func:`~seasquirt.studies.learning_report.results_table`),
 so a grade judges the user's controller exactly as the learning study judges
 the built-in laws.
 """
@@ -15,7 +15,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .learning_report import results_table, step_size_table, targets_paragraph
+from .studies.learning_report import results_table, step_size_table, targets_paragraph
 from .metrics import LATE_START
 from .results import atomic_write_text
 

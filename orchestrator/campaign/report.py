@@ -127,7 +127,7 @@ def plot_summary(rows: list, path: Path, spec: CampaignSpec) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..ceiling import FIT_COLUMNS
+    from ..studies.ceiling import FIT_COLUMNS
     from ..plot import save_png
     varied = [c for c in rows[0] if c not in METRIC_COLUMNS and c not in FIT_COLUMNS
               and c not in ("run", "seed", "error") and not c.startswith(HASH_PREFIX)]

@@ -62,7 +62,7 @@ def _columns(runs: list, spec: CampaignSpec) -> list:
     value_columns += [key for key in spec.fixed if key not in value_columns]
     fit_columns = []
     if spec.ceiling:
-        from ..ceiling import FIT_COLUMNS
+        from ..studies.ceiling import FIT_COLUMNS
         fit_columns = list(FIT_COLUMNS)
     return (["run", "seed"] + value_columns + fit_columns + list(METRIC_COLUMNS)
             + list(segment_columns(segment_count(spec))) + hash_columns(base_scenario(spec))

@@ -36,7 +36,7 @@ the scenario file its own relative paths (``extends``, ``fmu``) resolve against
 the scenario's folder (:mod:`seasquirt.scenario`).
 
 ``ceiling = true`` makes each run the learning study's ceiling
-(:mod:`seasquirt.ceiling`): an identification run of the vehicle with its
+(:mod:`seasquirt.studies.ceiling`): an identification run of the vehicle with its
 vertical thruster calibrated and the scenario's adaptive loop, a least-squares
 fit of the reduced depth model to it (c from the quiet holds), then the run
 that is recorded: the same vehicle, thruster calibrated, the depth estimator
@@ -261,7 +261,7 @@ def campaign_from_data(data: dict, source: str, base_dir: Path) -> CampaignSpec:
         segment_length=None if segment_length is None else float(segment_length))
     scenario = base_scenario(spec)  # fail now, with the spec's name, if the scenario is wrong
     if ceiling:
-        from ..ceiling import ESTIMATOR, PLANT
+        from ..studies.ceiling import ESTIMATOR, PLANT
         missing = [c for c in (PLANT, ESTIMATOR, "mission") if c not in scenario.components]
         if missing:
             raise CampaignError(f"{source}: ceiling = true needs components {missing} in "

@@ -123,7 +123,7 @@ def evaluate_run(spec_payload: dict, run: dict, fmu_dir: str | None = None) -> d
     fmu_path = Path(fmu_dir) if fmu_dir else None
     try:
         if spec.ceiling:
-            from ..ceiling import run_ceiling
+            from ..studies.ceiling import run_ceiling
             output, fit_columns, error = run_ceiling(scenario, fmu_path)
             if error:
                 return failed_row(spec, run, error, scenario, fmu_dir, output.summary,

@@ -14,7 +14,7 @@ from seasquirt.campaign import read_rows
 from seasquirt.cli import main
 from seasquirt.grade import run_grade
 from seasquirt.grade_report import COUNT_KEYS
-from seasquirt.learning import run_rows
+from seasquirt.studies.learning import run_rows
 from tests.grade_fmus import build_hanging, build_zero_thrust
 # A 2-worker loopback cluster for the module, and rows compared run by run without
 # their timing: the campaign tests'.

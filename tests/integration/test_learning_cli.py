@@ -3,9 +3,9 @@
 import pytest
 
 from seasquirt.campaign import read_rows
-from seasquirt.ceiling import FIT_COLUMNS
+from seasquirt.studies.ceiling import FIT_COLUMNS
 from seasquirt.cli import main
-from seasquirt.learning import ROWS
+from seasquirt.studies.learning import ROWS
 
 pytestmark = pytest.mark.integration
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from seasquirt.ceiling import (CALIBRATED_PLANT, FIXED_ESTIMATOR, calibrated, fit_ceiling,
+from seasquirt.studies.ceiling import (CALIBRATED_PLANT, FIXED_ESTIMATOR, calibrated, fit_ceiling,
                                fixed_at)
 from seasquirt.scenario import load_scenario
 from seasquirt_fmus.common.reduced_model import ReducedParameters, reduced_step

@@ -22,10 +22,10 @@ def test_each_command_has_its_parser(command, capsys):
 
 
 def test_a_missing_command_module_fails_loudly():
-    # `import seasquirt.learning` now raises, as a deleted or renamed module would.
-    code = ("import sys; sys.modules['seasquirt.learning'] = None\n"
+    # `import seasquirt.studies.learning` now raises, as a deleted or renamed module would.
+    code = ("import sys; sys.modules['seasquirt.studies.learning'] = None\n"
             "import seasquirt.cli")
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                timeout=120)
     assert completed.returncode != 0
-    assert "seasquirt.learning" in completed.stderr and "Error" in completed.stderr
+    assert "seasquirt.studies.learning" in completed.stderr and "Error" in completed.stderr

@@ -12,7 +12,7 @@ from seasquirt.grade import (NOMINAL_SEEDS, VEHICLE_SPEC, builtin_rows, nominal_
 from seasquirt.grade_fmu import (GradeError, UserFmu, grade_scenario_text, read_user_fmu,
                                  write_grade_scenario)
 from seasquirt.grade_report import COUNT_KEYS, GradeRow, counts, json_row
-from seasquirt.learning_report import row_summary
+from seasquirt.studies.learning_report import row_summary
 from seasquirt.scenario import load_scenario
 
 VARIABLE = ('<ScalarVariable name="{name}" valueReference="{ref}" causality="{causality}"'

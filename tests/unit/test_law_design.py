@@ -4,7 +4,7 @@ import math
 
 from seasquirt.campaign.plan import plan_runs
 from seasquirt.campaign.spec import load_campaign
-from seasquirt.law_design import DESIGNS, FIXED_PD, _ablation, choose, design_spec, report
+from seasquirt.studies.law_design import DESIGNS, FIXED_PD, _ablation, choose, design_spec, report
 
 
 def _summary(label, depth_share, vehicles, heading=1.0, thrust=0.2, envelope=0.0):

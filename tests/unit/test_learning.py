@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from seasquirt.campaign import load_campaign, plan_runs, scenario_for
-from seasquirt.learning import ROWS, learning_spec, row_summary, write_report
+from seasquirt.studies.learning import ROWS, learning_spec, row_summary, write_report
 
 
 def test_every_row_draws_the_same_1000_vehicles():
@@ -133,7 +133,7 @@ def test_report_names_its_run_count_and_the_targets(tmp_path):
 
 
 def test_a_segmented_row_sums_each_segment_and_its_vehicles():
-    from seasquirt.learning_report import segment_summary
+    from seasquirt.studies.learning_report import segment_summary
 
     def row(run, cells, error=""):
         out = {"run": str(run), "error": error}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ...learning_report import format_number, format_percent
+from ..learning_report import format_number, format_percent
 from .settings import SHARE_MARGIN
 
 __all__ = ["format_number", "format_percent", "share_error", "verdict", "share_verdict",

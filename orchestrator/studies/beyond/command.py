@@ -8,7 +8,7 @@ import time as wallclock
 from pathlib import Path
 
 from ...campaign.isolation import DEFAULT_RUN_TIMEOUT
-from ...learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
+from ..learning import DEFAULT_DOCS, DEFAULT_OUT, add_study_arguments, run_rows, run_with_client
 from .fast import fast_case_summary, fast_cases
 from .gyro import gyro_summary
 from .lag import lag_cases, lag_summary
@@ -49,7 +49,7 @@ def run_beyond(runs: int = DEFAULT_RUNS, out: Path = DEFAULT_OUT, docs: Path = D
                seeds=NOMINAL_SEEDS, run_timeout: float = DEFAULT_RUN_TIMEOUT) -> Path:
     """Fly every section on the nominal vehicle and the Monte Carlo vehicles; write the report.
 
-    The arguments are :func:`seasquirt.learning.run_learning`'s (``runs``: the
+    The arguments are :func:`seasquirt.studies.learning.run_learning`'s (``runs``: the
     Monte Carlo vehicles per row), and ``seeds``, the nominal missions' seeds.
     The nominal flights run in ``workers`` processes (:func:`run_jobs`). The
     results are stored in ``out`` (:func:`results_path`) before the report is

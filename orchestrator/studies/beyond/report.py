@@ -14,7 +14,7 @@ import os
 from importlib import resources
 from pathlib import Path
 
-from ...learning import DEFAULT_DOCS, DEFAULT_OUT
+from ..learning import DEFAULT_DOCS, DEFAULT_OUT
 from ...results import atomic_write_text
 from . import figures
 from .claims import claim_rows

@@ -22,17 +22,17 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .campaign.command import add_run_timeout_argument
-from .campaign.isolation import DEFAULT_RUN_TIMEOUT
-from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
-from .campaign.spec import campaign_from_data, load_campaign
+from ..campaign.command import add_run_timeout_argument
+from ..campaign.isolation import DEFAULT_RUN_TIMEOUT
+from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
+from ..campaign.spec import campaign_from_data, load_campaign
 from .learning_report import TARGETS, row_summary
 
 __all__ = ["Design", "DESIGNS", "FIXED_PD", "design_spec", "summaries", "choose", "report",
            "register", "SELECT_RUNS"]
 
 BASE = "learning-pp"  # the vehicles, the mission, the estimator and the judge
-DEFAULT_DOCS = Path(__file__).resolve().parents[1] / "docs"  # the source tree's docs/
+DEFAULT_DOCS = Path(__file__).resolve().parents[2] / "docs"  # the source tree's docs/
 SELECT_RUNS = 200  # [-] the vehicles the choice sees; the report flies the rest of 1000
 DEFAULT_OUT = Path("results") / "law-design"
 

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import Component, Scenario
+from ..scenario import Component, Scenario
 
 __all__ = ["CeilingFit", "fit_ceiling", "fit_ceiling_result", "calibrated", "fixed_at",
            "run_ceiling", "FIXED_ESTIMATOR", "CALIBRATED_PLANT", "FIT_COLUMNS"]
@@ -173,9 +173,9 @@ def run_ceiling(scenario: Scenario, fmu_dir: Path | None = None):
     The error is the identification run's or the fit's, or "" (then the fixed
     run's own error, if any, is in its RunOutput).
     """
-    from .run import run_scenario
+    from ..run import run_scenario
 
-    from .metrics import learning_metrics
+    from ..metrics import learning_metrics
 
     identification = run_scenario(calibrated(scenario), out_dir=None, fmu_dir=fmu_dir,
                                   plot=False)

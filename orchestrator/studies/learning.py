@@ -15,7 +15,7 @@ does not change with N); ``--stop-time`` changes the plan (a smoke test; use
 another ``--out``).
 
 The per-run columns are the campaign's (:data:`seasquirt.metrics.LEARNING_COLUMNS`);
-this module runs the campaigns, and :mod:`seasquirt.learning_report` aggregates
+this module runs the campaigns, and :mod:`seasquirt.studies.learning_report` aggregates
 them (:func:`row_summary`) and writes the report (:func:`write_report`).
 """
 
@@ -25,11 +25,11 @@ import sys
 import time as wallclock
 from pathlib import Path
 
-from .campaign.command import add_run_timeout_argument
-from .campaign.isolation import DEFAULT_RUN_TIMEOUT
-from .campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
-from .campaign.plan import plan_runs
-from .campaign.spec import campaign_from_data, load_campaign
+from ..campaign.command import add_run_timeout_argument
+from ..campaign.isolation import DEFAULT_RUN_TIMEOUT
+from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
+from ..campaign.plan import plan_runs
+from ..campaign.spec import campaign_from_data, load_campaign
 # The report's names stay importable from here, where the study's command lives.
 from .learning_report import TARGETS, plot_learned_by, row_summary, write_report
 
@@ -47,7 +47,7 @@ ROWS = (("PP", "learning-pp"), ("LQG", "learning-lqg"), ("SM", "learning-sm"),
         ("SM + accelerometer", "learning-sm-accelerometer"), ("baseline", "learning-baseline"),
         ("ceiling", "learning-ceiling"), ("ideal sensor", "learning-ideal-sensor"),
         ("state oracle", "learning-state-oracle"))
-SOURCE_ROOT = Path(__file__).resolve().parents[1]
+SOURCE_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_DOCS = SOURCE_ROOT / "docs"
 DEFAULT_OUT = Path("results") / "learning"
 

@@ -3,7 +3,7 @@
 :func:`row_summary` aggregates one row's campaign table (the per-run columns
 of :data:`seasquirt.metrics.LEARNING_COLUMNS`); :func:`write_report` writes
 ``learning.md`` and its figure from those summaries against the study's
-:data:`TARGETS`. :mod:`seasquirt.learning` runs the campaigns and calls both.
+:data:`TARGETS`. :mod:`seasquirt.studies.learning` runs the campaigns and calls both.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign.report import float_column
-from .metrics import LATE_START
+from ..campaign.report import float_column
+from ..metrics import LATE_START
 
 __all__ = ["TARGETS", "BINS", "REPORT_FILE", "FIGURE_FILE", "row_summary", "segment_summary",
            "plot_learned_by", "write_report", "results_table", "step_size_table",
@@ -172,7 +172,7 @@ def plot_learned_by(summaries: list, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plot import save_png
+    from ..plot import save_png
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     styles = ("-", "--", "-.", ":", (0, (5, 1)))
@@ -304,7 +304,7 @@ def write_report(summaries: list, docs: Path, stop_time: float | None = None) ->
         bins=_bins_table(summaries), step_sizes=step_size_table(summaries),
         targets=targets_paragraph(summaries))
     path = docs / REPORT_FILE
-    from .results import atomic_write_text
+    from ..results import atomic_write_text
     atomic_write_text(path, text)
     return path
 
