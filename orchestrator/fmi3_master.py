@@ -66,14 +66,32 @@ def load_fmi3(path: Path):
 
 
 def fmi2_view(description):
-    """A copy of an FMI 3.0 ModelDescription whose variables the master reads as FMI 2.0."""
+    """A copy of an FMI 3.0 ModelDescription whose variables the master reads as FMI 2.0.
+
+    Raises
+    ------
+    ScenarioError
+        An input or output the master cannot carry: an array, or a type other
+        than Float64, Int32, UInt64, Boolean, String and Enumeration (a foreign
+        FMU's Float32 port, say), named with its type. A parameter of such a
+        type is left out of the view: a scenario cannot set it.
+    """
     variables = {v.name: v for v in description.modelVariables}
     tables = {name[:-len("_text")] for name, v in variables.items()
               if name.endswith("_text") and v.type == "String"}
+    carried = set(_TYPES) | {"Boolean", "String", "Enumeration"}
+    refused = [f"{v.causality} {v.name!r} is {v.type}{' array' if v.dimensions else ''}"
+               for v in description.modelVariables if v.causality in ("input", "output")
+               and (v.dimensions or v.type not in carried)]
+    if refused:
+        raise ScenarioError(f"FMI 3.0 FMU {description.modelName!r}: " + "; ".join(refused)
+                            + ": the master connects scalar Float64, Int32, UInt64, Boolean, "
+                            "String and Enumeration variables")
     shown = []
     for variable in description.modelVariables:
-        if variable.causality == "independent" or variable.dimensions:
-            continue  # time; a table's arrays (set by its text)
+        if variable.causality == "independent" or variable.dimensions \
+                or variable.type not in carried:
+            continue  # time; a table's arrays (set by its text); a type no scenario sets
         view = copy.copy(variable)
         view.type = _TYPES.get(variable.type, variable.type)
         if variable.causality == "structuralParameter":

@@ -13,9 +13,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
 
 from seasquirt.fmi3_master import fmi2_view, fmi_version, load_fmi3
 from seasquirt.run import run_scenario
+from seasquirt.scenario import ScenarioError
 from seasquirt.scenario import load_scenario
 from tests.fmi3_harness import twins
 
@@ -51,8 +53,8 @@ def test_the_master_reads_an_fmi3_fmu_as_the_fmi2_variables_a_scenario_sets(fold
     assert variables["schedule_rows"].type == "Integer"
     assert variables["depth_command"].type == "Real"
     assert "time" not in variables and not any(v.dimensions for v in variables.values())
-    plant = {v.name: v for v in fmi2_view(load_fmi3(folders[1] / "SeaSquirtPlant.fmu")[0])
-             .modelVariables}
+    plant = {v.name: v for v in fmi2_view(read_model_description(
+        str(folders[1] / "SeaSquirtPlant.fmu"))).modelVariables}
     assert plant["dynamics"].type == "Enumeration"  # set by its item's name
 
 
@@ -96,3 +98,12 @@ def test_seasquirt_run_fmi3_writes_the_fmi2_runs_result(folders, tmp_path):
                  "--out", str(tmp_path / "3")]) == 0
     fmi2 = (tmp_path / "2" / "autonomous.csv").read_bytes()
     assert fmi2 == (tmp_path / "3" / "autonomous.csv").read_bytes()
+
+
+def test_a_foreign_fmi3_port_the_master_cannot_carry_is_named_before_any_step(folders):
+    # fmi2_view is what the master reads; give it an FMI 3.0 description with a Float32 input
+    original = read_model_description(str(folders[1] / "RobustController.fmu"))
+    measurement = next(v for v in original.modelVariables if v.name == "measurement")
+    measurement.type = "Float32"
+    with pytest.raises(ScenarioError, match=r"input 'measurement' is Float32"):
+        fmi2_view(original)
