@@ -57,8 +57,8 @@ from pathlib import Path
 import seasquirt_fmus
 
 from .extraction import cache_root
-from .fmu_runtime import (LOADER_SOURCE, RUNTIME_SOURCE, compile_library, fmi3_runtime,
-                          install_runtime, library_identity, runtime)
+from .fmu_runtime import (FORWARDING_SOURCE, LOADER_SOURCE, RUNTIME_SOURCE, compile_library,
+                          fmi3_runtime, install_runtime, library_identity, runtime)
 from .fmi3_build import build_one_fmi3, fmi3_dir
 
 SOURCE_DIR = Path(seasquirt_fmus.__file__).resolve().parent
@@ -367,7 +367,8 @@ def check_all(dest_dir: Path | None = None) -> int:
 
 def sources_hash(source_dir: Path = SOURCE_DIR) -> str:
     """One hash of every registered FMU's sources and the runtime's: names a build."""
-    digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes() + LOADER_SOURCE.read_bytes())
+    digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes() + LOADER_SOURCE.read_bytes()
+                            + FORWARDING_SOURCE.read_bytes())
     for spec in discover(source_dir):
         digest.update(f"{spec.model_name}={spec.content_hash()};".encode())
     return digest.hexdigest()[:16]

@@ -39,6 +39,7 @@ __all__ = ["RUNTIME_SOURCE", "LOADER_SOURCE", "FMI3_SOURCES", "RUNTIME_FLAGS",
 
 RUNTIME_SOURCE = Path(seasquirt_fmus.__file__).resolve().parent / "runtime" / "fmi2_runtime.c"
 LOADER_SOURCE = RUNTIME_SOURCE.with_name("fmi2_loader.c")
+FORWARDING_SOURCE = RUNTIME_SOURCE.with_name("fmi2_forwarding.c")
 # The FMI 3.0 binary: fmi3_runtime.c and the two files it includes.
 FMI3_SOURCES = tuple(RUNTIME_SOURCE.with_name(name) for name in
                      ("fmi3_runtime.c", "fmi3_variables.c", "fmi3_unsupported.c"))
@@ -93,6 +94,7 @@ def runtime(cache_dir: Path) -> Runtime:
     if not (include / "Python.h").exists():
         return fallback(f"no Python.h in {include} (install the Python development headers)")
     digest = hashlib.sha256(RUNTIME_SOURCE.read_bytes() + LOADER_SOURCE.read_bytes()
+                            + FORWARDING_SOURCE.read_bytes()  # the loader includes it
                             + "|".join(RUNTIME_FLAGS + LOADER_LIBRARIES).encode())
     identity = digest.hexdigest()[:12]
     library = Path(cache_dir) / ".runtime" / f"seasquirt-fmi2-{identity}.so"

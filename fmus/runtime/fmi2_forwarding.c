@@ -1,10 +1,10 @@
 /* The FMI 2.0 types, and the list of the co-simulation functions that take an instance and
  * return a status, for a library that forwards the FMI calls a host makes to another library
- * (fmi2_container_shim.c; the same list is in fmi2_loader.c).
+ * (fmi2_loader.c, which a host loads, and fmi2_container_shim.c).
  *
  * FMI2_FORWARDED(X) expands X(name, (parameters), (arguments)) once per function; the first
  * parameter is always the instance, `fmi2Component c`. A header, included and never compiled
- * alone; named .c so that the package data (runtime/*.c) ships it.
+ * alone; named .c so that the package data (every .c file of runtime/) ships it.
  */
 #ifndef SEASQUIRT_FMI2_FORWARDING_H
 #define SEASQUIRT_FMI2_FORWARDING_H
