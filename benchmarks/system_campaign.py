@@ -110,7 +110,7 @@ def _phase(spec, workers: int, runs: int, out: Path, fmu_dir, resume_from: Path 
     started = time.perf_counter()
     client, cluster = start_client(None, workers)
     cluster_start = time.perf_counter() - started
-    writes = _TimedWrites(runner._Table)
+    writes = _TimedWrites(runner.Table)
     try:
         warm = warm_workers(client, runner._payload(spec), fmu_dir)
         before = snapshot()

@@ -26,9 +26,6 @@ from .isolation import DEFAULT_RUN_TIMEOUT
 from .report import HASH_PREFIX, METRIC_COLUMNS, plot_summary, run_metrics, safety_net_limits
 from .runner import (PLOT_FILE, ROWS_FILE, SPEC_FILE, ProgressBar, read_rows, run_campaign,
                      run_task, start_client)
-# The append-only table is private to the runner; re-exported because the unit
-# tests of the table import it from here.
-from .runner import _Table  # noqa: F401
 from .spec import (ALL_COEFFICIENTS, COEFFICIENT_COMPONENT_KEY, DISTRIBUTIONS, METHODS,
                    SPEC_KEYS, CampaignError, CampaignSpec, Distribution, builtin_campaigns,
                    campaign_from_data, load_campaign)

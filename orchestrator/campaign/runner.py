@@ -91,7 +91,7 @@ def read_rows(path: Path) -> list:
     return [dict(zip(header, row)) for row in reader if len(row) == len(header)]
 
 
-class _Table:
+class Table:
     """Append-only CSV: header once, one fsync'd line per finished run."""
 
     def __init__(self, path: Path, columns: list):
@@ -269,7 +269,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         todo = todo[:limit]
     report = {"planned": len(runs), "already_done": len(done), "submitted": len(todo),
               "finished": 0, "failed": 0, "rows": str(rows_path)}
-    table = _Table(rows_path, _columns(runs, spec))
+    table = Table(rows_path, _columns(runs, spec))
     own_client = client is None
     cluster = None
     started = wallclock.perf_counter()

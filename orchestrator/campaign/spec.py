@@ -71,7 +71,8 @@ from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
-from ..scenario import Scenario, ScenarioError, _suggest, load_scenario
+from ..scenario import Scenario, ScenarioError, load_scenario
+from ..scenario_layers import suggest
 
 __all__ = ["CampaignSpec", "CampaignError", "Distribution", "load_campaign", "campaign_from_data",
            "builtin_campaigns", "base_scenario", "SPEC_KEYS", "DISTRIBUTIONS", "METHODS",
@@ -143,7 +144,7 @@ def _distribution(value, where: str, source: str) -> Distribution:
     (kind, arguments), = value.items()
     if kind not in DISTRIBUTIONS:
         raise CampaignError(f"{source}: unknown key {kind!r} in {where}"
-                            f"{_suggest(kind, DISTRIBUTIONS)}")
+                            f"{suggest(kind, DISTRIBUTIONS)}")
     if not isinstance(arguments, list) or not arguments:
         raise CampaignError(f"{source}: {where}.{kind} must be a non-empty list")
     if kind in ("uniform", "normal"):
@@ -188,7 +189,7 @@ def load_campaign(reference: str) -> CampaignSpec:
     if not path.exists():
         if reference not in builtins:
             raise CampaignError(f"unknown campaign {reference!r}: not a file and not a "
-                                f"built-in campaign{_suggest(reference, builtins)}")
+                                f"built-in campaign{suggest(reference, builtins)}")
         path = builtins[reference]
     return campaign_from_data(_read(path), str(path), path.resolve().parent)
 
@@ -216,7 +217,7 @@ def _read(path: Path, seen: tuple = ()) -> dict:
     if not base_path.is_file():
         if reference not in builtins:
             raise CampaignError(f"{source}: extends = {reference!r} is not a file beside it "
-                                f"and not a built-in campaign{_suggest(str(reference), builtins)}")
+                                f"and not a built-in campaign{suggest(str(reference), builtins)}")
         base_path = builtins[reference]
     base = _read(base_path, seen + (source,))
     for key in ("name", "description"):
@@ -275,10 +276,10 @@ def _top_level(data: dict, source: str):
     for key in data:
         if key not in SPEC_KEYS:
             raise CampaignError(f"{source}: unknown key {key!r} in the top level"
-                                f"{_suggest(key, SPEC_KEYS)}")
+                                f"{suggest(key, SPEC_KEYS)}")
     method = data.get("method", "monte-carlo")
     if method not in METHODS:
-        raise CampaignError(f"{source}: method = {method!r}{_suggest(str(method), METHODS)}")
+        raise CampaignError(f"{source}: method = {method!r}{suggest(str(method), METHODS)}")
     integers = {}
     for key, default in (("runs", 1), ("repeats", 1), ("seed", 0)):
         value = data.get(key, default)
@@ -358,7 +359,7 @@ def _varied_coefficients(data: dict, source: str):
         for key, value in coefficients_table.items():
             if key not in known:
                 raise CampaignError(f"{source}: unknown key {key!r} in [coefficients] (not a "
-                                    f"SixDofCoefficients name){_suggest(key, known)}")
+                                    f"SixDofCoefficients name){suggest(key, known)}")
             coefficients[key] = _distribution(value, f"coefficients.{key}", source)
     return component, coefficients
 
@@ -374,7 +375,7 @@ def base_scenario(spec: CampaignSpec) -> Scenario:
         if component != "experiment" and component not in scenario.components:
             raise CampaignError(f"{spec.source}: {table}.{key!r}: scenario {scenario.name!r} "
                                 f"has no component {component!r}"
-                                f"{_suggest(component, scenario.components)}")
+                                f"{suggest(component, scenario.components)}")
         if component == "experiment" and (table == "fixed" or key != "experiment.seed"):
             raise CampaignError(f"{spec.source}: {table}.{key!r}: of the experiment only "
                                 "'experiment.seed' can vary (and not be fixed: the scenario "

@@ -7,9 +7,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, _Table, builtin_campaigns,
-                                derived_seed, load_campaign, plan_runs, read_rows, run_metrics,
-                                scenario_for)
+from seasquirt.campaign import (METRIC_COLUMNS, CampaignError, builtin_campaigns, derived_seed,
+                                load_campaign, plan_runs, read_rows, run_metrics, scenario_for)
+from seasquirt.campaign.runner import Table
 from seasquirt.scenario import builtin_scenarios, load_scenario
 from seasquirt_fmus.plant.sixdof import TABLE_A2_1, parse_overrides
 
@@ -190,21 +190,21 @@ def test_run_metrics_flatten_a_summary():
 
 def test_table_keeps_complete_rows_and_drops_a_cut_line(tmp_path):
     path = tmp_path / "runs.csv"
-    table = _Table(path, ["run", "x"])
+    table = Table(path, ["run", "x"])
     table.append({"run": 0, "x": 0.5})
     table.append({"run": 1, "x": 1.5})
     table.close()
     with open(path, "a") as stream:  # a crash in the middle of writing run 2
         stream.write("2,2.")
     assert [r["run"] for r in read_rows(path)] == ["0", "1"]
-    table = _Table(path, ["run", "x"])  # reopening repairs the file before appending
+    table = Table(path, ["run", "x"])  # reopening repairs the file before appending
     table.append({"run": 2, "x": 2.5})
     table.close()
     with open(path, newline="") as stream:
         assert list(csv.reader(stream)) == [["run", "x"], ["0", "0.5"], ["1", "1.5"],
                                             ["2", "2.5"]]
     with pytest.raises(CampaignError, match="columns differ"):
-        _Table(path, ["run", "y"])
+        Table(path, ["run", "y"])
 
 
 def test_progress_bar_counts_failures_and_ends_the_line():
@@ -389,20 +389,20 @@ def test_segment_length_is_checked_and_adds_each_segments_columns(tmp_path):
 def test_a_table_of_other_columns_says_which_and_what_to_do(tmp_path):
     path = tmp_path / "campaign" / "runs.csv"
     old = ["run", "seed", "depth.iae", "error"]  # an older layout: no FMU hashes
-    table = _Table(path, old)
+    table = Table(path, old)
     table.append({"run": 0, "seed": 1, "depth.iae": 2.0, "error": ""})
     table.close()
     new = ["run", "seed", "depth.iae", "fmu_sha256.plant", "fmu_sha256.mission", "error"]
     with pytest.raises(CampaignError) as error:
-        _Table(path, new)
+        Table(path, new)
     message = str(error.value)
     assert message.startswith(f"{path}: its columns differ from this campaign's (it lacks "
                               "fmu_sha256.plant, fmu_sha256.mission)")
     assert f"Move {path.parent} aside" in message and "another output directory" in message
     with pytest.raises(CampaignError, match=r"it has depth\.iae besides"):
-        _Table(path, ["run", "seed", "error"])
+        Table(path, ["run", "seed", "error"])
     with pytest.raises(CampaignError, match="in another order"):
-        _Table(path, ["seed", "run", "depth.iae", "error"])
+        Table(path, ["seed", "run", "depth.iae", "error"])
     assert [r["run"] for r in read_rows(path)] == ["0"]  # the finished run is kept
 
 
