@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .holds import HOLD_SETTLE, holds_std
 # One step's response is measured in step_response.py; its names stay importable from here.
 from .step_response import StepMetrics, command_steps, step_metrics, wrap_deg_array
 
@@ -25,7 +26,7 @@ __all__ = ["StepMetrics", "command_steps", "step_metrics", "channel_metrics",
            "SpecCompliance", "allowed_settling_time", "meets_spec", "spec_compliance",
            "envelope_exceedance", "late_std", "learning_metrics", "LEARNING_COLUMNS",
            "LATE_START", "SPEC_UNITS", "SAFETY_NET_LIMITS", "segment_compliance",
-           "segment_columns", "segment_metrics", "SEGMENT_METRICS"]
+           "segment_columns", "segment_metrics", "SEGMENT_METRICS", "holds_std", "HOLD_SETTLE"]
 
 # The learning study: the specification of a step, per channel.
 LATE_START = 200.0  # [s] steps whose previous sample is at or after this count as "late"
@@ -301,6 +302,7 @@ LEARNING_COLUMNS = tuple(
                "envelope_exceedance")]
     + ["depth.late_unit_steps", "depth.late_unit_steps_in_spec",
        "depth.thrust_held_std_late", "depth.thrust_actual_std_late",
+       "depth.thrust_actual_std_holds",
        "estimator_depth.final_c", "estimator_depth.final_forward_setpoint_error"])
 
 
@@ -330,8 +332,11 @@ def learning_metrics(result, safety_net_limits=None, after=LATE_START):
         same count over the late depth steps of at most 1 ft, whose band (5 % of
         the step) is at most 0.05 ft.
         Depth thrust: standard deviations after ``after`` of the held command
-        and of the delivered thrust. Final depth estimates of c and of the
-        forward set-point error.
+        and of the delivered thrust; ``depth.thrust_actual_std_holds``: the
+        delivered thrust's in the late holds, more than :data:`HOLD_SETTLE` s
+        after the last depth command change, around each hold's mean
+        (:func:`holds_std`). Final depth estimates of c and of the forward
+        set-point error.
     """
     limits = dict(SAFETY_NET_LIMITS, **(safety_net_limits or {}))
     row = {column: math.nan for column in LEARNING_COLUMNS}
@@ -357,6 +362,10 @@ def learning_metrics(result, safety_net_limits=None, after=LATE_START):
                          ("depth.thrust_actual_std_late", "plant.thrust_vertical_actual")):
         if name in result:
             row[column] = late_std(result.time, result[name], after)
+    if "plant.thrust_vertical_actual" in result and "mission.depth_command" in result:
+        row["depth.thrust_actual_std_holds"] = holds_std(
+            result.time, result["plant.thrust_vertical_actual"], result["mission.depth_command"],
+            after=after)
     for column, name in (("estimator_depth.final_c", "estimator_depth.c"),
                          ("estimator_depth.final_forward_setpoint_error",
                           "estimator_depth.forward_setpoint_error")):

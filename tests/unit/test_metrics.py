@@ -202,6 +202,11 @@ def test_learning_metrics_on_a_recorded_mission():
     assert row["heading.envelope_exceedance"] == 0.0
     assert row["depth.thrust_held_std_late"] == pytest.approx(0.3)
     assert row["depth.thrust_actual_std_late"] == pytest.approx(0.3)
+    # In the holds (200-250 s; 260.2-299.8 s and 310.2-349.8 s, 199 samples each) the
+    # 0.3 lbf alternation around each hold's mean; an odd count shifts the mean by 0.3/199.
+    odd = 0.3 * math.sqrt(1.0 - 1.0 / 199 ** 2)
+    assert row["depth.thrust_actual_std_holds"] == pytest.approx(
+        math.sqrt((250 * 0.3 ** 2 + 2 * 199 * odd ** 2) / 648), abs=1e-12)
     assert row["estimator_depth.final_c"] == pytest.approx(-0.3)
     assert row["estimator_depth.final_forward_setpoint_error"] == pytest.approx(1.7)
     assert learning_metrics(result, {"depth": 1.5})["depth.envelope_exceedance"] == 0.0
