@@ -4,8 +4,9 @@ Every row carries, besides the step metrics, the learning study's columns
 (:data:`seasquirt.metrics.LEARNING_COLUMNS`): per channel the command steps
 after 200 s, how many meet Section 3.2's specification on the true output, and
 whether all do, the learned-by time, the safety-net envelope exceedance; the
-depth thrust's standard deviation after 200 s; the final depth c and forward
-set-point error.
+depth thrust's standard deviation after 200 s, and the delivered thrust's in the
+holds after 200 s (10 s after each depth command change left out); the final
+depth c and forward set-point error.
 
 The columns are fixed (:data:`METRIC_COLUMNS`), so a table's header is written
 before the first run finishes and its rows never change shape.
