@@ -50,6 +50,9 @@ class InProcessSystem:
             if "sample_time" in names and "sample_time" not in parameters:
                 parameters["sample_time"] = scenario.experiment.step_size
             for parameter, value in parameters.items():
+                choices = slave._meta[parameter]["choices"]
+                if choices is not None and isinstance(value, str):
+                    value = choices.value(value)  # a host sets a choice's Integer
                 slave._checked_set(parameter, value)
             slave.exit_initialization_mode()
             if slave._failed:

@@ -20,6 +20,7 @@ from fmpy.fmi2 import FMU2Slave
 from seasquirt.master import Master, resolve_fmu
 from seasquirt.results import Recorder
 from seasquirt.scenario import Scenario, component_seed
+from seasquirt.start_values import fmu_start_values
 
 KINDS = {"fmi2DoStep": "doStep", "fmi2GetReal": "get", "fmi2GetInteger": "get",
          "fmi2GetBoolean": "get", "fmi2SetReal": "set", "fmi2SetInteger": "set",
@@ -218,7 +219,8 @@ def load_component(scenario: Scenario, name: str, scratch: Path, fmu_dir=None) -
         parameters["seed"] = component_seed(experiment.seed, name)
     if "sample_time" in by_name and "sample_time" not in parameters:
         parameters["sample_time"] = experiment.step_size
-    for parameter, value in parameters.items():
+    # a choice's item name becomes its Integer value, a table's text its cells
+    for parameter, value in fmu_start_values(path, parameters).items():
         variable = by_name[parameter]
         getattr(fmu, f"set{variable.type}")([variable.valueReference], [value])
     return fmu, by_name
