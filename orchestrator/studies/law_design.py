@@ -1,19 +1,20 @@
 """The laws' design found by measurement: choose on the first vehicles, report on the others.
 
-``seasquirt law-design [--select N] [--report] [--out DIR]`` flies each candidate
-design of :data:`DESIGNS` (a law's parameters over the learning study's PP row,
-``learning-pp``: the same vehicles, estimator and judge) on the first ``N``
-vehicles (default 200), chooses the one with the most late depth steps in spec
-among those meeting the study's other targets (heading steps >= 95 %, delivered
-thrust std in the holds < 0.3 lbf, no envelope exceedance over 0.5 ft), and with
-``--report`` flies the chosen design, one change at a time back toward the
-default, and the fixed PD on the other vehicles (201 to 1000), which the choice
-never saw. It writes ``DIR/law-design.md`` and ``DOCS/law-design.md``. Every campaign
-resumes.
+``seasquirt law-design [--select N] [--report] [--out DIR]`` flies each pole
+pair of :data:`PAIRS` (the depth PP law's parameters over the learning study's
+PP row, ``learning-pp``: the same vehicles, estimator and judge) on the first
+``N`` vehicles (default 200), chooses the pair with the most late depth steps
+in spec among those meeting the study's other targets (heading steps >= 95 %,
+delivered thrust std in the holds < 0.3 lbf, no envelope exceedance over 0.5
+ft), then flies that pair without the feedforward, without the hold trim and
+without both (:func:`additions`) and chooses again among all. With
+``--report`` it flies the chosen design, one change at a time back toward the
+default, and the fixed PD on the other vehicles (201 to 1000), which the
+choice never saw. It writes ``DIR/law-design.md`` and ``DOCS/law-design.md``.
+Every campaign resumes.
 
 A design is a set of ``[fixed]`` values over ``learning-pp`` (set after the
-draws, so the vehicles stay the same), named in :data:`DESIGNS`.
-"""
+draws, so the vehicles stay the same)."""
 
 from __future__ import annotations
 
@@ -28,9 +29,10 @@ from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from ..campaign.spec import campaign_from_data, load_campaign
 from .learning_report import TARGETS, row_summary
 
-__all__ = ["Design", "DESIGNS", "FIXED_PD", "design_spec", "summaries", "choose", "report",
+__all__ = ["Design", "PAIRS", "additions", "FIXED_PD", "design_spec", "summaries", "choose", "report",
            "register", "SELECT_RUNS"]
 
+TARGETS_THRUST_HOLDS = 0.3  # [lbf] delivered thrust std in the holds, less than
 BASE = "learning-pp"  # the vehicles, the mission, the estimator and the judge
 DEFAULT_DOCS = Path(__file__).resolve().parents[2] / "docs"  # the source tree's docs/
 SELECT_RUNS = 200  # [-] the vehicles the choice sees; the report flies the rest of 1000
@@ -53,22 +55,33 @@ def _poles(first, second):
 
 NO_FEEDFORWARD = {"controller_depth.feedforward": False}
 NO_TRIM = {"controller_depth.hold_integral_time": 0.0}
-# The pole pair of the depth law, then the additions on the pair a first
-# measurement pointed at (.86 / .2): a slow position pole with a fast rate pole.
-DESIGNS = (
+# The pole pair of the depth law: the default, the fast rate pole a first
+# measurement pointed at (.86 / .2, as a fixed PD's), and pairs between them.
+# The holds' thrust std grows about as 2 - pole_1 - pole_2 (the loop's gain on the
+# gauge's noise), so pairs summing to more than about 1.15 may meet its target.
+PAIRS = (
     Design("PP as it is: poles .7 / .8, feedforward, hold trim", "design-pp-default"),
     Design("PP, poles .86 / .2", "design-pp-86-20", _poles(0.86, 0.2)),
-    Design("PP, poles .9 / .2", "design-pp-90-20", _poles(0.9, 0.2)),
     Design("PP, poles .8 / .2", "design-pp-80-20", _poles(0.8, 0.2)),
+    Design("PP, poles .86 / .3", "design-pp-86-30", _poles(0.86, 0.3)),
+    Design("PP, poles .9 / .3", "design-pp-90-30", _poles(0.9, 0.3)),
+    Design("PP, poles .8 / .4", "design-pp-80-40", _poles(0.8, 0.4)),
+    Design("PP, poles .86 / .4", "design-pp-86-40", _poles(0.86, 0.4)),
     Design("PP, poles .86 / .5", "design-pp-86-50", _poles(0.86, 0.5)),
     Design("PP, poles .9 / .5", "design-pp-90-50", _poles(0.9, 0.5)),
-    Design("PP, poles .86 / .2, no feedforward", "design-pp-86-20-noff",
-           {**_poles(0.86, 0.2), **NO_FEEDFORWARD}),
-    Design("PP, poles .86 / .2, no hold trim", "design-pp-86-20-notrim",
-           {**_poles(0.86, 0.2), **NO_TRIM}),
-    Design("PP, poles .86 / .2, neither", "design-pp-86-20-bare",
-           {**_poles(0.86, 0.2), **NO_FEEDFORWARD, **NO_TRIM}),
 )
+
+
+def additions(pair: Design) -> tuple:
+    """``pair`` without the feedforward, without the hold trim, and without both."""
+    base = pair.label.split(":")[0] if pair is PAIRS[0] else pair.label
+    return (Design(f"{base}, no feedforward", f"{pair.name}-noff",
+                   {**pair.fixed, **NO_FEEDFORWARD}),
+            Design(f"{base}, no hold trim", f"{pair.name}-notrim", {**pair.fixed, **NO_TRIM}),
+            Design(f"{base}, neither", f"{pair.name}-bare",
+                   {**pair.fixed, **NO_FEEDFORWARD, **NO_TRIM}))
+
+
 FIXED_PD = Design("fixed PD, 8 lbf/ft and 12 lbf s/ft", "design-fixed-pd",
                   scenario="autonomous-fixed-pd")
 
@@ -110,7 +123,7 @@ def summaries(designs, out: Path, first: int, last: int) -> list:
 
 def _meets_the_other_targets(summary) -> bool:
     return (summary["heading"]["step_share"] >= TARGETS["heading_step_share"]
-            and summary["thrust_actual_std_median"] < 0.3
+            and summary["thrust_holds_std_median"] < TARGETS_THRUST_HOLDS
             and not summary["depth"]["envelope_max"] > TARGETS["envelope_limit"]
             and summary["non_finite"] == 0)
 
@@ -131,7 +144,8 @@ def _percent(value) -> str:
 
 def _table(found: list) -> list:
     lines = ["| design | vehicles | late depth steps in spec | vehicles, every step | "
-             "heading steps | thrust std (delivered) [lbf] | envelope max [ft] |",
+             "heading steps | thrust std in the holds / after 200 s [lbf] | "
+             "envelope max [ft] |",
              "|---|---:|---:|---:|---:|---:|---:|"]
     for s in found:
         depth = s["depth"]
@@ -139,6 +153,7 @@ def _table(found: list) -> list:
                      f"({depth['steps_in_spec']}/{depth['steps']}) | "
                      f"{_percent(depth['vehicle_share'])} | "
                      f"{_percent(s['heading']['step_share'])} | "
+                     f"{s['thrust_holds_std_median']:.3f} / "
                      f"{s['thrust_actual_std_median']:.3f} | {depth['envelope_max']:.3g} |")
     return lines
 
@@ -148,14 +163,15 @@ def report(selection: list, chosen: dict, reported: list | None, select_runs: in
     lines = ["# The depth law's design, chosen by measurement", "",
              "GENERATED by `seasquirt law-design --report`; do not edit by hand.", "",
              f"Chosen on the first {select_runs} vehicles of `{BASE}` (late depth steps in spec, "
-             "among the designs meeting the other targets):", ""]
+             "among the designs meeting the other targets: heading steps >= 95 %, the "
+             "delivered thrust's std in the holds < 0.3 lbf (10 s after each depth command "
+             "change left out), no envelope exceedance over 0.5 ft). First the pole pairs, "
+             "then the feedforward and the hold trim taken out on the pair chosen:", ""]
     lines += _table(selection)
     meeting = [s["label"] for s in selection[:-1] if _meets_the_other_targets(s)]
     why = (f"{len(meeting)} of {len(selection) - 1} designs meet the other targets"
            if meeting else
-           "no design meets the other targets, so the choice is by depth steps alone; the "
-           "thrust std here is the delivered thrust's after 200 s, step transients "
-           "included, stricter than in the holds alone")
+           "no design meets the other targets, so the choice is by depth steps alone")
     lines += ["", f"Chosen: **{chosen['label']}**: {why}.", ""]
     if reported:
         lines += [f"On the other vehicles ({select_runs + 1} to 1000), which the choice never "
@@ -165,14 +181,18 @@ def report(selection: list, chosen: dict, reported: list | None, select_runs: in
     return "\n".join(lines) + "\n"
 
 
-def _ablation(chosen_label: str) -> list:
-    """The chosen design, then its changes undone one at a time, toward the default."""
-    chosen = next(d for d in DESIGNS if d.label == chosen_label)
-    default = DESIGNS[0]
+def _ablation(chosen_label: str, designs=None) -> list:
+    """The chosen design, then its changes undone one at a time, toward the default.
+
+    ``designs`` are those flown (default: the pairs and every pair's additions).
+    """
+    designs = designs or [d for pair in PAIRS for d in (pair, *additions(pair))]
+    chosen = next(d for d in designs if d.label == chosen_label)
+    default = PAIRS[0]
     steps = [chosen]
     for key in sorted(chosen.fixed):
         fixed = {k: v for k, v in steps[-1].fixed.items() if k != key}
-        match = next((d for d in DESIGNS if d.fixed == fixed), None)
+        match = next((d for d in designs if d.fixed == fixed), None)
         if match is not None and match not in steps:
             steps.append(match)
     if default not in steps:
@@ -192,12 +212,16 @@ def run_law_design(select_runs: int = SELECT_RUNS, with_report: bool = False,
     out = Path(out)
     client, cluster = start_client(None, workers)
     try:
-        fly(DESIGNS + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
-        selection = summaries(DESIGNS + (FIXED_PD,), out, 0, select_runs)
+        fly(PAIRS + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
+        pair_label = choose(summaries(PAIRS, out, 0, select_runs))["label"]
+        pair = next(d for d in PAIRS if d.label == pair_label)
+        flown = PAIRS + additions(pair)
+        fly(additions(pair), select_runs, out, client, run_timeout, stream)
+        selection = summaries(flown + (FIXED_PD,), out, 0, select_runs)
         chosen = choose(selection[:-1])
         reported = None
         if with_report:
-            steps = _ablation(chosen["label"])
+            steps = _ablation(chosen["label"], flown)
             fly(steps, 1000, out, client, run_timeout, stream)
             reported = summaries(steps, out, select_runs, 1000)
     finally:

@@ -69,8 +69,10 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
         a late step does not), ``learned_by`` (one value per run, NaN = never),
         ``envelope_max`` and ``envelope_over_share`` (vehicles exceeding the
         envelope by more than 0.5 ft / deg); ``non_finite`` (total values) and
-        ``non_finite_runs``; ``thrust_held_std_median`` and
-        ``thrust_actual_std_median`` [lbf]. A campaign with ``segment_length``
+        ``non_finite_runs``; ``thrust_held_std_median``,
+        ``thrust_actual_std_median`` and ``thrust_holds_std_median`` (the
+        delivered thrust's in the holds, NaN for a table without that column)
+        [lbf]. A campaign with ``segment_length``
         adds ``segments``: per segment, per channel, ``steps``, ``steps_in_spec``,
         ``step_share`` and ``vehicle_share`` (:func:`segment_summary`).
     """
@@ -104,6 +106,9 @@ def row_summary(label: str, spec: str, rows: list, draws: dict | None = None) ->
     summary["non_finite_runs"] = int(np.count_nonzero(non_finite > 0))
     summary["thrust_held_std_median"] = _median(float_column(rows, "depth.thrust_held_std_late"))
     summary["thrust_actual_std_median"] = _median(float_column(rows, "depth.thrust_actual_std_late"))
+    summary["thrust_holds_std_median"] = (
+        _median(float_column(rows, "depth.thrust_actual_std_holds"))
+        if rows and "depth.thrust_actual_std_holds" in rows[0] else math.nan)
     if rows and "identification.depth.late_steps" in rows[0]:  # a ceiling row
         steps = float_column(rows, "identification.depth.late_steps")
         met = float_column(rows, "identification.depth.late_steps_in_spec")
