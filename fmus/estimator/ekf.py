@@ -187,10 +187,10 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
         self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
         self._column_d = itemgetter(*index[_D])
-        # per packed entry m = (i, j): getters of K_i, K_j (and p_i, p_j)
+        # per packed entry m = (i, j): its row i and column j, to index K and p with
         pairs = [(i, j) for i in range(n) for j in range(i, n)]
-        self._row_of = itemgetter(*[i for i, _ in pairs])
-        self._col_of = itemgetter(*[j for _, j in pairs])
+        self._entry_rows = tuple(i for i, _ in pairs)
+        self._entry_cols = tuple(j for _, j in pairs)
         # packed positions of P[k, j] for the k of g_d / g_w's nonzero entries, per j
         self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
         self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
@@ -395,7 +395,8 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         elif self.bias_when_frozen:
             P[self.packed_index[4][4]] += Q[4]
         self.x_prior[:] = x
-        self._P_prior = P[:]
+        # P is replaced by a new list below and never written again: no copy needed
+        self._P_prior = P
         innovation = float(measurement) - x[_D]
         if self.wrap_period:
             innovation = wrap_period(innovation, self.wrap_period)
@@ -408,9 +409,9 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
                 K[i] = 0.0
             if self.bias_when_frozen:
                 K[4] = bias_gain
-        rows, cols = self._row_of, self._col_of
-        P = [v + ((S * (ki * kj) - ki * pj) - kj * pi)
-             for v, ki, kj, pi, pj in zip(P, rows(K), cols(K), rows(p), cols(p))]
+        # indexing K and p in place costs less than gathering them per entry first
+        P = [v + ((S * (K[i] * K[j]) - K[i] * p[j]) - K[j] * p[i])
+             for v, i, j in zip(P, self._entry_rows, self._entry_cols)]
         self.P_packed = P
         x[:] = [v + k * innovation for v, k in zip(x, K)]
         self.y = innovation

@@ -10,11 +10,14 @@ past its threshold resets P (covariance only, estimates kept).
 """
 
 import math
+from operator import le
 
 from .ekf_model import FORWARD_ERROR, FORWARD_ERROR_BOUNDS, PARAMETER_COUNT, RATE, STATE_NAMES
 from .ekf_packed import cholesky_succeeds
 
 __all__ = ["FilterGuards"]
+
+_E_LOW, _E_HIGH = FORWARD_ERROR_BOUNDS
 
 
 class FilterGuards:
@@ -24,6 +27,11 @@ class FilterGuards:
         if self.bounds is None:
             return
         x = self.x
+        theta = x[:PARAMETER_COUNT]
+        if (not self._clipped and all(map(le, self._low, theta))
+                and all(map(le, theta, self._high))
+                and (not self.identifies_map or _E_LOW <= x[FORWARD_ERROR] <= _E_HIGH)):
+            return  # inside the box (a NaN fails every test and takes the loop): nothing to do
         clipped = set()
         for i, low, high in zip(range(PARAMETER_COUNT), self._low, self._high):
             value = x[i]
@@ -57,7 +65,10 @@ class FilterGuards:
             x[RATE] = math.copysign(self.rate_limit, x[RATE])
             self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
                                f"+-{self.rate_limit:g}", key="rate")
-        if max(max(P), -min(P)) > self.covariance_ceiling:
+        # P is finite here, so its sorted ends are its max and min (one C-speed
+        # pass of float comparisons costs less than max and min)
+        ordered = sorted(P)
+        if max(ordered[-1], -ordered[0]) > self.covariance_ceiling:
             self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
             P = self.P_packed
         if min(self._diagonal(P)) <= 0.0 or (

@@ -7,6 +7,7 @@ full-matrix views readers and tests use (copies; not on the hot path).
 """
 
 import math
+from operator import mul
 
 __all__ = ["packed_index", "cholesky_succeeds", "PackedCovarianceViews"]
 
@@ -24,17 +25,20 @@ def packed_index(n):
 
 def cholesky_succeeds(packed, index, n) -> bool:
     """True when the packed symmetric matrix has a Cholesky factor (is positive definite)."""
+    # sum(map(mul, ...)) adds the same products in the same order as a generator
+    # would, at C speed
     L = [[0.0] * n for _ in range(n)]
     for j in range(n):
         Lj = L[j]
-        pivot = packed[index[j][j]] - sum(v * v for v in Lj[:j])
+        done = Lj[:j]
+        pivot = packed[index[j][j]] - sum(map(mul, done, done))
         if not pivot > 0.0:  # also catches NaN
             return False
         root = math.sqrt(pivot)
         Lj[j] = root
         for i in range(j + 1, n):
             Li = L[i]
-            Li[j] = (packed[index[i][j]] - sum(a * b for a, b in zip(Li[:j], Lj[:j]))) / root
+            Li[j] = (packed[index[i][j]] - sum(map(mul, Li[:j], done))) / root
     return True
 
 
