@@ -20,7 +20,7 @@ from .ekf_model import (FORWARD_ERROR, PARAMETER_COUNT, POSITION, RATE, THESIS_Q
                         filter_diagonals)
 from .ekf_guards import FilterGuards
 from .ekf_lagged import LaggedPrediction
-from .ekf_packed import PackedCovarianceViews, packed_index
+from .ekf_packed import JosephUpdate, PackedCovarianceViews, packed_index
 from .guards import EventLog, RingMean
 
 __all__ = ["ExtendedKalmanFilter", "InnovationMonitor"]
@@ -187,15 +187,19 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
         self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
         self._column_d = itemgetter(*index[_D])
-        # per packed entry m = (i, j): its row i and column j, to index K and p with
-        pairs = [(i, j) for i in range(n) for j in range(i, n)]
-        self._entry_rows = tuple(i for i, _ in pairs)
-        self._entry_cols = tuple(j for _, j in pairs)
+        # the gains a frozen update sets to zero (c's kept with bias_when_frozen)
+        self._joseph = JosephUpdate(n, set(self._parameter_index)
+                                    - ({4} if self.bias_when_frozen else set()))
         # packed positions of P[k, j] for the k of g_d / g_w's nonzero entries, per j
+        # (with e_f's last: the rows while the command is past the forward dead band)
         self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
         self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
-        self._row_e = [index[_E][j] for j in range(n)] if self.identifies_map else None
+        if self.identifies_map:
+            self._rows_de = [rows + (index[_E][j],) for j, rows in enumerate(self._rows_d)]
+            self._rows_we = [rows + (index[_E][j],) for j, rows in enumerate(self._rows_w)]
         self._others = [i for i in range(n) if i not in self._states]
+        # (position of P[d, i], position of P[w, i], i) for the i outside d and w
+        self._other_entries = [(index[_D][i], index[_W][i], i) for i in self._others]
         self.Q = q_diagonal
         self.R = float(r)
         self._P0 = [0.0] * (n * (n + 1) // 2)
@@ -352,23 +356,25 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
             g_w = g_ww = g_66 = 0.0
         P = self.P_packed
-        m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]
-               for i0, i4, i5, i6 in self._rows_d]
-        m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
-               for i1, i2, i3, i4, i6 in self._rows_w]
         active = self.identifies_map and forward_active(control, forward_error)
-        e_d = e_w = 0.0
-        if active:  # the e_f column of g_d, g_w: -b1, -b2 past the forward dead band
+        if active:  # the e_f column of g_d, g_w: -b1, -b2 past the forward dead band, added last
             e_d, e_w = -b1, -b2
-            row_e = self._row_e
-            m_d = [v + e_d * P[k] for v, k in zip(m_d, row_e)]
-            m_w = [v + e_w * P[k] for v, k in zip(m_w, row_e)]
+            m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6] + e_d * P[ie]
+                   for i0, i4, i5, i6, ie in self._rows_de]
+            m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
+                   + e_w * P[ie] for i1, i2, i3, i4, i6, ie in self._rows_we]
+        else:
+            e_d = e_w = 0.0
+            m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]
+                   for i0, i4, i5, i6 in self._rows_d]
+            m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
+                   for i1, i2, i3, i4, i6 in self._rows_w]
         self._jacobian = (forcing, b1, T, e_d, g_w, g_ww, g_66, b2, e_w)
+        for at_d, at_w, i in self._other_entries:
+            P[at_d] = m_d[i]
+            P[at_w] = m_w[i]
         index = self.packed_index
         column_d, column_w = index[_D], index[_W]
-        for i in self._others:
-            P[column_d[i]] = m_d[i]
-            P[column_w[i]] = m_w[i]
         # g . m over the nonzero entries of g
         dd = forcing * m_d[0] + b1 * m_d[4] + m_d[_D] + T * m_d[_W]
         dw = forcing * m_w[0] + b1 * m_w[4] + m_w[_D] + T * m_w[_W]
@@ -403,15 +409,15 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         p = self._column_d(P)
         S = p[_D] + self.R
         K = [v / S for v in p]
-        if not adapt:
+        if adapt:
+            P = self._joseph.full(P, K, p, S)
+        else:
             bias_gain = K[4]
             for i in self._parameter_index:
                 K[i] = 0.0
             if self.bias_when_frozen:
                 K[4] = bias_gain
-        # indexing K and p in place costs less than gathering them per entry first
-        P = [v + ((S * (K[i] * K[j]) - K[i] * p[j]) - K[j] * p[i])
-             for v, i, j in zip(P, self._entry_rows, self._entry_cols)]
+            P = self._joseph.frozen(P, K, p, S)
         self.P_packed = P
         x[:] = [v + k * innovation for v, k in zip(x, K)]
         self.y = innovation
