@@ -16,13 +16,14 @@ from .b2_floor import protect_b2
 # studies, tests and benchmarks have always imported them from.
 from .config import (CHANNEL_DEFAULTS, LEARNING_Q_DEPTH, RESIDUAL_SOURCES, SENTINEL,
                      THESIS_DEPTH_ESTIMATOR, EstimatorConfig)
+from .corrections import apply_buoyancy_correction, corrupt_estimates
 from .ekf import ExtendedKalmanFilter
 from .ekf_model import FORWARD_ERROR_BOUNDS
 from .excitation import SquareWaveExcitation
 from .fbi import FastBuoyancyIdentification
 from .gating import AdaptationGate
 from .guards import bounds_for
-from .parts import PARTS, Part, SampleInputs
+from .parts import PARTS, PartHooks, SampleInputs
 from .persistence import load_estimates, save_parameters
 from .reference_model import ReferenceModel
 from .regression import make_regression_identifier
@@ -158,8 +159,14 @@ class EstimatorSupervisor:
                              "in the EKF's prediction; at most one may")
         # the known move of the position (the pitch term), or None
         self._motion = movers[0] if movers else None
-        self._vetoing = tuple(part for part in self.parts
-                              if type(part).vetoes_adaptation is not Part.vetoes_adaptation)
+        self._hooks = PartHooks(self.parts)
+        # the settings a sample reads, looked up once (the config does not change)
+        self._gauge_range = config.gauge_range
+        self._fbi_enable, self._fbi_when_frozen = config.fbi_enable, config.fbi_when_frozen
+        self._b2_floor_on = not config.b2_floor_fraction <= 0.0  # protect_b2's own test
+        self._fbi_limits = (config.fbi_stillness_limit, config.fbi_frozen_stillness_limit)
+        self._residual_source = config.residual_source
+        self._reverse_error = config.known_reverse_setpoint_error
         self.messages = []  # (level, text) for the slave to log; drained each sample
         self.previous_measurement = 0.0
         self._previous_reference = 0.0
@@ -225,7 +232,7 @@ class EstimatorSupervisor:
         limited to [0, gauge_range - GAUGE_MARGIN]; the first sample of each
         limited stretch is logged.
         """
-        gauge = self.config.gauge_range
+        gauge = self._gauge_range
         if gauge <= 0.0:
             return command
         limited = min(max(command, 0.0), gauge - GAUGE_MARGIN)
@@ -240,59 +247,62 @@ class EstimatorSupervisor:
                pitch: float = 0.0, rate_measurement: float = 0.0,
                acceleration: float = 0.0, speed_command: float = 0.0) -> None:
         n = self.samples
-        parts = self.parts
-        inputs = SampleInputs(pitch, rate_measurement, acceleration, speed_command)
-        for part in parts:
+        hooks = self._hooks
+        # only parts read the further inputs
+        inputs = (SampleInputs(pitch, rate_measurement, acceleration, speed_command)
+                  if self.parts else None)
+        for part in hooks.begin:
             part.begin(self, inputs, n)
         motion = self._motion
         position_input = motion.advance(inputs, n) if motion is not None else 0.0
         command = self._limit_command(command, n)
         identifier = self.identifier
+        gate = self.gate
         if n == 0:
             identifier.initialize_state(measurement, 0.0)
-            for part in parts:
+            for part in hooks.initialize:
                 part.initialize(self, measurement, inputs)
             self._resynchronise()
             innovation = residual = 0.0
             self.measurement_rate = 0.0
-            adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
-            decision_average = self.gate.average.mean
+            adapt, exciting, excitation = gate.decide(n, command, residual, self.rng)
+            decision_average = gate.average.mean
         else:
             if n == self._corruption_sample:
-                self._corrupt(n)
+                corrupt_estimates(self, n)
             start_position, start_rate = identifier.position, identifier.rate
             thrust = identifier.delivered_thrust(control)  # with the map of the interval
-            for part in parts:
+            for part in hooks.before_predict:
                 part.before_predict(self, measurement, inputs)
             if self._uses_parallel_model:
                 self._advance_parallel_model(thrust)
-            if self._uses_parallel_model:
                 self._parallel_position += position_input
             if position_input:  # the pitch term: EKF only (its check)
                 identifier.predict(control, position_input)
             else:
                 identifier.predict(control)
-            for part in parts:
+            for part in hooks.filter_measurement:
                 measurement = part.filter_measurement(self, measurement, inputs)
             innovation = self._wrap(measurement - identifier.predicted_measurement)
             residual = self._residual(measurement, innovation)
-            adapt, exciting, excitation = self.gate.decide(n, command, residual, self.rng)
-            adapt = adapt and not any(part.vetoes_adaptation for part in self._vetoing)
-            decision_average = self.gate.average.mean  # before an FBI restarts it
+            adapt, exciting, excitation = gate.decide(n, command, residual, self.rng)
+            if adapt and hooks.vetoing:
+                adapt = not any(part.vetoes_adaptation for part in hooks.vetoing)
+            decision_average = gate.average.mean  # before an FBI restarts it
             if adapt and not self.adapting:
                 self._b2_window_start = self.b2
-            for part in parts:
+            for part in hooks.before_update:
                 part.before_update(self, measurement)
             identifier.update(measurement, adapt, n)
-            if adapt:
+            if adapt and self._b2_floor_on:
                 self._protect_b2()
-            for part in parts:
+            for part in hooks.after_update:
                 part.after_update(self, thrust=thrust, position_input=position_input,
                                   measurement=measurement)
             previous_motion_rate = motion.previous_rate if motion is not None else 0.0
             self.fbi.push(thrust, start_position, start_rate + previous_motion_rate,
                           self._thrust_regime(control))
-            if self.config.fbi_enable and (adapt or self.config.fbi_when_frozen):
+            if self._fbi_enable and (adapt or self._fbi_when_frozen):
                 self._fast_buoyancy_identification(n, adapt)
             self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
         self.previous_measurement = measurement
@@ -306,9 +316,9 @@ class EstimatorSupervisor:
         elif self.exciting and not exciting:
             self.messages.append(("info", f"t = {n * self.T:.1f} s: excitation off"))
         reference = command + excitation
-        if self.config.gauge_range > 0.0:
+        if self._gauge_range > 0.0:
             # Excitation on a limited command must not leave the range either.
-            reference = min(max(reference, 0.0), self.config.gauge_range - GAUGE_MARGIN)
+            reference = min(max(reference, 0.0), self._gauge_range - GAUGE_MARGIN)
         reference_changed = n > 0 and reference != self._previous_reference
         if reference_changed:
             self.fbi.clear()  # an FBI window has a constant reference (fbi.py)
@@ -319,7 +329,7 @@ class EstimatorSupervisor:
             self.reference_model.advance(reference)
         model = self.reference_model
         sensed = measurement
-        for part in parts:
+        for part in hooks.envelope_measurement:
             sensed = part.envelope_measurement(sensed)
         self.safety_net_active = self.safety_net.update(self._wrap(sensed - model.position))
         self._since_resynchronisation += 1
@@ -340,17 +350,17 @@ class EstimatorSupervisor:
         self.exciting = bool(exciting)
         self.innovation = innovation
         self.residual = residual
-        self.residual_average = self.gate.average.mean
+        self.residual_average = gate.average.mean
         self.buoyancy_identifications = self.fbi.count
         self.forward_setpoint_error = identifier.forward_error
-        for part in parts:
+        for part in hooks.publish:
             part.publish(self)
         self.samples = n + 1
 
     # -- the parts of a sample -------------------------------------------------
     def _residual(self, measurement: float, innovation: float) -> float:
         """Table 5.1's residual for sample N (the reference model is still at N-1's look-ahead)."""
-        source = self.config.residual_source
+        source = self._residual_source
         if source == "tracking_output_error":
             source = "output_error" if self.exciting else "tracking"
         if source == "tracking":
@@ -371,7 +381,7 @@ class EstimatorSupervisor:
         With no dead band (both errors <= 0) every command is one regime.
         """
         forward_error = self.identifier.forward_error
-        reverse_error = self.config.known_reverse_setpoint_error
+        reverse_error = self._reverse_error
         if forward_error <= 0.0 and reverse_error <= 0.0:
             return 1
         if forward_active(control, forward_error):
@@ -394,46 +404,14 @@ class EstimatorSupervisor:
         self._parallel_rate = float(self.identifier.rate)
         self._since_resynchronisation = 0
 
-    def _corrupt(self, n: int) -> None:
-        """Section 6.2.2: overwrite the estimates (and reset P to P0) at corruption_time."""
-        before = self.parameters
-        self.identifier.set_parameters(np.asarray(self.config.corruption_parameters), n)
-        self.identifier.reset_covariance(n, "estimates corrupted (corruption_time)")
-        self.corruptions += 1
-        self._b2_window_start = self.parameters[3]  # the corrupted b2 is the new reference
-        if self.config.corruption_restarts_fbi:
-            self.fbi.clear()
-        self.messages.append(("info", f"t = {n * self.T:.1f} s: estimates corrupted "
-                                      f"{tuple(round(v, 5) for v in before)} -> "
-                                      f"{self.parameters} (corruption_time), P reset to P0"))
-
     def _fast_buoyancy_identification(self, n: int, adapting: bool) -> None:
         identifier = self.identifier
-        limit = (self.config.fbi_stillness_limit if adapting
-                 else self.config.fbi_frozen_stillness_limit)
+        limit = self._fbi_limits[0] if adapting else self._fbi_limits[1]
         motion_rate = self._motion.rate if self._motion is not None else 0.0
         c_new = self.fbi.check(identifier.position, identifier.rate + motion_rate,
                                float(identifier.theta[4]), limit)
-        if c_new is None:
-            return
-        c_old = float(identifier.theta[4])
-        e_old = identifier.forward_error
-        identifier.set_buoyancy(c_new, n, forward=self.fbi.last_regime == 1)
-        self.fbi_times.append(n * self.T)
-        # The controller's -c feedforward steps with c: a transient like a
-        # command step's, so the residual average restarts (settle rule).
-        self.gate.restart_average(n)
-        restart = ""
-        if self.config.fbi_restarts_adaptation:
-            self.gate.force_adaptation(n + 1)
-            restart = f"; adaptation (re)started for {self.config.hold_time:g} s"
-        self.messages.append(
-            ("info", f"fast buoyancy identification at t = {n * self.T:.1f} s: "
-                     f"c {c_old:.3f} -> {float(identifier.theta[4]):.3f} lbf"
-                     + (f", e_f {e_old:.3f} -> {identifier.forward_error:.3f} lbf"
-                        if identifier.forward_error != e_old else "")
-                     + f" (delivered-thrust average {self.fbi.last_average:.3f} lbf, "
-                     f"{'adapting' if adapting else 'parameters frozen'}){restart}"))
+        if c_new is not None:
+            apply_buoyancy_correction(self, n, adapting, c_new)
 
     def drain_messages(self):
         drained, self.messages = self.messages, []

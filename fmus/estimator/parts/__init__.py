@@ -7,13 +7,13 @@ its tests.
 """
 
 from .accelerometer import AccelerometerAiding
-from .base import Part, SampleInputs
+from .base import Part, PartHooks, SampleInputs
 from .gauge_noise import GaugeNoiseR
 from .gyro import GyroAiding
 from .pitch import PitchTerm
 from .speed_schedule import SpeedSchedule
 from .thrust_lag import ThrustLag
 
-__all__ = ["PARTS", "Part", "SampleInputs"]
+__all__ = ["PARTS", "Part", "PartHooks", "SampleInputs"]
 
 PARTS = (PitchTerm, GaugeNoiseR, GyroAiding, AccelerometerAiding, ThrustLag, SpeedSchedule)

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from ...common.instruments import ADC_CODES
 from ..declarations import declared_fields
 
-__all__ = ["Part", "SampleInputs", "sub_config", "gauge_quantization_variance"]
+__all__ = ["Part", "PartHooks", "SampleInputs", "sub_config", "gauge_quantization_variance"]
 
 
 @dataclass
@@ -124,3 +124,22 @@ class Part:
 
     def publish(self, estimator) -> None:
         """After the core's outputs of the sample: the part's."""
+
+
+class PartHooks:
+    """Per point of a sample, the parts whose class overrides its hook, in ``PARTS`` order.
+
+    A hook a part does not override does nothing, so the supervisor calls each
+    point's parts only: with no option on (the thesis's estimator) a sample makes
+    no hook call at all, and with one on, only the calls that can do something.
+    ``vetoing``: the parts with their own ``vetoes_adaptation``.
+    """
+
+    POINTS = ("begin", "initialize", "before_predict", "filter_measurement", "before_update",
+              "after_update", "envelope_measurement", "publish")
+
+    def __init__(self, parts):
+        for point in self.POINTS + ("vetoes_adaptation",):
+            default = getattr(Part, point)
+            setattr(self, "vetoing" if point == "vetoes_adaptation" else point,
+                    tuple(part for part in parts if getattr(type(part), point) is not default))
