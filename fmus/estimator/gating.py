@@ -115,22 +115,30 @@ class AdaptationGate:
 
     def decide(self, sample: int, command: float, residual: float, rng):
         """Return (adapt, exciting, excitation value) for sample N."""
-        changed = (math.isnan(self.previous_command)
-                   or abs(self._difference(command, self.previous_command)) > self.change_tolerance)
+        previous = self.previous_command
+        if math.isnan(previous):
+            changed = True
+        else:  # (_difference written out: this runs every sample)
+            change = command - previous
+            if self.wrap_period:
+                change = wrap_period(change, self.wrap_period)
+            changed = abs(change) > self.change_tolerance
         self.previous_command = command
         if changed:
             self.last_change = sample
             self.restart_average(sample)
+        ring = self.average
         if (sample - self.settle_start) >= self.settle_samples:
-            self.average.push(residual)
-        average = self.average.mean
+            average = ring.push(residual)
+        else:
+            average = ring.mean
         if not self.enabled:
             self.adapting, self.exciting, self.excitation_value = True, False, 0.0
             return self.adapting, self.exciting, self.excitation_value
         recent = (sample - self.last_change) < self.hold_samples
         # With a settle time the average only speaks once it spans a whole
         # p of settled samples; without one, the mean of what is there.
-        ready = self.average.full or not self.settle_samples
+        ready = ring.filled >= ring.window or not self.settle_samples
         too_large = ready and abs(average) > self.residual_limit
         if recent:
             self.exciting = False

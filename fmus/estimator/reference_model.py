@@ -65,6 +65,10 @@ class ReferenceModel:
 
     def advance(self, reference: float) -> None:
         """Move to sample N (the look-ahead made at N-1 with r(N-1)), then look ahead with r(N)."""
-        self.position = self.next_position
-        self.rate = self.next_rate
-        self._look_ahead(reference)
+        # _look_ahead and _local written out: this runs every sample
+        position = self.position = self.next_position
+        rate = self.rate = self.next_rate
+        if self.wrap_period:
+            reference = position + wrap_period(reference - position, self.wrap_period)
+        self.next_position = position + self.T * rate
+        self.next_rate = self.alpha * rate + self.beta * (reference - position)
