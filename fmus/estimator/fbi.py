@@ -135,7 +135,7 @@ class FastBuoyancyIdentification:
         self.index = 0
         self.filled = 0
         self.count = 0
-        self.last_average = math.nan
+        self.last_average = math.nan  # of the last window that passed the tests (_decide)
         self.last_stillness = math.nan
         self.last_rejection = ""  # why the last full window was not used ("" = used or quiet)
         self.last_regime = 0  # +1 / -1: the side of the dead band of the last window used
@@ -230,9 +230,11 @@ class FastBuoyancyIdentification:
         depth_range = max(highest, position) - min(lowest, position)
         # the ring is full: the next slot is the oldest
         stillness = depth_range + abs(rate - self.start_rate[self.index])
+        return self._decide(stillness, c_estimate, limit)
+
+    def _average(self) -> float:
         # numpy's mean is its sum divided by the count, in double precision
-        average = float(self.thrust.sum()) / self.window
-        return self._decide(stillness, average, c_estimate, limit)
+        return float(self.thrust.sum()) / self.window
 
     def _spread(self) -> float:
         if self._thrust_nan >= self.pushes - self.window:
@@ -243,9 +245,13 @@ class FastBuoyancyIdentification:
         """The window's regime if every sample had the same one, else 0."""
         return self._regime if self._regime_run >= self.window else 0
 
-    def _decide(self, stillness: float, average: float, c_estimate: float, limit: float):
-        """The tests after the window's statistics: the same for the fast path and the oracle."""
-        self.last_average = average
+    def _decide(self, stillness: float, c_estimate: float, limit: float):
+        """The tests after the window's statistics: the same for the fast path and the oracle.
+
+        The average, the one sum over the window, is taken only for a window that
+        passed the tests (most windows are not still): ``last_average`` is that of
+        the last such window.
+        """
         self.last_stillness = stillness
         if stillness >= limit:
             self.last_rejection = "not still"
@@ -259,6 +265,7 @@ class FastBuoyancyIdentification:
             return None
         self.last_rejection = ""
         self.last_regime = regime
+        self.last_average = average = self._average()
         c_new = -average
         if abs(c_new - c_estimate) <= self.min_change:
             return None
@@ -303,8 +310,10 @@ class NumpyFastBuoyancyIdentification(FastBuoyancyIdentification):
         positions = self.start_position
         depth_range = max(float(positions.max()), position) - min(float(positions.min()), position)
         stillness = depth_range + abs(rate - self.start_rate[oldest])
-        average = float(self.thrust.mean())
-        return self._decide(stillness, average, c_estimate, limit)
+        return self._decide(stillness, c_estimate, limit)
+
+    def _average(self) -> float:
+        return float(self.thrust.mean())
 
     def _spread(self) -> float:
         return float(self.thrust.max() - self.thrust.min())
