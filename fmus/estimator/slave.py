@@ -100,10 +100,10 @@ class SeaSquirtEstimator(SlaveBase):
         for index in sample_indices(current_time, step_size, self.supervisor.T):
             if self.last_sample_index is None or index > self.last_sample_index:
                 self.last_sample_index = index
+                # positional (sample's order): cheaper than keywords, every sample
                 self.supervisor.sample(self.measurement, self.control, self.command,
-                                       pitch=self.pitch, rate_measurement=self.rate_measurement,
-                                       acceleration=self.acceleration,
-                                       speed_command=self.speed_command)
+                                       self.pitch, self.rate_measurement, self.acceleration,
+                                       self.speed_command)
                 sampled = True
         # The supervisor changes only in sample(), so between samples the outputs
         # are already what it holds (h < T: most steps have no sample instant).

@@ -160,6 +160,7 @@ class EstimatorSupervisor:
         # the known move of the position (the pitch term), or None
         self._motion = movers[0] if movers else None
         self._hooks = PartHooks(self.parts)
+        self._inputs = SampleInputs() if self.parts else None  # only parts read them
         # the settings a sample reads, looked up once (the config does not change)
         self._gauge_range = config.gauge_range
         self._fbi_enable, self._fbi_when_frozen = config.fbi_enable, config.fbi_when_frozen
@@ -249,8 +250,11 @@ class EstimatorSupervisor:
         n = self.samples
         hooks = self._hooks
         # only parts read the further inputs
-        inputs = (SampleInputs(pitch, rate_measurement, acceleration, speed_command)
-                  if self.parts else None)
+        inputs = self._inputs
+        if inputs is not None:  # one object refilled per sample (no part keeps it)
+            inputs.pitch, inputs.rate_measurement = pitch, rate_measurement
+            inputs.acceleration, inputs.speed_command = acceleration, speed_command
+            inputs.told_speed = None
         for part in hooks.begin:
             part.begin(self, inputs, n)
         motion = self._motion
@@ -338,13 +342,19 @@ class EstimatorSupervisor:
                 or not math.isfinite(self._parallel_position + self._parallel_rate)):
             self._resynchronise()
         # outputs for sample N (an aiding filter's estimates replace these in publish)
-        self.state_estimate = self._wrap(identifier.position)
+        if self.wrap:
+            self.state_estimate = wrap_deg(identifier.position)
+            self.reference = wrap_deg(reference)
+            self.desired = wrap_deg(model.position)
+            self.desired_next = wrap_deg(model.next_position)
+        else:  # (no call of _wrap's identity: this runs every sample)
+            self.state_estimate = identifier.position
+            self.reference = reference
+            self.desired = model.position
+            self.desired_next = model.next_position
         self.rate_estimate = float(identifier.rate)
         self.publish_parameters()
-        self.reference = self._wrap(reference)
-        self.desired = self._wrap(model.position)
         self.desired_rate = model.rate
-        self.desired_next = self._wrap(model.next_position)
         self.desired_rate_next = model.next_rate
         self.adapting = bool(adapt)
         self.exciting = bool(exciting)
