@@ -169,20 +169,6 @@ class FastBuoyancyIdentification:
         self._thrust_lows.clear()
         self._regime_run = 0
 
-    @staticmethod
-    def _enter(highs, lows, number, value, leaving) -> None:
-        """Append ``value`` to a window's monotonic deques; drop entry ``leaving`` if in front."""
-        while highs and highs[-1][1] <= value:
-            highs.pop()
-        highs.append((number, value))
-        if highs[0][0] == leaving:
-            highs.popleft()
-        while lows and lows[-1][1] >= value:
-            lows.pop()
-        lows.append((number, value))
-        if lows[0][0] == leaving:
-            lows.popleft()
-
     def push(self, thrust: float, position: float, rate: float, regime: int = 1) -> None:
         """Record the thrust delivered over [N-1, N] with the state estimate at N-1.
 
@@ -198,10 +184,34 @@ class FastBuoyancyIdentification:
         number = self.pushes
         self.pushes = number + 1
         # Each push moves the window by one sample, so at most the entry pushed
-        # ``window`` samples ago leaves each deque, and only from its front.
+        # ``window`` samples ago leaves each deque, and only from its front. Each
+        # value enters its window's monotonic deques (written out for the two
+        # windows: this runs every sample).
         leaving = number - self.window
-        self._enter(self._position_highs, self._position_lows, number, position, leaving)
-        self._enter(self._thrust_highs, self._thrust_lows, number, thrust, leaving)
+        highs, lows = self._position_highs, self._position_lows
+        entry = (number, position)
+        while highs and highs[-1][1] <= position:
+            highs.pop()
+        highs.append(entry)
+        if highs[0][0] == leaving:
+            highs.popleft()
+        while lows and lows[-1][1] >= position:
+            lows.pop()
+        lows.append(entry)
+        if lows[0][0] == leaving:
+            lows.popleft()
+        highs, lows = self._thrust_highs, self._thrust_lows
+        entry = (number, thrust)
+        while highs and highs[-1][1] <= thrust:
+            highs.pop()
+        highs.append(entry)
+        if highs[0][0] == leaving:
+            highs.popleft()
+        while lows and lows[-1][1] >= thrust:
+            lows.pop()
+        lows.append(entry)
+        if lows[0][0] == leaving:
+            lows.popleft()
         if position != position:
             self._position_nan = number
         if thrust != thrust:
