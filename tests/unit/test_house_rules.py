@@ -30,11 +30,10 @@ PACKAGE_DIR = ROOT / "orchestrator"
 PACKAGE = "seasquirt"  # pyproject.toml installs orchestrator/ under this name
 FMU_PACKAGE_DIR = ROOT / "fmus"  # installed as seasquirt_fmus
 MAX_LINES = 450
-# Files over the limit today, each with the length it may not grow past. Both are
-# FMU sources: splitting one changes every FMU's source hash and so rebuilds them
-# all, which is its own change. A file that shrinks under the limit must leave
-# this list (a test below fails until it does).
-OVER_THE_LIMIT = {"fmus/common/fmi.py": 493, "fmus/plant/slave.py": 474}
+# Files over the limit today, each with the length it may not grow past. A file
+# that shrinks under the limit must leave this list (a test below fails until it
+# does).
+OVER_THE_LIMIT = {"fmus/common/fmi.py": 493}
 # "issue 32", "items 2 and 5"; not a range such as "its items 1..n".
 TRACKER_WORDS = re.compile(r"\b(?:issue|item)s? \d+\b(?!\.\.)", re.IGNORECASE)
 # The one allowed: pythonfmu's own tracker, cited in build.py as the upstream
