@@ -6,7 +6,7 @@ Measured, never asserted:
 - the whole supervisor sample (identification + FBI + Table 5.1 + reference model + safety
   net) per method, in-process;
 - one communication step of the built FMU through fmpy (set 3 inputs, doStep, get the 19
-  outputs), EKF, if build/fmus/SeaSquirtEstimator.fmu exists.
+  outputs), EKF, if SeaSquirtEstimator.fmu is built where the runs look it up.
 
 - the numpy EKF (tests/oracles/ekf_numpy.py, the oracle) against the estimator's
   plain-float one (ekf.py), CPU time per sample, best of interleaved rounds (the two
@@ -263,7 +263,9 @@ def bench_fbi_window(rows, repeats, config):
 
 
 def bench_fmu(rows, repeats):
-    path = ROOT / "build" / "fmus" / "SeaSquirtEstimator.fmu"
+    from seasquirt.build import default_fmu_dir
+    # where the runs look FMUs up ($SEASQUIRT_FMU_DIR, else build/fmus)
+    path = default_fmu_dir() / "SeaSquirtEstimator.fmu"
     if not path.exists():
         return None
     import tempfile
