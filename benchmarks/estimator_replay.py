@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.system_callgrind import _counts, marks_library  # noqa: E402
+from benchmarks.system_callgrind import dump_counts, marks_library  # noqa: E402
 from benchmarks.system_inprocess import InProcessSystem  # noqa: E402
 from seasquirt.scenario import load_scenario  # noqa: E402
 
@@ -108,7 +108,7 @@ def instructions_per_step(stop_time: float) -> float | str:
                    "--stop-time", repr(stop_time)]
         done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True,
                               env=dict(os.environ, PYTHONHASHSEED="0"))
-        counts = _counts(out)
+        counts = dump_counts(out)
         if done.returncode != 0 or "timed" not in counts:
             return f"callgrind failed: {done.stderr.strip().splitlines()[-3:]}"
         steps = int(round(stop_time / load_scenario("autonomous").experiment.step_size))

@@ -58,7 +58,7 @@ def marks_library(tmp: Path) -> tuple:
     return library, ""
 
 
-def _counts(out: Path) -> dict:
+def dump_counts(out: Path) -> dict:
     """{dump label: Ir} of one measurement's dump files (``<out>.1``, ``<out>.2``)."""
     counts = {}
     for dump in sorted(out.parent.glob(out.name + ".*")):
@@ -102,7 +102,7 @@ def measure(jobs: dict, tmp: Path, library: Path) -> dict:
             running.append((name, job, out, process))
         name, job, out, process = running.pop(0)
         _, errors = process.communicate()
-        counts = _counts(out)
+        counts = dump_counts(out)
         if process.returncode != 0 or "timed" not in counts:
             results[name] = {"error": (errors or "").strip().splitlines()[-3:]}
             continue
