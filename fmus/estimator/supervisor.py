@@ -249,7 +249,6 @@ class EstimatorSupervisor:
                acceleration: float = 0.0, speed_command: float = 0.0) -> None:
         n = self.samples
         hooks = self._hooks
-        # only parts read the further inputs
         inputs = self._inputs
         if inputs is not None:  # one object refilled per sample (no part keeps it)
             inputs.pitch, inputs.rate_measurement = pitch, rate_measurement
