@@ -31,7 +31,7 @@ from pathlib import Path
 from string import Template
 
 from seasquirt_fmus.common.angles import wrap_deg, wrap_period
-from seasquirt_fmus.common.fmi import UNIT_DEFINITIONS
+from seasquirt_fmus.common.model_description import UNIT_DEFINITIONS
 from seasquirt_fmus.common.ports import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from seasquirt_fmus.common.thrust_map import delivered_thrust, thrust_command
 from seasquirt_fmus.controller.law_common import saturate

@@ -34,14 +34,15 @@ import math
 import pickle
 import traceback
 from operator import attrgetter
-from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Variability, Fmi2Status
 from pythonfmu.logmsg import LogMsg
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["SlaveBase", "UNIT_DEFINITIONS", "DEFAULT_STEP_SIZE", "SAMPLE_TOLERANCE",
+from .model_description import UNIT_DEFINITIONS, complete_model_description
+
+__all__ = ["SlaveBase", "DEFAULT_STEP_SIZE", "SAMPLE_TOLERANCE",
            "sample_indices"]
 
 DEFAULT_STEP_SIZE = 0.2  # [s] the thesis's sampling period T
@@ -60,22 +61,6 @@ def sample_indices(current_time, step_size, period):
     first = math.ceil((current_time - tolerance) / period)
     last = math.ceil((current_time + step_size - tolerance) / period)
     return range(first, max(first, last))
-
-# name -> (SI exponents, factor to SI); FMI 2.0 BaseUnit attributes.
-UNIT_DEFINITIONS = {
-    "ft": ({"m": 1}, 0.3048),
-    "ft/s": ({"m": 1, "s": -1}, 0.3048),
-    "lbf": ({"kg": 1, "m": 1, "s": -2}, 4.4482216152605),
-    "deg": ({"rad": 1}, math.pi / 180.0),
-    "deg/s": ({"rad": 1, "s": -1}, math.pi / 180.0),
-    "ft/s2": ({"m": 1, "s": -2}, 0.3048),
-    "s": ({"s": 1}, 1.0),
-    "1/s": ({"s": -1}, 1.0),
-    "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, 1.0),
-    "slug": ({"kg": 1}, 14.593902937),
-    "slug.ft2": ({"kg": 1, "m": 2}, 1.3558179483),
-    "ft.lbf": ({"kg": 1, "m": 2, "s": -2}, 1.3558179483),
-}
 
 OK, ERROR = int(Fmi2Status.ok), int(Fmi2Status.error)
 
@@ -422,60 +407,8 @@ class SlaveBase(Fmi2Slave):
     default_step_size = DEFAULT_STEP_SIZE
 
     def to_xml(self, model_options=None):
-        root = super().to_xml(model_options or {})
-        units_used = sorted({m["unit"] for m in self._meta.values() if m["unit"]})
-        if units_used:
-            unit_defs = Element("UnitDefinitions")
-            for unit in units_used:
-                exponents, factor = UNIT_DEFINITIONS[unit]
-                node = SubElement(unit_defs, "Unit", name=unit)
-                attrib = {k: str(v) for k, v in exponents.items()}
-                if factor != 1.0:
-                    attrib["factor"] = repr(factor)
-                SubElement(node, "BaseUnit", attrib)
-            position = list(root).index(root.find("CoSimulation")) + 1
-            root.insert(position, unit_defs)
-        for variable in root.find("ModelVariables"):
-            meta = self._meta.get(variable.get("name"))
-            if meta is not None:
-                _complete_variable(variable, meta)
-        old_experiment = root.find("DefaultExperiment")
-        if old_experiment is not None:
-            root.remove(old_experiment)
-        experiment = Element("DefaultExperiment", startTime="0.0",
-                             stepSize=repr(self.default_step_size))
-        root.insert(list(root).index(root.find("ModelVariables")), experiment)
-        structure = root.find("ModelStructure")
-        for child in list(structure):
-            structure.remove(child)
-        indices = [i + 1 for i, v in enumerate(self.vars.values())
-                   if v.causality == Fmi2Causality.output]
-        if indices:
-            outputs = SubElement(structure, "Outputs")
-            initial = SubElement(structure, "InitialUnknowns")
-            for index in indices:
-                SubElement(outputs, "Unknown", index=str(index), dependencies="")
-                SubElement(initial, "Unknown", index=str(index), dependencies="")
-        return root
-
-
-def _complete_variable(variable, meta):
-    """Unit and min/max of one ScalarVariable, from its metadata (a choice: 1..n)."""
-    element = variable.find(meta["type"])
-    if element is None:
-        return
-    if meta["type"] == "Real" and meta["unit"]:
-        element.set("unit", meta["unit"])
-    bounds = meta["bounds"]
-    if meta["choices"] is not None:
-        bounds = (1, len(meta["choices"].items))
-    if meta["type"] in ("Real", "Integer") and bounds is not None:
-        low, high = bounds
-        text = repr if meta["type"] == "Real" else str
-        if low is not None:
-            element.set("min", text(float(low) if meta["type"] == "Real" else int(low)))
-        if high is not None:
-            element.set("max", text(float(high) if meta["type"] == "Real" else int(high)))
+        return complete_model_description(super().to_xml(model_options or {}), self._meta,
+                                          list(self.vars.values()), self.default_step_size)
 
 
 def _getter(names):

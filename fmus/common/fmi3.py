@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
-from .fmi import UNIT_DEFINITIONS
+from .model_description import UNIT_DEFINITIONS
 
 __all__ = ["Fmi3Variable", "fmi3_variables", "model_description", "variable_table",
            "VARIABLE_TABLE", "TIME"]

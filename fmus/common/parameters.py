@@ -87,7 +87,7 @@ class Parameter:
     description : str
         The modelDescription's text (the unit is appended there).
     unit : str
-        FMI unit of a Real (one of ``fmi.UNIT_DEFINITIONS``; "" when none).
+        FMI unit of a Real (one of ``model_description.UNIT_DEFINITIONS``; "" when none).
     bounds : tuple of (float or None), optional
         Inclusive (low, high): a value outside is refused at the set
         (fmi2Error, logged) and written as min/max into the modelDescription.

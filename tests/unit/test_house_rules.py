@@ -30,10 +30,6 @@ PACKAGE_DIR = ROOT / "orchestrator"
 PACKAGE = "seasquirt"  # pyproject.toml installs orchestrator/ under this name
 FMU_PACKAGE_DIR = ROOT / "fmus"  # installed as seasquirt_fmus
 MAX_LINES = 450
-# Files over the limit today, each with the length it may not grow past. A file
-# that shrinks under the limit must leave this list (a test below fails until it
-# does).
-OVER_THE_LIMIT = {"fmus/common/fmi.py": 493}
 # "issue 32", "items 2 and 5"; not a range such as "its items 1..n".
 TRACKER_WORDS = re.compile(r"\b(?:issue|item)s? \d+\b(?!\.\.)", re.IGNORECASE)
 # The one allowed: pythonfmu's own tracker, cited in build.py as the upstream
@@ -65,15 +61,8 @@ def too_long(path: Path, text: str, allowed: int = MAX_LINES) -> list:
 def test_no_source_file_is_over_the_line_limit():
     found = []
     for path in _python_files(PACKAGE_DIR, FMU_PACKAGE_DIR):
-        shown = _shown(path)
-        found += too_long(shown, path.read_text(), OVER_THE_LIMIT.get(shown, MAX_LINES))
+        found += too_long(_shown(path), path.read_text())
     assert not found, "\n".join(found)
-
-
-def test_the_files_allowed_over_the_limit_still_are():
-    lengths = {name: len((ROOT / name).read_text().splitlines()) for name in OVER_THE_LIMIT}
-    back = [name for name, count in lengths.items() if count <= MAX_LINES]
-    assert not back, f"under {MAX_LINES} lines now, remove from OVER_THE_LIMIT: {back}"
 
 
 def test_a_long_file_is_named_with_its_first_line_past_the_limit():
