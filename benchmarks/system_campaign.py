@@ -112,7 +112,7 @@ def _phase(spec, workers: int, runs: int, out: Path, fmu_dir, resume_from: Path 
     cluster_start = time.perf_counter() - started
     writes = _TimedWrites(runner.Table)
     try:
-        warm = warm_workers(client, runner._payload(spec), fmu_dir)
+        warm = warm_workers(client, runner.worker_payload(spec), fmu_dir)
         before = snapshot()
         with get_task_stream(client) as stream, writes:
             report = run_campaign(spec, out, client=client, resume=resume_from is not None,
@@ -249,12 +249,12 @@ def housekeeping() -> dict:
 def pairing_probe(run: int = 1) -> None:
     """Print the CPU seconds of learning mission ``run``, flown after a warm-up run."""
     from seasquirt.campaign.plan import plan_runs
-    from seasquirt.campaign.runner import _payload
+    from seasquirt.campaign.runner import worker_payload
     from seasquirt.campaign.spec import campaign_from_data, load_campaign
     from seasquirt.campaign.task import evaluate_run
 
     spec = load_campaign(SPEC)
-    payload = _payload(spec)
+    payload = worker_payload(spec)
     short = dict(payload, data=dict(spec.raw, stop_time=0.4))  # loads the FMUs, 2 steps
     evaluate_run(short, plan_runs(campaign_from_data(short["data"], spec.source,
                                                      Path(payload["base_dir"])))[0])

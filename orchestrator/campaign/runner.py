@@ -36,9 +36,9 @@ from .spec import CampaignError, CampaignSpec, base_scenario
 # The task a worker runs lives in .task; its names stay importable from here.
 from .task import component_hashes, hash_columns, run_task, segment_count, warm_task
 
-__all__ = ["run_campaign", "run_task", "start_client", "warm_workers", "read_rows",
-           "segment_count", "ProgressBar", "ROWS_FILE", "SPEC_FILE", "PLOT_FILE", "same_plan",
-           "LOCAL_CLUSTER_CONFIG"]
+__all__ = ["run_campaign", "run_task", "start_client", "warm_workers", "worker_payload",
+           "read_rows", "segment_count", "ProgressBar", "Table", "ROWS_FILE", "SPEC_FILE",
+           "PLOT_FILE", "same_plan", "LOCAL_CLUSTER_CONFIG"]
 
 ROWS_FILE = "runs.csv"
 SPEC_FILE = "campaign.json"
@@ -277,7 +277,7 @@ def run_campaign(spec: CampaignSpec, out_dir: Path, client=None, workers: int = 
         if todo:
             if own_client:
                 client, cluster = start_client(None, workers)
-            payload = _payload(spec)
+            payload = worker_payload(spec)
             report["warm_up"] = warm_workers(client, payload, fmu_dir, run_timeout)
             report["start_up_s"] = wallclock.perf_counter() - started
             _run_on_client(client, payload, spec, todo, fmu_dir, table, report, progress,
@@ -345,7 +345,7 @@ def _claim_out_dir(spec: CampaignSpec, out_dir: Path, runs: list, done_rows: lis
                                             default=str) + "\n")
 
 
-def _payload(spec: CampaignSpec) -> dict:
+def worker_payload(spec: CampaignSpec) -> dict:
     """The spec as plain data for the workers (:func:`~seasquirt.campaign.task.run_task`)."""
     return {"data": spec.raw, "source": spec.source,
             "base_dir": str(Path(spec.source).resolve().parent)}

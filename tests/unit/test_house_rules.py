@@ -231,6 +231,10 @@ def test_no_module_imports_a_private_name_of_another():
             found += private_imports(_shown(path), path.read_text(),
                                      _module_name(path, package_dir, package),
                                      packages=(PACKAGE, "seasquirt_fmus"))
+    # the benchmarks measure the package through its public names too
+    for path in _python_files(ROOT / "benchmarks"):
+        found += private_imports(_shown(path), path.read_text(), f"benchmarks.{path.stem}",
+                                 packages=(PACKAGE, "seasquirt_fmus"))
     assert not found, "\n".join(found)
 
 
