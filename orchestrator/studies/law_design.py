@@ -18,7 +18,6 @@ draws, so the vehicles stay the same)."""
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +26,7 @@ from ..campaign.command import add_run_timeout_argument
 from ..campaign.isolation import DEFAULT_RUN_TIMEOUT
 from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from ..campaign.spec import campaign_from_data, load_campaign
-from .learning_report import TARGETS, row_summary
+from .learning_report import TARGETS, format_percent, row_summary
 
 __all__ = ["Design", "PAIRS", "additions", "FIXED_PD", "design_spec", "summaries", "choose", "report",
            "register", "SELECT_RUNS"]
@@ -138,10 +137,6 @@ def choose(found: list) -> dict:
     return max(eligible, key=lambda s: (s["depth"]["step_share"], s["depth"]["vehicle_share"]))
 
 
-def _percent(value) -> str:
-    return "-" if value is None or not math.isfinite(value) else f"{100.0 * value:.1f} %"
-
-
 def _table(found: list) -> list:
     lines = ["| design | vehicles | late depth steps in spec | vehicles, every step | "
              "heading steps | thrust std in the holds / after 200 s [lbf] | "
@@ -149,10 +144,10 @@ def _table(found: list) -> list:
              "|---|---:|---:|---:|---:|---:|---:|"]
     for s in found:
         depth = s["depth"]
-        lines.append(f"| {s['label']} | {s['runs']} | {_percent(depth['step_share'])} "
+        lines.append(f"| {s['label']} | {s['runs']} | {format_percent(depth['step_share'])} "
                      f"({depth['steps_in_spec']}/{depth['steps']}) | "
-                     f"{_percent(depth['vehicle_share'])} | "
-                     f"{_percent(s['heading']['step_share'])} | "
+                     f"{format_percent(depth['vehicle_share'])} | "
+                     f"{format_percent(s['heading']['step_share'])} | "
                      f"{s['thrust_holds_std_median']:.3f} / "
                      f"{s['thrust_actual_std_median']:.3f} | {depth['envelope_max']:.3g} |")
     return lines
