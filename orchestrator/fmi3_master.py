@@ -26,20 +26,22 @@ generation, each running as what it is:
 from __future__ import annotations
 
 import copy
+import functools
 import zipfile
 from ctypes import byref, c_bool, c_double
 from pathlib import Path
 from xml.etree.ElementTree import fromstring
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi3 import FMU3Slave
 
+from .extraction import extracted
 from .scenario import ScenarioError
 
 __all__ = ["fmi_version", "load_fmi3", "fmi2_view", "Fmi3AsFmi2"]
 
 _TYPES = {"Float64": "Real", "Int32": "Integer", "UInt64": "Integer"}
-_LOADED: dict = {}  # resolved path -> (view, unzip folder), kept for the process, as load_fmu's
+_LOADED: dict = {}  # resolved path -> (view, unzip folder in the user cache), as load_fmu's
 
 
 def fmi_version(path: Path) -> str:
@@ -61,7 +63,7 @@ def load_fmi3(path: Path):
             raise ScenarioError(f"{path}: cannot read its FMI 3.0 modelDescription: {error}")
         if description.coSimulation is None:
             raise ScenarioError(f"{path}: no co-simulation interface (the master steps FMUs)")
-        _LOADED[key] = (fmi2_view(description), extract(key))
+        _LOADED[key] = (fmi2_view(description), str(extracted(key)))
     return _LOADED[key]
 
 
@@ -104,6 +106,13 @@ def fmi2_view(description):
     return view
 
 
+@functools.lru_cache(maxsize=None)
+def _fmi3_types(unzip_dir: str) -> dict:
+    """{value reference: FMI 3.0 type} of the unzipped FMU, read once per folder."""
+    description = read_model_description(str(Path(unzip_dir) / "modelDescription.xml"))
+    return {v.valueReference: v.type for v in description.modelVariables}
+
+
 class Fmi3AsFmi2:
     """An FMU3Slave driven through the FMU2Slave calls the master makes (module docstring).
 
@@ -116,8 +125,7 @@ class Fmi3AsFmi2:
         self.instance_name = instanceName
         self.fmu = FMU3Slave(guid=guid, unzipDirectory=unzipDirectory,
                              modelIdentifier=modelIdentifier, instanceName=instanceName)
-        description = read_model_description(str(Path(unzipDirectory) / "modelDescription.xml"))
-        self.types = {v.valueReference: v.type for v in description.modelVariables}
+        self.types = _fmi3_types(unzipDirectory)
         self._experiment = (None, 0.0, None)
         self._functions = {}
 
@@ -161,11 +169,12 @@ class Fmi3AsFmi2:
 
     # -- variables ---------------------------------------------------------------
     def _set(self, vrs, values):
+        fmu = self.fmu
+        setters = {"Float64": fmu.setFloat64, "Int32": fmu.setInt32, "UInt64": fmu.setUInt64,
+                   "Enumeration": fmu.setInt64, "Boolean": fmu.setBoolean,
+                   "String": fmu.setString}
         for vr, value in zip(vrs, values):
-            kind = self.types.get(vr)
-            setter = {"Float64": self.fmu.setFloat64, "Int32": self.fmu.setInt32,
-                      "UInt64": self.fmu.setUInt64, "Enumeration": self.fmu.setInt64,
-                      "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}.get(kind)
+            setter = setters.get(self.types.get(vr))
             if setter is None:
                 raise ScenarioError(f"{self.instance_name}: no settable FMI 3.0 variable has "
                                     f"value reference {vr}")
