@@ -1,93 +1,55 @@
 """The laws' design found by measurement: choose on the first vehicles, report on the others.
 
-``seasquirt law-design [--select N] [--report] [--out DIR]`` flies each pole
-pair of :data:`PAIRS` (the depth PP law's parameters over the learning study's
-PP row, ``learning-pp``: the same vehicles, estimator and judge) on the first
-``N`` vehicles (default 200), chooses the pair with the most late depth steps
-in spec among those meeting the study's other targets (heading steps >= 95 %,
+``seasquirt law-design [--law LAW ...] [--select N] [--report] [--out DIR]``
+flies each design of a law (:data:`law_designs.LAWS`: pole placement's pole
+pairs, LQG's weights, sliding mode's surface and boundary-layer poles; the
+depth law's parameters over the law's learning-study row, ``learning-pp``,
+``-lqg``, ``-sm``: the same vehicles, estimator and judge) on the first ``N``
+vehicles (default 200). It chooses the design with the most late depth steps in
+spec among those meeting the study's other targets (heading steps >= 95 %,
 delivered thrust std in the holds < 0.3 lbf, no envelope exceedance over 0.5
-ft), then flies that pair without the feedforward, without the hold trim and
-without both (:func:`additions`) and chooses again among all. With
-``--report`` it flies the chosen design, one change at a time back toward the
-default, and the fixed PD on the other vehicles (201 to 1000), which the
-choice never saw. It writes ``DIR/law-design.md`` and ``DOCS/law-design.md``.
-Every campaign resumes.
+ft) whose nominal mission (:func:`nominal`: seeds 1 to 5, the default and the
+accelerometer vehicle) meets every late step with that thrust on every seed.
+For pole placement it then flies the pair chosen without the feedforward,
+without the hold trim and without both (:func:`law_designs.additions`) and
+chooses again among all. With ``--report`` it flies the chosen design (for
+pole placement, one change at a time back toward the thesis's) and the fixed
+PD on the other vehicles (201 to 1000), which the choice never saw. It writes
+``DIR/law-design.md`` and ``DOCS/law-design.md``. Every campaign resumes.
 
-A design is a set of ``[fixed]`` values over ``learning-pp`` (set after the
+A design is a set of ``[fixed]`` values over its base campaign (set after the
 draws, so the vehicles stay the same)."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..campaign.command import add_run_timeout_argument
 from ..campaign.isolation import DEFAULT_RUN_TIMEOUT
+from ..campaign.report import safety_net_limits
 from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from ..campaign.spec import campaign_from_data, load_campaign
+from ..metrics import learning_metrics
+from ..scenario import apply_overrides, load_scenario
+from .law_designs import FIXED_PD, LAWS, Design, additions
 from .learning_report import TARGETS, format_percent, row_summary
 
-__all__ = ["Design", "PAIRS", "additions", "FIXED_PD", "design_spec", "summaries", "choose", "report",
-           "register", "SELECT_RUNS"]
+__all__ = ["design_spec", "summaries", "choose", "nominal", "report", "register", "SELECT_RUNS",
+           "run_law_design"]
 
 TARGETS_THRUST_HOLDS = 0.3  # [lbf] delivered thrust std in the holds, less than
-BASE = "learning-pp"  # the vehicles, the mission, the estimator and the judge
+NOMINAL_SEEDS = (1, 2, 3, 4, 5)  # [-] the nominal mission's seeds a choice must fly
 DEFAULT_DOCS = Path(__file__).resolve().parents[2] / "docs"  # the source tree's docs/
 SELECT_RUNS = 200  # [-] the vehicles the choice sees; the report flies the rest of 1000
 DEFAULT_OUT = Path("results") / "law-design"
 
 
-@dataclass(frozen=True)
-class Design:
-    """One design: a label and the ``[fixed]`` values it sets over ``learning-pp``."""
-
-    label: str
-    name: str  # the campaign's name (its folder)
-    fixed: dict = field(default_factory=dict)
-    scenario: str | None = None  # another scenario than learning-pp's (the fixed PD)
-
-
-def _poles(first, second):
-    return {"controller_depth.pole_1": first, "controller_depth.pole_2": second}
-
-
-NO_FEEDFORWARD = {"controller_depth.feedforward": False}
-NO_TRIM = {"controller_depth.hold_integral_time": 0.0}
-# The pole pair of the depth law: the default, the fast rate pole a first
-# measurement pointed at (.86 / .2, as a fixed PD's), and pairs between them.
-# The holds' thrust std grows about as 2 - pole_1 - pole_2 (the loop's gain on the
-# gauge's noise), so pairs summing to more than about 1.15 may meet its target.
-PAIRS = (
-    Design("PP as it is: poles .7 / .8, feedforward, hold trim", "design-pp-default"),
-    Design("PP, poles .86 / .2", "design-pp-86-20", _poles(0.86, 0.2)),
-    Design("PP, poles .8 / .2", "design-pp-80-20", _poles(0.8, 0.2)),
-    Design("PP, poles .86 / .3", "design-pp-86-30", _poles(0.86, 0.3)),
-    Design("PP, poles .9 / .3", "design-pp-90-30", _poles(0.9, 0.3)),
-    Design("PP, poles .8 / .4", "design-pp-80-40", _poles(0.8, 0.4)),
-    Design("PP, poles .86 / .4", "design-pp-86-40", _poles(0.86, 0.4)),
-    Design("PP, poles .86 / .5", "design-pp-86-50", _poles(0.86, 0.5)),
-    Design("PP, poles .9 / .5", "design-pp-90-50", _poles(0.9, 0.5)),
-)
-
-
-def additions(pair: Design) -> tuple:
-    """``pair`` without the feedforward, without the hold trim, and without both."""
-    base = pair.label.split(":")[0] if pair is PAIRS[0] else pair.label
-    return (Design(f"{base}, no feedforward", f"{pair.name}-noff",
-                   {**pair.fixed, **NO_FEEDFORWARD}),
-            Design(f"{base}, no hold trim", f"{pair.name}-notrim", {**pair.fixed, **NO_TRIM}),
-            Design(f"{base}, neither", f"{pair.name}-bare",
-                   {**pair.fixed, **NO_FEEDFORWARD, **NO_TRIM}))
-
-
-FIXED_PD = Design("fixed PD, 8 lbf/ft and 12 lbf s/ft", "design-fixed-pd",
-                  scenario="autonomous-fixed-pd")
-
-
 def design_spec(design: Design):
-    """The campaign of ``design``: ``learning-pp`` with its fixed values (and scenario)."""
-    base = load_campaign(BASE)
+    """The campaign of ``design``: its base campaign with its fixed values (and scenario)."""
+    base = load_campaign(design.base)
     raw = dict(base.raw, name=design.name, description=design.label,
                fixed={**base.raw.get("fixed", {}), **design.fixed})
     raw.pop("extends", None)
@@ -127,21 +89,78 @@ def _meets_the_other_targets(summary) -> bool:
             and summary["non_finite"] == 0)
 
 
-def choose(found: list) -> dict:
+def nominal(design: Design, scenarios, fmu_dir=None, seeds=NOMINAL_SEEDS) -> dict:
+    """Fly ``design`` on the nominal mission: each of ``scenarios`` (the law's default
+    and accelerometer vehicles) on ``seeds``, its fixed values set.
+
+    Returns
+    -------
+    dict
+        ``depth_steps`` / ``depth_in_spec`` and ``heading_steps`` / ``heading_in_spec``
+        (late steps, all runs), ``thrust_holds_max`` [lbf] (the delivered thrust's
+        std in the holds, the largest of any run) and ``passes``: every late step in
+        spec and that std under the target on every run.
+    """
+    from ..run import run_scenario
+
+    assignments = [f"{key}={json.dumps(value)}" for key, value in sorted(design.fixed.items())]
+    found = {"depth_steps": 0, "depth_in_spec": 0, "heading_steps": 0, "heading_in_spec": 0,
+             "thrust_holds_max": 0.0}
+    for name in scenarios:
+        scenario = apply_overrides(load_scenario(name), assignments)
+        for seed in seeds:
+            seeded = dataclasses.replace(scenario, experiment=dataclasses.replace(
+                scenario.experiment, seed=seed))
+            output = run_scenario(seeded, out_dir=None, fmu_dir=fmu_dir, plot=False)
+            if output.error:
+                raise RuntimeError(f"{design.label}, {name} seed {seed}: {output.error}")
+            metrics = learning_metrics(output.result, safety_net_limits(scenario))
+            for channel in ("depth", "heading"):
+                found[f"{channel}_steps"] += int(metrics[f"{channel}.late_steps"])
+                found[f"{channel}_in_spec"] += int(metrics[f"{channel}.late_steps_in_spec"])
+            found["thrust_holds_max"] = max(found["thrust_holds_max"],
+                                            float(metrics["depth.thrust_actual_std_holds"]))
+    found["passes"] = (found["depth_in_spec"] == found["depth_steps"]
+                       and found["heading_in_spec"] == found["heading_steps"]
+                       and found["thrust_holds_max"] < TARGETS_THRUST_HOLDS)
+    return found
+
+
+def choose(found: list, nominal_of=None) -> dict:
     """The summary with the most late depth steps in spec among those meeting the rest.
 
-    Ties go to more vehicles on every step. With none meeting the other targets,
-    the best by depth steps alone (the report says so).
+    Ties go to more vehicles on every step. ``nominal_of(summary)`` (optional) flies
+    a candidate's nominal mission (:func:`nominal`), tried best first; the first that
+    passes is chosen and every candidate tried keeps its result under ``nominal``.
+    With none meeting the other targets, the best by depth steps alone (the report
+    says so).
     """
     eligible = [s for s in found if _meets_the_other_targets(s)] or found
-    return max(eligible, key=lambda s: (s["depth"]["step_share"], s["depth"]["vehicle_share"]))
+    ranked = sorted(eligible, key=lambda s: (s["depth"]["step_share"],
+                                             s["depth"]["vehicle_share"]), reverse=True)
+    if nominal_of is None:
+        return ranked[0]
+    for summary in ranked:
+        summary["nominal"] = nominal_of(summary)
+        if summary["nominal"]["passes"]:
+            return summary
+    return ranked[0]
+
+
+def _nominal_cell(summary) -> str:
+    check = summary.get("nominal")
+    if check is None:
+        return "-"
+    return (f"{check['depth_in_spec']}/{check['depth_steps']}, "
+            f"{check['heading_in_spec']}/{check['heading_steps']}, "
+            f"{check['thrust_holds_max']:.3f}")
 
 
 def _table(found: list) -> list:
     lines = ["| design | vehicles | late depth steps in spec | vehicles, every step | "
              "heading steps | thrust std in the holds / after 200 s [lbf] | "
-             "envelope max [ft] |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
+             "envelope max [ft] | nominal: depth, heading steps, thrust in the holds max |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for s in found:
         depth = s["depth"]
         lines.append(f"| {s['label']} | {s['runs']} | {format_percent(depth['step_share'])} "
@@ -149,81 +168,111 @@ def _table(found: list) -> list:
                      f"{format_percent(depth['vehicle_share'])} | "
                      f"{format_percent(s['heading']['step_share'])} | "
                      f"{s['thrust_holds_std_median']:.3f} / "
-                     f"{s['thrust_actual_std_median']:.3f} | {depth['envelope_max']:.3g} |")
+                     f"{s['thrust_actual_std_median']:.3f} | {depth['envelope_max']:.3g} | "
+                     f"{_nominal_cell(s)} |")
     return lines
 
 
-def report(selection: list, chosen: dict, reported: list | None, select_runs: int) -> str:
-    """The Markdown of the selection table, the choice and (if flown) the report table."""
-    lines = ["# The depth law's design, chosen by measurement", "",
-             "GENERATED by `seasquirt law-design --report`; do not edit by hand.", "",
-             f"Chosen on the first {select_runs} vehicles of `{BASE}` (late depth steps in spec, "
-             "among the designs meeting the other targets: heading steps >= 95 %, the "
-             "delivered thrust's std in the holds < 0.3 lbf (10 s after each depth command "
-             "change left out), no envelope exceedance over 0.5 ft). First the pole pairs, "
-             "then the feedforward and the hold trim taken out on the pair chosen:", ""]
+def report(title: str, selection: list, chosen: dict, reported: list | None,
+           select_runs: int) -> list:
+    """The Markdown lines of one law: its selection table, the choice and (if flown)
+    the report table. ``selection``'s last row is the fixed PD."""
+    lines = [f"## {title}", ""]
     lines += _table(selection)
     meeting = [s["label"] for s in selection[:-1] if _meets_the_other_targets(s)]
     why = (f"{len(meeting)} of {len(selection) - 1} designs meet the other targets"
            if meeting else
            "no design meets the other targets, so the choice is by depth steps alone")
+    if chosen.get("nominal") is not None and not chosen["nominal"]["passes"]:
+        why += "; none tried passes the nominal mission"
     lines += ["", f"Chosen: **{chosen['label']}**: {why}.", ""]
     if reported:
         lines += [f"On the other vehicles ({select_runs + 1} to 1000), which the choice never "
-                  "saw: the chosen design, then one change at a time back toward the default, "
-                  "and the fixed PD.", ""]
-        lines += _table(reported)
-    return "\n".join(lines) + "\n"
+                  "saw:", ""]
+        lines += _table(reported) + [""]
+    return lines
 
 
-def _ablation(chosen_label: str, designs=None) -> list:
-    """The chosen design, then its changes undone one at a time, toward the default.
-
-    ``designs`` are those flown (default: the pairs and every pair's additions).
-    """
-    designs = designs or [d for pair in PAIRS for d in (pair, *additions(pair))]
+def _ablation(chosen_label: str, designs) -> list:
+    """The chosen design, then its changes undone one at a time, toward the thesis's
+    design (``designs[0]``), and the fixed PD."""
     chosen = next(d for d in designs if d.label == chosen_label)
-    default = PAIRS[0]
+    thesis = designs[0]
     steps = [chosen]
-    for key in sorted(chosen.fixed):
+    for key in sorted(set(chosen.fixed) - set(thesis.fixed)):
         fixed = {k: v for k, v in steps[-1].fixed.items() if k != key}
         match = next((d for d in designs if d.fixed == fixed), None)
         if match is not None and match not in steps:
             steps.append(match)
-    if default not in steps:
-        steps.append(default)
+    if thesis not in steps:
+        steps.append(thesis)
     return steps + [FIXED_PD]
 
 
-def run_law_design(select_runs: int = SELECT_RUNS, with_report: bool = False,
+def _study_law(law, select_runs, with_report, out, client, run_timeout, stream, fmu_dir):
+    """Fly, choose and (optionally) report one law; return its Markdown lines."""
+    fly(law.designs + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
+    flown = law.designs
+    checked = {}
+
+    def nominal_of(summary):
+        if summary["label"] not in checked:
+            design = next(d for d in flown if d.label == summary["label"])
+            checked[summary["label"]] = nominal(design, law.nominal_scenarios, fmu_dir)
+        return checked[summary["label"]]
+
+    if law.with_additions:
+        pair_label = choose(summaries(law.designs, out, 0, select_runs), nominal_of)["label"]
+        pair = next(d for d in law.designs if d.label == pair_label)
+        fly(additions(pair), select_runs, out, client, run_timeout, stream)
+        flown = law.designs + additions(pair)
+    selection = summaries(flown + (FIXED_PD,), out, 0, select_runs)
+    chosen = choose(selection[:-1], nominal_of)
+    for summary in selection[:-1]:
+        summary.setdefault("nominal", checked.get(summary["label"]))
+    by_label = {d.label: d for d in flown}
+    print(f"law design {law.title}: chose {chosen['label']}", file=stream, flush=True)
+    reported = None
+    if with_report:
+        steps = (_ablation(chosen["label"], flown) if law.with_additions
+                 else [by_label[chosen["label"]], FIXED_PD])
+        fly(steps, 1000, out, client, run_timeout, stream)
+        reported = summaries(steps, out, select_runs, 1000)
+    return report(law.title, selection, chosen, reported, select_runs)
+
+
+def run_law_design(laws=tuple(LAWS), select_runs: int = SELECT_RUNS, with_report: bool = False,
                    out: Path = DEFAULT_OUT, workers: int = 2,
                    run_timeout: float = DEFAULT_RUN_TIMEOUT, stream=None,
-                   docs: Path | None = DEFAULT_DOCS) -> Path:
-    """Fly the selection (and the report), write ``law-design.md`` to ``out`` and ``docs``.
+                   docs: Path | None = DEFAULT_DOCS, fmu_dir=None) -> Path:
+    """Fly each law's selection (and report), write ``law-design.md`` to ``out`` and ``docs``.
 
     Returns the path written in ``out``.
     """
     stream = stream or sys.stderr
     out = Path(out)
+    lines = ["# The depth law's design, chosen by measurement", "",
+             "GENERATED by `seasquirt law-design --report`; do not edit by hand.", "",
+             f"Each law's designs fly the first {select_runs} vehicles of its learning-study row "
+             "(`learning-pp`, `-lqg`, `-sm`: the same vehicles, estimator and judge). The "
+             "choice: the most late depth steps in spec among the designs meeting the other "
+             "targets (heading steps >= 95 %, the delivered thrust's std in the holds < 0.3 lbf "
+             "(10 s after each depth command change left out), no envelope exceedance over "
+             "0.5 ft) whose nominal mission, tried best first, meets every late step with that "
+             "thrust on seeds 1 to 5 of the default and the accelerometer vehicle (the nominal "
+             "column: depth steps, heading steps, the largest thrust std in the holds [lbf]). "
+             "Pole placement's pairs, then the feedforward and the hold trim taken out on the "
+             "pair chosen; the fixed PD is the row every adaptive law must beat.", ""]
     client, cluster = start_client(None, workers)
     try:
-        fly(PAIRS + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
-        pair_label = choose(summaries(PAIRS, out, 0, select_runs))["label"]
-        pair = next(d for d in PAIRS if d.label == pair_label)
-        flown = PAIRS + additions(pair)
-        fly(additions(pair), select_runs, out, client, run_timeout, stream)
-        selection = summaries(flown + (FIXED_PD,), out, 0, select_runs)
-        chosen = choose(selection[:-1])
-        reported = None
-        if with_report:
-            steps = _ablation(chosen["label"], flown)
-            fly(steps, 1000, out, client, run_timeout, stream)
-            reported = summaries(steps, out, select_runs, 1000)
+        for key in laws:
+            lines += _study_law(LAWS[key], select_runs, with_report, out, client, run_timeout,
+                                stream, fmu_dir)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    text = report(selection, chosen, reported, select_runs)
+    text = "\n".join(lines).rstrip() + "\n"
     path = out / "law-design.md"
     for folder in (out, docs):
         if folder is not None:
@@ -236,13 +285,15 @@ def run_law_design(select_runs: int = SELECT_RUNS, with_report: bool = False,
 def register(subparsers) -> None:
     """``seasquirt law-design``."""
     parser = subparsers.add_parser(
-        "law-design", help="choose the depth law's design on the first vehicles of the "
+        "law-design", help="choose each depth law's design on the first vehicles of the "
                            "learning study, report it on the others")
+    parser.add_argument("--law", nargs="+", choices=tuple(LAWS), default=list(LAWS),
+                        help="the laws to study (default: all)")
     parser.add_argument("--select", type=int, default=SELECT_RUNS, metavar="N",
                         help=f"vehicles the choice sees (default {SELECT_RUNS})")
     parser.add_argument("--report", action="store_true",
-                        help="also fly the chosen design, its ablation and the fixed PD on "
-                             "the other vehicles up to 1000")
+                        help="also fly the chosen designs (pole placement's with its "
+                             "ablation) and the fixed PD on the other vehicles up to 1000")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"campaign folders and law-design.md (default {DEFAULT_OUT})")
     parser.add_argument("--docs", type=Path, default=DEFAULT_DOCS,
@@ -250,5 +301,5 @@ def register(subparsers) -> None:
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     add_run_timeout_argument(parser)
     parser.set_defaults(func=lambda args: 0 if run_law_design(
-        args.select, args.report, args.out, args.workers, args.run_timeout,
+        tuple(args.law), args.select, args.report, args.out, args.workers, args.run_timeout,
         docs=args.docs) else 1)
