@@ -66,6 +66,7 @@ tests also run it with only the String patch and measure the difference.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import shutil
@@ -368,6 +369,30 @@ def run_ecos(ssp: Path, stop_time: float, variables: list, step_size: float | No
         parameter_set = root.get("name")
     ecospy.EcosLib.set_log_level(log_level)
     base = _base_step(ssp, step_size)
+    with _host_temp_dir():
+        return _step_ecos(ecospy, ssp, base, stop_time, variables, parameter_set)
+
+
+@contextlib.contextmanager
+def _host_temp_dir():
+    """A temporary folder that TMPDIR names while Ecos runs, removed afterwards.
+
+    Ecos 0.7.2 unpacks an .ssp into TMPDIR/ecos_ssp_<uuid> and leaves it there
+    (a few MB per run); pointing TMPDIR at a folder of ours removes it. TMPDIR is
+    this process's, so it is restored at once."""
+    previous = os.environ.get("TMPDIR")
+    with tempfile.TemporaryDirectory(prefix="seasquirt-ecos-") as folder:
+        os.environ["TMPDIR"] = folder
+        try:
+            yield Path(folder)
+        finally:
+            if previous is None:
+                os.environ.pop("TMPDIR", None)
+            else:
+                os.environ["TMPDIR"] = previous
+
+
+def _step_ecos(ecospy, ssp, base, stop_time, variables, parameter_set):
     simulation = ecospy.EcosSimulation(ssp_path=str(ssp), step_size=base)
     try:
         if not simulation.init(parameter_set=parameter_set):

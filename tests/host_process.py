@@ -11,6 +11,7 @@ finish.
 from __future__ import annotations
 
 import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -35,7 +36,7 @@ np.savez(out, **{"time": time}, **{f"value:{k}": v for k, v in values.items()})
 
 
 def run_host(host: str, config, stop_time: float, variables: list, *, out: Path,
-             timeout: float = 600.0):
+             timeout: float = 600.0, temp_dir: Path | None = None):
     """``(time, values)`` of the host's run of ``config``, as :func:`seasquirt.ssp.run_libcosim`.
 
     Parameters
@@ -50,15 +51,18 @@ def run_host(host: str, config, stop_time: float, variables: list, *, out: Path,
         The .npz file the child writes its results into.
     timeout : float
         [s] for the child.
+    temp_dir : Path, optional
+        The child's TMPDIR (default: this process's).
 
     Skips when the host's package is not installed (it is in the hosts extra).
     """
     module = HOST_MODULES[host]
     if importlib.util.find_spec(module) is None:
         pytest.skip(f"{host} ({module}) is in the hosts extra: {HOSTS_EXTRA}")
+    env = None if temp_dir is None else {**os.environ, "TMPDIR": str(temp_dir)}
     done = subprocess.run([sys.executable, "-c", SCRIPT, host, str(config), repr(stop_time),
                            str(out), *variables], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, env=env)
     assert done.returncode == 0, (f"{host} run of {config} failed (exit {done.returncode}):\n"
                                   f"{done.stderr[-3000:]}")
     with np.load(out) as data:

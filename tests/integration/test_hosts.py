@@ -194,7 +194,12 @@ def test_libcosim_matches_our_jacobi_master(runs):
 def test_ecos_applies_every_parameter_set_and_matches_our_jacobi_master(runs, tmp_path):
     """Ecos (ecospy) applies the component sets named after the scenario (init(parameter_set=))."""
     # In a child process (it skips without ecospy, which run_ecos imports after TBB).
-    _, values = run_host("ecos", runs["_files"]["ssp"], STOP, RECORD, out=tmp_path / "ecos.npz")
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    _, values = run_host("ecos", runs["_files"]["ssp"], STOP, RECORD, out=tmp_path / "ecos.npz",
+                         temp_dir=temp)
+    # Ecos unpacks the .ssp into TMPDIR/ecos_ssp_<uuid> and leaves it; run_ecos removes it
+    assert list(temp.iterdir()) == []
     ecos = _from_after_step("ecos", T, values)
     for key in ("plant.depth", "plant.heading", "controller_depth.control",
                 "controller_heading.control"):
