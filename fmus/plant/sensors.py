@@ -40,12 +40,12 @@ import math
 
 import numpy as np
 
-from ..common.angles import wrap_deg
 from ..common.instruments import ADC_CODES, DEPTH_GAUGE_RANGE
 
 __all__ = ["SensorParameters", "SensorSuite", "quantize", "N_DRAWS"]
 
 N_DRAWS = 6  # standard normals per sample: depth, heading, pitch, roll, gyro, drift
+BLOCK = 50  # [-] samples whose draws one call of the generator makes
 
 
 def quantize(value: float, step: float) -> float:
@@ -109,7 +109,10 @@ class SensorSuite:
         self.rng = rng
         self.drift_step = parameters.yaw_rate_drift * math.sqrt(sample_time)  # [deg/s]
         self.gyro_bias = parameters.yaw_rate_bias  # [deg/s]
-        self._draws = np.zeros(N_DRAWS)
+        # the draws of BLOCK samples at once, as floats: one generator call instead of
+        # one per sample, the same stream (a Generator fills an array in draw order)
+        self._block = []
+        self._next_draw = 0  # [-] index in _block of the next sample's first draw
         self.depth = 0.0  # [ft]
         self.heading = 0.0  # [deg]
         self.pitch = 0.0  # [deg]
@@ -129,21 +132,36 @@ class SensorSuite:
 
     def sample(self, depth: float, heading_deg: float, pitch_deg: float,
                roll_deg: float, yaw_rate_deg: float, depth_rate: float = 0.0) -> None:
-        """Read every sensor from the true values (ft, deg, deg/s, ft/s)."""
+        """Read every sensor from the true values (ft, deg, deg/s, ft/s).
+
+        :func:`quantize` and :func:`~..common.angles.wrap_period` are written out
+        here (the same operations, in the same order): their calls cost more than
+        their arithmetic, and the plant samples every step.
+        """
         par = self.parameters
-        self.rng.standard_normal(out=self._draws)
-        n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = self._draws.tolist()
-        noisy_depth = min(max(depth + par.depth_noise_std * n_depth, 0.0), par.depth_range)
-        self.depth = min(quantize(noisy_depth, par.depth_quantization), par.depth_range)
-        self.heading = wrap_deg(quantize(heading_deg + par.heading_noise_std * n_heading,
-                                         par.heading_quantization))
-        self.pitch = quantize(pitch_deg + par.pitch_noise_std * n_pitch,
-                              par.attitude_quantization)
-        self.roll = quantize(roll_deg + par.roll_noise_std * n_roll,
-                             par.attitude_quantization)
-        self.yaw_rate = quantize(yaw_rate_deg + self.gyro_bias
-                                 + par.yaw_rate_noise_std * n_gyro,
-                                 par.yaw_rate_quantization)
+        first = self._next_draw
+        if first == len(self._block):
+            self._block = self.rng.standard_normal(N_DRAWS * BLOCK).tolist()
+            first = 0
+        self._next_draw = first + N_DRAWS
+        n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = self._block[first:first + N_DRAWS]
+        floor = math.floor
+        depth_range = par.depth_range
+        step = par.depth_quantization
+        noisy_depth = min(max(depth + par.depth_noise_std * n_depth, 0.0), depth_range)
+        self.depth = min(floor(noisy_depth / step + 0.5) * step, depth_range)
+        step = par.heading_quantization
+        heading = floor((heading_deg + par.heading_noise_std * n_heading) / step + 0.5) * step
+        heading = math.fmod(heading + 180.0, 360.0)  # wrap_deg: to (-180, 180]
+        if heading <= 0.0:
+            heading += 360.0
+        self.heading = heading - 180.0
+        step = par.attitude_quantization
+        self.pitch = floor((pitch_deg + par.pitch_noise_std * n_pitch) / step + 0.5) * step
+        self.roll = floor((roll_deg + par.roll_noise_std * n_roll) / step + 0.5) * step
+        step = par.yaw_rate_quantization
+        self.yaw_rate = floor((yaw_rate_deg + self.gyro_bias + par.yaw_rate_noise_std * n_gyro)
+                              / step + 0.5) * step
         self.gyro_bias += self.drift_step * n_drift
         previous = depth_rate if self.previous_depth_rate is None else self.previous_depth_rate
         self.previous_depth_rate = depth_rate

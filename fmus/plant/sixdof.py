@@ -84,7 +84,7 @@ from .sixdof_coefficients import (CALIBRATED, COEFFICIENT_SETS,  # noqa: F401 (r
                                   DEFAULT_COEFFICIENT_SET, GRAVITY, TABLE_A2_1,
                                   SixDofCoefficients, apply_overrides, parse_overrides)
 from .sixdof_rhs import SPEED_SMOOTHING, make_rhs, rhs_source, rhs_values  # noqa: F401
-from .thrusters import ThrusterParameters, static_thrust
+from .thrusters import ThrusterParameters, static_thrust_constants, static_thrust_of
 
 __all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "CALIBRATED",
            "DEFAULT_COEFFICIENT_SET", "COEFFICIENT_SETS", "DEFAULT_INTERNAL_STEP", "GRAVITY",
@@ -169,6 +169,30 @@ class SixDofVehicle:
         self._advance_compiled = (None if self.core is None else self.core.bind(
             rhs_values(self.coefficients, self.current), self.disturbances.buoyancy_events))
         self._lagged = any(th.time_constant > 0.0 for th in self.thrusters)
+        self._thrust_constants = tuple(static_thrust_constants(th) for th in self.thrusters)
+        self._omega = 2.0 * math.pi / self.disturbances.thrust_period  # [rad/s]
+        self._plan_duration = None  # [s] the duration _plan was formed for
+        self._plan = None
+
+    def _step_plan(self, duration: float) -> tuple:
+        """(count, dt, half, sixth, dhv, dhp, dhs, dfv, dfp, dfs) of :meth:`advance` for
+        ``duration``: the RK4 steps and the thrust lag's factors over half and whole steps.
+        A host steps with one duration, so the last one's are kept."""
+        if duration != self._plan_duration:
+            count = max(1, math.ceil(duration / self.internal_step - 1e-9))
+            dt = duration / count  # [s]
+            half = 0.5 * dt  # [s]
+            if self._lagged:
+                # tau dF/dt = F_static - F, exact over a step:
+                # F(t + s) = F_s + (F(t) - F_s) e^(-s/tau)
+                dhv, dhp, dhs = (math.exp(-half / th.time_constant) if th.time_constant > 0.0
+                                 else 0.0 for th in self.thrusters)
+                dfv, dfp, dfs = dhv * dhv, dhp * dhp, dhs * dhs
+            else:  # [-] unused (bound for the compiled core)
+                dhv = dhp = dhs = dfv = dfp = dfs = 0.0
+            self._plan = (count, dt, half, dt / 6.0, dhv, dhp, dhs, dfv, dfp, dfs)
+            self._plan_duration = duration
+        return self._plan
 
     # -- integration -------------------------------------------------------------
     def advance(self, time: float, duration: float, thrust_vertical: float,
@@ -184,27 +208,20 @@ class SixDofVehicle:
         """
         if duration <= 0.0:
             return
-        count = max(1, math.ceil(duration / self.internal_step - 1e-9))
-        dt = duration / count  # [s]
-        half = 0.5 * dt  # [s]
-        sixth = dt / 6.0  # [s]
+        count, dt, half, sixth, dhv, dhp, dhs, dfv, dfp, dfs = self._step_plan(duration)
         vertical, port, starboard = self.thrusters
-        fv = static_thrust(thrust_vertical, vertical)  # [lbf] static (lag-free) thrusts
-        fp = static_thrust(thrust_port, port)
-        fs = static_thrust(thrust_starboard, starboard)
+        constants_v, constants_p, constants_s = self._thrust_constants
+        fv = static_thrust_of(thrust_vertical, constants_v)  # [lbf] static (lag-free) thrusts
+        fp = static_thrust_of(thrust_port, constants_p)
+        fs = static_thrust_of(thrust_starboard, constants_s)
         lagged = self._lagged
         if lagged:
-            # tau dF/dt = F_static - F, exact over a step: F(t + s) = F_s + (F(t) - F_s) e^(-s/tau)
-            dhv, dhp, dhs = (math.exp(-half / th.time_constant) if th.time_constant > 0.0
-                             else 0.0 for th in self.thrusters)
-            dfv, dfp, dfs = dhv * dhv, dhp * dhp, dhs * dhs
             # a thruster without lag jumps to its new thrust at the start of the call
             previous = self.thrust_actual
             tv0 = previous[0] if vertical.time_constant > 0.0 else fv
             tp0 = previous[1] if port.time_constant > 0.0 else fp
             ts0 = previous[2] if starboard.time_constant > 0.0 else fs
         else:  # every thrust is the static one over the whole call
-            dhv = dhp = dhs = dfv = dfp = dfs = 0.0  # [-] unused (bound for the compiled core)
             tv0, tp0, ts0 = fv, fp, fs
         # [lbf] the thrusts at the middle and at the end of a step: formed per step if lagged
         tv_h = tv1 = tv0
@@ -212,7 +229,7 @@ class SixDofVehicle:
         ts_h = ts1 = ts0
         dist = self.disturbances
         amplitude = dist.thrust_amplitude  # [lbf]
-        omega = 2.0 * math.pi / dist.thrust_period  # [rad/s]
+        omega = self._omega  # [rad/s]
         events = dist.buoyancy_events
         buoyancy = self._buoyancy  # [lbf] B without events
         yaw_torque = dist.yaw_torque  # [ft lbf]

@@ -37,7 +37,8 @@ Clauberg (1991), Section 2.1.2, Figs. 2.2 and 2.3, Sections 6.1.1 and 6.2.2.
 from dataclasses import dataclass
 import math
 
-__all__ = ["ThrusterParameters", "static_thrust"]
+__all__ = ["ThrusterParameters", "static_thrust", "static_thrust_constants",
+           "static_thrust_of"]
 
 MAX_THRUST = 6.5  # [lbf] per thruster (Section 2.1.2)
 
@@ -89,3 +90,27 @@ def static_thrust(command: float, thruster: ThrusterParameters) -> float:
     return thrust * thruster.voltage_scale
 
 
+def static_thrust_constants(thruster: ThrusterParameters) -> tuple:
+    """:func:`static_thrust`'s constants of one thruster, formed as it forms them.
+
+    (forward set point, forward drive limit, forward edge, reverse set point,
+    reverse drive limit, reverse edge, voltage scale), for :func:`static_thrust_of`.
+    """
+    return (thruster.dead_zone_forward - thruster.forward_setpoint_error,
+            thruster.dead_zone_forward + thruster.max_thrust, thruster.dead_zone_forward,
+            -thruster.dead_zone_reverse + thruster.reverse_setpoint_error,
+            -thruster.dead_zone_reverse - thruster.max_thrust, thruster.dead_zone_reverse,
+            thruster.voltage_scale)
+
+
+def static_thrust_of(command: float, constants: tuple) -> float:
+    """:func:`static_thrust` from :func:`static_thrust_constants`: the same operations on
+    the same floats, without reading six fields of the parameters at every call."""
+    setpoint, limit, edge, reverse_setpoint, reverse_limit, reverse_edge, scale = constants
+    if command > 0.0:
+        thrust = max(min(setpoint + command, limit) - edge, 0.0)
+    elif command < 0.0:
+        thrust = min(max(reverse_setpoint + command, reverse_limit) + reverse_edge, 0.0)
+    else:
+        thrust = 0.0
+    return thrust * scale

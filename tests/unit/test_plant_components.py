@@ -5,13 +5,15 @@ import math
 import numpy as np
 import pytest
 
+from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.common.kinematics import (attitude_kinematics, body_to_ned, down_rate,
                                               euler_rates, ned_to_body, rotation_matrix)
 from seasquirt_fmus.plant.disturbances import (DisturbanceParameters, buoyancy_change_at,
                                                parse_buoyancy_events)
-from seasquirt_fmus.plant.sensors import SensorParameters, SensorSuite
+from seasquirt_fmus.plant.sensors import BLOCK, SensorParameters, SensorSuite, quantize
 from seasquirt_fmus.plant.sixdof import SixDofVehicle, TABLE_A2_1
-from seasquirt_fmus.plant.thrusters import ThrusterParameters, static_thrust
+from seasquirt_fmus.plant.thrusters import (ThrusterParameters, static_thrust,
+                                            static_thrust_constants, static_thrust_of)
 
 
 # -- thrusters -------------------------------------------------------------------
@@ -42,6 +44,19 @@ def test_the_thrust_lag_reaches_63_percent_after_one_time_constant():
     vehicle = SixDofVehicle(initial_depth=10.0, vertical=vertical)
     vehicle.advance(0.0, 0.5, 4.0, 0.0, 0.0)
     assert vehicle.thrust_actual[0] == pytest.approx(4.0 * (1.0 - math.exp(-1.0)), rel=1e-12)
+
+
+def test_the_precomputed_thrust_map_gives_static_thrusts_floats():
+    thrusters = (ThrusterParameters(), ThrusterParameters(forward_setpoint_error=1.8),
+                 ThrusterParameters(forward_setpoint_error=-0.4, reverse_setpoint_error=0.5,
+                                    voltage_scale=(20.0 / 22.0) ** 2, dead_zone_reverse=0.7))
+    commands = (-9.0, -6.5, -1.3, -1e-300, -0.0, 0.0, 1e-300, 0.1, 1.68, 2.0, 6.5, 8.0, math.nan)
+    for thruster in thrusters:
+        constants = static_thrust_constants(thruster)
+        for command in commands:
+            assert (math.copysign(1.0, static_thrust_of(command, constants))
+                    == math.copysign(1.0, static_thrust(command, thruster)))
+            assert static_thrust_of(command, constants) == static_thrust(command, thruster)
 
 
 # -- sensors ---------------------------------------------------------------------
@@ -79,6 +94,27 @@ def test_compass_wraps_to_minus_180_exclusive_180_inclusive():
         assert -180.0 < sensors.heading <= 180.0
     sensors.sample(10.0, -180.0, 0.0, 0.0, 0.0)
     assert sensors.heading == 180.0
+
+
+def test_each_reading_takes_its_six_draws_in_stream_order_across_draw_blocks():
+    noisy = SensorParameters(depth_noise_std=0.3, heading_noise_std=2.0, pitch_noise_std=0.5,
+                             roll_noise_std=0.4, yaw_rate_noise_std=0.2, yaw_rate_bias=0.1,
+                             yaw_rate_drift=0.05)
+    sensors = SensorSuite(noisy, np.random.default_rng(11), 0.2)
+    stream, bias = np.random.default_rng(11), noisy.yaw_rate_bias
+    for k in range(2 * BLOCK + 7):  # past two refills of the block
+        depth, heading = 0.1 * k, 178.0 + 0.05 * k  # the surface clip and the compass wrap
+        sensors.sample(depth, heading, 1.0, -2.0, 3.0)
+        n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = stream.standard_normal(6)
+        noisy_depth = min(max(depth + 0.3 * n_depth, 0.0), noisy.depth_range)
+        expected = (min(quantize(noisy_depth, noisy.depth_quantization), noisy.depth_range),
+                    wrap_deg(quantize(heading + 2.0 * n_heading, noisy.heading_quantization)),
+                    quantize(1.0 + 0.5 * n_pitch, noisy.attitude_quantization),
+                    quantize(-2.0 + 0.4 * n_roll, noisy.attitude_quantization),
+                    quantize(3.0 + bias + 0.2 * n_gyro, noisy.yaw_rate_quantization))
+        assert (sensors.depth, sensors.heading, sensors.pitch, sensors.roll,
+                sensors.yaw_rate) == expected
+        bias += 0.05 * math.sqrt(0.2) * n_drift
 
 
 def test_gyro_bias_drifts_as_a_random_walk_of_the_given_intensity():
