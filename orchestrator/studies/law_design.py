@@ -34,11 +34,11 @@ from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from ..campaign.spec import campaign_from_data, load_campaign
 from ..metrics import learning_metrics
 from ..scenario import apply_overrides, load_scenario
-from .law_designs import FIXED_PD, LAWS, Design, additions
+from .law_designs import FIXED_PD, HEADING_AS_FLOWN, LAWS, Design, additions
 from .learning_report import TARGETS, format_percent, row_summary
 
-__all__ = ["design_spec", "summaries", "choose", "nominal", "report", "register", "SELECT_RUNS",
-           "run_law_design"]
+__all__ = ["design_fixed", "design_spec", "summaries", "choose", "nominal", "report", "register",
+           "SELECT_RUNS", "run_law_design"]
 
 TARGETS_THRUST_HOLDS = 0.3  # [lbf] delivered thrust std in the holds, less than
 NOMINAL_SEEDS = (1, 2, 3, 4, 5)  # [-] the nominal mission's seeds a choice must fly
@@ -47,11 +47,17 @@ SELECT_RUNS = 200  # [-] the vehicles the choice sees; the report flies the rest
 DEFAULT_OUT = Path("results") / "law-design"
 
 
+def design_fixed(design: Design) -> dict:
+    """The values ``design`` sets over its base campaign: the heading law as flown
+    (:data:`law_designs.HEADING_AS_FLOWN`) and the design's own."""
+    return {**HEADING_AS_FLOWN[design.base], **design.fixed}
+
+
 def design_spec(design: Design):
     """The campaign of ``design``: its base campaign with its fixed values (and scenario)."""
     base = load_campaign(design.base)
     raw = dict(base.raw, name=design.name, description=design.label,
-               fixed={**base.raw.get("fixed", {}), **design.fixed})
+               fixed={**base.raw.get("fixed", {}), **design_fixed(design)})
     raw.pop("extends", None)
     if design.scenario is not None:
         raw["scenario"] = design.scenario
@@ -103,7 +109,8 @@ def nominal(design: Design, scenarios, fmu_dir=None, seeds=NOMINAL_SEEDS) -> dic
     """
     from ..run import run_scenario
 
-    assignments = [f"{key}={json.dumps(value)}" for key, value in sorted(design.fixed.items())]
+    assignments = [f"{key}={json.dumps(value)}"
+                   for key, value in sorted(design_fixed(design).items())]
     found = {"depth_steps": 0, "depth_in_spec": 0, "heading_steps": 0, "heading_in_spec": 0,
              "thrust_holds_max": 0.0}
     for name in scenarios:

@@ -7,8 +7,8 @@ import pytest
 from seasquirt.campaign.plan import plan_runs
 from seasquirt.campaign.spec import load_campaign
 from seasquirt.studies.law_design import _ablation, choose, design_spec, report
-from seasquirt.studies.law_designs import (FIXED_PD, LAWS, LQG_DESIGNS, PAIRS, SM_DESIGNS,
-                                           additions)
+from seasquirt.studies.law_designs import (FIXED_PD, HEADING_AS_FLOWN, LAWS, LQG_DESIGNS, PAIRS,
+                                           SM_DESIGNS, additions)
 
 
 def _summary(label, depth_share, vehicles, heading=1.0, thrust=0.2, envelope=0.0):
@@ -25,6 +25,9 @@ def test_every_design_flies_the_learning_vehicles_with_only_its_fixed_values_cha
         spec = design_spec(design)
         assert [run["values"] for run in plan_runs(spec)] == [r["values"] for r in reference]
         for key, value in design.fixed.items():
+            assert spec.fixed[key] == value
+        # the heading law stays the thesis's design whatever the FMUs' defaults become
+        for key, value in HEADING_AS_FLOWN[design.base].items():
             assert spec.fixed[key] == value
     assert "autonomous-fixed-pd" in design_spec(FIXED_PD).scenario
     assert "autonomous-lqg" in design_spec(LQG_DESIGNS[0]).scenario
