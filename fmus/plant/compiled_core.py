@@ -11,6 +11,7 @@ share nothing but the code.
 
 import ctypes
 import functools
+import struct
 from pathlib import Path
 
 __all__ = ["LIBRARY_FILE", "CompiledCore", "CoreUnavailable", "default_core", "open_core",
@@ -77,7 +78,7 @@ class CompiledCore:
             *[values[name] for name in self.coefficient_names])
 
     def bind(self, values: dict, events: tuple):
-        """A function ``advance(inputs, carried) -> carried`` for one vehicle.
+        """A function ``advance(inputs, carried) -> carried`` (a tuple) for one vehicle.
 
         ``values`` are its coefficients (:func:`.sixdof_rhs.rhs_values`),
         ``events`` its buoyancy events ((time [s], change [lbf]), ...). The
@@ -91,12 +92,17 @@ class CompiledCore:
         inputs = (ctypes.c_double * len(self.input_names))()
         carried = (ctypes.c_double * len(self.carried_names))()
         function = self._advance
+        # struct packs and unpacks the doubles in one call each (the arrays are buffers):
+        # a third of the cost of a ctypes slice assignment per element
+        pack_inputs = struct.Struct(f"{len(self.input_names)}d").pack_into
+        carried_form = struct.Struct(f"{len(self.carried_names)}d")
+        pack_carried, unpack_carried = carried_form.pack_into, carried_form.unpack_from
 
         def advance(input_values, carried_values):
-            inputs[:] = input_values
-            carried[:] = carried_values
+            pack_inputs(inputs, 0, *input_values)
+            pack_carried(carried, 0, *carried_values)
             function(coefficients, table, event_count, inputs, carried)
-            return carried[:]
+            return unpack_carried(carried)
 
         return advance
 
