@@ -114,9 +114,9 @@ class ControllerSlave(SlaveBase):
         """(e_f, e_r) from the inputs; through FMI an out-of-range value is refused at
         the set, so the fallback to no map only guards in-process callers."""
         forward, reverse = self.forward_setpoint_error, self.reverse_setpoint_error
-        # spelled out, not all() over a generator: this runs every sample (0.5 us less)
-        if not (math.isfinite(forward) and abs(forward) <= SETPOINT_ERROR_LIMIT
-                and math.isfinite(reverse) and abs(reverse) <= SETPOINT_ERROR_LIMIT):
+        # spelled out, not all() over a generator: this runs every sample (0.5 us less);
+        # a NaN or an infinity fails the comparison, so no isfinite is needed
+        if not (abs(forward) <= SETPOINT_ERROR_LIMIT and abs(reverse) <= SETPOINT_ERROR_LIMIT):
             return 0.0, 0.0
         return forward, reverse
 

@@ -111,8 +111,10 @@ class HoldIntegral:
         else:
             self.reference = reference
             self.constant_samples = 0
+        # a non-finite desired fails the band (its error is not finite), so only the
+        # state, which the band does not see, is checked
         self.integrating = (free and self.constant_samples >= self.settle_samples
-                            and math.isfinite(desired) and math.isfinite(state)
+                            and math.isfinite(state)
                             and abs(position_error(reference, desired, self.wrap)) <= self.band)
         if self.integrating:
             trim = self.trim + self.gain * position_error(desired, state, self.wrap)

@@ -11,7 +11,7 @@ never produces a non-finite or unlimited thrust.
 
 import math
 
-from ..common.angles import wrap_deg
+from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
 
 __all__ = ["saturate", "controllability_margin", "design_is_usable",
@@ -61,7 +61,8 @@ def design_is_usable(a1: float, b1: float, b2: float, sample_time: float,
     pole-placement and LQG gains stay bounded by about the nominal gains
     divided by the threshold fraction).
     """
-    if not all_finite(a1, b1, b2):
+    isfinite = math.isfinite  # spelled out, not all_finite(*...): this runs every sample
+    if not (isfinite(a1) and isfinite(b1) and isfinite(b2)):
         return False
     if not b2 >= min_b2:
         return False
@@ -76,7 +77,7 @@ def position_error(target: float, position: float, wrap: bool) -> float:
     """
     error = target - position
     if wrap and math.isfinite(error):  # a non-finite error is left for the caller to refuse
-        return wrap_deg(error)
+        return wrap_period(error, 360.0)  # wrap_deg's, one call fewer
     return error
 
 

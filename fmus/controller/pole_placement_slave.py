@@ -24,7 +24,10 @@ class PolePlacementController(ControllerSlave):
                                 feedforward=bool(self.feedforward))
 
     def law_control(self):
+        # feedforward_inputs() spelled out: no dict to build and unpack every sample
         return self.law.control(self.law_state, self.rate_estimate, self.b1, self.a1,
-                                self.b2, self.c, self.reference, **self.feedforward_inputs(),
+                                self.b2, self.c, self.reference, a2=self.a2,
+                                desired=self.desired, desired_rate=self.desired_rate,
+                                desired_rate_next=self.desired_rate_next,
                                 thrust_time_constant=self.thrust_time_constant,
                                 thrust_lagged=self.thrust_lagged)

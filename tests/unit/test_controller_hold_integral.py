@@ -209,3 +209,12 @@ def test_a_non_finite_input_holds_the_trim():
     trim = integral.update(1.0, 1.0, 0.9, free=True)
     assert trim != 0.0
     assert integral.update(1.0, 1.0, math.nan, free=True) == trim
+
+
+@pytest.mark.parametrize("desired", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_desired_position_holds_the_trim(desired):
+    integral = HoldIntegral(10.0, T)
+    settled(integral, 1.0)
+    trim = integral.update(1.0, 1.0, 0.9, free=True)
+    assert integral.update(1.0, desired, 0.9, free=True) == trim
+    assert not integral.integrating

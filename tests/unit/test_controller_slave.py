@@ -392,3 +392,14 @@ def test_fixed_gains_need_both_or_neither():
         make(RobustController, feedback="estimate", position_gain=8.0)
     with pytest.raises(ValueError, match="rate_gain = -2.0"):
         make(RobustController, position_gain=8.0, rate_gain=-2.0)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 20.5])
+def test_a_set_point_error_that_is_not_finite_or_out_of_range_maps_nothing(bad):
+    """An in-process caller's bad e_f or e_r drops the whole map (both errors read 0)."""
+    slave = make(PolePlacementController)
+    for errors in ((bad, 0.6), (1.8, bad)):
+        slave.forward_setpoint_error, slave.reverse_setpoint_error = errors
+        assert slave._thrust_map() == (0.0, 0.0)
+    slave.forward_setpoint_error, slave.reverse_setpoint_error = 1.8, 0.6
+    assert slave._thrust_map() == (1.8, 0.6)
