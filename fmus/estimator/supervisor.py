@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..common.angles import wrap_deg
+from ..common.angles import wrap_deg, wrap_period
 from ..common.reduced_model import reduced_model_step
 from ..common.thrust_map import forward_active
 from .b2_floor import protect_b2
@@ -342,10 +342,11 @@ class EstimatorSupervisor:
             self._resynchronise()
         # outputs for sample N (an aiding filter's estimates replace these in publish)
         if self.wrap:
-            self.state_estimate = wrap_deg(identifier.position)
-            self.reference = wrap_deg(reference)
-            self.desired = wrap_deg(model.position)
-            self.desired_next = wrap_deg(model.next_position)
+            # wrap_deg's wrap_period(x, 360.0), one call fewer per output
+            self.state_estimate = wrap_period(identifier.position, 360.0)
+            self.reference = wrap_period(reference, 360.0)
+            self.desired = wrap_period(model.position, 360.0)
+            self.desired_next = wrap_period(model.next_position, 360.0)
         else:  # (no call of _wrap's identity: this runs every sample)
             self.state_estimate = identifier.position
             self.reference = reference
