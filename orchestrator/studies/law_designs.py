@@ -78,12 +78,13 @@ PAIRS = (
 )
 # LQG's weights (eq. 3.2.7, R = .15): the thesis's Q = diag(4, 1) places .881 +- .079j
 # on the identified model, diag(16, 1) .842 +- .118j; with the rate weighted twice the
-# position, diag(80, 160), (160, 320) and (250, 500) place about .86 / .5, .86 / .4
-# and .86 / .32 (the discrete Riccati equation, lqg.py).
+# position, diag(40, 80), (80, 160), (160, 320) and (250, 500) place about .86 / .63,
+# .86 / .5, .86 / .4 and .86 / .32 (the discrete Riccati equation, lqg.py).
 LQG_DESIGNS = tuple(
     Design(label, name, _lqg(q1, q2), base="learning-lqg") for label, name, q1, q2 in (
         ("LQG, the thesis's Q = diag(4, 1)", "design-lqg-4-1", 4.0, 1.0),
         ("LQG, Q = diag(16, 1)", "design-lqg-16-1", 16.0, 1.0),
+        ("LQG, Q = diag(40, 80): about .86 / .63", "design-lqg-40-80", 40.0, 80.0),
         ("LQG, Q = diag(80, 160): about .86 / .5", "design-lqg-80-160", 80.0, 160.0),
         ("LQG, Q = diag(160, 320): about .86 / .4", "design-lqg-160-320", 160.0, 320.0),
         ("LQG, Q = diag(250, 500): about .86 / .3", "design-lqg-250-500", 250.0, 500.0)))

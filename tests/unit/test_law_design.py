@@ -59,6 +59,7 @@ def test_the_lqg_weights_place_the_poles_their_labels_say_on_the_identified_mode
     assert np.allclose(poles["design-lqg-250-500"], [0.32, 0.86], atol=0.02)
     assert np.allclose(poles["design-lqg-160-320"], [0.40, 0.86], atol=0.02)
     assert np.allclose(poles["design-lqg-80-160"], [0.52, 0.86], atol=0.02)
+    assert np.allclose(poles["design-lqg-40-80"], [0.63, 0.86], atol=0.02)
 
 
 def test_the_sm_designs_place_the_surface_and_layer_poles_their_labels_say():
