@@ -82,6 +82,11 @@ def mix_heading(differential, speed, thruster_limit=5.0, *, priority="heading",
         offset = saturate(speed, room)
     # The final clips only remove rounding (|half| + room == limit up to 1 ulp),
     # so the per-thruster limit holds exactly; report what the thrusters get.
-    port = saturate(half + offset, thruster_limit)
-    starboard = saturate(-half + offset, thruster_limit)
+    # (saturate written out: this runs every sample)
+    port = half + offset
+    port = thruster_limit if port > thruster_limit else (
+        -thruster_limit if port < -thruster_limit else port)
+    starboard = -half + offset
+    starboard = thruster_limit if starboard > thruster_limit else (
+        -thruster_limit if starboard < -thruster_limit else starboard)
     return port - starboard, port, starboard

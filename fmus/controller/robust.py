@@ -19,7 +19,7 @@ check its eigenvalues across the uncertainty box.
 
 import math
 
-from ..common.angles import wrap_deg
+from ..common.angles import wrap_period
 from ..common.reduced_model import DEPTH_IDENTIFIED, HEADING_NOMINAL
 from .law_common import all_finite, position_error, saturate, validate_limit, validate_pole
 from .pole_placement import pole_placement_gains
@@ -139,7 +139,7 @@ class RobustLaw:
         if math.isfinite(self.previous_measurement):
             change = measurement - self.previous_measurement
             if self.wrap:
-                change = wrap_deg(change)
+                change = wrap_period(change, 360.0)  # wrap_deg's, one call fewer
             self.measured_rate = change / (self.sample_time * elapsed_samples)
         self.previous_measurement = measurement
         return self.measured_rate
