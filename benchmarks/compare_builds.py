@@ -52,9 +52,11 @@ def _round(systems: dict, steps: int) -> dict:
         for name, master in masters.items():
             master.initialize()
             accounts[name] = instrument_calls(master.fmus)
+        order = list(masters.items())
         for first in range(0, steps, BLOCK):
             last = min(first + BLOCK, steps)
-            for name, master in masters.items():
+            order.reverse()  # who flies first alternates: no build gains by its place
+            for name, master in order:
                 start = time.process_time()
                 master.run(first=first, last=last)
                 cpu[name] += time.process_time() - start
