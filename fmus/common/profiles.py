@@ -6,8 +6,7 @@ defaults in every profile). Studies, tests and scenarios take them from here:
 
 - ``thesis``: the loop as the thesis had it (Section 4.1's Q, no thrust map,
   FBI on every quiet window, eq. 2.2.2 without the pitch term; eq. 3.2.5
-  at poles .7 / .8 without feedforward or the hold trim; the robust law
-  without its bias term);
+  without feedforward or the hold trim; the robust law without its bias term);
 - ``default``: every FMU at its defaults (the ``autonomous`` scenario);
 - ``accelerometer``: the recommended vehicle, the defaults with the vertical
   accelerometer aiding the depth the laws feed back (the
@@ -26,11 +25,10 @@ THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d",
                               q_forward_error=0.0, fbi_thrust_spread_limit=1000.0,
                               pitch_speed=0.0)
 # The laws as the thesis had them: each controller's parameters that the learning
-# work (pole placement's poles, feedforward, the robust law's bias term, the hold
-# trim) changed.
+# work (feedforward, the robust law's bias term, the hold trim) changed.
 THESIS_CONTROLLER = {
-    "PolePlacementController": {"pole_1": 0.7, "pole_2": 0.8, "feedforward": False,
-                                "robust_bias": False, "hold_integral_time": 0.0},
+    "PolePlacementController": {"feedforward": False, "robust_bias": False,
+                                "hold_integral_time": 0.0},
     "LQGController": {"feedforward": False, "robust_bias": False, "hold_integral_time": 0.0},
     "SlidingModeController": {"robust_bias": False, "hold_integral_time": 0.0},
     "RobustController": {"robust_bias": False}}

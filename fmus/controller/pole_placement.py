@@ -12,17 +12,10 @@ from ..common.thrust_lag import lag_factor, mean_fraction
 from .law_common import (design_is_usable, reference_feedforward, saturate, state_feedback,
                          validate_limit, validate_pole)
 
-__all__ = ["THESIS_POLES", "FMU_POLES", "pole_placement_gains", "lagged_pole_placement_gains",
-           "PolePlacementLaw"]
-
-THESIS_POLES = (0.7, 0.8)  # [-] Section 3.2.1's closed-loop poles (the profile ``thesis``)
-# [-] The FMU's default: on the learning study's vehicles with the thesis's sensors a
-# slow position pole with a fast rate pole holds more late depth steps in spec
-# (docs/law-design.md), as the gauge's slow error reaches the depth less.
-FMU_POLES = (0.86, 0.3)
+__all__ = ["pole_placement_gains", "lagged_pole_placement_gains", "PolePlacementLaw"]
 
 
-def pole_placement_gains(a1: float, b1: float, b2: float, poles=THESIS_POLES,
+def pole_placement_gains(a1: float, b1: float, b2: float, poles=(0.7, 0.8),
                          sample_time: float = 0.2) -> tuple:
     """State-feedback gains (K1, K2) placing the eigenvalues of A - B K at ``poles``.
 
@@ -109,7 +102,7 @@ def _from_roots(roots):
 
 
 def lagged_pole_placement_gains(a1: float, b1: float, b2: float, alpha: float,
-                                poles=THESIS_POLES, lag_pole=None,
+                                poles=(0.7, 0.8), lag_pole=None,
                                 sample_time: float = 0.2):
     r"""Gains (K1, K2, K3) placing the poles of eq. 3.2.4 with a thruster lag in the loop.
 
@@ -264,7 +257,7 @@ class PolePlacementLaw:
     Clauberg (1991), eqs. 3.2.5, 6.2.2, Section 3.2.1.
     """
 
-    def __init__(self, poles=THESIS_POLES, sample_time=0.2, limit=5.0, min_b2=2e-3,
+    def __init__(self, poles=(0.7, 0.8), sample_time=0.2, limit=5.0, min_b2=2e-3,
                  wrap=False, feedforward=False):
         self.poles = (validate_pole("pole_1", poles[0]), validate_pole("pole_2", poles[1]))
         if not (math.isfinite(sample_time) and sample_time > 0.0):

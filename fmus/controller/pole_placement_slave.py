@@ -2,7 +2,7 @@
 
 from ..common.parameters import Parameter
 from .controller_slave import CONTROLLER_PARAMETERS, FEEDFORWARD, ControllerSlave
-from .pole_placement import FMU_POLES, PolePlacementLaw
+from .pole_placement import PolePlacementLaw
 
 __all__ = ["PolePlacementController"]
 
@@ -14,8 +14,8 @@ class PolePlacementController(ControllerSlave):
                    "pure Python, needs no numpy or scipy")
 
     parameters = CONTROLLER_PARAMETERS + (
-        Parameter("pole_1", FMU_POLES[0], "First closed-loop pole (|pole| < 1; the thesis's 0.7)"),
-        Parameter("pole_2", FMU_POLES[1], "Second closed-loop pole (|pole| < 1; the thesis's 0.8)"),
+        Parameter("pole_1", 0.7, "First closed-loop pole (|pole| < 1)"),
+        Parameter("pole_2", 0.8, "Second closed-loop pole (|pole| < 1)"),
         FEEDFORWARD,
     )
 

@@ -16,8 +16,7 @@ import pytest
 from seasquirt_fmus.common.reduced_model import DEPTH_IDENTIFIED, reduced_step
 from seasquirt_fmus.controller.hold_integral import SETTLE_TIME, HoldIntegral
 from seasquirt_fmus.controller.lqg_slave import LQGController
-from seasquirt_fmus.controller.pole_placement import (FMU_POLES, THESIS_POLES, PolePlacementLaw,
-                                                     pole_placement_gains)
+from seasquirt_fmus.controller.pole_placement import PolePlacementLaw, pole_placement_gains
 from seasquirt_fmus.controller.pole_placement_slave import PolePlacementController
 from seasquirt_fmus.controller.sliding_mode_slave import SlidingModeController
 from tests.support import T
@@ -64,7 +63,7 @@ def hold_at_one_foot(t):
 
 
 def test_without_the_trim_pole_placement_holds_the_closed_form_offset():
-    k1, _ = pole_placement_gains(P.a1, P.b1, P.b2, FMU_POLES)
+    k1, _ = pole_placement_gains(P.a1, P.b1, P.b2)
     samples = fly(PolePlacementController, hold_at_one_foot, 120.0, hold_integral_time=0.0)
     assert samples[-1][1] - 1.0 == pytest.approx(-DELTA_C / k1, rel=1e-6)
     assert all(trim == 0.0 for _, _, trim, _ in samples)
@@ -90,16 +89,14 @@ def test_the_offset_decays_at_the_augmented_loops_slowest_eigenvalue():
     """
     tau = 10.0  # [s]
     g = T / tau
-    k1, k2 = pole_placement_gains(P.a1, P.b1, P.b2, THESIS_POLES)
+    k1, k2 = pole_placement_gains(P.a1, P.b1, P.b2)
     augmented = np.array([
         [1.0 - P.b1 * k1 * (1.0 + g), T - P.b1 * k2, P.b1 * k1],
         [-P.b2 * k1 * (1.0 + g), P.a1 - P.b2 * k2, P.b2 * k1],
         [-g, 0.0, 1.0]])
     slowest = max(abs(np.linalg.eigvals(augmented)))
     assert slowest == pytest.approx(1.0 - g, abs=0.005)
-    # the thesis's poles: the fast modes die out within the 20 s before the window
-    samples = fly(PolePlacementController, hold_at_one_foot, 60.0, hold_integral_time=tau,
-                  pole_1=THESIS_POLES[0], pole_2=THESIS_POLES[1])
+    samples = fly(PolePlacementController, hold_at_one_foot, 60.0, hold_integral_time=tau)
     offset = {round(t, 6): depth - 1.0 for t, depth, _, _ in samples}
     start = 20.0  # [s] the reference model and the fast modes are at rest
     ratio = offset[start + tau] / offset[start]
@@ -110,15 +107,13 @@ def test_the_trim_is_held_through_a_steps_transient_and_carried_into_the_next_ho
     def step_at_60_s(t):
         return 1.0 if t < 60.0 else 2.0
 
-    # the thesis's poles: the step's transient is over 10 s after it
-    samples = fly(PolePlacementController, step_at_60_s, 90.0, hold_integral_time=10.0,
-                  pole_1=THESIS_POLES[0], pole_2=THESIS_POLES[1])
+    samples = fly(PolePlacementController, step_at_60_s, 90.0, hold_integral_time=10.0)
     trim = {round(t, 6): z for t, _, z, _ in samples}
     depth = {round(t, 6): d for t, d, _, _ in samples}
     # the reference model needs about 5 s to come within the 0.01 ft band of a 1 ft step
     assert all(trim[round(60.0 + k * T, 6)] == trim[59.8] for k in range(20))
     # the c error is the same at 2 ft: the trim learned at 1 ft already cancels it
-    k1, _ = pole_placement_gains(P.a1, P.b1, P.b2, THESIS_POLES)
+    k1, _ = pole_placement_gains(P.a1, P.b1, P.b2)
     assert abs(depth[70.0] - 2.0) < 0.1 * DELTA_C / k1
 
 
@@ -137,7 +132,7 @@ def test_on_by_default_and_off_leaves_the_law_its_estimate():
     assert PolePlacementController(instance_name="default").hold_integral_time == 10.0
     samples = fly(PolePlacementController, hold_at_one_foot, 30.0, hold_integral_time=0.0)
     assert all(trim == 0.0 for _, _, trim, _ in samples)
-    law = PolePlacementLaw(FMU_POLES, feedforward=True)
+    law = PolePlacementLaw(feedforward=True)
     depth = 0.9  # [ft]
     slave = PolePlacementController(instance_name="off")
     slave.hold_integral_time = 0.0

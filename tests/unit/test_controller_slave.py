@@ -62,7 +62,7 @@ def test_identical_ports_on_all_four():
 
 def test_law_parameters_and_defaults():
     expected = {
-        PolePlacementController: {"pole_1": 0.86, "pole_2": 0.3, "feedforward": True},
+        PolePlacementController: {"pole_1": 0.7, "pole_2": 0.8, "feedforward": True},
         LQGController: {"q1": 4.0, "q2": 1.0, "r": 0.15, "feedforward": True},
         SlidingModeController: {"lambda_slope": 1.0, "mu": 0.9, "eta": 0.1, "phi": 0.5,
                                 "include_b1": False},
@@ -87,7 +87,7 @@ def test_acts_only_at_sample_instants_and_holds_between(cls):
     """Communication step T/4: the output changes only when a multiple of T is in [t, t+h)."""
     slave = make(cls)
     set_estimates(slave, DEPTH_IDENTIFIED)
-    slave.reference = slave.desired = slave.desired_next = 0.1  # [ft] no saturation
+    slave.reference = slave.desired = slave.desired_next = 0.3
     controls = []
     for n in range(12):
         t = n * T / 4
