@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 
+from ..common.angles import wrap_period
 from ..common.instruments import ADC_CODES, DEPTH_GAUGE_RANGE
 
 __all__ = ["SensorParameters", "SensorSuite", "quantize", "N_DRAWS"]
@@ -134,9 +135,9 @@ class SensorSuite:
                roll_deg: float, yaw_rate_deg: float, depth_rate: float = 0.0) -> None:
         """Read every sensor from the true values (ft, deg, deg/s, ft/s).
 
-        :func:`quantize` and :func:`~..common.angles.wrap_period` are written out
-        here (the same operations, in the same order): their calls cost more than
-        their arithmetic, and the plant samples every step.
+        :func:`quantize` is written out here (the same operations, in the same
+        order): its five calls cost more than their arithmetic, and the plant
+        samples every step.
         """
         par = self.parameters
         first = self._next_draw
@@ -151,11 +152,8 @@ class SensorSuite:
         noisy_depth = min(max(depth + par.depth_noise_std * n_depth, 0.0), depth_range)
         self.depth = min(floor(noisy_depth / step + 0.5) * step, depth_range)
         step = par.heading_quantization
-        heading = floor((heading_deg + par.heading_noise_std * n_heading) / step + 0.5) * step
-        heading = math.fmod(heading + 180.0, 360.0)  # wrap_deg: to (-180, 180]
-        if heading <= 0.0:
-            heading += 360.0
-        self.heading = heading - 180.0
+        self.heading = wrap_period(  # wrap_deg's, one call fewer
+            floor((heading_deg + par.heading_noise_std * n_heading) / step + 0.5) * step, 360.0)
         step = par.attitude_quantization
         self.pitch = floor((pitch_deg + par.pitch_noise_std * n_pitch) / step + 0.5) * step
         self.roll = floor((roll_deg + par.roll_noise_std * n_roll) / step + 0.5) * step
