@@ -3,7 +3,7 @@
 libcosim's C++ ends its process (``std::terminate``) when an FMU fails inside
 it, and Ecos runs its FMUs in the calling process too: run there, a failing FMU
 would end the whole test session. :func:`run_host` runs
-:func:`seasquirt.ssp.run_libcosim` or :func:`seasquirt.ssp.run_ecos` in a fresh
+:func:`seasquirt.ssp.run_libcosim` or :func:`seasquirt.ecos.run_ecos` in a fresh
 interpreter and fails the calling test with the child's stderr when it does not
 finish.
 """
@@ -27,7 +27,8 @@ HOST_MODULES = {"libcosim": "libcosimpy", "ecos": "ecospy"}
 SCRIPT = """
 import sys
 import numpy as np
-from seasquirt.ssp import run_ecos, run_libcosim
+from seasquirt.ecos import run_ecos
+from seasquirt.ssp import run_libcosim
 host, config, stop, out, variables = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4], \\
     sys.argv[5:]
 time, values = (run_libcosim if host == "libcosim" else run_ecos)(config, stop, variables)

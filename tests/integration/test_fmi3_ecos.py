@@ -33,7 +33,7 @@ _CONNECT = {"Float64": "make_real_connection", "Real": "make_real_connection",
 
 @pytest.fixture(scope="module")
 def ecospy():
-    from seasquirt.ssp import load_ecospy
+    from seasquirt.ecos import load_ecospy
     try:
         return load_ecospy()
     except (ImportError, OSError) as missing:

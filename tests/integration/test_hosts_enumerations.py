@@ -85,7 +85,8 @@ SSV = """<?xml version="1.0" encoding="UTF-8"?>
 
 RUN = textwrap.dedent("""
     import sys
-    from seasquirt.ssp import run_ecos, run_libcosim
+    from seasquirt.ecos import run_ecos
+    from seasquirt.ssp import run_libcosim
     host, ssp = sys.argv[1], sys.argv[2]
     run = run_libcosim if host == "libcosim" else run_ecos
     _, values = run(ssp, 1.0, ["pick.y"])

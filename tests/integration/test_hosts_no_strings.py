@@ -109,7 +109,8 @@ def stripped(built_fmus, tmp_path_factory):
 HOST_SCRIPT = """
 import sys
 import numpy as np
-from seasquirt.ssp import run_ecos, run_libcosim
+from seasquirt.ecos import run_ecos
+from seasquirt.ssp import run_libcosim
 host, ssp, stop, out = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
 run = run_libcosim if host == "libcosim" else run_ecos
 _, values = run(ssp, stop, ["plant.depth", "plant.heading"])
