@@ -198,6 +198,10 @@ class CoreParameters:
                                       "ft, heading .9 deg)", valid="> 0",
                                       channel_default="residual_limit",
                                       channel_units=("ft", "deg"))
+    residual_rms_limit: float = parameter(
+        0.0, "Beyond Table 5.1: also adapt and excite when the residual's RMS over p exceeds "
+        "this (an oscillation the signed average cancels; 0 = off, the thesis's table)",
+        valid=">= 0", channel_units=("ft", "deg"))
     excitation_enable: bool = parameter(True, "Add excitation when Table 5.1 asks for it "
                                         "(Section 5.3)")
     excitation_amplitude: float = parameter(SENTINEL, "Excitation square-wave amplitude "

@@ -62,6 +62,11 @@ class AdaptationGate:
       error; the thesis's "it takes about 20 seconds ... to settle".
     * :meth:`force_adaptation` adapts (without excitation) for t from a given
       sample (the optional FBI restart).
+    * Beyond the table, ``rms_limit`` > 0 also counts the residual as too large
+      when its RMS over the same p exceeds it: a loop oscillating about the
+      command (a model far off, high gains) has a signed average near zero
+      while it swings by several times the limit, and the table alone would
+      never adapt. 0 (the default) is the table as printed.
     * With ``enabled`` False the gate always adapts and never excites (for
       Chapter 4 style runs); with ``excitation_enabled`` False (Section 6.1.2)
       the residual condition still turns adaptation on, without excitation.
@@ -70,7 +75,7 @@ class AdaptationGate:
     def __init__(self, sample_time=0.2, hold_time=20.0, average_time=20.0,
                  residual_limit=0.05, excitation=None, enabled=True,
                  excitation_enabled=True, change_tolerance=1e-9, wrap_period=0.0,
-                 settle_time=0.0):
+                 settle_time=0.0, rms_limit=0.0):
         if not (hold_time > 0 and average_time > 0):
             raise ValueError(f"t = {hold_time!r} and p = {average_time!r} must be > 0")
         if not (math.isfinite(residual_limit) and residual_limit > 0):
@@ -84,6 +89,11 @@ class AdaptationGate:
         self.forced_until = -1  # adapt (without excitation) up to this sample (FBI restart)
         self.residual_limit = float(residual_limit)
         self.average = ResidualAverage(max(1, int(round(average_time / self.T))))
+        if not (math.isfinite(rms_limit) and rms_limit >= 0):
+            raise ValueError(f"residual RMS limit = {rms_limit!r} must be >= 0")
+        self.rms_limit = float(rms_limit)
+        # the squared residuals over the same p, kept only when the RMS condition is on
+        self.square_average = ResidualAverage(self.average.window) if rms_limit else None
         self.excitation = excitation or SquareWaveExcitation(1.0, 1.0, 10.0, self.T)
         self.enabled = bool(enabled)
         self.excitation_enabled = bool(excitation_enabled)
@@ -107,6 +117,8 @@ class AdaptationGate:
         """Clear the residual average; count again from ``settle_samples`` after ``sample``."""
         if self.settle_samples:
             self.average.clear()
+            if self.square_average is not None:
+                self.square_average.clear()
             self.settle_start = sample
 
     def force_adaptation(self, sample: int) -> None:
@@ -128,8 +140,11 @@ class AdaptationGate:
             self.last_change = sample
             self.restart_average(sample)
         ring = self.average
+        squares = self.square_average
         if (sample - self.settle_start) >= self.settle_samples:
             average = ring.push(residual)
+            if squares is not None:
+                squares.push(residual * residual)
         else:
             average = ring.mean
         if not self.enabled:
@@ -139,7 +154,8 @@ class AdaptationGate:
         # With a settle time the average only speaks once it spans a whole
         # p of settled samples; without one, the mean of what is there.
         ready = ring.filled >= ring.window or not self.settle_samples
-        too_large = ready and abs(average) > self.residual_limit
+        too_large = ready and (abs(average) > self.residual_limit or (
+            squares is not None and squares.mean > self.rms_limit * self.rms_limit))
         if recent:
             self.exciting = False
             self.adapting = True

@@ -128,7 +128,8 @@ class EstimatorSupervisor:
                                    enabled=config.gating_enable,
                                    excitation_enabled=config.excitation_enable,
                                    wrap_period=wrap,
-                                   settle_time=config.residual_settle_time)
+                                   settle_time=config.residual_settle_time,
+                                   rms_limit=config.residual_rms_limit)
         self.fbi = FastBuoyancyIdentification(max(2, int(round(config.fbi_window / self.T))),
                                               config.fbi_stillness_limit, config.fbi_min_change,
                                               config.fbi_thrust_spread_limit)

@@ -160,6 +160,30 @@ def test_gate_excitation_disabled_still_adapts_on_large_residual():
     assert all(a for a, _, _ in out) and not any(e for _, e, _ in out)
 
 
+def test_an_oscillation_the_signed_average_cancels_excites_only_with_the_rms_condition():
+    """A residual of +-0.2 ft alternating every sample averages to 0 over p = 2 s
+    (the table never adapts) while its RMS is 0.2 ft, above a 0.1 ft RMS limit."""
+    def swing(n):
+        return 0.2 if n % 2 else -0.2
+
+    rng = np.random.default_rng(0)
+    table = AdaptationGate(T, 2.0, 2.0, 0.05)
+    with_rms = AdaptationGate(T, 2.0, 2.0, 0.05, rms_limit=0.1)
+    quiet = AdaptationGate(T, 2.0, 2.0, 0.05, rms_limit=0.25)
+    hold = range(1, 60)
+    for gate in (table, with_rms, quiet):
+        gate.decide(0, 1.0, 0.0, rng)
+    first = int(round(2.0 / T))  # the table's t after the command change
+    table_out = [table.decide(n, 1.0, swing(n), rng) for n in hold]
+    rms_out = [with_rms.decide(n, 1.0, swing(n), rng) for n in hold]
+    quiet_out = [quiet.decide(n, 1.0, swing(n), rng) for n in hold]
+    assert not any(a or e for a, e, _ in table_out[first:])
+    assert not any(a or e for a, e, _ in quiet_out[first:])  # RMS 0.2 ft < 0.25 ft
+    assert with_rms.excitation_starts == 1 and rms_out[first][1]
+    with pytest.raises(ValueError, match="RMS limit"):
+        AdaptationGate(T, 2.0, 1.0, 0.05, rms_limit=-0.1)
+
+
 def test_heading_gate_command_change_is_wrapped():
     gate = AdaptationGate(T, 2.0, 1.0, 0.9, wrap_period=360.0)
     rng = np.random.default_rng(0)
