@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import tempfile
 from pathlib import Path
 
 from ..campaign.command import add_run_timeout_argument
@@ -96,8 +97,8 @@ def _meets_the_other_targets(summary) -> bool:
 
 
 def nominal(design: Design, scenarios, fmu_dir=None, seeds=NOMINAL_SEEDS) -> dict:
-    """Fly ``design`` on the nominal mission: each of ``scenarios`` (the law's default
-    and accelerometer vehicles) on ``seeds``, its fixed values set.
+    """Fly ``design`` on the nominal missions: each of ``scenarios`` (the law's default
+    and accelerometer vehicles and the buoyancy jump) on ``seeds``, its fixed values set.
 
     Returns
     -------
@@ -114,7 +115,7 @@ def nominal(design: Design, scenarios, fmu_dir=None, seeds=NOMINAL_SEEDS) -> dic
     found = {"depth_steps": 0, "depth_in_spec": 0, "heading_steps": 0, "heading_in_spec": 0,
              "thrust_holds_max": 0.0}
     for name in scenarios:
-        scenario = apply_overrides(load_scenario(name), assignments)
+        scenario = apply_overrides(_layered(name), assignments)
         for seed in seeds:
             seeded = dataclasses.replace(scenario, experiment=dataclasses.replace(
                 scenario.experiment, seed=seed))
@@ -131,6 +132,19 @@ def nominal(design: Design, scenarios, fmu_dir=None, seeds=NOMINAL_SEEDS) -> dic
                        and found["heading_in_spec"] == found["heading_steps"]
                        and found["thrust_holds_max"] < TARGETS_THRUST_HOLDS)
     return found
+
+
+def _layered(name):
+    """The scenario ``name``, or the layers of a tuple of names, the last applied last
+    (a fault scenario of the ``autonomous`` loop flown with another law's loop)."""
+    if isinstance(name, str):
+        return load_scenario(name)
+    with tempfile.TemporaryDirectory(prefix="seasquirt-law-design-") as folder:
+        path = Path(folder) / "layers.toml"
+        path.write_text(f"name = {json.dumps('+'.join(name))}\n"
+                        f"description = {json.dumps('the layers of ' + ', '.join(name))}\n"
+                        f"extends = {json.dumps(list(name))}\n")
+        return load_scenario(str(path))
 
 
 def choose(found: list, nominal_of=None) -> dict:
@@ -265,9 +279,11 @@ def run_law_design(laws=tuple(LAWS), select_runs: int = SELECT_RUNS, with_report
              "choice: the most late depth steps in spec among the designs meeting the other "
              "targets (heading steps >= 95 %, the delivered thrust's std in the holds < 0.3 lbf "
              "(10 s after each depth command change left out), no envelope exceedance over "
-             "0.5 ft) whose nominal mission, tried best first, meets every late step with that "
-             "thrust on seeds 1 to 5 of the default and the accelerometer vehicle (the nominal "
-             "column: depth steps, heading steps, the largest thrust std in the holds [lbf]). "
+             "0.5 ft) whose nominal missions, tried best first, meet every late step with that "
+             "thrust on seeds 1 to 5 of the default and the accelerometer vehicle and of "
+             "`fault-buoyancy-jump` (2 lbf of buoyancy lost at 100 s) flown with the law (the "
+             "nominal column: depth steps, heading steps, the largest thrust std in the holds "
+             "[lbf]). "
              "Pole placement's pairs, then the feedforward and the hold trim taken out on the "
              "pair chosen; the fixed PD is the row every adaptive law must beat.", ""]
     client, cluster = start_client(None, workers)

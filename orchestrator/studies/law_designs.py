@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Design", "Law", "HEADING_AS_FLOWN", "PAIRS", "LQG_DESIGNS", "SM_DESIGNS", "FIXED_PD", "LAWS", "additions"]
+__all__ = ["Design", "Law", "HEADING_AS_FLOWN", "PAIRS", "LQG_DESIGNS", "SM_DESIGNS", "FIXED_PD",
+           "BUOYANCY_JUMP", "LAWS", "additions"]
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,8 @@ class Design:
 @dataclass(frozen=True)
 class Law:
     """A law's sweep: the designs, whether the additions are flown on the pair chosen,
-    and the nominal missions (default vehicle, accelerometer vehicle) a choice must fly."""
+    and the nominal missions a choice must fly: the default vehicle, the accelerometer
+    vehicle and the buoyancy jump (each a scenario or a tuple of layered scenarios)."""
 
     key: str
     title: str
@@ -101,13 +103,19 @@ SM_DESIGNS = tuple(
 FIXED_PD = Design("fixed PD, 8 lbf/ft and 12 lbf s/ft", "design-fixed-pd",
                   scenario="autonomous-fixed-pd")
 
+# A design that meets the learning vehicles' steps may still fail a fault the
+# supervisor is built for: at poles .86 / .3 the 2 lbf buoyancy loss of
+# fault-buoyancy-jump leaves the holds' thrust std at 0.4-1 lbf (the thesis's
+# poles 0.1 lbf), so a choice flies it too.
+BUOYANCY_JUMP = "fault-buoyancy-jump"
 LAWS = {
     "pp": Law("pp", "Pole placement", PAIRS, True,
-              ("autonomous", "autonomous-accelerometer")),
+              ("autonomous", "autonomous-accelerometer", BUOYANCY_JUMP)),
     "lqg": Law("lqg", "LQG", LQG_DESIGNS, False,
-               ("autonomous-lqg", "autonomous-lqg-accelerometer")),
+               ("autonomous-lqg", "autonomous-lqg-accelerometer",
+                (BUOYANCY_JUMP, "autonomous-lqg"))),
     "sm": Law("sm", "Sliding mode", SM_DESIGNS, False,
-              ("autonomous-sm", "autonomous-sm-accelerometer")),
+              ("autonomous-sm", "autonomous-sm-accelerometer", (BUOYANCY_JUMP, "autonomous-sm"))),
 }
 
 
