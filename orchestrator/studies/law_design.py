@@ -151,10 +151,13 @@ def choose(found: list, nominal_of=None) -> dict:
     """The summary with the most late depth steps in spec among those meeting the rest.
 
     Ties go to more vehicles on every step. ``nominal_of(summary)`` (optional) flies
-    a candidate's nominal mission (:func:`nominal`), tried best first; the first that
+    a candidate's nominal missions (:func:`nominal`), tried best first; the first that
     passes is chosen and every candidate tried keeps its result under ``nominal``.
-    With none meeting the other targets, the best by depth steps alone (the report
-    says so).
+    If none passes, the one that does best there: the most late depth steps in spec,
+    then the smallest largest thrust std in the holds (a design that meets the
+    vehicles' steps but not a fault is not chosen over one that flies both). With
+    none meeting the other targets, the best by depth steps alone (the report says
+    so).
     """
     eligible = [s for s in found if _meets_the_other_targets(s)] or found
     ranked = sorted(eligible, key=lambda s: (s["depth"]["step_share"],
@@ -165,7 +168,8 @@ def choose(found: list, nominal_of=None) -> dict:
         summary["nominal"] = nominal_of(summary)
         if summary["nominal"]["passes"]:
             return summary
-    return ranked[0]
+    return max(ranked, key=lambda s: (s["nominal"]["depth_in_spec"],
+                                      -s["nominal"]["thrust_holds_max"]))
 
 
 def _nominal_cell(summary) -> str:
@@ -205,7 +209,8 @@ def report(title: str, selection: list, chosen: dict, reported: list | None,
            if meeting else
            "no design meets the other targets, so the choice is by depth steps alone")
     if chosen.get("nominal") is not None and not chosen["nominal"]["passes"]:
-        why += "; none tried passes the nominal mission"
+        why += ("; none passes the nominal missions, so the one that does best there (most "
+                "late depth steps in spec, then the smallest thrust std in the holds)")
     lines += ["", f"Chosen: **{chosen['label']}**: {why}.", ""]
     if reported:
         lines += [f"On the other vehicles ({select_runs + 1} to 1000), which the choice never "

@@ -106,6 +106,12 @@ def test_the_choice_flies_the_nominal_mission_best_first_and_takes_the_first_tha
     assert choose(found, nominal_of)["label"] == "a"
     assert tried == ["b", "c", "a"]
 
+    def none_passes(summary):  # b fails a fault, a misses one step, c two
+        steps = {"a": 59, "b": 53, "c": 58}[summary["label"]]
+        return {"passes": False, "depth_in_spec": steps, "thrust_holds_max": 0.2}
+
+    assert choose(found, none_passes)["label"] == "a"
+
 
 def test_the_report_says_when_no_design_met_the_other_targets():
     rough = [_summary("a", 0.80, 0.45, thrust=0.5), _summary("b", 0.82, 0.50, thrust=0.6),
