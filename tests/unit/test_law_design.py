@@ -132,3 +132,16 @@ def test_the_additions_take_out_the_feedforward_and_the_trim_on_the_pair_alone()
     assert neither.fixed == {**no_feedforward.fixed, **no_trim.fixed}
     assert additions(PAIRS[0])[0].label == "PP, the thesis's poles .7 / .8, no feedforward"
     assert len({d.name for d in PAIRS}) == len(PAIRS)
+
+
+def test_a_fault_is_flown_with_each_laws_loop_by_layering_the_scenarios():
+    from seasquirt.studies.law_design import _layered
+
+    for key, fmu in (("lqg", "LQGController"), ("sm", "SlidingModeController")):
+        fault = LAWS[key].nominal_scenarios[-1]
+        scenario = _layered(fault)
+        assert scenario.components["controller_depth"].fmu == fmu
+        assert scenario.components["controller_heading"].fmu == fmu
+        assert scenario.components["plant"].parameters["buoyancy_events"] == "100:-2"
+    assert _layered("fault-buoyancy-jump").components["controller_depth"].fmu == \
+        "PolePlacementController"
