@@ -35,7 +35,7 @@ from ..campaign.runner import ROWS_FILE, read_rows, run_campaign, start_client
 from ..campaign.spec import campaign_from_data, load_campaign
 from ..metrics import learning_metrics
 from ..scenario import apply_overrides, load_scenario
-from .law_designs import FIXED_PD, HEADING_AS_FLOWN, LAWS, Design, additions
+from .law_designs import AS_FLOWN, FIXED_PD, LAWS, Design, additions
 from .learning_report import TARGETS, format_percent, row_summary
 
 __all__ = ["design_fixed", "design_spec", "summaries", "choose", "nominal", "report", "register",
@@ -49,9 +49,9 @@ DEFAULT_OUT = Path("results") / "law-design"
 
 
 def design_fixed(design: Design) -> dict:
-    """The values ``design`` sets over its base campaign: the heading law as flown
-    (:data:`law_designs.HEADING_AS_FLOWN`) and the design's own."""
-    return {**HEADING_AS_FLOWN[design.base], **design.fixed}
+    """The values ``design`` sets over its base campaign: the heading law and the
+    gate as flown (:data:`law_designs.AS_FLOWN`) and the design's own."""
+    return {**AS_FLOWN[design.base], **design.fixed}
 
 
 def design_spec(design: Design):

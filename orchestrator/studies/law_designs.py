@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Design", "Law", "HEADING_AS_FLOWN", "PAIRS", "LQG_DESIGNS", "SM_DESIGNS", "FIXED_PD",
+__all__ = ["Design", "Law", "AS_FLOWN", "PAIRS", "LQG_DESIGNS", "SM_DESIGNS", "FIXED_PD",
            "BUOYANCY_JUMP", "LAWS", "additions"]
 
 
@@ -52,14 +52,18 @@ def _sm(lambda_slope, mu):
     return {"controller_depth.lambda_slope": lambda_slope, "controller_depth.mu": mu}
 
 
-# The heading law of every design, set explicitly at the thesis's design (the FMUs'
-# default when the sweep was first flown): a design changes the depth law alone,
-# whatever the FMUs' defaults for the heading channel become.
-HEADING_AS_FLOWN = {
-    "learning-pp": {"controller_heading.pole_1": 0.7, "controller_heading.pole_2": 0.8},
+# What every design flies besides its own values, set explicitly as the sweep was
+# first flown (the FMUs' defaults then), so a design changes the depth law alone
+# whatever the defaults become: the heading law at the thesis's design and
+# Table 5.1's gate without the residual's RMS.
+_GATE_AS_FLOWN = {"estimator_depth.residual_rms_limit": 0.0}
+AS_FLOWN = {
+    "learning-pp": {"controller_heading.pole_1": 0.7, "controller_heading.pole_2": 0.8,
+                    **_GATE_AS_FLOWN},
     "learning-lqg": {"controller_heading.q1": 4.0, "controller_heading.q2": 1.0,
-                     "controller_heading.r": 0.15},
-    "learning-sm": {"controller_heading.lambda_slope": 1.0, "controller_heading.mu": 0.9},
+                     "controller_heading.r": 0.15, **_GATE_AS_FLOWN},
+    "learning-sm": {"controller_heading.lambda_slope": 1.0, "controller_heading.mu": 0.9,
+                    **_GATE_AS_FLOWN},
 }
 NO_FEEDFORWARD = {"controller_depth.feedforward": False}
 NO_TRIM = {"controller_depth.hold_integral_time": 0.0}

@@ -7,7 +7,7 @@ import pytest
 from seasquirt.campaign.plan import plan_runs
 from seasquirt.campaign.spec import load_campaign
 from seasquirt.studies.law_design import _ablation, choose, design_spec, report
-from seasquirt.studies.law_designs import (FIXED_PD, HEADING_AS_FLOWN, LAWS, LQG_DESIGNS, PAIRS,
+from seasquirt.studies.law_designs import (AS_FLOWN, FIXED_PD, LAWS, LQG_DESIGNS, PAIRS,
                                            SM_DESIGNS, additions)
 
 
@@ -26,8 +26,8 @@ def test_every_design_flies_the_learning_vehicles_with_only_its_fixed_values_cha
         assert [run["values"] for run in plan_runs(spec)] == [r["values"] for r in reference]
         for key, value in design.fixed.items():
             assert spec.fixed[key] == value
-        # the heading law stays the thesis's design whatever the FMUs' defaults become
-        for key, value in HEADING_AS_FLOWN[design.base].items():
+        # the heading law and the gate stay as flown whatever the FMUs' defaults become
+        for key, value in AS_FLOWN[design.base].items():
             assert spec.fixed[key] == value
     assert "autonomous-fixed-pd" in design_spec(FIXED_PD).scenario
     assert "autonomous-lqg" in design_spec(LQG_DESIGNS[0]).scenario
