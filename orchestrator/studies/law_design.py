@@ -8,9 +8,10 @@ depth law's parameters over the law's learning-study row, ``learning-pp``,
 vehicles (default 200). It chooses the design with the most late depth steps in
 spec among those meeting the study's other targets (heading steps >= 95 %,
 delivered thrust std in the holds < 0.3 lbf, no envelope exceedance over 0.5
-ft) whose nominal mission (:func:`nominal`: seeds 1 to 5, the default and the
-accelerometer vehicle) meets every late step with that thrust on every seed.
-For pole placement it then flies the pair chosen without the feedforward,
+ft) whose nominal missions (:func:`nominal`: seeds 1 to 5 of the default and
+the accelerometer vehicle and of the buoyancy jump, flown with the law) meet
+every late step with that thrust on every seed; if none does, the one that does
+best there. For pole placement it then flies the pair chosen without the feedforward,
 without the hold trim and without both (:func:`law_designs.additions`) and
 chooses again among all. With ``--report`` it flies the chosen design (for
 pole placement, one change at a time back toward the thesis's) and the fixed
