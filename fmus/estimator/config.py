@@ -57,11 +57,6 @@ CHANNEL_DEFAULTS = {
     "depth": dict(
         q=LEARNING_Q_DEPTH, r=THESIS_R_DEPTH,
         residual_limit=0.05,  # [ft] Section 5.3
-        # Twice the limit, above the RMS of a 0.05 ft gauge's noise: on the first
-        # 200 learning vehicles it changes no result at the thesis's poles and
-        # one at .86 / .3, and it re-adapts a corrupted model the signed
-        # average cannot see (SeaSquirtEstimator readme, "The residual's RMS").
-        residual_rms_limit=0.1,  # [ft]
         excitation_amplitude=1.0,  # [ft] Section 5.3
         safety_net_limit=1.0,  # [ft] Section 5.1, Fig. 5.1
         fbi_stillness_limit=0.5,  # [ft + ft/s] Section 4.1
@@ -84,7 +79,6 @@ CHANNEL_DEFAULTS = {
         r=THESIS_R_DEPTH * _K**2,  # [deg^2]
         # 5 % of the 18 deg envelope, as .05 ft is of the 1 ft depth envelope.
         residual_limit=0.05 * _K,  # [deg]
-        residual_rms_limit=0.0,  # [deg] off: the heading loop was not measured with it
         # +-10 deg: a clear turn for identification (hb2 2.4 deg/s/lbf needs
         # only ~1 lbf of dT), but well inside the 18 deg envelope and the
         # compass's useful range at small roll.
@@ -205,10 +199,9 @@ class CoreParameters:
                                       channel_default="residual_limit",
                                       channel_units=("ft", "deg"))
     residual_rms_limit: float = parameter(
-        SENTINEL, "Beyond Table 5.1: also adapt and excite when the residual's RMS over p "
-        "exceeds this (an oscillation the signed average cancels; depth .1 ft, heading 0 = "
-        "off, the thesis's table)", valid=">= 0", channel_default="residual_rms_limit",
-        channel_units=("ft", "deg"))
+        0.0, "Beyond Table 5.1: also adapt and excite when the residual's RMS over p exceeds "
+        "this (an oscillation the signed average cancels; 0 = off, the thesis's table)",
+        valid=">= 0", channel_units=("ft", "deg"))
     excitation_enable: bool = parameter(True, "Add excitation when Table 5.1 asks for it "
                                         "(Section 5.3)")
     excitation_amplitude: float = parameter(SENTINEL, "Excitation square-wave amplitude "
