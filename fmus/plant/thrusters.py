@@ -75,26 +75,18 @@ def static_thrust(command: float, thruster: ThrusterParameters) -> float:
     """Steady thrust [lbf] the thruster produces for a commanded thrust [lbf].
 
     Follows the drive chain of the module Notes literally: driver set point,
-    full-duty drive limit, true dead zone, voltage scaling.
+    full-duty drive limit, true dead zone, voltage scaling (:func:`static_thrust_of`
+    on the thruster's :func:`static_thrust_constants`).
     """
-    if command > 0.0:
-        setpoint = thruster.dead_zone_forward - thruster.forward_setpoint_error
-        drive = min(setpoint + command, thruster.dead_zone_forward + thruster.max_thrust)
-        thrust = max(drive - thruster.dead_zone_forward, 0.0)
-    elif command < 0.0:
-        setpoint = -thruster.dead_zone_reverse + thruster.reverse_setpoint_error
-        drive = max(setpoint + command, -thruster.dead_zone_reverse - thruster.max_thrust)
-        thrust = min(drive + thruster.dead_zone_reverse, 0.0)
-    else:
-        thrust = 0.0
-    return thrust * thruster.voltage_scale
+    return static_thrust_of(command, static_thrust_constants(thruster))
 
 
 def static_thrust_constants(thruster: ThrusterParameters) -> tuple:
-    """:func:`static_thrust`'s constants of one thruster, formed as it forms them.
+    """:func:`static_thrust`'s constants of one thruster.
 
     (forward set point, forward drive limit, forward edge, reverse set point,
-    reverse drive limit, reverse edge, voltage scale), for :func:`static_thrust_of`.
+    reverse drive limit, reverse edge, voltage scale), for :func:`static_thrust_of`;
+    a vehicle forms them once rather than at every call.
     """
     return (thruster.dead_zone_forward - thruster.forward_setpoint_error,
             thruster.dead_zone_forward + thruster.max_thrust, thruster.dead_zone_forward,
@@ -104,13 +96,12 @@ def static_thrust_constants(thruster: ThrusterParameters) -> tuple:
 
 
 def static_thrust_of(command: float, constants: tuple) -> float:
-    """:func:`static_thrust` from :func:`static_thrust_constants`: the same operations on
-    the same floats, without reading six fields of the parameters at every call."""
+    """:func:`static_thrust` from :func:`static_thrust_constants`."""
     setpoint, limit, edge, reverse_setpoint, reverse_limit, reverse_edge, scale = constants
-    if command > 0.0:
+    if command > 0.0:  # driver set point, full-duty drive limit, true dead zone
         thrust = max(min(setpoint + command, limit) - edge, 0.0)
     elif command < 0.0:
         thrust = min(max(reverse_setpoint + command, reverse_limit) + reverse_edge, 0.0)
     else:
         thrust = 0.0
-    return thrust * scale
+    return thrust * scale  # voltage scaling
