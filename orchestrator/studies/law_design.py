@@ -240,24 +240,24 @@ def _study_law(law, select_runs, with_report, out, client, run_timeout, stream, 
     """Fly, choose and (optionally) report one law; return its Markdown lines."""
     fly(law.designs + (FIXED_PD,), select_runs, out, client, run_timeout, stream)
     flown = law.designs
+    by_label = {d.label: d for d in flown}
     checked = {}
 
     def nominal_of(summary):
-        if summary["label"] not in checked:
-            design = next(d for d in flown if d.label == summary["label"])
-            checked[summary["label"]] = nominal(design, law.nominal_scenarios, fmu_dir)
-        return checked[summary["label"]]
+        label = summary["label"]
+        if label not in checked:
+            checked[label] = nominal(by_label[label], law.nominal_scenarios, fmu_dir)
+        return checked[label]
 
     if law.with_additions:
-        pair_label = choose(summaries(law.designs, out, 0, select_runs), nominal_of)["label"]
-        pair = next(d for d in law.designs if d.label == pair_label)
+        pair = by_label[choose(summaries(flown, out, 0, select_runs), nominal_of)["label"]]
         fly(additions(pair), select_runs, out, client, run_timeout, stream)
         flown = law.designs + additions(pair)
+        by_label.update((d.label, d) for d in additions(pair))
     selection = summaries(flown + (FIXED_PD,), out, 0, select_runs)
     chosen = choose(selection[:-1], nominal_of)
     for summary in selection[:-1]:
         summary.setdefault("nominal", checked.get(summary["label"]))
-    by_label = {d.label: d for d in flown}
     print(f"law design {law.title}: chose {chosen['label']}", file=stream, flush=True)
     reported = None
     if with_report:
