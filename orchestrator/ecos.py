@@ -43,12 +43,13 @@ def load_ecospy():
 
 def run_ecos(ssp: Path, stop_time: float, variables: list, step_size: float | None = None,
              parameter_set: str | None = None, log_level: str = "warn"):
-    """Run an .ssp in Ecos (ecospy) in this process, as :func:`run_libcosim` does.
+    """Run an .ssp in Ecos (ecospy) in this process, as :func:`seasquirt.ssp.run_libcosim` does.
 
     ``parameter_set`` defaults to the SSP's system name (the scenario's name),
-    which every component's parameter set carries (:func:`parameter_set_name`);
-    Ecos applies only the sets of the name it is given. Returns ``(time,
-    values)`` with the same meaning as :func:`run_libcosim`'s.
+    which every component's parameter set carries
+    (:func:`seasquirt.ssp.parameter_set_name`); Ecos applies only the sets of the
+    name it is given. Returns ``(time, values)`` with the same meaning as
+    ``run_libcosim``'s.
     """
     ecospy = load_ecospy()
     ssp = Path(ssp)
