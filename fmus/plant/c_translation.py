@@ -12,8 +12,10 @@ functions; assignments to a name, to several names (``a = b = 0.0``), tuple
 assignments (``a, b = x, y`` and ``a, b = f(...)``), ``*=`` and the like;
 ``if``/``elif``/``else``; ``for i in range(n)``; ``for a, b in table`` over a
 *table* (a tuple of pairs, passed to C as ``const double *name, long
-name_count``); ``break``; ``return`` of one value or of a tuple (written to
-``double *out``). Anything else raises :class:`TranslationError` naming the
+name_count``); an *array* (a tuple of fixed length, passed to C as ``const
+double *name``) unpacked by ``a, b = name`` or passed on to a call; calls of
+``math.name`` as of ``name``; ``break``; ``return`` of one value or of a tuple
+(written to ``double *out``). Anything else raises :class:`TranslationError` naming the
 construct and its line: the build then says the core cannot be generated.
 """
 
@@ -37,13 +39,15 @@ class Call:
 
     ``returns``: None for one double, n for a tuple of n (written to an out array);
     ``leading``: C arguments passed before the Python ones (``coefficients``);
-    ``tables``: indices of the Python arguments that are tables.
+    ``tables``: indices of the Python arguments that are tables;
+    ``arrays``: indices of the Python arguments that are arrays (passed as pointers).
     """
 
     c_name: str
     returns: int | None = None
     leading: tuple = ()
     tables: tuple = ()
+    arrays: tuple = ()
 
 
 def c_literal(value) -> str:
@@ -67,6 +71,8 @@ class Translator:
         Python name -> :class:`Call` of every callable the code may call.
     tables : set
         Names that are tables (tuples of pairs).
+    arrays : set
+        Names that are arrays (tuples of a fixed length).
     names : dict
         Python expression text (``"self._buoyancy"``) -> C identifier, for
         attributes and renamed names.
@@ -74,9 +80,10 @@ class Translator:
         Names the source in error messages.
     """
 
-    def __init__(self, calls: dict, *, tables=(), names=None, where="<source>"):
+    def __init__(self, calls: dict, *, tables=(), arrays=(), names=None, where="<source>"):
         self.calls = calls
         self.tables = set(tables)
+        self.arrays = set(arrays)
         self.names = dict(names or {})
         self.where = where
         self.assigned = []  # double locals, first assignment order
@@ -145,9 +152,11 @@ class Translator:
         return f"({self.expression(node)} != 0.0)"  # a float: NaN is true in both
 
     def _call(self, node) -> Call:
-        if not isinstance(node.func, ast.Name) or node.func.id not in self.calls or node.keywords:
+        name = ast.unparse(node.func)  # f or math.f
+        if (not isinstance(node.func, (ast.Name, ast.Attribute)) or name not in self.calls
+                or node.keywords):
             self.fail(node, "a call of an unknown function or with keywords")
-        return self.calls[node.func.id]
+        return self.calls[name]
 
     def _arguments(self, node, call) -> list:
         arguments = list(call.leading)
@@ -156,6 +165,10 @@ class Translator:
                 if not (isinstance(argument, ast.Name) and argument.id in self.tables):
                     self.fail(argument, "a table argument that is not a table")
                 arguments += [argument.id, f"{argument.id}_count"]
+            elif index in call.arrays:
+                if not (isinstance(argument, ast.Name) and argument.id in self.arrays):
+                    self.fail(argument, "an array argument that is not an array")
+                arguments.append(self.c_name(argument))
             else:
                 arguments.append(self.expression(argument))
         return arguments
@@ -202,6 +215,8 @@ class Translator:
         if not isinstance(target, ast.Tuple):
             self.fail(node, "this assignment target")
         names = [self._assign_name(element) for element in target.elts]
+        if isinstance(value, ast.Name) and value.id in self.arrays:  # a, b = array
+            return [f"{n} = {self.c_name(value)}[{k}];" for k, n in enumerate(names)]
         if isinstance(value, ast.Tuple) and len(value.elts) == len(names):
             # Python evaluates the whole right-hand side before it assigns
             temporaries = [self.temporary() for _ in names]
@@ -256,18 +271,20 @@ class Translator:
 
 
 def function_to_c(function: ast.FunctionDef, *, c_name: str, calls: dict, tables=(),
-                  leading_parameters=(), prelude=(), where="<source>") -> str:
+                  arrays=(), leading_parameters=(), prelude=(), where="<source>") -> str:
     """A ``static`` C function of a Python function (see the module docstring).
 
     ``leading_parameters`` are C parameters before the Python ones; ``prelude``
     lines of C open the body (the coefficients read from their array).
     """
-    translator = Translator(calls, tables=tables, where=where)
+    translator = Translator(calls, tables=tables, arrays=arrays, where=where)
     parameters = list(leading_parameters)
     python_parameters = [argument.arg for argument in function.args.args]
     for name in python_parameters:
-        parameters += ([f"const double *{name}", f"long {name}_count"] if name in tables
-                       else [f"double {name}"])
+        if name in tables:
+            parameters += [f"const double *{name}", f"long {name}_count"]
+        else:
+            parameters.append(f"const double *{name}" if name in arrays else f"double {name}")
     body = function.body
     last = body[-1]
     if not isinstance(last, ast.Return) or last.value is None:

@@ -5,7 +5,7 @@ own sources and compiles it into ``libsixdof_core.so`` in this package folder
 inside the plant FMU. :func:`default_core` loads it; a build without a C
 compiler ships none, and the plant then runs the Python core. The library
 holds no state: each vehicle binds its own coefficient, event, input and
-carried arrays (:meth:`CompiledCore.bind`), so plant instances in one process
+carried arrays (:meth:`CompiledCore.bind`, a :class:`Binding`), so plant instances in one process
 share nothing but the code.
 """
 
@@ -14,12 +14,20 @@ import functools
 import struct
 from pathlib import Path
 
-__all__ = ["LIBRARY_FILE", "CompiledCore", "CoreUnavailable", "default_core", "open_core",
-           "shipped_path"]
+from .sensors import READING_PARAMETERS
+
+__all__ = ["LIBRARY_FILE", "VARYING", "Binding", "CompiledCore", "CoreUnavailable",
+           "default_core", "open_core", "shipped_path"]
 
 # Not <module>.so: Python would take a file named after a module for its extension.
 LIBRARY_FILE = "libsixdof_core.so"
 _DOUBLES = ctypes.POINTER(ctypes.c_double)
+# The inputs a call packs, first in the library's input list, in this order: the
+# call's time and commands, the thrusts the last call ended with, and the
+# sensors' gyro bias and five draws (readings' arguments of those names).
+VARYING = ("time", "thrust_vertical", "thrust_port", "thrust_starboard", "tv_prev", "tp_prev",
+           "ts_prev", "gyro_bias", "n_depth", "n_heading", "n_pitch", "n_roll", "n_gyro")
+NO_DRAWS = (0.0,) * 5  # [-] the draws of an advance that reads no sensor
 
 
 class CoreUnavailable(RuntimeError):
@@ -28,6 +36,12 @@ class CoreUnavailable(RuntimeError):
 
 class CompiledCore:
     """The loaded library: its name lists and its two functions.
+
+    ``seasquirt_sixdof_advance(coefficients, events, event_count, inputs, io)``
+    runs the thrust map, the RK4 steps, the true outputs and the sensors'
+    readings of one ``SixDofVehicle.advance_and_read``: ``inputs`` in the order
+    of :attr:`input_layout` (:data:`VARYING` first), ``io`` the carried states
+    (:attr:`carried_names`, updated) then :attr:`output_names`.
 
     Parameters
     ----------
@@ -47,8 +61,12 @@ class CompiledCore:
         try:
             library = ctypes.CDLL(str(self.path))
             self.coefficient_names = _names(library, "seasquirt_sixdof_coefficients")
-            self.input_names = _names(library, "seasquirt_sixdof_inputs")
+            # an array input of n doubles is listed as name[n]
+            self.input_layout = tuple(_slot(name) for name in
+                                      _names(library, "seasquirt_sixdof_inputs"))
+            self.input_names = tuple(name for name, _ in self.input_layout)
             self.carried_names = _names(library, "seasquirt_sixdof_carried")
+            self.output_names = _names(library, "seasquirt_sixdof_outputs")
             # No argtypes: every argument is a ctypes object of the C parameter's type
             # (arrays pass as pointers, the count as a c_long), and the call costs a
             # third of one that converts through argtypes.
@@ -77,34 +95,16 @@ class CompiledCore:
         return (ctypes.c_double * len(self.coefficient_names))(
             *[values[name] for name in self.coefficient_names])
 
-    def bind(self, values: dict, events: tuple):
-        """A function ``advance(inputs, carried) -> carried`` (a tuple) for one vehicle.
+    def bind(self, values: dict, events: tuple, constants=None, plan=()):
+        """The :class:`Binding` of one vehicle: its arrays and its advance.
 
         ``values`` are its coefficients (:func:`.sixdof_rhs.rhs_values`),
-        ``events`` its buoyancy events ((time [s], change [lbf]), ...). The
-        inputs and carried values are the tuples ``SixDofVehicle.advance`` passes,
-        in the order of :attr:`input_names` and :attr:`carried_names`.
+        ``events`` its buoyancy events ((time [s], change [lbf]), ...),
+        ``constants`` the inputs that stay the same for it, by name
+        (``SixDofVehicle._compiled_constants``), ``plan`` the names of
+        ``SixDofVehicle._step_plan``'s values.
         """
-        coefficients = self.coefficients(values)
-        table = (ctypes.c_double * max(1, 2 * len(events)))(
-            *[number for event in events for number in event])
-        event_count = ctypes.c_long(len(events))
-        inputs = (ctypes.c_double * len(self.input_names))()
-        carried = (ctypes.c_double * len(self.carried_names))()
-        function = self._advance
-        # struct packs and unpacks the doubles in one call each (the arrays are buffers):
-        # a third of the cost of a ctypes slice assignment per element
-        pack_inputs = struct.Struct(f"{len(self.input_names)}d").pack_into
-        carried_form = struct.Struct(f"{len(self.carried_names)}d")
-        pack_carried, unpack_carried = carried_form.pack_into, carried_form.unpack_from
-
-        def advance(input_values, carried_values):
-            pack_inputs(inputs, 0, *input_values)
-            pack_carried(carried, 0, *carried_values)
-            function(coefficients, table, event_count, inputs, carried)
-            return unpack_carried(carried)
-
-        return advance
+        return Binding(self, values, events, constants or {}, plan)
 
     def rhs(self, values: dict, arguments) -> tuple:
         """One right-hand side f(u, ..., yaw_torque) in C (tests compare it with Python's)."""
@@ -112,6 +112,86 @@ class CompiledCore:
         out = (ctypes.c_double * 12)()
         self._rhs(self.coefficients(values), x, out)
         return tuple(out)
+
+
+class Binding:
+    """One vehicle's arrays on the library, and its :meth:`advance`.
+
+    The inputs that stay the same are written once (the plan when the duration
+    changes, the sensors' constants by :meth:`bind_sensors`); a call packs the
+    :data:`VARYING` inputs and the states, and unpacks the states and outputs,
+    in one struct call each (a third of the cost of ctypes element assignment).
+    """
+
+    def __init__(self, core: CompiledCore, values: dict, events: tuple, constants: dict,
+                 plan: tuple):
+        self.coefficients = core.coefficients(values)
+        self.table = (ctypes.c_double * max(1, 2 * len(events)))(
+            *[number for event in events for number in event])
+        self.event_count = ctypes.c_long(len(events))
+        if core.input_names[:len(VARYING)] != VARYING:
+            raise CoreUnavailable(f"{core.path} takes the inputs {core.input_names}, not "
+                                  f"{VARYING} first: rebuild the FMU")
+        self.slots, offset = {}, 0
+        for name, width in core.input_layout:
+            self.slots[name] = (offset, width)
+            offset += width
+        self.inputs = (ctypes.c_double * offset)()
+        carried = len(core.carried_names)
+        self.io = (ctypes.c_double * (carried + len(core.output_names)))()
+        self._function = core._advance
+        self._pack_varying = struct.Struct(f"{len(VARYING)}d").pack_into
+        self._pack_carried = struct.Struct(f"{carried}d").pack_into
+        self._unpack = struct.Struct(f"{len(self.io)}d").unpack_from
+        self._carried = carried
+        self._plan_names = tuple(plan)
+        self._duration = None  # [s] the duration whose plan the inputs hold
+        unbound = (set(core.input_names) - set(VARYING) - set(READING_PARAMETERS)
+                   - set(plan) - set(constants))
+        if constants and unbound:
+            raise CoreUnavailable(f"{core.path} reads inputs {sorted(unbound)} the Python core "
+                                  f"does not bind: rebuild the FMU")
+        self.write(constants)
+
+    def write(self, named: dict) -> None:
+        """Write inputs by name (an array input takes a tuple of its length)."""
+        for name, value in named.items():
+            if name not in self.slots:
+                raise CoreUnavailable(f"the compiled core has no input {name!r}: rebuild "
+                                      f"the FMU")
+            offset, width = self.slots[name]
+            if width == 1:
+                self.inputs[offset] = float(value)
+            else:
+                self.inputs[offset:offset + width] = [float(x) for x in value]
+
+    def bind_sensors(self, constants: tuple) -> None:
+        """The sensors' constants: :func:`.sensors.readings`' trailing arguments."""
+        self.write(dict(zip(READING_PARAMETERS, constants, strict=True)))
+
+    def advance(self, vehicle, time, duration, thrust_vertical, thrust_port,
+                thrust_starboard, gyro_bias=0.0, draws=NO_DRAWS) -> tuple:
+        """``vehicle.advance`` in C; returns the true outputs and the readings (of the
+        gyro bias and the five draws, after :meth:`bind_sensors`; else meaningless)."""
+        if duration != self._duration:
+            self.write(dict(zip(self._plan_names, vehicle._step_plan(duration), strict=True)))
+            self._duration = duration
+        inputs, io = self.inputs, self.io
+        self._pack_varying(inputs, 0, time, thrust_vertical, thrust_port, thrust_starboard,
+                           *vehicle.thrust_actual, gyro_bias, *draws)
+        self._pack_carried(io, 0, *vehicle.state)
+        self._function(self.coefficients, self.table, self.event_count, inputs, io)
+        values = self._unpack(io)
+        carried = self._carried
+        vehicle.state = list(values[:carried])
+        vehicle.thrust_actual = values[carried:carried + 3]
+        return values[carried + 3:]
+
+
+def _slot(token: str) -> tuple:
+    """(name, width) of an input token: ``name`` or ``name[width]``."""
+    name, _, width = token.partition("[")
+    return name, int(width.rstrip("]")) if width else 1
 
 
 def _names(library, symbol: str) -> tuple:

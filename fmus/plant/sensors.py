@@ -43,7 +43,8 @@ import numpy as np
 from ..common.angles import wrap_period
 from ..common.instruments import ADC_CODES, DEPTH_GAUGE_RANGE
 
-__all__ = ["SensorParameters", "SensorSuite", "quantize", "N_DRAWS"]
+__all__ = ["SensorParameters", "SensorSuite", "quantize", "readings", "READING_PARAMETERS",
+           "N_DRAWS"]
 
 N_DRAWS = 6  # standard normals per sample: depth, heading, pitch, roll, gyro, drift
 BLOCK = 50  # [-] samples whose draws one call of the generator makes
@@ -109,6 +110,8 @@ class SensorSuite:
         self.parameters = parameters
         self.rng = rng
         self.drift_step = parameters.yaw_rate_drift * math.sqrt(sample_time)  # [deg/s]
+        # readings' trailing arguments
+        self.reading_constants = tuple(getattr(parameters, name) for name in READING_PARAMETERS)
         self.gyro_bias = parameters.yaw_rate_bias  # [deg/s]
         # the draws of BLOCK samples at once, as floats: one generator call instead of
         # one per sample, the same stream (a Generator fills an array in draw order)
@@ -135,31 +138,39 @@ class SensorSuite:
                roll_deg: float, yaw_rate_deg: float, depth_rate: float = 0.0) -> None:
         """Read every sensor from the true values (ft, deg, deg/s, ft/s).
 
-        :func:`quantize` is written out here (the same operations, in the same
-        order): its five calls cost more than their arithmetic, and the plant
-        samples every step.
+        The draws (:meth:`next_draws`), the deterministic readings of them
+        (:func:`readings`, which the compiled core translates to C), then the
+        random walks and the accelerometer (:meth:`record`).
         """
-        par = self.parameters
+        draws = self.next_draws()
+        self.record(readings(depth, heading_deg, pitch_deg, roll_deg, yaw_rate_deg,
+                             self.gyro_bias, *draws[:5], *self.reading_constants),
+                    draws[5], depth_rate)
+
+    def next_draws(self) -> list:
+        """The next sample's ``N_DRAWS`` standard normals, in the generator's order.
+
+        (depth, heading, pitch, roll, gyro, drift): the first five are the
+        noises of :func:`readings`, the last one the gyro bias's walk.
+        """
         first = self._next_draw
         if first == len(self._block):
             self._block = self.rng.standard_normal(N_DRAWS * BLOCK).tolist()
             first = 0
         self._next_draw = first + N_DRAWS
-        n_depth, n_heading, n_pitch, n_roll, n_gyro, n_drift = self._block[first:first + N_DRAWS]
-        floor = math.floor
-        depth_range = par.depth_range
-        step = par.depth_quantization
-        noisy_depth = min(max(depth + par.depth_noise_std * n_depth, 0.0), depth_range)
-        self.depth = min(floor(noisy_depth / step + 0.5) * step, depth_range)
-        step = par.heading_quantization
-        self.heading = wrap_period(  # wrap_deg's, one call fewer
-            floor((heading_deg + par.heading_noise_std * n_heading) / step + 0.5) * step, 360.0)
-        step = par.attitude_quantization
-        self.pitch = floor((pitch_deg + par.pitch_noise_std * n_pitch) / step + 0.5) * step
-        self.roll = floor((roll_deg + par.roll_noise_std * n_roll) / step + 0.5) * step
-        step = par.yaw_rate_quantization
-        self.yaw_rate = floor((yaw_rate_deg + self.gyro_bias + par.yaw_rate_noise_std * n_gyro)
-                              / step + 0.5) * step
+        return self._block[first:first + N_DRAWS]
+
+    def unread_draws(self) -> None:
+        """Give the last :meth:`next_draws` back: the next call returns them again."""
+        self._next_draw -= N_DRAWS
+
+    def record(self, values, n_drift: float, depth_rate: float) -> None:
+        """Hold one sample's :func:`readings` and advance the random walks.
+
+        ``n_drift`` is the sample's last draw (:meth:`next_draws`); ``depth_rate``
+        [ft/s] the true dD/dt at the sample, for the accelerometer.
+        """
+        self.depth, self.heading, self.pitch, self.roll, self.yaw_rate = values
         self.gyro_bias += self.drift_step * n_drift
         previous = depth_rate if self.previous_depth_rate is None else self.previous_depth_rate
         self.previous_depth_rate = depth_rate
@@ -167,5 +178,40 @@ class SensorSuite:
                            if self._accelerometer_draws else (0.0, 0.0))
         self.vertical_acceleration = ((depth_rate - previous) / self.sample_time
                                       + self.accelerometer_bias
-                                      + par.accelerometer_noise_std * n_noise)
+                                      + self.parameters.accelerometer_noise_std * n_noise)
         self.accelerometer_bias += self.accelerometer_drift_step * n_bias
+
+
+# The SensorParameters fields of readings' trailing parameters, in its order.
+READING_PARAMETERS = ("depth_range", "depth_quantization", "depth_noise_std",
+                      "heading_quantization", "heading_noise_std", "attitude_quantization",
+                      "pitch_noise_std", "roll_noise_std", "yaw_rate_quantization",
+                      "yaw_rate_noise_std")
+
+
+def readings(depth, heading, pitch, roll, yaw_rate, gyro_bias, n_depth, n_heading, n_pitch,
+             n_roll, n_gyro, depth_range, depth_quantization, depth_noise_std,
+             heading_quantization, heading_noise_std, attitude_quantization, pitch_noise_std,
+             roll_noise_std, yaw_rate_quantization, yaw_rate_noise_std):
+    """(depth, heading, pitch, roll, yaw rate) read from the true values and the noises.
+
+    The true values are the plant's outputs of those names (ft, deg, deg/s),
+    ``gyro_bias`` [deg/s] the gyro's bias before this sample, ``n_*`` the
+    sample's standard normals, the rest :data:`READING_PARAMETERS`.
+    :func:`quantize` is written out (the same operations in the same order):
+    the compiled core translates this function to C (:mod:`.sixdof_c`), so
+    it stays within what that translation reads (floats, min, max, floor).
+    """
+    noisy_depth = min(max(depth + depth_noise_std * n_depth, 0.0), depth_range)
+    step = depth_quantization
+    depth_reading = min(math.floor(noisy_depth / step + 0.5) * step, depth_range)
+    step = heading_quantization
+    heading_reading = wrap_period(  # wrap_deg's, one call fewer
+        math.floor((heading + heading_noise_std * n_heading) / step + 0.5) * step, 360.0)
+    step = attitude_quantization
+    pitch_reading = math.floor((pitch + pitch_noise_std * n_pitch) / step + 0.5) * step
+    roll_reading = math.floor((roll + roll_noise_std * n_roll) / step + 0.5) * step
+    step = yaw_rate_quantization
+    yaw_rate_reading = math.floor((yaw_rate + gyro_bias + yaw_rate_noise_std * n_gyro)
+                                  / step + 0.5) * step
+    return depth_reading, heading_reading, pitch_reading, roll_reading, yaw_rate_reading

@@ -88,12 +88,15 @@ from .thrusters import ThrusterParameters, static_thrust_constants, static_thrus
 
 __all__ = ["SixDofCoefficients", "SixDofVehicle", "TABLE_A2_1", "CALIBRATED",
            "DEFAULT_COEFFICIENT_SET", "COEFFICIENT_SETS", "DEFAULT_INTERNAL_STEP", "GRAVITY",
-           "SPEED_SMOOTHING", "apply_overrides", "parse_overrides", "make_rhs", "rhs_source"]
+           "SPEED_SMOOTHING", "apply_overrides", "parse_overrides", "make_rhs", "rhs_source",
+           "true_outputs_of", "PLAN"]
 
 # [s] RK4 step, T/8: the largest T/n whose worst depth and heading errors on the
 # aggressive manoeuvres stay under 1/1000 of an A/D count with a factor 1.5 to
 # spare (readme, "Integration"; benchmarks/bench_plant_step.py measures it)
 DEFAULT_INTERNAL_STEP = 0.025
+# the names of SixDofVehicle._step_plan's values, in its order
+PLAN = ("count", "dt", "half", "sixth", "dhv", "dhp", "dhs", "dfv", "dfp", "dfs")
 
 
 class SixDofVehicle:
@@ -150,6 +153,7 @@ class SixDofVehicle:
                       math.radians(initial_heading)]
         self.thrust_actual = (0.0, 0.0, 0.0)  # [lbf] vertical, port, starboard (lagged)
         self.core = core
+        self.sensor_constants = None  # readings' trailing arguments (bind_sensors)
         self._build()
 
     # -- pickling (FMU state): the right-hand side and the compiled core's binding
@@ -166,13 +170,29 @@ class SixDofVehicle:
     def _build(self):
         self._rhs = make_rhs(self.coefficients, self.current)
         self._buoyancy = self.coefficients.buoyancy  # [lbf] B = W + (B - W)
-        self._advance_compiled = (None if self.core is None else self.core.bind(
-            rhs_values(self.coefficients, self.current), self.disturbances.buoyancy_events))
-        self._lagged = any(th.time_constant > 0.0 for th in self.thrusters)
+        self._advance_compiled = None
+        self._lags = tuple(th.time_constant > 0.0 for th in self.thrusters)
+        self._lagged = any(self._lags)
         self._thrust_constants = tuple(static_thrust_constants(th) for th in self.thrusters)
         self._omega = 2.0 * math.pi / self.disturbances.thrust_period  # [rad/s]
         self._plan_duration = None  # [s] the duration _plan was formed for
         self._plan = None
+        if self.core is not None:  # after the constants it binds
+            self._advance_compiled = self.core.bind(
+                rhs_values(self.coefficients, self.current), self.disturbances.buoyancy_events,
+                self._compiled_constants(), PLAN)
+            if self.sensor_constants is not None:
+                self._advance_compiled.bind_sensors(self.sensor_constants)
+
+    def _compiled_constants(self) -> dict:
+        """The inputs of the compiled core that stay the same for this vehicle, by name."""
+        constants_v, constants_p, constants_s = self._thrust_constants
+        lag_v, lag_p, lag_s = self._lags
+        return {"constants_v": constants_v, "constants_p": constants_p,
+                "constants_s": constants_s, "lag_v": lag_v, "lag_p": lag_p, "lag_s": lag_s,
+                "lagged": self._lagged, "amplitude": self.disturbances.thrust_amplitude,
+                "omega": self._omega, "yaw_torque": self.disturbances.yaw_torque,
+                "self._buoyancy": self._buoyancy}
 
     def _step_plan(self, duration: float) -> tuple:
         """(count, dt, half, sixth, dhv, dhp, dhs, dfv, dfp, dfs) of :meth:`advance` for
@@ -203,92 +223,112 @@ class SixDofVehicle:
         is the same ``x + h k`` per component as a list of stages would compute,
         in the same order, so the result is bit-identical to the list form
         (tests/unit/test_plant_sixdof_oracle.py) without building 4 lists and
-        zips per step. With a compiled core the loop runs in C, translated from
-        this very loop (:mod:`.sixdof_c`): one call, the same floats.
+        zips per step. With a compiled core the statements from the thrust map
+        to the end of the loop run in C, translated from this very code
+        (:mod:`.sixdof_c`): one call, the same floats.
         """
         if duration <= 0.0:
             return
+        compiled = self._advance_compiled
+        if compiled is not None:  # the statements below, translated to C (sixdof_c): one call
+            compiled.advance(self, time, duration, thrust_vertical, thrust_port, thrust_starboard)
+            return
         count, dt, half, sixth, dhv, dhp, dhs, dfv, dfp, dfs = self._step_plan(duration)
-        vertical, port, starboard = self.thrusters
         constants_v, constants_p, constants_s = self._thrust_constants
+        lag_v, lag_p, lag_s = self._lags  # which thrusters lag
+        tv_prev, tp_prev, ts_prev = self.thrust_actual  # [lbf] at the end of the last call
+        lagged = self._lagged
+        dist = self.disturbances
+        amplitude = dist.thrust_amplitude  # [lbf]
+        omega = self._omega  # [rad/s]
+        events = dist.buoyancy_events
+        yaw_torque = dist.yaw_torque  # [ft lbf]
+        rhs = self._rhs
+        sin = math.sin
+        u, v, w, p, q, r, n, e, d, phi, theta, psi = self.state
+        # sixdof_c translates from here to the end of the loop
         fv = static_thrust_of(thrust_vertical, constants_v)  # [lbf] static (lag-free) thrusts
         fp = static_thrust_of(thrust_port, constants_p)
         fs = static_thrust_of(thrust_starboard, constants_s)
-        lagged = self._lagged
         if lagged:
             # a thruster without lag jumps to its new thrust at the start of the call
-            previous = self.thrust_actual
-            tv0 = previous[0] if vertical.time_constant > 0.0 else fv
-            tp0 = previous[1] if port.time_constant > 0.0 else fp
-            ts0 = previous[2] if starboard.time_constant > 0.0 else fs
+            tv0 = tv_prev if lag_v else fv
+            tp0 = tp_prev if lag_p else fp
+            ts0 = ts_prev if lag_s else fs
         else:  # every thrust is the static one over the whole call
             tv0, tp0, ts0 = fv, fp, fs
         # [lbf] the thrusts at the middle and at the end of a step: formed per step if lagged
         tv_h = tv1 = tv0
         tp_h = tp1 = tp0
         ts_h = ts1 = ts0
-        dist = self.disturbances
-        amplitude = dist.thrust_amplitude  # [lbf]
-        omega = self._omega  # [rad/s]
-        events = dist.buoyancy_events
         buoyancy = self._buoyancy  # [lbf] B without events
-        yaw_torque = dist.yaw_torque  # [ft lbf]
-        rhs = self._rhs
-        sin = math.sin
         d0 = dh = d1 = 0.0  # [lbf] sinusoidal disturbance at the stage times
-        u, v, w, p, q, r, n, e, d, phi, theta, psi = self.state
-        compiled = self._advance_compiled
-        if compiled is not None:  # the loop below, translated to C (sixdof_c): one call
-            (u, v, w, p, q, r, n, e, d, phi, theta, psi, tv0, tp0, ts0, tv_h, tp_h, ts_h,
-             tv1, tp1, ts1, buoyancy, d0, dh, d1) = compiled(
-                (time, dt, half, sixth, count, lagged, fv, fp, fs, dhv, dhp, dhs, dfv, dfp, dfs,
-                 amplitude, omega, yaw_torque, self._buoyancy),
-                (u, v, w, p, q, r, n, e, d, phi, theta, psi, tv0, tp0, ts0, tv_h, tp_h, ts_h,
-                 tv1, tp1, ts1, buoyancy, d0, dh, d1))
-        else:
-            for i in range(count):
-                t0 = time + i * dt
-                if events:
-                    buoyancy = self._buoyancy + buoyancy_change_at(events, t0 + 1e-9 * dt)
-                if lagged:  # thrusts at the middle and end of the step (exact lag)
-                    tv_h, tp_h, ts_h = (fv + (tv0 - fv) * dhv, fp + (tp0 - fp) * dhp,
-                                        fs + (ts0 - fs) * dhs)
-                    tv1, tp1, ts1 = (fv + (tv0 - fv) * dfv, fp + (tp0 - fp) * dfp,
-                                     fs + (ts0 - fs) * dfs)
-                if amplitude != 0.0:
-                    d0 = amplitude * sin(omega * t0)
-                    dh = amplitude * sin(omega * (t0 + half))
-                    d1 = amplitude * sin(omega * (t0 + dt))
-                # k1 .. k4 of RK4; N and E enter no right-hand side: their stages are not formed
-                au, av, aw, ap, aq, ar, an, ae, ad, aph, ath, aps = rhs(
-                    u, v, w, p, q, r, d, phi, theta, psi, tv0 + d0, tp0, ts0, buoyancy, yaw_torque)
-                bu, bv, bw, bp, bq, br, bn, be, bd, bph, bth, bps = rhs(
-                    u + half * au, v + half * av, w + half * aw, p + half * ap, q + half * aq,
-                    r + half * ar, d + half * ad, phi + half * aph, theta + half * ath,
-                    psi + half * aps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
-                cu, cv, cw, cp, cq, cr, cn, ce, cd, cph, cth, cps = rhs(
-                    u + half * bu, v + half * bv, w + half * bw, p + half * bp, q + half * bq,
-                    r + half * br, d + half * bd, phi + half * bph, theta + half * bth,
-                    psi + half * bps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
-                gu, gv, gw, gp, gq, gr, gn, ge, gd, gph, gth, gps = rhs(
-                    u + dt * cu, v + dt * cv, w + dt * cw, p + dt * cp, q + dt * cq,
-                    r + dt * cr, d + dt * cd, phi + dt * cph, theta + dt * cth,
-                    psi + dt * cps, tv1 + d1, tp1, ts1, buoyancy, yaw_torque)
-                u = u + sixth * (au + 2.0 * (bu + cu) + gu)
-                v = v + sixth * (av + 2.0 * (bv + cv) + gv)
-                w = w + sixth * (aw + 2.0 * (bw + cw) + gw)
-                p = p + sixth * (ap + 2.0 * (bp + cp) + gp)
-                q = q + sixth * (aq + 2.0 * (bq + cq) + gq)
-                r = r + sixth * (ar + 2.0 * (br + cr) + gr)
-                n = n + sixth * (an + 2.0 * (bn + cn) + gn)
-                e = e + sixth * (ae + 2.0 * (be + ce) + ge)
-                d = d + sixth * (ad + 2.0 * (bd + cd) + gd)
-                phi = phi + sixth * (aph + 2.0 * (bph + cph) + gph)
-                theta = theta + sixth * (ath + 2.0 * (bth + cth) + gth)
-                psi = psi + sixth * (aps + 2.0 * (bps + cps) + gps)
-                tv0, tp0, ts0 = tv1, tp1, ts1
+        for i in range(count):
+            t0 = time + i * dt
+            if events:
+                buoyancy = self._buoyancy + buoyancy_change_at(events, t0 + 1e-9 * dt)
+            if lagged:  # thrusts at the middle and end of the step (exact lag)
+                tv_h, tp_h, ts_h = (fv + (tv0 - fv) * dhv, fp + (tp0 - fp) * dhp,
+                                    fs + (ts0 - fs) * dhs)
+                tv1, tp1, ts1 = (fv + (tv0 - fv) * dfv, fp + (tp0 - fp) * dfp,
+                                 fs + (ts0 - fs) * dfs)
+            if amplitude != 0.0:
+                d0 = amplitude * sin(omega * t0)
+                dh = amplitude * sin(omega * (t0 + half))
+                d1 = amplitude * sin(omega * (t0 + dt))
+            # k1 .. k4 of RK4; N and E enter no right-hand side: their stages are not formed
+            au, av, aw, ap, aq, ar, an, ae, ad, aph, ath, aps = rhs(
+                u, v, w, p, q, r, d, phi, theta, psi, tv0 + d0, tp0, ts0, buoyancy, yaw_torque)
+            bu, bv, bw, bp, bq, br, bn, be, bd, bph, bth, bps = rhs(
+                u + half * au, v + half * av, w + half * aw, p + half * ap, q + half * aq,
+                r + half * ar, d + half * ad, phi + half * aph, theta + half * ath,
+                psi + half * aps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
+            cu, cv, cw, cp, cq, cr, cn, ce, cd, cph, cth, cps = rhs(
+                u + half * bu, v + half * bv, w + half * bw, p + half * bp, q + half * bq,
+                r + half * br, d + half * bd, phi + half * bph, theta + half * bth,
+                psi + half * bps, tv_h + dh, tp_h, ts_h, buoyancy, yaw_torque)
+            gu, gv, gw, gp, gq, gr, gn, ge, gd, gph, gth, gps = rhs(
+                u + dt * cu, v + dt * cv, w + dt * cw, p + dt * cp, q + dt * cq,
+                r + dt * cr, d + dt * cd, phi + dt * cph, theta + dt * cth,
+                psi + dt * cps, tv1 + d1, tp1, ts1, buoyancy, yaw_torque)
+            u = u + sixth * (au + 2.0 * (bu + cu) + gu)
+            v = v + sixth * (av + 2.0 * (bv + cv) + gv)
+            w = w + sixth * (aw + 2.0 * (bw + cw) + gw)
+            p = p + sixth * (ap + 2.0 * (bp + cp) + gp)
+            q = q + sixth * (aq + 2.0 * (bq + cq) + gq)
+            r = r + sixth * (ar + 2.0 * (br + cr) + gr)
+            n = n + sixth * (an + 2.0 * (bn + cn) + gn)
+            e = e + sixth * (ae + 2.0 * (be + ce) + ge)
+            d = d + sixth * (ad + 2.0 * (bd + cd) + gd)
+            phi = phi + sixth * (aph + 2.0 * (bph + cph) + gph)
+            theta = theta + sixth * (ath + 2.0 * (bth + cth) + gth)
+            psi = psi + sixth * (aps + 2.0 * (bps + cps) + gps)
+            tv0, tp0, ts0 = tv1, tp1, ts1
         self.state = [u, v, w, p, q, r, n, e, d, phi, theta, psi]
         self.thrust_actual = (tv0, tp0, ts0)
+
+    def bind_sensors(self, constants: tuple) -> None:
+        """Let :meth:`advance_and_read` read the sensors with ``constants``.
+
+        ``constants``: :func:`.sensors.readings`' trailing arguments (a
+        ``SensorSuite``'s ``reading_constants``), kept for a restored state.
+        """
+        self.sensor_constants = tuple(constants)
+        if self._advance_compiled is not None:
+            self._advance_compiled.bind_sensors(self.sensor_constants)
+
+    def advance_and_read(self, time: float, duration: float, thrust_vertical: float,
+                         thrust_port: float, thrust_starboard: float, gyro_bias: float,
+                         draws) -> tuple:
+        """:meth:`advance`, then the true outputs and the sensors' readings, in one C call.
+
+        Only with a compiled core and :meth:`bind_sensors`; ``gyro_bias`` [deg/s]
+        and ``draws`` (the first five of the sample's) are :func:`.sensors.readings`'
+        arguments of those names. Returns :meth:`true_outputs` followed by the
+        readings of them, the same floats as those two in Python.
+        """
+        return self._advance_compiled.advance(self, time, duration, thrust_vertical,
+                                              thrust_port, thrust_starboard, gyro_bias, draws)
 
     def derivatives(self, thrust_vertical: float = 0.0, thrust_port: float = 0.0,
                     thrust_starboard: float = 0.0, yaw_torque: float = 0.0) -> list:
@@ -347,7 +387,11 @@ class SixDofVehicle:
         The plant slave copies these every step; nine property calls cost more
         than the arithmetic. Same expressions, same floats as the properties.
         """
-        u, v, w, _, _, r, north, east, depth, phi, theta, psi = self.state
-        degrees = math.degrees
-        return (depth, down_rate(u, v, w, phi, theta), wrap_deg(degrees(psi)), degrees(r),
-                degrees(theta), degrees(phi), u, north, east)
+        u, v, w, _, _, r, n, e, d, phi, theta, psi = self.state
+        return true_outputs_of(u, v, w, r, n, e, d, phi, theta, psi)
+
+
+def true_outputs_of(u, v, w, r, n, e, d, phi, theta, psi):
+    """:meth:`SixDofVehicle.true_outputs` of the states of these names (translated to C)."""
+    return (d, down_rate(u, v, w, phi, theta), wrap_deg(math.degrees(psi)), math.degrees(r),
+            math.degrees(theta), math.degrees(phi), u, n, e)

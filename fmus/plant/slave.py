@@ -56,6 +56,7 @@ class SeaSquirtPlant(SlaveBase):
         self.rng = None
         self.latched_index = None  # reduced model: sample whose input is latched
         self.latched_command = (0.0, 0.0, 0.0)  # [lbf] T_v, T_p, T_s at that sample
+        self.read_in_core = False  # six-dof, compiled: _advance_and_sample
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
@@ -120,6 +121,10 @@ class SeaSquirtPlant(SlaveBase):
                                         accelerometer_rng)
         self.latched_index = None
         self.latched_command = (0.0, 0.0, 0.0)
+        # a compiled core reads the sensors in the same call as it advances
+        self.read_in_core = self.dynamics == "sixdof" and self.vehicle.core is not None
+        if self.read_in_core:
+            self.vehicle.bind_sensors(self.sensor_suite.reading_constants)
         self._copy_true_outputs()
         self._sample_sensors()
 
@@ -216,11 +221,15 @@ class SeaSquirtPlant(SlaveBase):
             if index <= begin + TIME_TOLERANCE:
                 continue  # sampled at the end of the previous step
             instant = min(self.start_time + index * self.sample_time, stop)
-            if instant > time:
-                self.vehicle.advance(time, instant - time, *command)
+            if instant > time and self.read_in_core:
+                self._advance_and_sample(time, instant - time, command)
                 time = instant
-            self._copy_true_outputs()
-            self._sample_sensors()
+            else:
+                if instant > time:
+                    self.vehicle.advance(time, instant - time, *command)
+                    time = instant
+                self._copy_true_outputs()
+                self._sample_sensors()
             copied = True
         if stop > time + TIME_TOLERANCE * self.sample_time:
             self.vehicle.advance(time, stop - time, *command)
@@ -229,10 +238,31 @@ class SeaSquirtPlant(SlaveBase):
         self.thrust_differential_held = command[1] - command[2]
         return copied
 
+    def _advance_and_sample(self, time, duration, command):
+        """``vehicle.advance``, :meth:`_copy_true_outputs` and :meth:`_sample_sensors` with
+        the sensors' arithmetic in the compiled core's one call: the same floats, the
+        same draws in the same order (only they, and the copies, stay in Python)."""
+        sensors = self.sensor_suite
+        draws = sensors.next_draws()
+        outputs = self.vehicle.advance_and_read(time, duration, *command, sensors.gyro_bias,
+                                                draws[:5])
+        depth, depth_rate, heading, yaw_rate, pitch, roll = outputs[:6]
+        if not math.isfinite(depth + depth_rate + heading + yaw_rate + pitch + roll):
+            # rare: the Python copies say which, or read the sensors as ever
+            sensors.unread_draws()
+            self._copy_true_outputs()
+            self._sample_sensors()
+            return
+        self._hold_true_outputs(outputs[:9])
+        measured = outputs[9:]
+        sensors.record(measured, draws[5], depth_rate)
+        (self.depth_measured, self.heading_measured, self.pitch_measured, self.roll_measured,
+         self.yaw_rate_measured) = measured
+        self.vertical_acceleration_measured = sensors.vertical_acceleration
+
     def _copy_true_outputs(self):
-        vehicle = self.vehicle
-        (depth, depth_rate, heading, yaw_rate, pitch, roll, surge_speed, north,
-         east) = vehicle.true_outputs()
+        values = self.vehicle.true_outputs()
+        depth, depth_rate, heading, yaw_rate = values[:4]
         # A diverged state (an extreme but accepted parameter set) must never
         # reach an output: fail the step, keep the last finite outputs.
         if not (math.isfinite(depth) and math.isfinite(heading)
@@ -240,17 +270,14 @@ class SeaSquirtPlant(SlaveBase):
             raise FloatingPointError(
                 f"the {self.dynamics} vehicle state is no longer finite (depth {depth!r}, "
                 f"heading {heading!r}); the parameters drive it out of range")
-        self.depth = depth
-        self.depth_rate = depth_rate
-        self.heading = heading
-        self.yaw_rate = yaw_rate
-        self.pitch = pitch
-        self.roll = roll
-        self.surge_speed = surge_speed
-        self.north = north
-        self.east = east
+        self._hold_true_outputs(values)
+
+    def _hold_true_outputs(self, values):
+        """The true outputs: ``vehicle.true_outputs()``'s values and the actual thrusts."""
+        (self.depth, self.depth_rate, self.heading, self.yaw_rate, self.pitch, self.roll,
+         self.surge_speed, self.north, self.east) = values
         (self.thrust_vertical_actual, self.thrust_port_actual,
-         self.thrust_starboard_actual) = vehicle.thrust_actual
+         self.thrust_starboard_actual) = self.vehicle.thrust_actual
 
     def _sample_sensors(self):
         sensors = self.sensor_suite

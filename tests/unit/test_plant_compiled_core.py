@@ -22,8 +22,8 @@ import pytest
 from seasquirt.fmu_runtime import compile_library, library_identity
 from seasquirt_fmus.common.angles import wrap_deg
 from seasquirt_fmus.plant import sixdof_c
-from seasquirt_fmus.plant.compiled_core import (CompiledCore, CoreUnavailable, default_core,
-                                                open_core)
+from seasquirt_fmus.plant.compiled_core import (VARYING, CompiledCore, CoreUnavailable,
+                                                default_core, open_core)
 from seasquirt_fmus.plant.disturbances import DisturbanceParameters
 from seasquirt_fmus.plant.sixdof import (CALIBRATED, TABLE_A2_1, SixDofVehicle, make_rhs,
                                          rhs_values)
@@ -189,7 +189,10 @@ def test_the_generated_c_compiles_without_a_warning(tmp_path):
 def test_the_library_names_what_it_reads(core):
     assert core.coefficient_names == sixdof_c.COEFFICIENTS
     assert set(core.coefficient_names) <= set(rhs_values(TABLE_A2_1, (0.0, 0.0)))
-    assert core.input_names[:2] == ("time", "dt") and "self._buoyancy" in core.input_names
+    assert core.input_names[:len(VARYING)] == VARYING
+    assert {"dt", "constants_v", "self._buoyancy", "depth_quantization"} <= set(core.input_names)
+    assert dict(core.input_layout)["constants_v"] == 7  # static_thrust_constants' length
+    assert core.output_names[:4] == ("tv0", "tp0", "ts0", "depth")
     assert core.carried_names[:12] == ("u", "v", "w", "p", "q", "r", "n", "e", "d", "phi",
                                        "theta", "psi")
 
