@@ -144,7 +144,14 @@ class Binding:
         self._pack_carried = struct.Struct(f"{carried}d").pack_into
         self._unpack = struct.Struct(f"{len(self.io)}d").unpack_from
         self._carried = carried
-        self._plan_names = tuple(plan)
+        plan = tuple(plan)
+        # the plan's inputs follow each other in its order: one pack writes them
+        self._plan_offset = self.slots[plan[0]][0] if plan else 0
+        if plan and any(self.slots.get(name) != (self._plan_offset + k, 1)
+                        for k, name in enumerate(plan)):
+            raise CoreUnavailable(f"{core.path} does not take the plan {plan} in its order: "
+                                  f"rebuild the FMU")
+        self._pack_plan = struct.Struct(f"{len(plan)}d").pack_into
         self._duration = None  # [s] the duration whose plan the inputs hold
         unbound = (set(core.input_names) - set(VARYING) - set(READING_PARAMETERS)
                    - set(plan) - set(constants))
@@ -174,7 +181,7 @@ class Binding:
         """``vehicle.advance`` in C; returns the true outputs and the readings (of the
         gyro bias and the five draws, after :meth:`bind_sensors`; else meaningless)."""
         if duration != self._duration:
-            self.write(dict(zip(self._plan_names, vehicle._step_plan(duration), strict=True)))
+            self._pack_plan(self.inputs, 8 * self._plan_offset, *vehicle._step_plan(duration))
             self._duration = duration
         inputs, io = self.inputs, self.io
         self._pack_varying(inputs, 0, time, thrust_vertical, thrust_port, thrust_starboard,

@@ -161,7 +161,12 @@ def c_source() -> str:
                  for k, name in enumerate(COEFFICIENTS)],
         where="the right-hand side template")
     region, bound, carried = _advance_parts()
-    inputs = VARYING + bound + tuple(sensors.READING_PARAMETERS)
+    if not set(sixdof.PLAN) <= set(bound):
+        raise TranslationError(f"SixDofVehicle.advance: the loop does not read the plan "
+                               f"{sixdof.PLAN}")
+    # the plan in its order, so that one pack writes it when the duration changes
+    inputs = (VARYING + sixdof.PLAN + tuple(name for name in bound if name not in sixdof.PLAN)
+              + tuple(sensors.READING_PARAMETERS))
     translator = Translator(calls, tables=("events",), arrays=_ARRAYS,
                             names={name: _c_name(name) for name in inputs if "." in name},
                             where="SixDofVehicle.advance")
