@@ -61,6 +61,30 @@ def test_the_autonomous_mission_is_the_same_with_either_core(built_fmus, coeffic
     assert np.ptp(python["plant.depth"]) > 2.0  # it flew the depth steps
 
 
+# every sensor's noise, the gyro's drift, a lagged thruster and set-point errors: the
+# compiled core's one call then covers the thrust map and every reading's arithmetic
+NOISY_SENSORS = ["plant.depth_noise_std=0.1", "plant.heading_noise_std=0.5",
+                 "plant.pitch_noise_std=0.2", "plant.roll_noise_std=0.2",
+                 "plant.yaw_rate_noise_std=0.3", "plant.yaw_rate_drift=0.05",
+                 "plant.thrust_time_constant=0.3", "plant.vertical_forward_setpoint_error=0.4",
+                 "plant.port_reverse_setpoint_error=0.3", "plant.battery_voltage=20.0"]
+MEASURED = ("depth_measured", "heading_measured", "pitch_measured", "roll_measured",
+            "yaw_rate_measured")
+
+
+def test_the_sensors_read_the_same_with_either_core(built_fmus):
+    fmu_dir = Path(built_fmus["SeaSquirtPlant"]).parent
+    runs = {compiled: fly_output("autonomous", fmu_dir=fmu_dir, overrides=(
+        NOISY_SENSORS + WAVES_AND_CURRENT + [f"plant.compiled_core={str(compiled).lower()}"]))
+        for compiled in (True, False)}
+    compiled, python = runs[True].result, runs[False].result
+    depth_error = np.max(np.abs(compiled["plant.depth"] - python["plant.depth"]))
+    assert depth_error <= 1e-12, depth_error
+    for name in OUTPUTS + MEASURED:  # the same floats, every one
+        np.testing.assert_array_equal(compiled[f"plant.{name}"], python[f"plant.{name}"])
+    assert np.ptp(python["plant.heading_measured"]) > 90.0  # it flew the turns
+
+
 class _Plant:
     """One fmpy instance of a plant FMU with its log."""
 
