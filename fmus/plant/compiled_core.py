@@ -40,8 +40,8 @@ class CompiledCore:
     ``seasquirt_sixdof_advance(coefficients, events, event_count, inputs, io)``
     runs the thrust map, the RK4 steps, the true outputs and the sensors'
     readings of one ``SixDofVehicle.advance_and_read``: ``inputs`` in the order
-    of :attr:`input_layout` (:data:`VARYING` first), ``io`` the carried states
-    (:attr:`carried_names`, updated) then :attr:`output_names`.
+    of :attr:`input_layout` (:data:`VARYING`, then the states of
+    :attr:`carried_names`), ``io`` the updated states then :attr:`output_names`.
 
     Parameters
     ----------
@@ -119,8 +119,8 @@ class Binding:
 
     The inputs that stay the same are written once (the plan when the duration
     changes, the sensors' constants by :meth:`bind_sensors`); a call packs the
-    :data:`VARYING` inputs and the states, and unpacks the states and outputs,
-    in one struct call each (a third of the cost of ctypes element assignment).
+    :data:`VARYING` inputs and the states in one struct call, and unpacks the
+    states and outputs in another (a third of the cost of ctypes element assignment).
     """
 
     def __init__(self, core: CompiledCore, values: dict, events: tuple, constants: dict,
@@ -129,19 +129,19 @@ class Binding:
         self.table = (ctypes.c_double * max(1, 2 * len(events)))(
             *[number for event in events for number in event])
         self.event_count = ctypes.c_long(len(events))
-        if core.input_names[:len(VARYING)] != VARYING:
+        carried = len(core.carried_names)
+        packed = VARYING + core.carried_names  # one pack per call
+        if core.input_names[:len(packed)] != packed:
             raise CoreUnavailable(f"{core.path} takes the inputs {core.input_names}, not "
-                                  f"{VARYING} first: rebuild the FMU")
+                                  f"{packed} first: rebuild the FMU")
         self.slots, offset = {}, 0
         for name, width in core.input_layout:
             self.slots[name] = (offset, width)
             offset += width
         self.inputs = (ctypes.c_double * offset)()
-        carried = len(core.carried_names)
         self.io = (ctypes.c_double * (carried + len(core.output_names)))()
         self._function = core._advance
-        self._pack_varying = struct.Struct(f"{len(VARYING)}d").pack_into
-        self._pack_carried = struct.Struct(f"{carried}d").pack_into
+        self._pack = struct.Struct(f"{len(packed)}d").pack_into
         self._unpack = struct.Struct(f"{len(self.io)}d").unpack_from
         self._carried = carried
         plan = tuple(plan)
@@ -153,7 +153,7 @@ class Binding:
                                   f"rebuild the FMU")
         self._pack_plan = struct.Struct(f"{len(plan)}d").pack_into
         self._duration = None  # [s] the duration whose plan the inputs hold
-        unbound = (set(core.input_names) - set(VARYING) - set(READING_PARAMETERS)
+        unbound = (set(core.input_names) - set(packed) - set(READING_PARAMETERS)
                    - set(plan) - set(constants))
         if constants and unbound:
             raise CoreUnavailable(f"{core.path} reads inputs {sorted(unbound)} the Python core "
@@ -184,9 +184,8 @@ class Binding:
             self._pack_plan(self.inputs, 8 * self._plan_offset, *vehicle._step_plan(duration))
             self._duration = duration
         inputs, io = self.inputs, self.io
-        self._pack_varying(inputs, 0, time, thrust_vertical, thrust_port, thrust_starboard,
-                           *vehicle.thrust_actual, gyro_bias, *draws)
-        self._pack_carried(io, 0, *vehicle.state)
+        self._pack(inputs, 0, time, thrust_vertical, thrust_port, thrust_starboard,
+                   *vehicle.thrust_actual, gyro_bias, *draws, *vehicle.state)
         self._function(self.coefficients, self.table, self.event_count, inputs, io)
         values = self._unpack(io)
         carried = self._carried

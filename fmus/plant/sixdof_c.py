@@ -8,11 +8,16 @@ operation (:mod:`.c_translation`):
   order of :data:`COEFFICIENTS` (the template's free names);
 - ``kinematics_from_trig`` (:mod:`..common.kinematics`) and
   ``buoyancy_change_at`` (:mod:`.disturbances`), which it calls;
-- the RK4 loop of :meth:`.sixdof.SixDofVehicle.advance`, the thrust lag, the
-  wave and the buoyancy events inside it, as ``seasquirt_sixdof_advance``.
-  Its inputs and carried values are the two tuples ``advance`` passes to the
-  compiled core, in that order; the generator checks that they are exactly the
-  names the loop reads and the names it both reads and updates.
+- the statements of :meth:`.sixdof.SixDofVehicle.advance` from its thrust map
+  (``static_thrust_of`` of :mod:`.thrusters`) to the end of its RK4 loop, with
+  the thrust lag, the wave and the buoyancy events inside it; then
+  ``true_outputs_of`` (:mod:`.sixdof`, with ``down_rate`` and ``wrap_deg``) and
+  the sensors' ``readings`` (:mod:`.sensors`) of those outputs, all as
+  ``seasquirt_sixdof_advance``. Its inputs are the names those statements read
+  and do not assign (the generator finds them, and checks that the states are
+  the only names they update of those assigned before them), then the sensors'
+  constants; :data:`.compiled_core.VARYING` and the states come first, packed
+  by one call per sample.
 
 The library also exports ``seasquirt_sixdof_rhs`` (one right-hand side, for the
 tests) and the three name lists, which :mod:`.compiled_core` checks on loading.
@@ -165,7 +170,9 @@ def c_source() -> str:
         raise TranslationError(f"SixDofVehicle.advance: the loop does not read the plan "
                                f"{sixdof.PLAN}")
     # the plan in its order, so that one pack writes it when the duration changes
-    inputs = (VARYING + sixdof.PLAN + tuple(name for name in bound if name not in sixdof.PLAN)
+    # the states after VARYING: one pack writes both per call
+    inputs = (VARYING + carried + sixdof.PLAN
+              + tuple(name for name in bound if name not in sixdof.PLAN)
               + tuple(sensors.READING_PARAMETERS))
     translator = Translator(calls, tables=("events",), arrays=_ARRAYS,
                             names={name: _c_name(name) for name in inputs if "." in name},
@@ -203,9 +210,9 @@ def c_source() -> str:
             lines.append(f"    const double *{name} = inputs + {offset};")
             offset += _ARRAYS[name]
         else:
-            lines.append(f"    const double {_c_name(name)} = inputs[{offset}];")
+            kind = "double" if name in carried else "const double"  # the states change
+            lines.append(f"    {kind} {_c_name(name)} = inputs[{offset}];")
             offset += 1
-    lines += [f"    double {name} = io[{k}];" for k, name in enumerate(carried)]
     lines += ["    double true_values[9], sensed[5];"]
     lines += translator.declarations(exclude=carried)
     lines += body

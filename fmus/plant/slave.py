@@ -220,7 +220,9 @@ class SeaSquirtPlant(SlaveBase):
         for index in range(first, last + 1):
             if index <= begin + TIME_TOLERANCE:
                 continue  # sampled at the end of the previous step
-            instant = min(self.start_time + index * self.sample_time, stop)
+            instant = self.start_time + index * self.sample_time
+            if stop < instant:  # min(instant, stop), without builtin min's cost per step
+                instant = stop
             if instant > time and self.read_in_core:
                 self._advance_and_sample(time, instant - time, command)
                 time = instant
