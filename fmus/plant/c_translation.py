@@ -40,7 +40,9 @@ class Call:
     ``returns``: None for one double, n for a tuple of n (written to an out array);
     ``leading``: C arguments passed before the Python ones (``coefficients``);
     ``tables``: indices of the Python arguments that are tables;
-    ``arrays``: indices of the Python arguments that are arrays (passed as pointers).
+    ``arrays``: indices of the Python arguments that are arrays (passed as pointers);
+    ``arity``: the number of Python arguments the C function takes, None for any
+    (``max(a, b)`` is translated, ``max(a, b, c)`` is not).
     """
 
     c_name: str
@@ -48,6 +50,7 @@ class Call:
     leading: tuple = ()
     tables: tuple = ()
     arrays: tuple = ()
+    arity: int | None = None
 
 
 def c_literal(value) -> str:
@@ -159,6 +162,8 @@ class Translator:
         return self.calls[name]
 
     def _arguments(self, node, call) -> list:
+        if call.arity is not None and len(node.args) != call.arity:
+            self.fail(node, f"a call with other than {call.arity} arguments")
         arguments = list(call.leading)
         for index, argument in enumerate(node.args):
             if index in call.tables:

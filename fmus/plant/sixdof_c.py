@@ -147,8 +147,8 @@ def c_source() -> str:
                  wrap_period=Call("wrap_period"))
     calls.update({f"math.{name}": call for name, call in _LIBM.items() if name != "abs"})
     calls.update({"math.fmod": Call("fmod"), "math.floor": Call("floor"),
-                  "math.degrees": Call("py_degrees"), "max": Call("py_max"),
-                  "min": Call("py_min")})
+                  "math.degrees": Call("py_degrees", arity=1), "max": Call("py_max", arity=2),
+                  "min": Call("py_min", arity=2)})
     helpers = [_translated(kinematics.kinematics_from_trig, "kinematics_from_trig", calls),
                _translated(disturbances.buoyancy_change_at, "buoyancy_change_at", calls,
                            tables=("events",)),

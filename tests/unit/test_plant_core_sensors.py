@@ -9,6 +9,8 @@ random walks stay in Python. The claim tested: the same floats, bit for bit,
 over a mission flown with noise and gyro drift on.
 """
 
+import ast
+import ctypes
 import math
 import pickle
 import random
@@ -16,7 +18,10 @@ import random
 import numpy as np
 import pytest
 
+from seasquirt.fmu_runtime import compile_library, library_identity
 from seasquirt_fmus.common.angles import wrap_deg
+from seasquirt_fmus.plant import sixdof_c
+from seasquirt_fmus.plant.c_translation import Call, function_to_c
 from seasquirt_fmus.plant.disturbances import DisturbanceParameters
 from seasquirt_fmus.plant.sensors import SensorParameters, SensorSuite
 from seasquirt_fmus.plant.sixdof import CALIBRATED, TABLE_A2_1, SixDofVehicle
@@ -147,3 +152,46 @@ def test_a_restored_vehicle_reads_with_its_sensors_bound(core):
     for k in range(40, 80):
         thrusts = (1.0, 2.0 + math.sin(k), 1.0)
         assert bits(restored.step(k * T, T, thrusts)) == bits(python.step(k * T, T, thrusts))
+
+
+PYTHON_BUILTINS = '''
+def larger(a, b):
+    return max(a, b)
+
+
+def smaller(a, b):
+    return min(a, b)
+
+
+def degrees(x):
+    return math.degrees(x)
+'''
+
+
+def test_max_min_and_degrees_in_c_are_pythons(tmp_path):
+    # max and min pick the first argument unless the second is strictly beyond it:
+    # max(-0.0, 0.0) is -0.0 and max(nan, 1.0) is nan, where C's fmax gives 0.0 and 1.0
+    if library_identity() == "none":
+        pytest.skip("no C compiler")
+    calls = {"max": Call("py_max", arity=2), "min": Call("py_min", arity=2),
+             "math.degrees": Call("py_degrees", arity=1)}
+    functions = [function_to_c(node, c_name=node.name, calls=calls)
+                 for node in ast.parse(PYTHON_BUILTINS).body]
+    exports = [f'__attribute__((visibility("default"))) double c_{name}(double a, double b) '
+               f'{{ return {name}(a{", b" if name != "degrees" else ""}); }}'
+               for name in ("larger", "smaller", "degrees")]
+    source = "\n".join(["#include <math.h>", *sixdof_c._python_semantics(), *functions,
+                        *exports])
+    compiled = compile_library(source, "test-builtins", tmp_path, sixdof_c.C_FLAGS)
+    library = ctypes.CDLL(str(compiled.path))
+    for name in ("larger", "smaller", "degrees"):
+        getattr(library, f"c_{name}").restype = ctypes.c_double
+        getattr(library, f"c_{name}").argtypes = (ctypes.c_double, ctypes.c_double)
+    values = (0.0, -0.0, 1.0, -1.0, 1e-310, math.inf, -math.inf, math.nan, 0.3, 2.0 ** 60)
+    for a in values:
+        for b in values:
+            assert bits([library.c_larger(a, b)]) == bits([max(a, b)]), (a, b)
+            assert bits([library.c_smaller(a, b)]) == bits([min(a, b)]), (a, b)
+    generator = random.Random(11)
+    for x in values + tuple(generator.uniform(-1e3, 1e3) for _ in range(2000)):
+        assert bits([library.c_degrees(x, 0.0)]) == bits([math.degrees(x)]), x
