@@ -43,8 +43,9 @@ PARAMETERS = (
               "within 1/1000 of an A/D count (readme)",
               unit="s", bounds=(1e-4, 1.0), valid="> 0"),
     Parameter("compiled_core", True,
-              "Six-dof model: run the RK4 steps in C, compiled by the build from the Python core's "
-              "own equations, with the same floats (readme, Compiled core); false, or an FMU built "
+              "Six-dof model: run each sample's thrust map, RK4 steps, true outputs and sensor "
+              "quantization in C, compiled by the build from the Python core's own code, with "
+              "the same floats (readme, Compiled core); false, or an FMU built "
               "without a C compiler: the Python core"),
     Parameter("mass", TABLE_A2_1.mass,
               "Rigid-body mass; default W/g (Table A2.1 prints 1.97, see readme)",
