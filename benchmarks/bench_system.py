@@ -166,6 +166,9 @@ def measure(args: argparse.Namespace) -> dict:
         measured["algorithms"] = algorithm_costs()
         measured["startup"] = time_master_startup(scenario)
         measured["ratios"] = _ratios(measured["us"])
+        if compiled:
+            measured["ratios"]["master_python_core_over_free_plant"] = free_plant_ceiling(
+                measured["us"], measured["part_us"]["master"])
         measured["instructions"] = None if args.skip_callgrind else instruction_counts(
             scenario, {name: str(path) for name, path in floor_fmus.items()}, compiled, tmp,
             steps=args.callgrind_steps)
@@ -272,6 +275,13 @@ def _interleaved_rounds(systems: dict, instrumented: dict, scenario, rounds: int
         "breakdown": {name: min(b[name] for b in breakdowns) for name in breakdowns[0]},
         "same_results": _same(best["fmpy_master"]["final"], best["master"]["final"]),
     }
+
+
+def free_plant_ceiling(us: dict, master_parts: dict) -> float:
+    """The largest speed-up a compiled plant can give the mission: the Python core's
+    CPU time over the compiled core's without the plant's doStep (a plant of no cost,
+    everything else as measured)."""
+    return us["master_python_core"] / (us["master"] - master_parts["plant doStep"])
 
 
 def _ratios(us: dict) -> dict:

@@ -35,6 +35,16 @@ def _row(target: float, at_most: bool, instructions, cpu_time, note: str = "") -
             "met_by": met, "met": all(measured) if measured else None, "note": note}
 
 
+def _ceiling_note(ratios: dict, compiled: bool) -> str:
+    """The CPU-time ceiling of the mission's speed-up: a plant that cost nothing."""
+    if not compiled:
+        return NOT_BUILT
+    ceiling = ratios.get("master_python_core_over_free_plant")
+    return "" if ceiling is None else (
+        f"CPU-time ceiling with a plant of no cost at all: {ceiling:.2f} (the estimators, "
+        "the laws and the FMI calls stay)")
+
+
 def speed_targets(measured: dict) -> dict:
     """The targets from bench_system's measurements (``measure``'s dict).
 
@@ -61,7 +71,7 @@ def speed_targets(measured: dict) -> dict:
             "the plant's default core" + ("" if compiled else f"; {NOT_BUILT}")),
         "default mission, project master: Python core over compiled core": _row(
             MASTER_SPEEDUP, False, _ratio(instructions, "master_python_core_over_compiled"),
-            ratios.get("master_python_core_over_compiled"), "" if compiled else NOT_BUILT),
+            ratios.get("master_python_core_over_compiled"), _ceiling_note(ratios, compiled)),
     }
     campaign = measured.get("campaign")
     if campaign:
