@@ -3,9 +3,11 @@
 :class:`ExtendedKalmanFilter` keeps the state ``x`` as a list of floats and the
 symmetric covariance as its packed upper triangle (28 floats for 7 states, 36
 for 8), so one sample costs no numpy call: at n = 7 or 8 the per-call overhead
-of numpy would be most of the cost. Its test oracle, the same equations as
-numpy matrix products, is tests/oracles/ekf_numpy.py; the constants and the
-argument checks both use are in :mod:`.ekf_model`.
+of numpy would be most of the cost. The covariance's per-sample arithmetic
+(the prediction's d and w rows, the update) runs as straight-line functions
+generated for the filter's size (:mod:`.ekf_unrolled`). Its test oracle, the same
+equations as numpy matrix products, is tests/oracles/ekf_numpy.py; the constants
+and the argument checks both use are in :mod:`.ekf_model`.
 """
 
 import math
@@ -20,7 +22,8 @@ from .ekf_model import (FORWARD_ERROR, PARAMETER_COUNT, POSITION, RATE, THESIS_Q
                         filter_diagonals)
 from .ekf_guards import FilterGuards
 from .ekf_lagged import LaggedPrediction
-from .ekf_packed import JosephUpdate, PackedCovarianceViews, packed_index
+from .ekf_packed import PackedCovarianceViews, packed_index
+from .ekf_unrolled import CovariancePrediction, MeasurementUpdate
 from .guards import EventLog, RingMean
 
 __all__ = ["ExtendedKalmanFilter", "InnovationMonitor"]
@@ -184,22 +187,15 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         self.n = n
         self.packed_index = index = packed_index(n)
         self._parameter_index = [i for i in range(n) if i not in self._states]
-        self._parameter_diagonal = [index[i][i] for i in self._parameter_index]
         self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
-        self._column_d = itemgetter(*index[_D])
-        # the gains a frozen update sets to zero (c's kept with bias_when_frozen)
-        self._joseph = JosephUpdate(n, set(self._parameter_index)
-                                    - ({4} if self.bias_when_frozen else set()))
-        # packed positions of P[k, j] for the k of g_d / g_w's nonzero entries, per j
-        # (with e_f's last: the rows while the command is past the forward dead band)
-        self._rows_d = [tuple(index[k][j] for k in (0, 4, 5, 6)) for j in range(n)]
-        self._rows_w = [tuple(index[k][j] for k in (1, 2, 3, 4, 6)) for j in range(n)]
-        if self.identifies_map:
-            self._rows_de = [rows + (index[_E][j],) for j, rows in enumerate(self._rows_d)]
-            self._rows_we = [rows + (index[_E][j],) for j, rows in enumerate(self._rows_w)]
+        # the parameters' noise, and the gains a frozen update sets to zero (c's noise
+        # and gain kept with bias_when_frozen)
+        bias = {4} if self.bias_when_frozen else set()
+        self._update = MeasurementUpdate(n, self._parameter_index, bias,
+                                         set(self._parameter_index) - bias)
+        # the prediction's d and w rows and columns of P (the lag model's are its own)
+        self._prediction = CovariancePrediction(n) if self._lag_index is None else None
         self._others = [i for i in range(n) if i not in self._states]
-        # (position of P[d, i], position of P[w, i], i) for the i outside d and w
-        self._other_entries = [(index[_D][i], index[_W][i], i) for i in self._others]
         self.Q = q_diagonal
         self.R = float(r)
         self._P0 = [0.0] * (n * (n + 1) // 2)
@@ -355,74 +351,35 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
             g_w, g_ww, g_66 = w, w * abs_w, a1 + 2.0 * a2 * abs_w
         else:  # beyond eq. 2.2.2's validity (reduced_model_step): no w terms
             g_w = g_ww = g_66 = 0.0
-        P = self.P_packed
-        active = self.identifies_map and forward_active(control, forward_error)
-        if active:  # the e_f column of g_d, g_w: -b1, -b2 past the forward dead band, added last
-            e_d, e_w = -b1, -b2
-            m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6] + e_d * P[ie]
-                   for i0, i4, i5, i6, ie in self._rows_de]
-            m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
-                   + e_w * P[ie] for i1, i2, i3, i4, i6, ie in self._rows_we]
+        # P's d and w rows and columns in place (ekf_unrolled.py: m_d, m_w and g . m)
+        if self.identifies_map and forward_active(control, forward_error):
+            e_d, e_w = -b1, -b2  # the e_f column of g_d, g_w past the forward dead band
+            self._prediction.active(self.P_packed, self.Q, forcing, b1, T, g_w, g_ww, b2, g_66,
+                                    e_d, e_w)
         else:
             e_d = e_w = 0.0
-            m_d = [forcing * P[i0] + b1 * P[i4] + P[i5] + T * P[i6]
-                   for i0, i4, i5, i6 in self._rows_d]
-            m_w = [g_w * P[i1] + g_ww * P[i2] + forcing * P[i3] + b2 * P[i4] + g_66 * P[i6]
-                   for i1, i2, i3, i4, i6 in self._rows_w]
+            self._prediction.inactive(self.P_packed, self.Q, forcing, b1, T, g_w, g_ww, b2,
+                                      g_66)
         self._jacobian = (forcing, b1, T, e_d, g_w, g_ww, g_66, b2, e_w)
-        for at_d, at_w, i in self._other_entries:
-            P[at_d] = m_d[i]
-            P[at_w] = m_w[i]
-        index = self.packed_index
-        column_d, column_w = index[_D], index[_W]
-        # g . m over the nonzero entries of g
-        dd = forcing * m_d[0] + b1 * m_d[4] + m_d[_D] + T * m_d[_W]
-        dw = forcing * m_w[0] + b1 * m_w[4] + m_w[_D] + T * m_w[_W]
-        ww = (g_w * m_w[1] + g_ww * m_w[2] + forcing * m_w[3] + b2 * m_w[4]
-              + g_66 * m_w[_W])
-        if active:
-            dd += e_d * m_d[_E]
-            dw += e_d * m_w[_E]
-            ww += e_w * m_w[_E]
-        P[column_d[_D]] = dd + self.Q[_D]
-        P[column_d[_W]] = dw
-        P[column_w[_W]] = ww + self.Q[_W]
         x[_D] += position_input
         self.predicted_measurement = x[_D]
 
     def update(self, measurement: float, adapt: bool = True, sample: int = 0) -> float:
         """Eqs. 4.1.7, 4.1.8, 4.1.10 (Joseph form, rank-1 on the upper triangle); the innovation."""
         x = self.x
-        P = self.P_packed
-        Q = self.Q
-        if adapt:
-            for i, k in zip(self._parameter_index, self._parameter_diagonal):
-                P[k] += Q[i]
-        elif self.bias_when_frozen:
-            P[self.packed_index[4][4]] += Q[4]
         self.x_prior[:] = x
-        # P is replaced by a new list below and never written again: no copy needed
-        self._P_prior = P
+        # P gains the parameters' noise in place (the prior), then is replaced by the
+        # update's new list and never written again: no copy needed
+        self._P_prior = P = self.P_packed
         innovation = float(measurement) - x[_D]
         if self.wrap_period:
             innovation = wrap_period(innovation, self.wrap_period)
-        p = self._column_d(P)
-        S = p[_D] + self.R
-        K = [v / S for v in p]
-        if adapt:
-            P = self._joseph.full(P, K, p, S)
-        else:
-            bias_gain = K[4]
-            for i in self._parameter_index:
-                K[i] = 0.0
-            if self.bias_when_frozen:
-                K[4] = bias_gain
-            P = self._joseph.frozen(P, K, p, S)
-        self.P_packed = P
-        x[:] = [v + k * innovation for v, k in zip(x, K)]
+        # Q on the diagonal, the gain (held at 0 while frozen), x and the Joseph form
+        # (ekf_unrolled.py)
+        update = self._update.adapting if adapt else self._update.frozen
+        self.P_packed, self.K, S = update(P, self.Q, x, innovation, self.R)
         self.y = innovation
         self.S = S
-        self.K = K
         self.nis = innovation * innovation / S
         self.updates += 1
         self._guard(sample)

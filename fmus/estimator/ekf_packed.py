@@ -2,15 +2,15 @@
 
 :class:`.ekf.ExtendedKalmanFilter` keeps P as its row-major upper triangle
 (entry (i, j), i <= j, at ``index[i][j]``): n (n + 1) / 2 floats, symmetric
-by construction. Here: the index, the Joseph update, the Cholesky test the
-guards run, and the full-matrix views readers and tests use (copies; not on the
-hot path).
+by construction. Here: the index, the Cholesky test the guards run, and the
+full-matrix views readers and tests use (copies; not on the hot path). The
+per-sample arithmetic on it (prediction rows, Joseph update) is :mod:`.ekf_unrolled`.
 """
 
 import math
-from operator import itemgetter, mul
+from operator import mul
 
-__all__ = ["packed_index", "cholesky_succeeds", "JosephUpdate", "PackedCovarianceViews"]
+__all__ = ["packed_index", "cholesky_succeeds", "PackedCovarianceViews"]
 
 
 def packed_index(n):
@@ -41,53 +41,6 @@ def cholesky_succeeds(packed, index, n) -> bool:
             Li = L[i]
             Li[j] = (packed[index[i][j]] - sum(map(mul, Li[:j], done))) / root
     return True
-
-
-class JosephUpdate:
-    """The filter's covariance update on the packed P, entry by entry (ekf.py, "Update").
-
-    Entry m = (i, j) becomes v + ((S K_i K_j - K_i p_j) - K_j p_i). While the
-    parameters are frozen their gains are +0.0, and an entry whose two gains are
-    +0.0 becomes v + ((S 0 - 0 p_j) - 0 p_i) = v + 0.0 when S is positive and
-    finite and p is finite: v itself unless v is a zero (-0.0 + 0.0 is +0.0).
-    :meth:`frozen` therefore computes only the other entries when those
-    conditions hold and no held entry is zero, and the full update otherwise:
-    the same floats either way, at well under half the work on the 7- and
-    8-state filters (15 of 28 and 21 of 36 entries are held).
-
-    Parameters
-    ----------
-    n : int
-        The number of states.
-    held_states : collection of int
-        The states whose gain :meth:`frozen` is called with set to +0.0.
-    """
-
-    def __init__(self, n, held_states):
-        entries = [(i, j) for i in range(n) for j in range(i, n)]
-        self.rows = tuple(i for i, _ in entries)
-        self.cols = tuple(j for _, j in entries)
-        held = [m for m, (i, j) in enumerate(entries) if i in held_states and j in held_states]
-        moved = [m for m in range(len(entries)) if m not in held]
-        # itemgetter of one index returns the value, not a tuple: then no shortcut
-        self._held = itemgetter(*held) if len(held) > 1 and len(moved) > 1 else None
-        self._moved = itemgetter(*moved) if self._held is not None else None
-        self._moved_entries = tuple((m, self.rows[m], self.cols[m]) for m in moved)
-
-    def full(self, P, K, p, S):
-        """The updated P as a new list (indexing K and p in place costs less than gathering)."""
-        return [v + ((S * (K[i] * K[j]) - K[i] * p[j]) - K[j] * p[i])
-                for v, i, j in zip(P, self.rows, self.cols)]
-
-    def frozen(self, P, K, p, S):
-        """:meth:`full` for gains that are +0.0 on ``held_states``; a new list."""
-        held = self._held
-        if held is None or not (0.0 < S < math.inf and math.isfinite(sum(p))) or 0.0 in held(P):
-            return self.full(P, K, p, S)
-        updated = P[:]
-        for v, (m, i, j) in zip(self._moved(P), self._moved_entries):
-            updated[m] = v + ((S * (K[i] * K[j]) - K[i] * p[j]) - K[j] * p[i])
-        return updated
 
 
 class PackedCovarianceViews:
