@@ -11,7 +11,6 @@ and the argument checks both use are in :mod:`.ekf_model`.
 """
 
 import math
-from operator import itemgetter
 
 from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
@@ -187,7 +186,6 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         self.n = n
         self.packed_index = index = packed_index(n)
         self._parameter_index = [i for i in range(n) if i not in self._states]
-        self._diagonal = itemgetter(*[index[i][i] for i in range(n)])
         # the parameters' noise, and the gains a frozen update sets to zero (c's noise
         # and gain kept with bias_when_frozen)
         bias = {4} if self.bias_when_frozen else set()

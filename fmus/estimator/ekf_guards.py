@@ -10,8 +10,6 @@ past its threshold resets P (covariance only, estimates kept).
 """
 
 import math
-from operator import le
-
 from .ekf_model import FORWARD_ERROR, FORWARD_ERROR_BOUNDS, PARAMETER_COUNT, RATE, STATE_NAMES
 from .ekf_packed import cholesky_succeeds
 
@@ -27,9 +25,12 @@ class FilterGuards:
         if self.bounds is None:
             return
         x = self.x
-        theta = x[:PARAMETER_COUNT]
-        if (not self._clipped and all(map(le, self._low, theta))
-                and all(map(le, theta, self._high))
+        # the box test written out as chained comparisons of locals: all(map(le, ...))
+        # over the bounds costs about three times as much
+        (b1, a1, a2, b2, c), (low_b1, low_a1, low_a2, low_b2, low_c), (
+            high_b1, high_a1, high_a2, high_b2, high_c) = x[:PARAMETER_COUNT], self._low, self._high
+        if (not self._clipped and low_b1 <= b1 <= high_b1 and low_a1 <= a1 <= high_a1
+                and low_a2 <= a2 <= high_a2 and low_b2 <= b2 <= high_b2 and low_c <= c <= high_c
                 and (not self.identifies_map or _E_LOW <= x[FORWARD_ERROR] <= _E_HIGH)):
             return  # inside the box (a NaN fails every test and takes the loop): nothing to do
         clipped = set()
@@ -66,12 +67,14 @@ class FilterGuards:
             self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
                                f"+-{self.rate_limit:g}", key="rate")
         # P is finite here, so its sorted ends are its max and min (one C-speed
-        # pass of float comparisons costs less than max and min)
+        # pass of float comparisons costs less than max and min; the builtin max of
+        # the two ends is written out as an or, for the same reason)
         ordered = sorted(P)
-        if max(ordered[-1], -ordered[0]) > self.covariance_ceiling:
-            self.reset_covariance(sample, f"an entry exceeded {self.covariance_ceiling:.3g}")
+        ceiling = self.covariance_ceiling
+        if ordered[-1] > ceiling or -ordered[0] > ceiling:
+            self.reset_covariance(sample, f"an entry exceeded {ceiling:.3g}")
             P = self.P_packed
-        if min(self._diagonal(P)) <= 0.0 or (
+        if self._update.nonpositive_diagonal(P) or (
                 self.updates % self.psd_check_interval == 0
                 and not cholesky_succeeds(P, self.packed_index, self.n)):
             self._repair(sample)

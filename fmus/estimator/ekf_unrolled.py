@@ -76,6 +76,10 @@ class MeasurementUpdate:
     adapting, frozen : function
         ``(P, Q, x, y, R) -> (the updated P as a new list, K, S)``; x is
         written in place, P's diagonal gains the noise (:func:`unrolled`).
+    nonpositive_diagonal : function
+        ``P -> bool``, the guards' test of a finite P: True when a diagonal
+        entry is <= 0 (``min`` of the entries <= 0, as comparisons of constant
+        subscripts: the builtin's call costs about twice as much).
     """
 
     def __init__(self, n, noisy, noisy_frozen, held):
@@ -83,6 +87,9 @@ class MeasurementUpdate:
         self.states = tuple(sorted(noisy)), tuple(sorted(noisy_frozen)), tuple(sorted(held))
         self.adapting = self._generate("adapting", self.states[0], ())
         self.frozen = self._generate("frozen", self.states[1], self.states[2])
+        index = packed_index(n)
+        self.nonpositive_diagonal = unrolled("nonpositive_diagonal", ("P",), [
+            f"return not ({' and '.join(f'P[{index[i][i]}] > 0.0' for i in range(n))})"])
 
     def _generate(self, name, noisy, held):
         n = self.n

@@ -237,7 +237,10 @@ class FastBuoyancyIdentification:
         else:
             highest = self._position_highs[0][1]
             lowest = self._position_lows[0][1]
-        depth_range = max(highest, position) - min(lowest, position)
+        # max(highest, position) - min(lowest, position), written out: the builtins'
+        # calls cost several times the comparison they make
+        depth_range = ((position if position > highest else highest)
+                       - (position if position < lowest else lowest))
         # the ring is full: the next slot is the oldest
         stillness = depth_range + abs(rate - self.start_rate[self.index])
         return self._decide(stillness, c_estimate, limit)
