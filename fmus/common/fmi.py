@@ -60,7 +60,8 @@ def sample_indices(current_time, step_size, period):
     tolerance = SAMPLE_TOLERANCE * period
     first = math.ceil((current_time - tolerance) / period)
     last = math.ceil((current_time + step_size - tolerance) / period)
-    return range(first, max(first, last))
+    # max(first, last) written out: the builtin's call costs several times the comparison
+    return range(first, last if last > first else first)
 
 OK, ERROR = int(Fmi2Status.ok), int(Fmi2Status.error)
 

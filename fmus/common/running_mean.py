@@ -34,6 +34,8 @@ class RunningMean:
     def update(self, sample: float) -> float:
         """Take one sample; returns the new mean."""
         self.count += 1
-        weight = max(1.0 / self.count, self.low_pass_weight)
+        mean_weight, weight = 1.0 / self.count, self.low_pass_weight
+        # max(mean_weight, weight), written out: the builtin's call costs several times this
+        weight = weight if weight > mean_weight else mean_weight
         self.mean += weight * (sample - self.mean)
         return self.mean

@@ -339,7 +339,8 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         x = self.x
         b1, a1, a2, b2, c, d, w = x[:7]
         T = self.T
-        forward_error = self.forward_error
+        # forward_error's own expression (a property read costs a call): every sample
+        forward_error = x[_E] if self.identifies_map else self._fixed_forward_error
         control = float(control)  # a numpy scalar would spread through x and P
         forcing = delivered_thrust(control, forward_error, self.reverse_error) + c
         abs_w = abs(w)

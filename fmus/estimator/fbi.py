@@ -5,7 +5,24 @@ import math
 
 import numpy as np
 
-__all__ = ["FastBuoyancyIdentification", "NumpyFastBuoyancyIdentification"]
+from ..common.thrust_map import forward_active
+
+__all__ = ["FastBuoyancyIdentification", "NumpyFastBuoyancyIdentification", "thrust_regime"]
+
+
+def thrust_regime(control: float, forward_error: float, reverse_error: float) -> int:
+    """The regime a window's commands must share: +1 past the forward dead-band edge,
+    -1 reverse, 0 inside the dead band (class notes, "Dead band").
+
+    With no dead band (both errors <= 0) every command is one regime.
+    """
+    if forward_error <= 0.0 and reverse_error <= 0.0:
+        return 1
+    if forward_active(control, forward_error):
+        return 1
+    if control < 0.0 and control < -reverse_error:
+        return -1
+    return 0
 
 
 class FastBuoyancyIdentification:

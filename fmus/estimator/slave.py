@@ -108,8 +108,9 @@ class SeaSquirtEstimator(SlaveBase):
         # The supervisor changes only in sample(), so between samples the outputs
         # are already what it holds (h < T: most steps have no sample instant).
         if sampled:
-            self._publish()
-            self._log_messages()
+            _copy_outputs(self, self.supervisor)  # _publish's, without its call
+            if self.supervisor.messages:  # (_log_messages's test, without its call)
+                self._log_messages()
 
     def _publish(self):
         # the outputs are plain instance attributes (no property and no

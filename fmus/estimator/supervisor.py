@@ -10,7 +10,6 @@ import numpy as np
 
 from ..common.angles import wrap_deg, wrap_period
 from ..common.reduced_model import reduced_model_step
-from ..common.thrust_map import forward_active
 from .b2_floor import protect_b2
 # The configuration lives in config.py; its names are re-exported here, where
 # studies, tests and benchmarks have always imported them from.
@@ -20,7 +19,7 @@ from .corrections import apply_buoyancy_correction, corrupt_estimates
 from .ekf import ExtendedKalmanFilter
 from .ekf_model import FORWARD_ERROR_BOUNDS
 from .excitation import SquareWaveExcitation
-from .fbi import FastBuoyancyIdentification
+from .fbi import FastBuoyancyIdentification, thrust_regime
 from .gating import AdaptationGate
 from .guards import bounds_for
 from .parts import PARTS, PartHooks, SampleInputs
@@ -44,6 +43,12 @@ _PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged bey
 
 def _unchanged(value: float) -> float:
     return value
+
+
+def _within(value: float, top: float) -> float:
+    """min(max(value, 0.0), top), written out: the builtins' calls cost several times this."""
+    low = 0.0 if 0.0 > value else value
+    return top if top < low else low
 
 
 class EstimatorSupervisor:
@@ -237,7 +242,7 @@ class EstimatorSupervisor:
         gauge = self._gauge_range
         if gauge <= 0.0:
             return command
-        limited = min(max(command, 0.0), gauge - GAUGE_MARGIN)
+        limited = _within(command, gauge - GAUGE_MARGIN)
         if limited != command and not self._command_limited:
             self.messages.append(("warning", f"t = {n * self.T:.1f} s: command {command:g} is "
                                   f"outside the gauge's measurable 0-{gauge:g}; limited to "
@@ -267,6 +272,7 @@ class EstimatorSupervisor:
             for part in hooks.initialize:
                 part.initialize(self, measurement, inputs)
             self._resynchronise()
+            position, rate = identifier.position, identifier.rate
             innovation = residual = 0.0
             self.measurement_rate = 0.0
             adapt, exciting, excitation = gate.decide(n, command, residual, self.rng)
@@ -287,7 +293,9 @@ class EstimatorSupervisor:
                 identifier.predict(control)
             for part in hooks.filter_measurement:
                 measurement = part.filter_measurement(self, measurement, inputs)
-            innovation = self._wrap(measurement - identifier.predicted_measurement)
+            # (wrap_deg's wrap_period written out here and below: no call on depth)
+            innovation = measurement - identifier.predicted_measurement
+            innovation = wrap_period(innovation, 360.0) if self.wrap else innovation
             residual = self._residual(measurement, innovation)
             adapt, exciting, excitation = gate.decide(n, command, residual, self.rng)
             if adapt and hooks.vetoing:
@@ -305,10 +313,13 @@ class EstimatorSupervisor:
                                   measurement=measurement)
             previous_motion_rate = motion.previous_rate if motion is not None else 0.0
             self.fbi.push(thrust, start_position, start_rate + previous_motion_rate,
-                          self._thrust_regime(control))
+                          thrust_regime(control, identifier.forward_error, self._reverse_error))
+            # the outputs' too: an FBI correction moves only c (and e_f)
+            position, rate = identifier.position, identifier.rate
             if self._fbi_enable and (adapt or self._fbi_when_frozen):
-                self._fast_buoyancy_identification(n, adapt)
-            self.measurement_rate = self._wrap(measurement - self.previous_measurement) / self.T
+                self._fast_buoyancy_identification(n, adapt, position, rate)
+            change = measurement - self.previous_measurement
+            self.measurement_rate = (wrap_period(change, 360.0) if self.wrap else change) / self.T
         self.previous_measurement = measurement
         if identifier.events.pending:
             for sample, kind, text in identifier.events.drain():
@@ -322,7 +333,7 @@ class EstimatorSupervisor:
         reference = command + excitation
         if self._gauge_range > 0.0:
             # Excitation on a limited command must not leave the range either.
-            reference = min(max(reference, 0.0), self._gauge_range - GAUGE_MARGIN)
+            reference = _within(reference, self._gauge_range - GAUGE_MARGIN)
         reference_changed = n > 0 and reference != self._previous_reference
         if reference_changed:
             self.fbi.clear()  # an FBI window has a constant reference (fbi.py)
@@ -335,7 +346,9 @@ class EstimatorSupervisor:
         sensed = measurement
         for part in hooks.envelope_measurement:
             sensed = part.envelope_measurement(sensed)
-        self.safety_net_active = self.safety_net.update(self._wrap(sensed - model.position))
+        error = sensed - model.position
+        self.safety_net_active = self.safety_net.update(
+            wrap_period(error, 360.0) if self.wrap else error)
         self._since_resynchronisation += 1
         if self._uses_parallel_model and (
                 reference_changed or self._since_resynchronisation >= self._resync_samples
@@ -344,16 +357,16 @@ class EstimatorSupervisor:
         # outputs for sample N (an aiding filter's estimates replace these in publish)
         if self.wrap:
             # wrap_deg's wrap_period(x, 360.0), one call fewer per output
-            self.state_estimate = wrap_period(identifier.position, 360.0)
+            self.state_estimate = wrap_period(position, 360.0)
             self.reference = wrap_period(reference, 360.0)
             self.desired = wrap_period(model.position, 360.0)
             self.desired_next = wrap_period(model.next_position, 360.0)
         else:  # (no call of _wrap's identity: this runs every sample)
-            self.state_estimate = identifier.position
+            self.state_estimate = position
             self.reference = reference
             self.desired = model.position
             self.desired_next = model.next_position
-        self.rate_estimate = float(identifier.rate)
+        self.rate_estimate = float(rate)
         self.publish_parameters()
         self.desired_rate = model.rate
         self.desired_rate_next = model.next_rate
@@ -386,21 +399,6 @@ class EstimatorSupervisor:
                       self.samples):
             self.b2_floor_hits += 1
 
-    def _thrust_regime(self, control: float) -> int:
-        """+1 past the forward dead-band edge, -1 reverse, 0 inside the dead band.
-
-        With no dead band (both errors <= 0) every command is one regime.
-        """
-        forward_error = self.identifier.forward_error
-        reverse_error = self._reverse_error
-        if forward_error <= 0.0 and reverse_error <= 0.0:
-            return 1
-        if forward_active(control, forward_error):
-            return 1
-        if control < 0.0 and control < -reverse_error:
-            return -1
-        return 0
-
     def _advance_parallel_model(self, thrust: float) -> None:
         """One step of the identified model, open loop, driven by the delivered thrust."""
         if not abs(self._parallel_rate) < _PARALLEL_RATE_BOUND:
@@ -415,12 +413,13 @@ class EstimatorSupervisor:
         self._parallel_rate = float(self.identifier.rate)
         self._since_resynchronisation = 0
 
-    def _fast_buoyancy_identification(self, n: int, adapting: bool) -> None:
-        identifier = self.identifier
+    def _fast_buoyancy_identification(self, n: int, adapting: bool, position: float,
+                                      rate: float) -> None:
+        """The FBI check at the identifier's ``position`` and ``rate`` after the update."""
         limit = self._fbi_limits[0] if adapting else self._fbi_limits[1]
         motion_rate = self._motion.rate if self._motion is not None else 0.0
-        c_new = self.fbi.check(identifier.position, identifier.rate + motion_rate,
-                               float(identifier.theta[4]), limit)
+        c_new = self.fbi.check(position, rate + motion_rate,
+                               float(self.identifier.theta[4]), limit)
         if c_new is not None:
             apply_buoyancy_correction(self, n, adapting, c_new)
 
