@@ -22,7 +22,7 @@ from .ekf_model import (FORWARD_ERROR, PARAMETER_COUNT, POSITION, RATE, THESIS_Q
 from .ekf_guards import FilterGuards
 from .ekf_lagged import LaggedPrediction
 from .ekf_packed import PackedCovarianceViews, packed_index
-from .ekf_unrolled import CovariancePrediction, MeasurementUpdate
+from .ekf_unrolled import CovariancePrediction, CovarianceTests, MeasurementUpdate
 from .guards import EventLog, RingMean
 
 __all__ = ["ExtendedKalmanFilter", "InnovationMonitor"]
@@ -191,6 +191,7 @@ class ExtendedKalmanFilter(PackedCovarianceViews, LaggedPrediction, FilterGuards
         bias = {4} if self.bias_when_frozen else set()
         self._update = MeasurementUpdate(n, self._parameter_index, bias,
                                          set(self._parameter_index) - bias)
+        self._tests = CovarianceTests(n)  # the guards' (ekf_guards.py)
         # the prediction's d and w rows and columns of P (the lag model's are its own)
         self._prediction = CovariancePrediction(n) if self._lag_index is None else None
         self._others = [i for i in range(n) if i not in self._states]

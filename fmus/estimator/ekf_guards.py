@@ -11,7 +11,6 @@ past its threshold resets P (covariance only, estimates kept).
 
 import math
 from .ekf_model import FORWARD_ERROR, FORWARD_ERROR_BOUNDS, PARAMETER_COUNT, RATE, STATE_NAMES
-from .ekf_packed import cholesky_succeeds
 
 __all__ = ["FilterGuards"]
 
@@ -74,9 +73,9 @@ class FilterGuards:
         if ordered[-1] > ceiling or -ordered[0] > ceiling:
             self.reset_covariance(sample, f"an entry exceeded {ceiling:.3g}")
             P = self.P_packed
-        if self._update.nonpositive_diagonal(P) or (
+        if self._tests.nonpositive_diagonal(P) or (
                 self.updates % self.psd_check_interval == 0
-                and not cholesky_succeeds(P, self.packed_index, self.n)):
+                and not self._tests.positive_definite(P)):
             self._repair(sample)
         if self.monitor.push(self.nis):
             mean = self.monitor.mean

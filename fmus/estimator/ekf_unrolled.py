@@ -19,7 +19,7 @@ import math
 from .ekf_model import FORWARD_ERROR, POSITION, RATE
 from .ekf_packed import packed_index
 
-__all__ = ["MeasurementUpdate", "CovariancePrediction", "unrolled"]
+__all__ = ["MeasurementUpdate", "CovariancePrediction", "CovarianceTests", "unrolled"]
 
 _D, _W, _E = POSITION, RATE, FORWARD_ERROR
 
@@ -76,10 +76,6 @@ class MeasurementUpdate:
     adapting, frozen : function
         ``(P, Q, x, y, R) -> (the updated P as a new list, K, S)``; x is
         written in place, P's diagonal gains the noise (:func:`unrolled`).
-    nonpositive_diagonal : function
-        ``P -> bool``, the guards' test of a finite P: True when a diagonal
-        entry is <= 0 (``min`` of the entries <= 0, as comparisons of constant
-        subscripts: the builtin's call costs about twice as much).
     """
 
     def __init__(self, n, noisy, noisy_frozen, held):
@@ -87,9 +83,6 @@ class MeasurementUpdate:
         self.states = tuple(sorted(noisy)), tuple(sorted(noisy_frozen)), tuple(sorted(held))
         self.adapting = self._generate("adapting", self.states[0], ())
         self.frozen = self._generate("frozen", self.states[1], self.states[2])
-        index = packed_index(n)
-        self.nonpositive_diagonal = unrolled("nonpositive_diagonal", ("P",), [
-            f"return not ({' and '.join(f'P[{index[i][i]}] > 0.0' for i in range(n))})"])
 
     def _generate(self, name, noisy, held):
         n = self.n
@@ -176,6 +169,54 @@ class CovariancePrediction:
                   f"P[{index[_D][_W]}] = {dot(row_d, lambda k: f'w{k}')}",
                   f"P[{index[_W][_W]}] = {dot(row_w, lambda k: f'w{k}')} + Q[{_W}]"]
         return lines
+
+    def __reduce__(self):
+        return type(self), (self.n,)
+
+
+class CovarianceTests:
+    """The guards' tests of a finite packed P (ekf_guards.py).
+
+    Parameters
+    ----------
+    n : int
+        The number of states.
+
+    Attributes
+    ----------
+    nonpositive_diagonal : function
+        ``P -> bool``: True when a diagonal entry is <= 0 (``min`` of them <= 0,
+        as comparisons of constant subscripts: the builtin's call costs about
+        twice as much).
+    positive_definite : function
+        ``P -> bool``: :func:`.ekf_packed.cholesky_succeeds` written out, L's
+        entries in locals; each of its ``sum(map(mul, a, b))`` is ``0.0 + a0 b0 +
+        a1 b1 + ...``, the additions Python 3.11's ``sum`` makes (from its int 0,
+        left to right), so every pivot is the same float (about a seventh of
+        the loops' instructions).
+    """
+
+    def __init__(self, n):
+        self.n = int(n)
+        index = packed_index(n)
+        self.nonpositive_diagonal = unrolled("nonpositive_diagonal", ("P",), [
+            f"return not ({' and '.join(f'P[{index[i][i]}] > 0.0' for i in range(n))})"])
+
+        def minus_dot(entry, i, j):
+            """P[i, j] - sum(L[i][k] L[j][k] for k < j), as cholesky_succeeds has it."""
+            if not j:
+                return f"v{entry}"  # v - 0 is v
+            return f"(v{entry} - (0.0 + {' + '.join(f'l{i}_{k} * l{j}_{k}' for k in range(j))}))"
+
+        lines = [_unpack([f"v{m}" for m in range(n * (n + 1) // 2)], "P")]
+        for j in range(n):
+            lines += [f"pivot = {minus_dot(index[j][j], j, j)}",
+                      "if not pivot > 0.0:  # also catches NaN",
+                      "    return False",
+                      "root = sqrt(pivot)"]
+            lines += [f"l{i}_{j} = {minus_dot(index[i][j], i, j)} / root" for i in range(j + 1, n)]
+        self.positive_definite = unrolled("positive_definite", ("P",), lines + ["return True"],
+                                          {"sqrt": math.sqrt})
 
     def __reduce__(self):
         return type(self), (self.n,)
