@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..common.angles import wrap_deg, wrap_period
+from ..common.angles import wrap_period
 from ..common.reduced_model import reduced_model_step
 from .b2_floor import protect_b2
 # The configuration lives in config.py; its names are re-exported here, where
@@ -39,10 +39,6 @@ __all__ = ["EstimatorConfig", "EstimatorSupervisor", "CHANNEL_DEFAULTS", "SENTIN
 
 _WRAP = {"depth": 0.0, "heading": 360.0}
 _PARALLEL_RATE_BOUND = 1e4  # [ft/s | deg/s] the parallel model has diverged beyond this
-
-
-def _unchanged(value: float) -> float:
-    return value
 
 
 def _within(value: float, top: float) -> float:
@@ -85,9 +81,7 @@ class EstimatorSupervisor:
         self.method = config.method
         self.T = config.sample_time
         wrap = _WRAP[config.channel]
-        self.wrap = bool(wrap)
-        # chosen once: a sample wraps up to seven values (wrapped differences, outputs)
-        self._wrap = wrap_deg if self.wrap else _unchanged
+        self.wrap = bool(wrap)  # heading: differences and outputs wrapped to (-180, 180]
         bounds = bounds_for(config.channel)
         initial = config.initial_parameters
         forward_error = config.forward_setpoint_error_initial
@@ -361,7 +355,7 @@ class EstimatorSupervisor:
             self.reference = wrap_period(reference, 360.0)
             self.desired = wrap_period(model.position, 360.0)
             self.desired_next = wrap_period(model.next_position, 360.0)
-        else:  # (no call of _wrap's identity: this runs every sample)
+        else:  # (no call of an identity: this runs every sample)
             self.state_estimate = position
             self.reference = reference
             self.desired = model.position
@@ -388,10 +382,13 @@ class EstimatorSupervisor:
         if source == "tracking_output_error":
             source = "output_error" if self.exciting else "tracking"
         if source == "tracking":
-            return self._wrap(measurement - self.reference_model.next_position)
-        if source == "output_error":
-            return self._wrap(measurement - self._parallel_position)
-        return innovation
+            difference = measurement - self.reference_model.next_position
+        elif source == "output_error":
+            difference = measurement - self._parallel_position
+        else:
+            return innovation
+        # (wrap_deg's wrap_period written out, as in the sample: no call on depth)
+        return wrap_period(difference, 360.0) if self.wrap else difference
 
     def _protect_b2(self) -> None:
         """Keep b2 >= ``b2_floor_fraction`` of its value when this adaptation window opened."""
