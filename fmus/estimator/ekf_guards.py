@@ -65,14 +65,17 @@ class FilterGuards:
             x[RATE] = math.copysign(self.rate_limit, x[RATE])
             self.events.record("rate_limit", sample, f"EKF rate estimate clipped to "
                                f"+-{self.rate_limit:g}", key="rate")
-        # P is finite here, so its sorted ends are its max and min (one C-speed
-        # pass of float comparisons costs less than max and min; the builtin max of
-        # the two ends is written out as an or, for the same reason)
-        ordered = sorted(P)
+        # No entry exceeds the ceiling while the entries' 2-norm (hypot, within an ulp
+        # of it, so never below the largest |entry| by more) is under half of it: the
+        # exact test runs only otherwise, at half hypot's cost. P is finite here, so its
+        # sorted ends are its max and min (one C-speed pass of float comparisons costs
+        # less than max and min; their builtin max is written out as an or).
         ceiling = self.covariance_ceiling
-        if ordered[-1] > ceiling or -ordered[0] > ceiling:
-            self.reset_covariance(sample, f"an entry exceeded {ceiling:.3g}")
-            P = self.P_packed
+        if math.hypot(*P) > 0.5 * ceiling:
+            ordered = sorted(P)
+            if ordered[-1] > ceiling or -ordered[0] > ceiling:
+                self.reset_covariance(sample, f"an entry exceeded {ceiling:.3g}")
+                P = self.P_packed
         if self._tests.nonpositive_diagonal(P) or (
                 self.updates % self.psd_check_interval == 0
                 and not self._tests.positive_definite(P)):

@@ -1,5 +1,6 @@
 """The EKF's generated straight-line arithmetic (fmus/estimator/ekf_unrolled.py) against the
-loops it replaces, written here as they were: the same floats, bit for bit."""
+loops it replaces, written here as they were: the same floats, bit for bit; and the guards'
+shortcut of the covariance ceiling (ekf_guards.py)."""
 
 import math
 import pickle
@@ -8,6 +9,7 @@ import struct
 import numpy as np
 import pytest
 
+from seasquirt_fmus.estimator.ekf import ExtendedKalmanFilter
 from seasquirt_fmus.estimator.ekf_packed import cholesky_succeeds, packed_index
 from seasquirt_fmus.estimator.ekf_unrolled import (CovariancePrediction, CovarianceTests,
                                                    MeasurementUpdate)
@@ -147,3 +149,17 @@ def test_generated_functions_pickle_as_their_arguments():
         for name, function in vars(value).items():
             if callable(function):
                 assert getattr(restored, name).source == function.source
+
+
+@pytest.mark.parametrize("factor", [1.0 + 2.0 ** -52, 3.0])
+def test_one_entry_past_the_ceiling_resets_p_behind_the_hypot_shortcut(factor):
+    ekf = ExtendedKalmanFilter((0.002, 0.9, -0.2, 0.02, -0.5), p0_diagonal=(1e-6,) * 7)
+    ekf.initialize_state(1.0)
+    ekf.update(1.0, adapt=False, sample=1)
+    assert ekf.events.count("covariance_reset") == 0
+    # an entry off the diagonal at the float above the ceiling (or 3 x it), all else tiny
+    ekf.P_packed[1] = ekf.covariance_ceiling * factor
+    ekf.Q = [0.0] * 7
+    ekf.update(1.0, adapt=False, sample=2)  # frozen: the held entry is kept as it is
+    assert ekf.events.count("covariance_reset") == 1
+    assert ekf.P_packed == ekf._P0
