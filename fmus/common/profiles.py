@@ -4,8 +4,8 @@ A profile maps an FMU's model name to the parameters it sets (for the
 estimator: its depth channel's instance only; the heading estimator keeps its
 defaults in every profile). Studies, tests and scenarios take them from here:
 
-- ``thesis``: the loop as the thesis had it (Section 4.1's Q, no thrust map,
-  FBI on every quiet window, eq. 2.2.2 without the pitch term; eq. 3.2.5
+- ``thesis``: the loop as the thesis had it (Section 4.1's Q and its fixed R, no
+  thrust map, FBI on every quiet window, eq. 2.2.2 without the pitch term; eq. 3.2.5
   without feedforward or the hold trim; the robust law without its bias term);
 - ``default``: every FMU at its defaults (the ``autonomous`` scenario);
 - ``accelerometer``: the recommended vehicle, the defaults with the vertical
@@ -23,7 +23,7 @@ __all__ = ["THESIS_DEPTH_ESTIMATOR", "THESIS_CONTROLLER", "RECOMMENDED_DEPTH_EST
 THESIS_DEPTH_ESTIMATOR = dict(zip(("q_b1", "q_a1", "q_a2", "q_b2", "q_c", "q_d", "q_w"),
                                   THESIS_Q_DEPTH),
                               q_forward_error=0.0, fbi_thrust_spread_limit=1000.0,
-                              pitch_speed=0.0)
+                              pitch_speed=0.0, r_noise_reference=0.0)
 # The laws as the thesis had them: each controller's parameters that the learning
 # work (feedforward, the robust law's bias term, the hold trim) changed.
 THESIS_CONTROLLER = {

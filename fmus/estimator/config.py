@@ -73,6 +73,13 @@ CHANNEL_DEFAULTS = {
         # settled at c -0.55, e_f 1.43 on the nominal mission; truth -0.18,
         # 1.8); 10 with c's 0.1 gave c -0.18 to -0.23, e_f 1.75-1.85.
         q_forward_error=10.0,  # [lbf^2]
+        # R follows the gauge's noise above 0.01 ft, in the holds (parts/gauge_noise.py).
+        # On the first 200 learning vehicles (thesis's poles) late depth steps in spec
+        # 78.6 % -> 83.6 %, vehicles on every step 43.5 % -> 53.0 %; on the other 800
+        # (readme "R from the gauge's noise"). Scaled through the steps too (no hold
+        # band) the same 83.8 %, but the slower estimate lost 1 ft steps by 0.2 s on the
+        # nominal missions (57 of 60 late steps against 60).
+        r_noise_reference=0.01,  # [ft]
     ),
     "heading": dict(
         q=(0.01 * _K**2, 1.0, 0.5 / _K**2, 0.1 * _K**2, 1.0, _K**2, _K**2),
@@ -96,6 +103,7 @@ CHANNEL_DEFAULTS = {
         # constant differential that hc absorbs, and the data hold nothing
         # that tells it apart (readme "Thrust map").
         q_forward_error=0.0,
+        r_noise_reference=0.0,  # [deg] off: R from the gauge's noise is the depth EKF's
     ),
 }
 # THESIS_DEPTH_ESTIMATOR (the thesis's loop) is declared with the other profiles
@@ -298,6 +306,8 @@ class CoreParameters:
         for spec in fields(self):
             if spec.metadata["channel_default"] and getattr(self, spec.name) == SENTINEL:
                 changes[spec.name] = channel_default(spec, self.channel)
+        if self.r_noise_reference == SENTINEL and self.method != "ekf":
+            changes["r_noise_reference"] = 0.0  # no EKF, no R: the depth default is off
         if self.residual_settle_time == SENTINEL:
             changes["residual_settle_time"] = (0.0 if self.residual_source == "innovation"
                                                else self.hold_time)

@@ -33,15 +33,25 @@ def test_the_config_is_the_core_then_each_parts_declarations_in_order():
     assert "enabled" not in expected
 
 
-def test_the_default_estimator_is_the_core_alone():
-    assert EstimatorSupervisor(EstimatorConfig()).parts == ()
-    for part in PARTS:
-        assert part.config_class.from_config(EstimatorConfig().resolved()).enabled is False
+# the one part a default estimator has: the depth EKF's R follows the gauge's noise
+OFF = dict(r_noise_reference=0.0)
+
+
+def test_the_default_depth_ekf_is_the_core_with_r_from_the_gauge_noise_alone():
+    assert [p.name for p in EstimatorSupervisor(EstimatorConfig()).parts] == ["gauge_noise"]
+    assert EstimatorConfig().resolved().r_noise_reference == 0.01  # [ft]
+    for changes in (dict(channel="heading"), dict(method="rls"), dict(method="nlms"),
+                    dict(method="oem"), OFF):
+        config = EstimatorConfig(**changes)
+        assert config.resolved().r_noise_reference == 0.0
+        assert EstimatorSupervisor(config).parts == ()
+        for part in PARTS:
+            assert part.config_class.from_config(config.resolved()).enabled is False
 
 
 @pytest.mark.parametrize("part", PARTS, ids=lambda part: part.name)
 def test_a_parts_setting_switches_it_on_and_only_it(part):
-    config = EstimatorConfig(**ON[part.name]).resolved()
+    config = EstimatorConfig(**{**OFF, **ON[part.name]}).resolved()
     settings = part.config_class.from_config(config)
     assert settings.enabled is True
     for name, value in ON[part.name].items():

@@ -1,15 +1,16 @@
-"""R following the gauge's noise (readme "R from the gauge's noise").
+"""R following the gauge's noise in the holds (readme "R from the gauge's noise").
 
 A running second-difference estimate of the depth gauge's noise
 (:mod:`..noise_estimate`) scales the EKF's measurement weight up when the
 gauge is noisier than ``r_noise_reference``; never below the set R, which is a
 design weight, not the gauge's variance (scaled down too, the quiet vehicles
-lost: readme).
+lost: readme). Only in the holds (``r_noise_hold_band``): while the reference
+model moves, the set R keeps the estimate as quick as a step needs.
 """
 
 from dataclasses import dataclass
 
-from ..declarations import TIME_BOUNDS, parameter, switch
+from ..declarations import SENTINEL, TIME_BOUNDS, parameter, switch
 from ..noise_estimate import SecondDifferenceNoise
 from .base import Part, gauge_quantization_variance, sub_config
 
@@ -21,11 +22,19 @@ class GaugeNoiseConfig:
     """R from the gauge's noise; on while ``r_noise_reference`` > 0."""
 
     enabled: bool = switch()
-    r_noise_reference: float = parameter(0.0, "Depth EKF: the gauge noise std up to which R "
-                                         "is its set value; > 0 scales R up by the estimated "
-                                         "(noise variance + q^2/12) over (this^2 + q^2/12), q "
-                                         "the gauge's A/D step (0 = off: R fixed)", "ft",
-                                         valid=">= 0", bounds=(0.0, 100.0))
+    r_noise_reference: float = parameter(SENTINEL, "Depth EKF: the gauge noise std up to "
+                                         "which R is its set value; > 0 scales R up by the "
+                                         "estimated (noise variance + q^2/12) over (this^2 + "
+                                         "q^2/12), q the gauge's A/D step (depth .01 ft with "
+                                         "the EKF; 0 = off: R fixed, the heading's and the "
+                                         "other methods')", "ft", valid=">= 0",
+                                         bounds=(-1.0, 100.0),
+                                         channel_default="r_noise_reference")
+    r_noise_hold_band: float = parameter(0.01, "Depth EKF: R follows the gauge's noise only "
+                                         "while |reference - desired| <= this, in the holds; "
+                                         "while the reference model moves R is its set value "
+                                         "(0 = always)", "ft", valid=">= 0",
+                                         bounds=(0.0, 100.0))
     r_noise_time: float = parameter(60.0, "Depth: time constant of the gauge-noise estimate "
                                     "the EKF's R (r_noise_reference > 0) and the "
                                     "accelerometer-aided filter follow", "s", valid="> 0",
@@ -46,7 +55,8 @@ class GaugeNoiseConfig:
 
 
 class GaugeNoiseR(Part):
-    """R = r max(1, (noise variance + q^2/12) / (r_noise_reference^2 + q^2/12)), q the A/D step."""
+    """R = r max(1, (noise variance + q^2/12) / (r_noise_reference^2 + q^2/12)) in the holds,
+    q the A/D step; R = r while |reference - desired| > ``r_noise_hold_band``."""
 
     name = "gauge_noise"
     config_class = GaugeNoiseConfig
@@ -63,5 +73,10 @@ class GaugeNoiseR(Part):
         self.gauge_noise.observe(measurement)
 
     def before_update(self, estimator, measurement) -> None:
-        estimator.identifier.R = self.r * max(
-            1.0, self._r_per_variance * self.gauge_noise.observe(measurement))
+        scale = max(1.0, self._r_per_variance * self.gauge_noise.observe(measurement))
+        band = self.settings.r_noise_hold_band
+        # the last sample's reference and desired position: the estimate stays quick
+        # through a step (set R) and averages the gauge's noise in the hold
+        if band > 0.0 and abs(estimator.reference - estimator.desired) > band:
+            scale = 1.0
+        estimator.identifier.R = self.r * scale
