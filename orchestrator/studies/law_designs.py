@@ -54,9 +54,10 @@ def _sm(lambda_slope, mu):
 
 # What every design flies besides its own values, set explicitly as the sweep was
 # first flown (the FMUs' defaults then), so a design changes the depth law alone
-# whatever the defaults become: the heading law at the thesis's design and
-# Table 5.1's gate without the residual's RMS.
-_GATE_AS_FLOWN = {"estimator_depth.residual_rms_limit": 0.0}
+# whatever the defaults become: the heading law at the thesis's design, Table
+# 5.1's gate without the residual's RMS and the depth EKF's R fixed.
+_GATE_AS_FLOWN = {"estimator_depth.residual_rms_limit": 0.0,
+                  "estimator_depth.r_noise_reference": 0.0}
 AS_FLOWN = {
     "learning-pp": {"controller_heading.pole_1": 0.7, "controller_heading.pole_2": 0.8,
                     **_GATE_AS_FLOWN},

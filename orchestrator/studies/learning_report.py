@@ -365,9 +365,9 @@ band's edge), the starboard set-point error U[0, 1] lbf, depth and heading noise
   hold whatever offset the frozen parameters leave (controller readme);
 - **PP without pitch**: PP with the depth model eq. 2.2.2 alone (`pitch_speed` 0), as
   before the pitch term (docs/beyond.md);
-- **PP, R from the gauge noise**: PP with the depth EKF's R scaled by the gauge's noise,
-  estimated on line from the readings' second differences (`r_noise_reference` 0.02 ft: R is
-  10 ft^2 at the nominal gauge, larger on a noisier one; SeaSquirtEstimator readme);
+- **PP, R fixed**: PP with the depth EKF's R at its set 10 ft^2 whatever the gauge's noise
+  (`r_noise_reference` 0), as before R followed the gauge's noise, estimated on line from the
+  readings' second differences, in the holds (SeaSquirtEstimator readme);
 - **PP + accelerometer**: PP with a vertical accelerometer, which Table 2.1 does not have
   (0.003 ft/s^2 of noise per 0.2 s mean, about 60 ug/sqrt(Hz), and a 0.03 ft/s^2 bias): the
   laws get the depth and rate of a filter that integrates it and corrects depth, rate and the
