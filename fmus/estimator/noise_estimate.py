@@ -43,6 +43,13 @@ class SecondDifferenceNoise:
         self._previous = None
         self._before = None
 
+    @property
+    def settled(self) -> bool:
+        """True once tau has passed: the estimate is the low-pass, no longer the mean of
+        the first samples (which a poor start's own motion can dominate)."""
+        mean = self._mean
+        return mean.count * mean.low_pass_weight >= 1.0
+
     def observe(self, reading: float, expected_second_difference: float = 0.0) -> float:
         """Take one reading; returns the variance estimate (at least ``floor``).
 

@@ -41,7 +41,7 @@ def test_the_default_depth_ekf_is_the_core_with_r_from_the_gauge_noise_alone():
     assert [p.name for p in EstimatorSupervisor(EstimatorConfig()).parts] == ["gauge_noise"]
     assert EstimatorConfig().resolved().r_noise_reference == 0.01  # [ft]
     for changes in (dict(channel="heading"), dict(method="rls"), dict(method="nlms"),
-                    dict(method="oem"), OFF):
+                    dict(method="oem"), OFF):  # (the accelerometer: test_profiles.py)
         config = EstimatorConfig(**changes)
         assert config.resolved().r_noise_reference == 0.0
         assert EstimatorSupervisor(config).parts == ()

@@ -58,3 +58,41 @@ def test_r_scales_with_the_gauge_noise_and_off_is_fixed():
 def test_r_noise_reference_needs_the_depth_ekf():
     with pytest.raises(ValueError, match="r_noise_reference"):
         EstimatorSupervisor(EstimatorConfig(channel="heading", r_noise_reference=0.5))
+
+
+def test_the_estimate_is_settled_once_its_time_constant_of_readings_has_passed():
+    estimate = SecondDifferenceNoise(T, time_constant=60.0)
+    samples = []
+    for n, y in enumerate(_depth(400)):
+        estimate.observe(float(y))
+        samples.append(estimate.settled)
+    # the first reading starts no difference, the second and third the first one:
+    # k second differences after k + 2 readings, settled at k = tau / T = 300
+    assert samples.index(True) == 300 + 1
+    assert all(samples[301:]) and not any(samples[:301])
+
+
+def test_r_follows_the_noise_in_the_holds_only_and_not_before_the_estimate_settles():
+    rng = np.random.default_rng(5)
+    sigma = 0.05  # [ft]
+    supervisor = EstimatorSupervisor(EstimatorConfig(channel="depth", excitation_enable=False))
+    assert supervisor.config.r_noise_reference == 0.01 and supervisor.config.r_noise_hold_band == 0.01
+    quantization = COUNT ** 2 / 12.0
+    scaled = 10.0 * (sigma ** 2 + quantization) / (0.01 ** 2 + quantization)  # about 73
+    # a hold, then a 1 ft step of the command and its hold (no vehicle: the readings
+    # stay at 5 ft; R's switching follows the reference model alone)
+    commands = [5.0] * 400 + [6.0] * 100
+    history = []
+    for command in commands:
+        y = round((5.0 + sigma * rng.standard_normal()) / COUNT) * COUNT
+        supervisor.sample(y, 0.0, command)
+        history.append((supervisor.identifier.R, abs(supervisor.reference - supervisor.desired)))
+    # the first tau = 60 s: the set R, whatever the readings say
+    assert all(r == 10.0 for r, _ in history[:300])
+    # a settled estimate in the hold: R scaled by the noise
+    assert history[399][0] == pytest.approx(scaled, rel=0.25)
+    # the step: the set R while the reference model moves (the band is read a sample late)
+    moving = [r for (r, _), (_, gap) in zip(history[401:], history[400:]) if gap > 0.01]
+    assert moving and all(r == 10.0 for r in moving)
+    # and scaled again once it holds within the band
+    assert history[-1][1] <= 0.01 and history[-1][0] > 5.0 * 10.0

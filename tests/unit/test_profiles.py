@@ -25,9 +25,9 @@ def test_the_recommended_vehicle_is_what_its_scenario_sets():
     for name, value in profile("accelerometer")["SeaSquirtEstimator"].items():
         assert estimator[name] == value
     config = EstimatorConfig(**profile("accelerometer")["SeaSquirtEstimator"])
-    # the defaults' R from the gauge's noise, and the accelerometer
-    assert [part.name for part in EstimatorSupervisor(config).parts] == ["gauge_noise",
-                                                                        "accelerometer"]
+    # with the accelerometer the EKF keeps its set R (the laws take the aided state)
+    assert [part.name for part in EstimatorSupervisor(config).parts] == ["accelerometer"]
+    assert config.resolved().r_noise_reference == 0.0
 
 
 def test_a_profile_is_a_copy_and_an_unknown_one_names_the_known():

@@ -5,7 +5,8 @@ A running second-difference estimate of the depth gauge's noise
 gauge is noisier than ``r_noise_reference``; never below the set R, which is a
 design weight, not the gauge's variance (scaled down too, the quiet vehicles
 lost: readme). Only in the holds (``r_noise_hold_band``): while the reference
-model moves, the set R keeps the estimate as quick as a step needs.
+model moves, the set R keeps the estimate as quick as a step needs; and only
+once the noise estimate has had ``r_noise_time`` of readings.
 """
 
 from dataclasses import dataclass
@@ -26,8 +27,8 @@ class GaugeNoiseConfig:
                                          "which R is its set value; > 0 scales R up by the "
                                          "estimated (noise variance + q^2/12) over (this^2 + "
                                          "q^2/12), q the gauge's A/D step (depth .01 ft with "
-                                         "the EKF; 0 = off: R fixed, the heading's and the "
-                                         "other methods')", "ft", valid=">= 0",
+                                         "the EKF; 0 = off: R fixed, the heading's, the "
+                                         "other methods' and with the accelerometer)", "ft", valid=">= 0",
                                          bounds=(-1.0, 100.0),
                                          channel_default="r_noise_reference")
     r_noise_hold_band: float = parameter(0.01, "Depth EKF: R follows the gauge's noise only "
@@ -56,7 +57,8 @@ class GaugeNoiseConfig:
 
 class GaugeNoiseR(Part):
     """R = r max(1, (noise variance + q^2/12) / (r_noise_reference^2 + q^2/12)) in the holds,
-    q the A/D step; R = r while |reference - desired| > ``r_noise_hold_band``."""
+    q the A/D step; R = r while |reference - desired| > ``r_noise_hold_band`` and for the
+    first ``r_noise_time``."""
 
     name = "gauge_noise"
     config_class = GaugeNoiseConfig
@@ -76,7 +78,10 @@ class GaugeNoiseR(Part):
         scale = max(1.0, self._r_per_variance * self.gauge_noise.observe(measurement))
         band = self.settings.r_noise_hold_band
         # the last sample's reference and desired position: the estimate stays quick
-        # through a step (set R) and averages the gauge's noise in the hold
-        if band > 0.0 and abs(estimator.reference - estimator.desired) > band:
+        # through a step (set R) and averages the gauge's noise in the hold; and not
+        # before the noise estimate has its time constant of samples, as the first
+        # samples' second differences hold the learning vehicle's own motion
+        if (band > 0.0 and abs(estimator.reference - estimator.desired) > band
+                or not self.gauge_noise.settled):
             scale = 1.0
         estimator.identifier.R = self.r * scale
