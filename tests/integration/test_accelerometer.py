@@ -1,8 +1,9 @@
 """The accelerometer-aided depth through the FMUs: a noisy-gauge vehicle flies to the spec.
 
 Learning vehicle 51 (`learning-pp`, gauge noise 0.045 ft, almost the band of a
-1 ft step) meets one of its four late depth steps with the laws fed the EKF's
-depth and rate; with the plant's vertical accelerometer wired to the depth
+1 ft step) meets three of its four late depth steps with the laws fed the EKF's
+depth and rate (one with the EKF's R fixed, before it followed the gauge's noise
+in the holds); with the plant's vertical accelerometer wired to the depth
 estimator (`learning-accelerometer`: 0.003 ft/s^2 noise, 0.03 ft/s^2 bias) it
 meets all four, as the state oracle does. The runs are bit-reproducible, so the
 counts are exact; docs/learning.md has the 60-vehicle rows.
@@ -39,7 +40,7 @@ def _in_spec(result):
 def test_the_noisy_gauge_vehicle_meets_every_late_depth_step_with_the_accelerometer(flights):
     spec = load_campaign("learning-pp")
     assert plan_runs(spec)[VEHICLE]["values"]["plant.depth_noise_std"] > 0.04
-    assert _in_spec(flights["learning-pp"]) <= 2
+    assert _in_spec(flights["learning-pp"]) == 3
     assert _in_spec(flights["learning-accelerometer"]) == 4
 
 
@@ -51,7 +52,7 @@ def test_the_laws_get_the_aided_state_and_it_beats_the_ekf(flights):
                                      - result[f"plant.{truth}"][late]))
                         for estimate, truth in (("state_estimate", "depth"),
                                                 ("rate_estimate", "depth_rate"))]
-    # measured: depth 0.025 -> 0.012 ft, rate 0.033 -> 0.003 ft/s
+    # measured: depth 0.021 -> 0.012 ft, rate 0.026 -> 0.003 ft/s
     assert errors["learning-accelerometer"][0] < 0.6 * errors["learning-pp"][0]
     assert errors["learning-accelerometer"][1] < 0.25 * errors["learning-pp"][1]
 
@@ -62,5 +63,5 @@ def test_the_calmer_loop_learns_the_thrust_map_closer_to_the_truth(flights):
         "plant.vertical_forward_setpoint_error"]  # 1.617 lbf
     errors = {name: abs(result["estimator_depth.forward_setpoint_error"][-1] - truth)
               for name, result in flights.items()}
-    # measured: 0.71 lbf with the EKF's states (e_f 0.91), 0.05 aided (1.57)
+    # measured: 0.57 lbf with the EKF's states (e_f 1.05), 0.05 aided (1.57)
     assert errors["learning-accelerometer"] < 0.15 < errors["learning-pp"]

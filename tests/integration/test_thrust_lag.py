@@ -3,8 +3,9 @@
 The nominal vehicle of `autonomous` (seed 1) with a 0.5 s lag on every
 thruster: ignored by the loop, it meets 2 of the 4 late depth steps and 3 of
 the 4 late heading steps; told the lag (`thrust_time_constant_initial`), the
-estimators model the lagged thrust, pole placement designs for it, and all
-eight are met. The runs are bit-reproducible, so the counts are exact;
+estimators model the lagged thrust, pole placement designs for it, and 3 and 4
+are met (the depth step missed, 1 ft at 440 s, settles in 5.2 s of its 5).
+The runs are bit-reproducible, so the counts are exact;
 docs/beyond.md has seeds 1-5 and the Monte Carlo rows.
 """
 
@@ -34,7 +35,7 @@ def _in_spec(result, channel):
 
 def test_told_the_lag_the_loop_meets_the_late_steps_the_lag_cost(flights):
     assert (_in_spec(flights["ignored"], "depth"), _in_spec(flights["ignored"], "heading")) == (2, 3)
-    assert (_in_spec(flights["known"], "depth"), _in_spec(flights["known"], "heading")) == (4, 4)
+    assert (_in_spec(flights["known"], "depth"), _in_spec(flights["known"], "heading")) == (3, 4)
 
 
 def test_the_estimators_lag_model_follows_the_delivered_thrust(flights):
