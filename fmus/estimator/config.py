@@ -74,11 +74,10 @@ CHANNEL_DEFAULTS = {
         # 1.8); 10 with c's 0.1 gave c -0.18 to -0.23, e_f 1.75-1.85.
         q_forward_error=10.0,  # [lbf^2]
         # R follows the gauge's noise above 0.01 ft, in the holds (parts/gauge_noise.py).
-        # On the first 200 learning vehicles (thesis's poles) late depth steps in spec
-        # 78.6 % -> 83.6 %, vehicles on every step 43.5 % -> 53.0 %; on the other 800
-        # (readme "R from the gauge's noise"). Scaled through the steps too (no hold
-        # band) the same 83.8 %, but the slower estimate lost 1 ft steps by 0.2 s on the
-        # nominal missions (57 of 60 late steps against 60).
+        # Pole placement's late depth steps in spec on the learning vehicles: 78.6 % ->
+        # 83.6 % on the first 200, 76.3 % -> 81.5 % on the other 800 (readme "R from the
+        # gauge's noise"). Scaled through the steps too, the same share, but the slower
+        # estimate lost 1 ft steps by 0.2 s on the nominal missions (57 of 60 against 59).
         r_noise_reference=0.01,  # [ft]
     ),
     "heading": dict(

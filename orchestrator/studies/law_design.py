@@ -291,7 +291,10 @@ def run_law_design(laws=tuple(LAWS), select_runs: int = SELECT_RUNS, with_report
              "nominal column: depth steps, heading steps, the largest thrust std in the holds "
              "[lbf]). "
              "Pole placement's pairs, then the feedforward and the hold trim taken out on the "
-             "pair chosen; the fixed PD is the row every adaptive law must beat.", ""]
+             "pair chosen; the fixed PD is the row every adaptive law must beat. Every design "
+             "flies the depth EKF's R fixed (`r_noise_reference` 0), as the sweep was first "
+             "flown; the defaults' R follows the gauge's noise in the holds (SeaSquirtEstimator "
+             "readme, \"R from the gauge's noise\"), as the learning study's rows fly it.", ""]
     client, cluster = start_client(None, workers)
     try:
         for key in laws:
