@@ -167,7 +167,10 @@ def test_cli_checkpoint_and_resume_write_the_same_csv(fmu_dir, tmp_path):
 
 
 def test_sigint_keeps_finished_rows_and_resume_completes_the_run(fmu_dir, tmp_path):
-    common = ["run", "autonomous", "--stop-time", "240", "--no-plot", "--quiet"]
+    # 2400 steps, the first checkpoint at 250: the SIGINT must land before the run ends
+    # however late this process sees the checkpoint on a loaded machine (at 240 s, 1200
+    # steps, a run finished first on 2 loaded cores)
+    common = ["run", "autonomous", "--stop-time", "480", "--no-plot", "--quiet"]
 
     def learned(name):  # the depth estimator's parameter file, written at terminate
         return ["--set", f'estimator_depth.parameter_file="{tmp_path / name}"']

@@ -110,8 +110,11 @@ def test_the_prediction_is_the_kinematics_of_the_mean_acceleration():
 
 
 def _supervisor(accelerometer_noise):
+    # R fixed either way: with the accelerometer the depth EKF keeps its set R (the
+    # default's R follows the gauge's noise only without it), so the EKF is the same
     return EstimatorSupervisor(EstimatorConfig(
-        channel="depth", accelerometer_noise=accelerometer_noise, excitation_enable=False))
+        channel="depth", accelerometer_noise=accelerometer_noise, excitation_enable=False,
+        r_noise_reference=0.0))
 
 
 def test_off_ignores_the_accelerometer_bit_for_bit():
