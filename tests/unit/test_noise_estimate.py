@@ -76,7 +76,8 @@ def test_r_follows_the_noise_in_the_holds_only_and_not_before_the_estimate_settl
     rng = np.random.default_rng(5)
     sigma = 0.05  # [ft]
     supervisor = EstimatorSupervisor(EstimatorConfig(channel="depth", excitation_enable=False))
-    assert supervisor.config.r_noise_reference == 0.01 and supervisor.config.r_noise_hold_band == 0.01
+    config = supervisor.config
+    assert config.r_noise_reference == 0.01 and config.r_noise_hold_band == 0.01  # [ft]
     quantization = COUNT ** 2 / 12.0
     scaled = 10.0 * (sigma ** 2 + quantization) / (0.01 ** 2 + quantization)  # about 73
     # a hold, then a 1 ft step of the command and its hold (no vehicle: the readings

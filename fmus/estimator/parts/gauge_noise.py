@@ -28,8 +28,8 @@ class GaugeNoiseConfig:
                                          "estimated (noise variance + q^2/12) over (this^2 + "
                                          "q^2/12), q the gauge's A/D step (depth .01 ft with "
                                          "the EKF; 0 = off: R fixed, the heading's, the "
-                                         "other methods' and with the accelerometer)", "ft", valid=">= 0",
-                                         bounds=(-1.0, 100.0),
+                                         "other methods' and with the accelerometer)", "ft",
+                                         valid=">= 0", bounds=(-1.0, 100.0),
                                          channel_default="r_noise_reference")
     r_noise_hold_band: float = parameter(0.01, "Depth EKF: R follows the gauge's noise only "
                                          "while |reference - desired| <= this, in the holds; "
