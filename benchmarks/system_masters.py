@@ -150,10 +150,10 @@ def time_libcosim(scenario: Scenario, fmu_dir=None) -> dict:
     log_output_level(CosimLogLevel.ERROR)
     h = scenario.experiment.communication_step
     execution = CosimExecution.from_step_size(int(round(h * 1e9)))
-    index, variables = {}, {}
+    index, variables, paths = {}, {}, {}
     for name in scenario.order:
         component = scenario.components[name]
-        path = resolve_fmu(component.fmu, fmu_dir)
+        path = paths[name] = resolve_fmu(component.fmu, fmu_dir)
         slave = CosimLocalSlave(fmu_path=str(path), instance_name=name)
         index[name] = execution.add_local_slave(local_slave=slave)
         variables[name] = {v.name.decode(): v for v in execution.slave_variables(index[name])}
@@ -167,7 +167,9 @@ def time_libcosim(scenario: Scenario, fmu_dir=None) -> dict:
             parameters["seed"] = component_seed(scenario.experiment.seed, name)
         if "sample_time" in variables[name] and "sample_time" not in parameters:
             parameters["sample_time"] = scenario.experiment.step_size
-        for parameter, value in parameters.items():
+        # as the master sets them: a choice's item name as its Integer, a table's text
+        # as its numeric variables
+        for parameter, value in fmu_start_values(paths[name], parameters).items():
             variable = variables[name][parameter]
             kind, convert = kinds[variable.type]
             getattr(execution, f"{kind}_initial_value")(index[name], variable.reference,
