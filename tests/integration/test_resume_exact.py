@@ -166,11 +166,16 @@ def test_cli_checkpoint_and_resume_write_the_same_csv(fmu_dir, tmp_path):
     assert other.returncode == 2 and "does not match" in other.stderr
 
 
+def _sigint_as_at_a_terminal():
+    """The child's SIGINT at its default, as a terminal's Ctrl-C finds it: a test run
+    started from a shell's background job (``make test &``) inherits SIGINT ignored,
+    and the run then rightly leaves it so (run.py installs its handler only over
+    Python's default one)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_keeps_finished_rows_and_resume_completes_the_run(fmu_dir, tmp_path):
-    # 2400 steps, the first checkpoint at 250: the SIGINT must land before the run ends
-    # however late this process sees the checkpoint on a loaded machine (at 240 s, 1200
-    # steps, a run finished first on 2 loaded cores)
-    common = ["run", "autonomous", "--stop-time", "480", "--no-plot", "--quiet"]
+    common = ["run", "autonomous", "--stop-time", "240", "--no-plot", "--quiet"]
 
     def learned(name):  # the depth estimator's parameter file, written at terminate
         return ["--set", f'estimator_depth.parameter_file="{tmp_path / name}"']
@@ -181,7 +186,7 @@ def test_sigint_keeps_finished_rows_and_resume_completes_the_run(fmu_dir, tmp_pa
     process = subprocess.Popen(SEASQUIRT + ["--fmu-dir", str(fmu_dir)] + common + ["--out", "cut", "--checkpoint-every", "250"]
                                + learned("cut.json"),
                                cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
+                               text=True, preexec_fn=_sigint_as_at_a_terminal)
     deadline = time.monotonic() + 60.0
     while not checkpoint.exists() and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.02)
