@@ -305,11 +305,10 @@ class CoreParameters:
         for spec in fields(self):
             if spec.metadata["channel_default"] and getattr(self, spec.name) == SENTINEL:
                 changes[spec.name] = channel_default(spec, self.channel)
-        if self.r_noise_reference == SENTINEL and (self.method != "ekf"
-                                                   or self.accelerometer_noise > 0.0):
-            # no EKF, no R; and with the accelerometer the laws take the aided filter's
-            # state, so the EKF keeps its set R and learns as quickly as it did
-            changes["r_noise_reference"] = 0.0
+        for part in PARTS:  # an option's defaults that hang on more than the channel
+            rule = getattr(part.config_class, "resolved_defaults", None)
+            if rule is not None:
+                changes.update(rule(self))
         if self.residual_settle_time == SENTINEL:
             changes["residual_settle_time"] = (0.0 if self.residual_source == "innovation"
                                                else self.hold_time)

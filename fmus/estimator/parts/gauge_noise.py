@@ -46,6 +46,16 @@ class GaugeNoiseConfig:
         return sub_config(cls, config, enabled=config.r_noise_reference > 0.0)
 
     @staticmethod
+    def resolved_defaults(config) -> dict:
+        """The default (SENTINEL) beyond the channel's: off without the EKF (no R), and
+        with the accelerometer, whose aided state the laws take, so the EKF keeps its
+        set R and learns as quickly as it did."""
+        if config.r_noise_reference == SENTINEL and (config.method != "ekf"
+                                                     or config.accelerometer_noise > 0.0):
+            return {"r_noise_reference": 0.0}
+        return {}
+
+    @staticmethod
     def check(config) -> None:
         """ValueError naming the parameter when R cannot follow the gauge on ``config``."""
         if config.r_noise_reference > 0.0 and (config.channel != "depth"
